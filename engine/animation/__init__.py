@@ -1,0 +1,6 @@
+"""Skeletons, clips sampled from HTR tracks, and time-based playback."""
+
+from engine.animation.clip import AnimationClip, Skeleton
+from engine.animation.playback import Playback
+
+__all__ = ["AnimationClip", "Skeleton", "Playback"]

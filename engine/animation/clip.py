@@ -1,0 +1,127 @@
+"""A ``Skeleton`` (hierarchy and bind pose) and ``AnimationClip`` s (per-frame local TRS tracks), from HTR.
+
+Working unit: centimetres. As FORMATS.md says, a joint's local pose at frame f is translation
+``base T + frame T``, rotation ``R(base) @ R(frame)``, uniform scale ``BoneScaleFactor``; the bind pose
+is the world transform built from ``[BasePosition]`` alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from engine.formats.htr import HTRFile, read_htr
+from engine.maths import compose, euler_to_quat, invert_rigid_scaled, quat_multiply, slerp
+
+
+def world_from_local(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """World matrices (..., J, 4, 4) from local ones; parents come before children, -1 is a root."""
+    world = np.empty_like(local)
+    for j, p in enumerate(parents):
+        world[..., j, :, :] = local[..., j, :, :] if p < 0 else world[..., p, :, :] @ local[..., j, :, :]
+    return world
+
+
+@dataclass
+class Skeleton:
+    """Joint names, parent indices (-1 for a root), and the bind pose: local, world and inverse world."""
+
+    names: list[str]
+    parents: np.ndarray
+    bind_local: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.bind_world = world_from_local(self.bind_local, self.parents)
+        self.inverse_bind = invert_rigid_scaled(self.bind_world)  # (T_j^Bind)^-1, once, at load
+        self._index = {n: i for i, n in enumerate(self.names)}
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        return self._index[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    @classmethod
+    def from_htr(cls, htr: HTRFile) -> Skeleton:
+        t = htr.base[:, :3] * htr.to_cm
+        q = euler_to_quat(htr.base[:, 3:6], htr.rotation_order, htr.degrees)
+        return cls(list(htr.segments), htr.parent_indices(), compose(t, q, 1.0))
+
+    def bone_segments(self, world: np.ndarray) -> np.ndarray:
+        """(B,2,3) line segments from each joint to its parent, for drawing the skeleton."""
+        child = np.nonzero(self.parents >= 0)[0]
+        return np.stack([world[self.parents[child], :3, 3], world[child, :3, 3]], axis=1)
+
+
+@dataclass
+class AnimationClip:
+    """Local joint tracks: ``translations`` (F,J,3) cm, ``rotations`` (F,J,4) quaternions, ``scales`` (F,J)."""
+
+    name: str
+    fps: float
+    translations: np.ndarray
+    rotations: np.ndarray
+    scales: np.ndarray
+    joint_names: list[str]
+
+    @property
+    def num_frames(self) -> int:
+        return self.translations.shape[0]
+
+    @property
+    def duration(self) -> float:
+        """Seconds of one loop: every frame is shown for 1/fps."""
+        return self.num_frames / self.fps
+
+    @classmethod
+    def from_htr(cls, htr: HTRFile, name: str | None = None) -> AnimationClip:
+        order, deg = htr.rotation_order, htr.degrees
+        base_t = htr.base[:, :3] * htr.to_cm
+        base_q = euler_to_quat(htr.base[:, 3:6], order, deg)
+        frames = np.swapaxes(htr.frames, 0, 1)  # (F, J, 7)
+        translations = base_t[None] + frames[..., :3] * htr.to_cm
+        rotations = quat_multiply(base_q[None], euler_to_quat(frames[..., 3:6], order, deg))
+        if name is None:
+            name = htr.path.stem if htr.path is not None else "clip"
+        return cls(name, htr.fps, translations, rotations, frames[..., 6].copy(), list(htr.segments))
+
+    @classmethod
+    def load(cls, path: str | Path) -> tuple[Skeleton, AnimationClip]:
+        htr = read_htr(path)
+        return Skeleton.from_htr(htr), cls.from_htr(htr)
+
+    def frame_pose(self, frame: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact local (translation, rotation, scale) of one frame, as the lab shows it."""
+        return self.translations[frame], self.rotations[frame], self.scales[frame]
+
+    def sample(self, frame_position: float, loop: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Local pose at a fractional frame: lerp translation and scale, slerp rotation."""
+        n = self.num_frames
+        if loop:
+            frame_position = frame_position % n
+        else:
+            frame_position = min(max(frame_position, 0.0), n - 1)
+        f0 = int(np.floor(frame_position))
+        alpha = frame_position - f0
+        f1 = (f0 + 1) % n if loop else min(f0 + 1, n - 1)
+        if alpha < 1e-12 or f0 == f1:
+            return self.frame_pose(f0)
+        t = (1 - alpha) * self.translations[f0] + alpha * self.translations[f1]
+        s = (1 - alpha) * self.scales[f0] + alpha * self.scales[f1]
+        q = slerp(self.rotations[f0], self.rotations[f1], alpha)
+        return t, q, s
+
+    def local_matrices(self, frame_position: float, loop: bool = True) -> np.ndarray:
+        t, q, s = self.sample(frame_position, loop)
+        return compose(t, q, s)
+
+    def reordered(self, names: list[str]) -> AnimationClip:
+        """This clip with joints in the order ``names`` (every name must be a joint of the clip)."""
+        idx = [self.joint_names.index(n) for n in names]
+        return AnimationClip(self.name, self.fps, self.translations[:, idx], self.rotations[:, idx],
+                             self.scales[:, idx], list(names))

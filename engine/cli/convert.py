@@ -1,0 +1,23 @@
+"""``python -m engine convert``: a glTF/GLB character into the lab's OBJ + weights XML + HTR files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("convert", help="convert a rigged glTF/GLB into OBJ + weights XML + HTR clips")
+    p.add_argument("model", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--clip", action="append", help="only these clips (default: all)")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from engine.convert.gltf import convert_file
+
+    written = convert_file(args.model, args.out, clips=args.clip, fps=args.fps)
+    for path in written:
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,34 @@
+"""``python -m engine validate``: do the mesh, weights and skeleton fit together?"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from engine.animation.clip import Skeleton
+from engine.formats import read_htr, read_obj, read_weights
+from engine.skinning.validation import validate
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("validate", help="check that an OBJ, a weights XML and an HTR file fit together")
+    mesh = p.add_mutually_exclusive_group(required=True)
+    mesh.add_argument("--obj", type=Path)
+    mesh.add_argument("--weights-points", action="store_true", help="use the weights file's own shape points")
+    p.add_argument("--weights", type=Path, required=True)
+    p.add_argument("--htr", type=Path, required=True, action="append", help="one or more clips")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    weights = read_weights(args.weights)
+    if args.obj is not None:
+        positions, name = read_obj(args.obj).positions, str(args.obj)
+    else:
+        positions, name = weights.points, f"{args.weights} <shape> points"
+    failed = False
+    for htr_path in args.htr:
+        report = validate(positions, weights, Skeleton.from_htr(read_htr(htr_path)), name)
+        print(f"== {htr_path}")
+        print(report.text())
+        failed |= not report.ok
+    return 1 if failed else 0

@@ -1,0 +1,19 @@
+"""Rotations (Euler, quaternion, matrix), interpolation and TRS transforms, vectorised with numpy."""
+
+from engine.maths.rotation import (
+    ROTATION_ORDERS,
+    euler_to_matrix,
+    euler_to_quat,
+    matrix_to_euler,
+    matrix_to_quat,
+    quat_multiply,
+    quat_to_matrix,
+    slerp,
+)
+from engine.maths.trs import compose, decompose, invert_rigid_scaled, translation_matrix
+
+__all__ = [
+    "ROTATION_ORDERS", "euler_to_matrix", "euler_to_quat", "matrix_to_euler", "matrix_to_quat",
+    "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_rigid_scaled",
+    "translation_matrix",
+]

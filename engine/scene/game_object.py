@@ -1,0 +1,201 @@
+"""``GameObject``: a named node with a local TRS transform, a cached world matrix, children and components."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import TypeVar
+
+import numpy as np
+
+from engine.errors import EngineError
+from engine.maths import compose, decompose, invert_rigid_scaled
+from engine.scene.component import Component
+
+C = TypeVar("C", bound=Component)
+
+
+class SceneGraphError(EngineError):
+    """An operation that would break the tree (a cycle, an unknown child)."""
+
+
+class GameObject:
+    """A node of the scene graph.
+
+    ``position`` (3,), ``rotation`` (quaternion x, y, z, w) and ``scale`` (3,) make the local matrix
+    ``T @ R @ S``; the world matrix is ``parent.world @ local``, cached until this node or an
+    ancestor changes. ``update(dt)`` and ``draw()`` run this node's components, then recurse.
+    """
+
+    def __init__(self, name: str = "GameObject", position=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0, 1.0),
+                 scale=(1.0, 1.0, 1.0)):
+        self.name = name
+        self.parent: GameObject | None = None
+        self.children: list[GameObject] = []
+        self.components: list[Component] = []
+        self._position = np.array(position, dtype=np.float64)
+        self._rotation = np.array(rotation, dtype=np.float64)
+        self._scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,)).copy()
+        self._local: np.ndarray | None = None
+        self._world: np.ndarray | None = None
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, children={len(self.children)})"
+
+    # -- local transform -------------------------------------------------------------------------
+    @property
+    def position(self) -> np.ndarray:
+        return self._position.copy()
+
+    @position.setter
+    def position(self, value) -> None:
+        self._position = np.array(value, dtype=np.float64).reshape(3)
+        self._invalidate()
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return self._rotation.copy()
+
+    @rotation.setter
+    def rotation(self, value) -> None:
+        q = np.array(value, dtype=np.float64).reshape(4)
+        self._rotation = q / np.linalg.norm(q)
+        self._invalidate()
+
+    @property
+    def scale(self) -> np.ndarray:
+        return self._scale.copy()
+
+    @scale.setter
+    def scale(self, value) -> None:
+        self._scale = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,)).copy()
+        self._invalidate()
+
+    def set_local(self, position, rotation, scale) -> None:
+        """Set all three parts of the local transform at once (one invalidation)."""
+        self._position = np.asarray(position, dtype=np.float64).reshape(3).copy()
+        self._rotation = np.asarray(rotation, dtype=np.float64).reshape(4).copy()
+        self._scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,)).copy()
+        self._invalidate()
+
+    def set_local_matrix(self, matrix) -> None:
+        """Set the local transform from a 4x4 ``T @ R @ S`` matrix."""
+        t, q, s = decompose(matrix)
+        self.set_local(t, q, s)
+
+    @property
+    def local_matrix(self) -> np.ndarray:
+        if self._local is None:
+            self._local = compose(self._position, self._rotation, self._scale)
+        return self._local
+
+    @property
+    def world_matrix(self) -> np.ndarray:
+        if self._world is None:
+            local = self.local_matrix
+            self._world = local if self.parent is None else self.parent.world_matrix @ local
+        return self._world
+
+    @property
+    def world_position(self) -> np.ndarray:
+        return self.world_matrix[:3, 3].copy()
+
+    def _invalidate(self) -> None:
+        self._local = None
+        self._invalidate_world()
+
+    def _invalidate_world(self) -> None:
+        if self._world is None and all(c._world is None for c in self.children):
+            return
+        self._world = None
+        for child in self.children:
+            child._invalidate_world()
+
+    # -- hierarchy -------------------------------------------------------------------------------
+    def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+        """Make ``child`` a child of this object; with ``keep_world`` its world transform stays put."""
+        if child is self or child.is_ancestor_of(self):
+            raise SceneGraphError(
+                f"cannot add {child.name!r} under {self.name!r}: {self.name!r} is {child.name!r} or one of "
+                "its descendants, which would make a cycle")
+        world = child.world_matrix.copy() if keep_world else None
+        if child.parent is not None:
+            child.parent.children.remove(child)
+        child.parent = self
+        self.children.append(child)
+        if world is not None:
+            child.set_local_matrix(invert_rigid_scaled(self.world_matrix) @ world)
+        else:
+            child._invalidate_world()
+        return child
+
+    def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+        """Detach ``child``, which becomes a root; with ``keep_world`` its world transform stays put."""
+        if child.parent is not self:
+            raise SceneGraphError(f"{child.name!r} is not a child of {self.name!r}")
+        world = child.world_matrix.copy() if keep_world else None
+        self.children.remove(child)
+        child.parent = None
+        if world is not None:
+            child.set_local_matrix(world)
+        else:
+            child._invalidate_world()
+        return child
+
+    def is_ancestor_of(self, other: GameObject) -> bool:
+        node = other.parent
+        while node is not None:
+            if node is self:
+                return True
+            node = node.parent
+        return False
+
+    def traverse(self) -> Iterator[GameObject]:
+        """This object and all its descendants, depth first, parents before children, in child order."""
+        stack = [self]
+        while stack:
+            node = stack.pop()
+            yield node
+            stack.extend(reversed(node.children))
+
+    def find(self, name: str) -> GameObject | None:
+        """The first object named ``name`` in :meth:`traverse` order, or None."""
+        return next((node for node in self.traverse() if node.name == name), None)
+
+    @property
+    def root(self) -> GameObject:
+        node = self
+        while node.parent is not None:
+            node = node.parent
+        return node
+
+    # -- components ------------------------------------------------------------------------------
+    def add_component(self, component: C) -> C:
+        component.owner = self
+        self.components.append(component)
+        component.on_attach(self)
+        return component
+
+    def remove_component(self, component: Component) -> None:
+        self.components.remove(component)
+        component.on_detach()
+        component.owner = None
+
+    def get_component(self, kind: type[C]) -> C | None:
+        return next((c for c in self.components if isinstance(c, kind)), None)
+
+    # -- per-frame -------------------------------------------------------------------------------
+    def update(self, dt: float) -> None:
+        """Update this object's components, then its children."""
+        for component in self.components:
+            if component.enabled:
+                component.update(dt)
+        for child in list(self.children):
+            child.update(dt)
+
+    def draw(self) -> None:
+        """Draw this object's components, then recurse into the children."""
+        for component in self.components:
+            if component.enabled:
+                component.draw()
+        for child in self.children:
+            child.draw()

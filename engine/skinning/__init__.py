@@ -1,0 +1,8 @@
+"""Linear blend skinning, the lab's way (per joint, over the scene graph) and the fast palette way."""
+
+from engine.skinning.binding import SkinBinding
+from engine.skinning.equation import PaletteSkinner, joint_term, normal_matrix, skinning_matrices
+from engine.skinning.skinned_game_object import SkinnedGameObject
+
+__all__ = ["SkinBinding", "PaletteSkinner", "joint_term", "normal_matrix", "skinning_matrices",
+           "SkinnedGameObject"]

@@ -1,0 +1,84 @@
+"""Fit a weights file to a mesh and a skeleton: index checks, the weights policy, per-joint and per-vertex arrays."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from engine.animation.clip import Skeleton
+from engine.errors import MismatchError
+from engine.formats.obj import OBJMesh
+from engine.formats.weights import SkinWeights
+
+SUM_TOLERANCE = 0.0015  # Maya rounds to 3 decimals: sums of 0.999 to 1.001 are exact exports
+
+
+@dataclass
+class SkinBinding:
+    """Weights attached to a mesh and a skeleton, normalised.
+
+    ``matrix`` (V,J) sparse, rows summing to 1 (or 0 for an unweighted vertex); ``corner_matrix`` (G,J)
+    the same rows for each GPU vertex (through ``mesh.corner_v``).
+    """
+
+    matrix: sparse.csr_matrix
+    corner_matrix: sparse.csr_matrix
+    unweighted: np.ndarray
+    renormalised: int
+
+    @classmethod
+    def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, warn: bool = True) -> SkinBinding:
+        n = mesh.vertex_count
+        if weights.max_index >= n:
+            raise MismatchError(
+                f"{weights.path or 'weights'}: a weight names vertex {weights.max_index}, but "
+                f"{mesh.source or 'the mesh'} has only {n} 'v' lines")
+        missing = [name for name in weights.joint_names if name not in skeleton]
+        if missing:
+            raise MismatchError(f"{weights.path or 'weights'}: joint {missing[0]!r} is not in the skeleton "
+                                f"({len(missing)} such joints)")
+        rows = np.concatenate([j.indices for j in weights.joints])
+        cols = np.concatenate([np.full(len(j.indices), skeleton.index(j.name)) for j in weights.joints])
+        vals = np.concatenate([j.weights for j in weights.joints])
+        matrix = sparse.csr_matrix((vals, (rows, cols)), shape=(n, len(skeleton)))
+        sums = np.asarray(matrix.sum(axis=1)).ravel()
+        unweighted = sums <= 0
+        off = (~unweighted) & (np.abs(sums - 1) > SUM_TOLERANCE)
+        if warn and (off.any() or unweighted.any()):
+            warnings.warn(
+                f"{weights.path or 'weights'}: {int(off.sum())} vertices have weights not summing to 1 "
+                f"(normalised); {int(unweighted.sum())} vertices have no weight (they stay in the bind pose)",
+                stacklevel=2)
+        scale = np.where(unweighted, 0.0, 1.0 / np.where(unweighted, 1.0, sums))
+        matrix = sparse.diags(scale) @ matrix
+        matrix = matrix.tocsr()
+        matrix.eliminate_zeros()
+        corner_matrix = matrix[mesh.corner_v].tocsr()
+        return cls(matrix, corner_matrix, np.nonzero(unweighted)[0], int(off.sum()))
+
+    def joint_vertices(self, joint: int) -> tuple[np.ndarray, np.ndarray]:
+        """(vertex indices, weights) that joint ``joint`` moves."""
+        col = self.matrix.tocsc()[:, joint]
+        return col.indices.copy(), col.data.copy()
+
+    def columns(self, matrix: sparse.csr_matrix) -> list[tuple[np.ndarray, np.ndarray]]:
+        csc = matrix.tocsc()
+        csc.sort_indices()
+        return [(csc.indices[a:b].copy(), csc.data[a:b].copy())
+                for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
+
+    def per_vertex(self) -> tuple[np.ndarray, np.ndarray]:
+        """(V,K) joint indices (-1 padding) and weights, for the naive baseline and the GPU path."""
+        coo = self.matrix.tocoo()
+        order = np.lexsort((-coo.data, coo.row))
+        r, c, w = coo.row[order], coo.col[order], coo.data[order]
+        counts = np.bincount(r, minlength=self.matrix.shape[0])
+        k = max(int(counts.max()) if len(counts) else 1, 1)
+        slot = np.arange(len(r)) - np.repeat(np.cumsum(counts) - counts, counts)
+        joints = np.full((self.matrix.shape[0], k), -1, np.int64)
+        weights = np.zeros((self.matrix.shape[0], k))
+        joints[r, slot], weights[r, slot] = c, w
+        return joints, weights

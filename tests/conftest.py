@@ -1,0 +1,72 @@
+"""Shared fixtures: the third-party lab files (skipped when ../shared is absent) and small consistent rigs."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.formats.htr import HTRFile
+from engine.formats.obj import OBJMesh
+from engine.formats.weights import JointWeights, SkinWeights
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared"
+LAB = SHARED / "lab"
+ASSETS = ROOT / "assets"
+
+
+@pytest.fixture
+def lab() -> Path:
+    if not (LAB / "jab.HTR").exists():
+        pytest.skip("../shared/lab is not here (third-party lab files are only on the project's machines)")
+    return LAB
+
+
+def bar_mesh(segments: int = 8, height: float = 20.0) -> OBJMesh:
+    """A square tube along +y, ``segments`` rings of 4 vertices, with normals pointing outwards."""
+    ring = np.array([[1, 0, 1], [1, 0, -1], [-1, 0, -1], [-1, 0, 1]], dtype=float)
+    ys = np.linspace(0, height, segments + 1)
+    positions = np.concatenate([ring + [0, y, 0] for y in ys])
+    normals = ring / np.linalg.norm(ring, axis=1, keepdims=True)
+    n_v = len(positions)
+    tris = []
+    for r in range(segments):
+        for k in range(4):
+            a, b = r * 4 + k, r * 4 + (k + 1) % 4
+            c, d = a + 4, b + 4
+            tris += [[a, b, d], [a, d, c]]
+    tris = np.array(tris)
+    corners = np.stack([np.arange(n_v), -np.ones(n_v, int), np.arange(n_v) % 4], axis=1)
+    return OBJMesh(positions, np.zeros((0, 2)), normals, corners, tris)
+
+
+def two_joint_rig(frames: np.ndarray | None = None, height: float = 20.0):
+    """A bar mesh bound to joints ``Lower`` (origin) and ``Upper`` (half height): weights by height.
+
+    Returns (mesh, weights, htr). Vertices below 40% go to Lower, above 60% to Upper, between blended
+    half and half. ``frames`` (2,F,7) are the HTR frame rows (zero = bind pose).
+    """
+    mesh = bar_mesh(height=height)
+    y = mesh.positions[:, 1] / height
+    upper = np.where(y < 0.4, 0.0, np.where(y > 0.6, 1.0, 0.5))
+    idx = np.arange(len(y))
+    weights = SkinWeights([JointWeights("Lower", idx[upper < 1], 1 - upper[upper < 1]),
+                           JointWeights("Upper", idx[upper > 0], upper[upper > 0])], points=mesh.positions.copy())
+    if frames is None:
+        frames = np.zeros((2, 2, 7))
+        frames[..., 6] = 1
+    base = np.array([[0, 0, 0, 0, 0, 0, 1], [0, height / 2 * 10, 0, 0, 0, 0, 1]], dtype=float)  # mm
+    htr = HTRFile(["Lower", "Upper"], [None, "Lower"], base, frames, np.arange(frames.shape[1]),
+                  {"EulerRotationOrder": "ZYX", "CalibrationUnits": "mm", "RotationUnits": "Degrees",
+                   "DataFrameRate": "30"})
+    return mesh, weights, htr
+
+
+@pytest.fixture(autouse=True)
+def _warnings_are_visible():
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        yield
