@@ -1,0 +1,94 @@
+import numpy as np
+import pytest
+
+from engine.maths import euler_to_quat
+from engine.scene import Component, GameObject, SceneGraphError
+
+
+def chain():
+    a = GameObject("a", position=(1, 0, 0))
+    b = a.add_child(GameObject("b", position=(0, 2, 0)))
+    c = b.add_child(GameObject("c", position=(0, 0, 3)))
+    return a, b, c
+
+
+def test_world_transform_propagates_through_three_levels():
+    a, b, c = chain()
+    np.testing.assert_allclose(c.world_position, [1, 2, 3])
+    a.rotation = euler_to_quat([0, 0, 90])  # turn the root: b's offset (0,2,0) becomes (-2,0,0)
+    np.testing.assert_allclose(c.world_position, [1 - 2, 0, 3], atol=1e-12)
+    b.scale = 2.0
+    np.testing.assert_allclose(c.world_position, [1 - 2, 0, 6], atol=1e-12)
+
+
+def test_world_cache_is_invalidated_by_any_ancestor():
+    a, b, c = chain()
+    first = c.world_matrix
+    assert c.world_matrix is first  # cached
+    a.position = (10, 0, 0)
+    assert c.world_matrix is not first
+    np.testing.assert_allclose(c.world_position, [10, 2, 3])
+
+
+def test_reparent_keeping_world_transform():
+    a, b, c = chain()
+    other = GameObject("other", position=(5, 5, 5), rotation=euler_to_quat([30, 0, 0]), scale=2)
+    before = c.world_matrix.copy()
+    other.add_child(c, keep_world=True)
+    assert c.parent is other and c not in b.children
+    np.testing.assert_allclose(c.world_matrix, before, atol=1e-12)
+    other.add_child(b)  # without keep_world the local transform stays
+    np.testing.assert_allclose(b.local_matrix[:3, 3], [0, 2, 0])
+
+
+def test_adding_under_own_descendant_is_refused():
+    a, b, c = chain()
+    with pytest.raises(SceneGraphError, match="cycle"):
+        c.add_child(a)
+    with pytest.raises(SceneGraphError):
+        a.add_child(a)
+    assert c.parent is b and a.parent is None
+
+
+def test_removal_and_lookup_and_traversal_order():
+    a, b, c = chain()
+    d = a.add_child(GameObject("d"))
+    assert [n.name for n in a.traverse()] == ["a", "b", "c", "d"]
+    assert a.find("c") is c and a.find("zz") is None
+    assert c.root is a
+    before = c.world_matrix.copy()
+    b.remove_child(c, keep_world=True)
+    assert c.parent is None and c.root is c
+    np.testing.assert_allclose(c.world_matrix, before)
+    assert [n.name for n in a.traverse()] == ["a", "b", "d"]
+    with pytest.raises(SceneGraphError):
+        b.remove_child(d)
+
+
+class Spin(Component):
+    def __init__(self):
+        self.updates = 0
+        self.draws = 0
+
+    def update(self, dt):
+        self.updates += 1
+        self.owner.position = self.owner.position + [dt, 0, 0]
+
+    def draw(self):
+        self.draws += 1
+
+
+def test_components_update_and_draw_recursively():
+    a, b, c = chain()
+    spin = c.add_component(Spin())
+    assert c.get_component(Spin) is spin and spin.owner is c
+    a.update(0.5)
+    a.update(0.5)
+    a.draw()
+    assert spin.updates == 2 and spin.draws == 1
+    np.testing.assert_allclose(c.world_position, [2, 2, 3])
+    spin.enabled = False
+    a.update(1.0)
+    assert spin.updates == 2
+    c.remove_component(spin)
+    assert spin.owner is None and c.get_component(Spin) is None
