@@ -85,7 +85,7 @@ def _check_fit(r: Report, positions: np.ndarray, weights: SkinWeights, skeleton:
     if size <= 0 or mesh_size <= 0:
         return
     ratio = mesh_size / size
-    if not 0.5 < ratio < 2.0:
+    if not 0.25 < ratio < 4.0:
         r.warnings.append(f"{mesh_name} is {mesh_size:.4g} units across but the skeleton {size:.4g}: "
                           "different units (cm vs mm vs m)?")
     children: dict[int, list[int]] = {}
@@ -99,7 +99,12 @@ def _check_fit(r: Report, positions: np.ndarray, weights: SkinWeights, skeleton:
             continue
         j = skeleton.index(jw.name)
         centroid = (positions[jw.indices] * jw.weights[:, None]).sum(0) / jw.weights.sum()
-        ends = [joints[c] for c in children.get(j, [])] + [joints[skeleton.parents[j]]] * (skeleton.parents[j] >= 0)
+        ends = [joints[c] for c in children.get(j, [])]
+        if skeleton.parents[j] >= 0:
+            parent = joints[skeleton.parents[j]]
+            ends.append(parent)
+            if j not in children:  # a leaf's bone is unknown: assume it goes on as far as its parent's
+                ends.append(2 * joints[j] - parent)
         dist = min([_segment_distance(centroid, joints[j], e) for e in ends] or
                    [float(np.linalg.norm(centroid - joints[j]))])
         checked += 1

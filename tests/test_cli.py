@@ -1,0 +1,97 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from engine.cli import main
+from engine.formats import read_obj, write_htr, write_obj, write_weights
+from tests.conftest import ROOT, two_joint_rig
+
+
+def write_rig(tmp_path, frames=None):
+    mesh, weights, htr = two_joint_rig(frames)
+    write_obj(mesh, tmp_path / "bar.obj")
+    write_weights(weights, tmp_path / "bar_weights.xml")
+    write_htr(htr, tmp_path / "bar.htr")
+    return tmp_path / "bar.obj", tmp_path / "bar_weights.xml", tmp_path / "bar.htr"
+
+
+def test_info_on_each_kind(lab, capsys):
+    assert main(["info", str(lab / "jab.HTR"), "--json"]) == 0
+    htr = json.loads(capsys.readouterr().out)
+    assert (htr["segments"], htr["frames"], htr["fps"], htr["root"], htr["rotation_order"]) == (41, 101, 30, "Hips", "ZYX")
+    assert main(["info", str(lab / "guy_weights.xml"), "--json"]) == 0
+    w = json.loads(capsys.readouterr().out)
+    assert (w["shape_points"], w["joints"], w["max_influences"]) == (2374, 41, 5)
+    assert 0.999 - 1e-9 <= w["sum_min"] and w["sum_max"] <= 1.001 + 1e-9
+    assert main(["info", str(lab / "simple_rig.htr")]) == 0
+    assert "segments" in capsys.readouterr().out
+
+
+def test_info_on_obj(tmp_path, capsys):
+    obj, _, _ = write_rig(tmp_path)
+    assert main(["info", str(obj), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["vertices"] == 36 and s["faces"] == 64 and s["bbox_max"][1] == 20
+
+
+def test_info_on_a_bad_file_prints_the_message_and_exits_1(tmp_path):
+    bad = tmp_path / "bad.htr"
+    bad.write_text("[Header]\nEulerRotationOrder QQQ\n[SegmentNames&Hierarchy]\nA GLOBAL\n[BasePosition]\nA 0 0 0 0 0 0 1\n")
+    run = subprocess.run([sys.executable, "-m", "engine", "info", str(bad)], capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 1
+    assert "Traceback" not in run.stderr
+    assert f"{bad}:[Header] EulerRotationOrder: unknown rotation order 'QQQ'" in run.stderr
+
+
+def test_validate_warns_on_the_lab_base_pose(lab, capsys):
+    code = main(["validate", "--weights-points", "--weights", str(lab / "guy_weights.xml"), "--htr", str(lab / "jab.HTR")])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "base pose does not fit" in out and "PASS with warnings" in out
+
+
+def test_validate_passes_clean_on_a_consistent_rig(tmp_path, capsys):
+    obj, weights, htr = write_rig(tmp_path)
+    assert main(["validate", "--obj", str(obj), "--weights", str(weights), "--htr", str(htr)]) == 0
+    out = capsys.readouterr().out
+    assert "WARNING" not in out and "PASS: 0 errors, 0 warnings" in out
+
+
+def test_validate_fails_when_the_mesh_has_fewer_vertices_than_the_weights_index(tmp_path, capsys):
+    obj, weights, htr = write_rig(tmp_path)
+    mesh = read_obj(obj)
+    keep = mesh.triangles[(mesh.corner_v[mesh.triangles] < 20).all(axis=1)]
+    mesh.positions = mesh.positions[:20]
+    mesh.triangles = keep
+    write_obj(mesh, tmp_path / "small.obj")
+    code = main(["validate", "--obj", str(tmp_path / "small.obj"), "--weights", str(weights), "--htr", str(htr)])
+    assert code == 1
+    assert "ERROR" in capsys.readouterr().out
+
+
+def test_pose_writes_the_skinned_mesh_with_the_input_topology(tmp_path):
+    frames = np.zeros((2, 2, 7))
+    frames[..., 6] = 1
+    frames[1, 1, 5] = 90
+    obj, weights, htr = write_rig(tmp_path, frames)
+    out = tmp_path / "posed.obj"
+    assert main(["pose", "--obj", str(obj), "--weights", str(weights), "--htr", str(htr), "--frame", "1",
+                 "--out", str(out)]) == 0
+    posed, bind = read_obj(out), read_obj(obj)
+    assert posed.vertex_count == bind.vertex_count
+    np.testing.assert_array_equal(posed.corner_v[posed.triangles], bind.corner_v[bind.triangles])
+    np.testing.assert_allclose(posed.positions[-1], [-10, 9, 1], atol=1e-5)  # top corner (-1, 20, 1) turned about z at y=10
+    assert len(posed.normals) > 0
+    np.testing.assert_allclose(np.linalg.norm(posed.normals, axis=1), 1, atol=1e-5)
+    assert main(["pose", "--obj", str(obj), "--weights", str(weights), "--htr", str(htr), "--frame", "7",
+                 "--out", str(out)]) == 1
+
+
+@pytest.mark.parametrize("command", [["bench", "--sizes", "300", "--repeat", "1"]])
+def test_bench_prints_a_table(command, capsys):
+    assert main(command) == 0
+    out = capsys.readouterr().out
+    assert "(b) per-joint tree (draw)" in out and "(c) palette (draw)" in out and "ms/frame" in out
