@@ -1,0 +1,1 @@
+"""Tools that make assets: the project's own sample character."""

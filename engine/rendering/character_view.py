@@ -1,0 +1,97 @@
+"""Everything drawn for one skinned character: lit mesh, joints (optionally x-ray), grid, background."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pyglet import gl
+
+from engine.rendering.camera import OrbitCamera
+from engine.rendering.line_renderer import LineRenderer, grid
+from engine.rendering.mesh_renderer import MeshRenderer
+from engine.scene.component import Component
+from engine.skinning import SkinnedGameObject
+
+LAB_GREY = (0.5, 0.5, 0.5)
+BONE_COLOUR = np.array([1.0, 1.0, 1.0])
+SELECTED_COLOUR = np.array([1.0, 0.8, 0.1])
+
+
+@dataclass
+class ViewOptions:
+    texture: bool = True
+    bones: bool = False
+    xray: bool = False
+    mesh: bool = True
+    grid: bool = True
+    selected: int | None = None
+
+
+class CharacterView(Component):
+    """A component on the character's root: it receives the skinned mesh once per frame and draws it."""
+
+    def __init__(self, character: SkinnedGameObject, texture: Path | None = None):
+        self.character = character
+        self.options = ViewOptions()
+        self.camera = OrbitCamera()
+        character.pose_mesh()  # first skinned arrays to size the buffers
+        self.mesh = MeshRenderer(character.skinned_mesh.update(), texture)
+        self.options.texture = self.mesh.texture is not None
+        character.mesh_listeners.append(self.upload)
+        n_joints = len(character.joints)
+        self.bones = LineRenderer(2 * n_joints + n_joints)
+        self.grid = LineRenderer(2000)
+        self.grid.set(*grid())
+        self.timing = {"upload_ms": 0.0, "draw_ms": 0.0}
+        lo, hi = character.skinned_mesh.bounding_box()
+        self.camera.frame(lo, hi)
+        character.add_component(self)
+
+    def upload(self, arrays: dict[str, np.ndarray]) -> None:
+        start = time.perf_counter()
+        self.mesh.upload(arrays)
+        self.timing["upload_ms"] = (time.perf_counter() - start) * 1000
+
+    def draw(self) -> None:
+        """Called by ``character.draw()`` after the mesh was handed over: render everything."""
+        start = time.perf_counter()
+        self.render()
+        gl.glFinish()
+        self.timing["draw_ms"] = (time.perf_counter() - start) * 1000
+
+    def render(self) -> None:
+        o, cam = self.options, self.camera
+        gl.glClearColor(*LAB_GREY, 1.0)
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        gl.glEnable(gl.GL_PROGRAM_POINT_SIZE)
+        vp = cam.view_projection()
+        if o.grid:
+            self.grid.draw(vp)
+        if o.mesh:
+            self.mesh.use_texture = o.texture
+            self.mesh.draw(vp, cam.eye)
+        if o.bones:
+            self._draw_bones(vp, o.xray or not o.mesh)
+
+    def _draw_bones(self, vp: np.ndarray, xray: bool) -> None:
+        c = self.character
+        world = c.joint_world_matrices()
+        segments = c.skeleton.bone_segments(world)
+        child = np.nonzero(c.skeleton.parents >= 0)[0]
+        colours = np.tile(BONE_COLOUR, (len(segments), 2, 1))
+        joint_colours = np.tile(BONE_COLOUR, (len(world), 1))
+        if self.options.selected is not None:
+            colours[child == self.options.selected] = SELECTED_COLOUR
+            joint_colours[self.options.selected] = SELECTED_COLOUR
+        points = np.vstack([segments.reshape(-1, 3), world[:, :3, 3]])
+        self.bones.set(points, np.vstack([colours.reshape(-1, 3), joint_colours]))
+        if xray:
+            gl.glDisable(gl.GL_DEPTH_TEST)
+        gl.glLineWidth(1.0)  # wide lines are not in the core profile
+        self.bones.draw(vp, gl.GL_LINES, count=len(segments) * 2)
+        self.bones.draw(vp, gl.GL_POINTS, point_size=7.0, first=len(segments) * 2, count=len(world))
+        gl.glEnable(gl.GL_DEPTH_TEST)

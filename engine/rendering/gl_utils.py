@@ -1,0 +1,62 @@
+"""Small helpers over pyglet's GL bindings: shader loading, buffers, error checks."""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+
+import numpy as np
+from pyglet import gl
+from pyglet.graphics.shader import Shader, ShaderProgram
+
+SHADERS = Path(__file__).resolve().parents[2] / "shaders"
+DEBUG = False
+
+
+def load_program(name: str) -> ShaderProgram:
+    """``shaders/<name>.vert`` + ``.frag``, compiled at run time."""
+    vert = (SHADERS / f"{name}.vert").read_text()
+    frag = (SHADERS / f"{name}.frag").read_text()
+    return ShaderProgram(Shader(vert, "vertex"), Shader(frag, "fragment"))
+
+
+def check_gl(where: str) -> None:
+    """In debug mode, raise on any pending GL error."""
+    if not DEBUG:
+        return
+    err = gl.glGetError()
+    if err != gl.GL_NO_ERROR:
+        raise RuntimeError(f"OpenGL error 0x{err:04x} after {where}")
+
+
+def buffer(target: int, data: np.ndarray, usage: int = gl.GL_DYNAMIC_DRAW) -> int:
+    """A new buffer object filled with ``data`` (allocated once)."""
+    name = gl.GLuint()
+    gl.glGenBuffers(1, ctypes.byref(name))
+    gl.glBindBuffer(target, name)
+    data = np.ascontiguousarray(data)
+    gl.glBufferData(target, data.nbytes, data.ctypes.data_as(ctypes.c_void_p), usage)
+    return name.value
+
+
+def update_buffer(target: int, name: int, data: np.ndarray) -> None:
+    """Write ``data`` over the start of an existing buffer (``glBufferSubData``; no reallocation)."""
+    data = np.ascontiguousarray(data)
+    gl.glBindBuffer(target, name)
+    gl.glBufferSubData(target, 0, data.nbytes, data.ctypes.data_as(ctypes.c_void_p))
+
+
+def vertex_array() -> int:
+    name = gl.GLuint()
+    gl.glGenVertexArrays(1, ctypes.byref(name))
+    return name.value
+
+
+def attribute(location: int, size: int, stride: int, offset: int) -> None:
+    gl.glEnableVertexAttribArray(location)
+    gl.glVertexAttribPointer(location, size, gl.GL_FLOAT, gl.GL_FALSE, stride, ctypes.c_void_p(offset))
+
+
+def upload_matrix(program: ShaderProgram, name: str, m: np.ndarray) -> None:
+    """A column-vector matrix into a GLSL ``mat4`` (GL wants column-major: the transpose's rows)."""
+    program[name] = tuple(np.asarray(m, dtype=np.float32).T.ravel().tolist())

@@ -1,0 +1,1 @@
+"""The runnable demo: ``python -m game``."""

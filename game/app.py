@@ -1,0 +1,75 @@
+"""The demo: loads a character (the sample by default), plays its clips, draws it; windowed or headless."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+from engine.errors import EngineError
+from game.options import SAMPLE, parser
+
+
+def load_character(args):
+    from engine.skinning import SkinnedGameObject
+
+    if args.gltf is not None:
+        from engine.convert.gltf import load_gltf_character
+        return load_gltf_character(args.gltf)
+    given = [args.obj, args.weights, args.htr]
+    if any(x is not None for x in given) and not all(x is not None for x in given):
+        raise EngineError("--obj, --weights and --htr go together (or give none for the sample character)")
+    obj, weights, htr = (args.obj, args.weights, args.htr) if args.obj else (SAMPLE["obj"], SAMPLE["weights"],
+                                                                            SAMPLE["htr"])
+    return SkinnedGameObject.load(obj, weights, htr)
+
+
+def texture_for(character, args) -> Path | None:
+    if args.no_texture and args.texture is None:
+        return None
+    path = args.texture or character.bind_mesh.texture_path
+    if path is None:
+        return None
+    if not Path(path).exists():
+        warnings.warn(f"texture {path} not found; drawing untextured", stacklevel=2)
+        return None
+    return Path(path)
+
+
+def configure(view, character, args) -> None:
+    o = view.options
+    o.texture = o.texture and not args.no_texture
+    o.bones, o.xray, o.mesh = args.bones or args.xray, args.xray, not args.no_mesh
+    view.camera.yaw, view.camera.pitch = args.camera_yaw, args.camera_pitch
+    if args.distance:
+        view.camera.distance = args.distance
+    character.skinning_path = "palette" if args.palette else "tree"
+    if args.lab_playback:
+        character.playback.mode = "lab"
+    if args.clip is not None:
+        names = [c.name for c in character.clips]
+        match = [i for i, n in enumerate(names) if n == args.clip or n.endswith("_" + args.clip)]
+        if args.clip.isdigit():
+            match = [int(args.clip)]
+        if not match:
+            raise EngineError(f"no clip {args.clip!r}; the clips are {', '.join(names)}")
+        character.set_clip(match[0])
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    warnings.simplefilter("default")
+    warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
+    import pyglet
+    if args.headless:
+        pyglet.options["headless"] = True
+    try:
+        character = load_character(args)
+        if args.headless:
+            from game.headless import run_headless
+            return run_headless(character, args)
+        from game.window import run_window
+        return run_window(character, args)
+    except EngineError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1

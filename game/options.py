@@ -1,0 +1,47 @@
+"""Command-line options of the demo."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+SAMPLE = {"obj": ASSETS / "guy.obj", "weights": ASSETS / "guy_weights.xml",
+          "htr": [ASSETS / f"guy_{clip}.htr" for clip in ("idle", "walk", "jab", "wave")]}
+
+
+def size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError("width and height must be positive")
+    return w, h
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m game", description="The skinning lab's character, playing.")
+    p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character)")
+    p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
+    p.add_argument("--htr", type=Path, action="append", help="an HTR clip; repeat for several clips")
+    p.add_argument("--texture", type=Path, help="texture image (default: the MTL's map_Kd)")
+    p.add_argument("--gltf", type=Path, help="load a rigged glTF/GLB directly")
+    p.add_argument("--clip", help="start with this clip (name or index)")
+    p.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
+    p.add_argument("--frames", type=int, default=1, help="headless: frames to render")
+    p.add_argument("--fps", type=float, default=30.0, help="headless: simulated frames per second")
+    p.add_argument("--screenshot", type=Path, help="headless: save the last frame as PNG")
+    p.add_argument("--record", type=Path, help="headless: save all frames as an animated GIF")
+    p.add_argument("--size", type=size, default=(800, 600), help="WIDTHxHEIGHT")
+    p.add_argument("--no-texture", action="store_true")
+    p.add_argument("--bones", action="store_true", help="draw the joints as lines")
+    p.add_argument("--xray", action="store_true", help="draw the joints over the mesh")
+    p.add_argument("--no-mesh", action="store_true")
+    p.add_argument("--camera-yaw", type=float, default=25.0)
+    p.add_argument("--camera-pitch", type=float, default=10.0)
+    p.add_argument("--distance", type=float, help="camera distance (default: frame the character)")
+    p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
+    p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
+    p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
+    return p
