@@ -56,7 +56,6 @@ def test_the_character_covers_a_plausible_share(shots):
 
 def test_two_walk_frames_differ_where_the_legs_are(shots):
     diff = np.abs(shots["walk_a"] - shots["walk_b"]).sum(axis=2) > 30
-    rows = np.nonzero(diff.any(axis=1))[0]
     assert diff.sum() > 200
     legs = diff[120:].sum()  # the lower half of the picture holds the legs
     assert legs > diff[:60].sum()

@@ -88,13 +88,18 @@ class OBJMesh:
     def update(self) -> dict[str, np.ndarray]:
         """Build the GPU arrays (the lab's ``OBJMesh::Update``): per-GPU-vertex position, normal, uv, and indices."""
         c = self.corners
-        position = self.positions[c[:, 0]].astype(np.float32)
-        normal = (self.normals[c[:, 2]] if len(self.normals) else np.zeros((len(c), 3))).astype(np.float32)
-        normal[c[:, 2] < 0] = 0.0
-        uv = (self.uvs[c[:, 1]] if len(self.uvs) else np.zeros((len(c), 2))).astype(np.float32)
-        uv[c[:, 1] < 0] = 0.0
-        return {"position": position, "normal": normal, "uv": uv,
-                "indices": self.triangles.astype(np.uint32).ravel()}
+        return {"position": _gather(self.positions, c[:, 0], 3), "normal": _gather(self.normals, c[:, 2], 3),
+                "uv": _gather(self.uvs, c[:, 1], 2), "indices": self.triangles.astype(np.uint32).ravel()}
+
+
+def _gather(values: np.ndarray, index: np.ndarray, width: int) -> np.ndarray:
+    """float32 ``values[index]``, zero where the index is -1 (absent)."""
+    if len(values) == 0:
+        return np.zeros((len(index), width), np.float32)
+    out = values.astype(np.float32, copy=False)[index]
+    if index.min(initial=0) < 0:
+        out[index < 0] = 0.0
+    return out
 
 
 def vertex_normals(positions: np.ndarray, tri_v: np.ndarray) -> np.ndarray:

@@ -55,7 +55,8 @@ def joint_normal_term(normal_rotation: np.ndarray, weighted_bind_normals: np.nda
 
 
 def normalize_rows(v: np.ndarray) -> np.ndarray:
-    length = np.linalg.norm(v, axis=1, keepdims=True)
+    """Unit rows (zero rows stay zero)."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
@@ -72,6 +73,7 @@ class PaletteSkinner:
         self.vertex_weights = vertex_weights.astype(dtype).tocsr()
         self.corner_weights = corner_weights.astype(dtype).tocsr()
         self.positions = np.ascontiguousarray(positions, dtype=dtype)
+        self.points = np.column_stack([self.positions, np.ones(len(self.positions), dtype)])  # homogeneous v_i
         self.normals = np.ascontiguousarray(normals, dtype=dtype)
         self.rest_vertices = np.asarray(self.vertex_weights.sum(axis=1)).ravel() < 0.5
         self.rest_corners = np.asarray(self.corner_weights.sum(axis=1)).ravel() < 0.5
@@ -80,21 +82,19 @@ class PaletteSkinner:
         """Skinned positions (V,3) for joint matrices ``skin`` (J,4,4)."""
         rows = np.ascontiguousarray(skin[:, :3, :], dtype=self.dtype).reshape(len(skin), 12)
         blended = (self.vertex_weights @ rows).reshape(-1, 3, 4)  # sum_j w_ji · M_j, per vertex
-        p = self.positions
-        out = blended[:, :, 3] + blended[:, :, 0] * p[:, :1] + blended[:, :, 1] * p[:, 1:2] \
-            + blended[:, :, 2] * p[:, 2:3]
+        out = np.einsum("vrc,vc->vr", blended, self.points)  # (sum_j w_ji M_j) · v_i
         if rest is not None and self.rest_vertices.any():
-            out[self.rest_vertices] = p[self.rest_vertices] @ rest[:3, :3].T.astype(self.dtype) + rest[:3, 3]
+            p = self.positions[self.rest_vertices]
+            out[self.rest_vertices] = p @ rest[:3, :3].T.astype(self.dtype) + rest[:3, 3]
         return out
 
     def skin_normals(self, skin: np.ndarray, rest: np.ndarray | None = None) -> np.ndarray:
         """Skinned unit normals (G,3), per GPU vertex."""
         rows = np.ascontiguousarray(normal_matrix(skin), dtype=self.dtype).reshape(len(skin), 9)
         blended = (self.corner_weights @ rows).reshape(-1, 3, 3)
-        n = self.normals
-        out = blended[:, :, 0] * n[:, :1] + blended[:, :, 1] * n[:, 1:2] + blended[:, :, 2] * n[:, 2:3]
+        out = np.einsum("vrc,vc->vr", blended, self.normals)
         if rest is not None and self.rest_corners.any():
-            out[self.rest_corners] = n[self.rest_corners] @ normal_matrix(rest).T.astype(self.dtype)
+            out[self.rest_corners] = self.normals[self.rest_corners] @ normal_matrix(rest).T.astype(self.dtype)
         return normalize_rows(out)
 
 
