@@ -204,8 +204,8 @@ def parse_weights(data: bytes, path: str | PathLike | None = None) -> SkinWeight
     return result
 
 
-def write_weights(weights: SkinWeights, path: str | PathLike) -> None:
-    """Write Maya deformerWeights XML, as the exporter lays it out (3-decimal weights)."""
+def write_weights(weights: SkinWeights, path: str | PathLike, decimals: int = 3) -> None:
+    """Write Maya deformerWeights XML, as the exporter lays it out (Maya writes 3-decimal weights)."""
     root = etree.Element("deformerWeight")
     wm = " ".join(f"{v:.6f}" for v in np.asarray(weights.world_matrix).T.ravel()) + " "
     etree.SubElement(root, "headerInfo", fileName=weights.file_name or str(path), worldMatrix=wm)
@@ -219,5 +219,5 @@ def write_weights(weights: SkinWeights, path: str | PathLike) -> None:
                               layer=str(layer), defaultValue="0.000", size=str(len(j.indices)),
                               max=str(int(j.indices.max()) if len(j.indices) else 0))
         for i, w in zip(j.indices, j.weights, strict=True):
-            etree.SubElement(el, "point", index=str(int(i)), value=f"{w:.3f}")
+            etree.SubElement(el, "point", index=str(int(i)), value=f"{w:.{decimals}f}")
     etree.ElementTree(root).write(str(path), xml_declaration=True, encoding=None, pretty_print=True)

@@ -1,0 +1,1 @@
+"""Converters from modern files into the lab's OBJ + weights XML + HTR."""

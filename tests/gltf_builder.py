@@ -1,0 +1,164 @@
+"""Small rigged glTF files built with pygltflib for the converter tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pygltflib as g
+
+FLOAT, UBYTE, USHORT, UINT = 5126, 5121, 5123, 5125
+TYPES = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4", 16: "MAT4"}
+
+
+class Builder:
+    def __init__(self):
+        self.gltf = g.GLTF2(scene=0, scenes=[g.Scene(nodes=[])], nodes=[], meshes=[], skins=[], animations=[],
+                            accessors=[], bufferViews=[], buffers=[])
+        self.blob = bytearray()
+
+    def accessor(self, data, component=FLOAT, normalized=False, target=None) -> int:
+        data = np.asarray(data)
+        width = 1 if data.ndim == 1 else data.shape[1]
+        dtype = {FLOAT: "<f4", UBYTE: "<u1", USHORT: "<u2", UINT: "<u4"}[component]
+        raw = data.astype(dtype).tobytes()
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        self.gltf.bufferViews.append(g.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(raw),
+                                                  target=target))
+        self.blob.extend(raw)
+        acc = g.Accessor(bufferView=len(self.gltf.bufferViews) - 1, componentType=component, count=len(data),
+                         type=TYPES[width], normalized=normalized or None)
+        if component == FLOAT and data.ndim == 2 and width <= 4:
+            acc.min, acc.max = data.min(0).tolist(), data.max(0).tolist()
+        if component == FLOAT and data.ndim == 1:
+            acc.min, acc.max = [float(data.min())], [float(data.max())]
+        self.gltf.accessors.append(acc)
+        return len(self.gltf.accessors) - 1
+
+    def node(self, name, children=(), **kw) -> int:
+        self.gltf.nodes.append(g.Node(name=name, children=list(children), **kw))
+        return len(self.gltf.nodes) - 1
+
+    def save(self, path):
+        self.gltf.buffers = [g.Buffer(byteLength=len(self.blob))]
+        self.gltf.set_binary_blob(bytes(self.blob))
+        self.gltf.save_binary(str(path))
+        return path
+
+
+def quat(axis, degrees):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    h = np.radians(degrees) / 2
+    return [*(axis * np.sin(h)), np.cos(h)]
+
+
+def trs_matrix(t=(0, 0, 0), r=(0, 0, 0, 1), s=(1, 1, 1)):
+    x, y, z, w = r
+    rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    m = np.eye(4)
+    m[:3, :3] = rot * np.asarray(s, float)
+    m[:3, 3] = t
+    return m
+
+
+def bar_rig(path, skinned=True, with_normals=True):
+    """A 2 m bar split into two primitives, under a non-joint parent with its own transform.
+
+    Joints: Root > Mid > Tip, Mid > SideA, Mid > SideB (SideB is never animated). Clips: ``steps``
+    (STEP rotations), ``cubic`` (CUBICSPLINE translation and rotation, LINEAR non-unit scale).
+    """
+    b = Builder()
+    rings = np.linspace(0, 2.0, 11)
+    square = np.array([[0.1, 0, 0.1], [0.1, 0, -0.1], [-0.1, 0, -0.1], [-0.1, 0, 0.1]])
+    pos = np.concatenate([square + [0, y, 0] for y in rings])
+    tris = []
+    for r in range(10):
+        for k in range(4):
+            a, c = r * 4 + k, r * 4 + (k + 1) % 4
+            tris += [[a, c, c + 4], [a, c + 4, a + 4]]
+    tris = np.array(tris)
+    normals = np.concatenate([square / np.linalg.norm(square, axis=1, keepdims=True)] * 11)
+    # joints' rest transforms (local)
+    rest = {"Root": ((0, 0, 0), quat([0, 0, 1], 0), (1, 1, 1)), "Mid": ((0, 1.0, 0), quat([1, 0, 0], 10), (1, 1, 1)),
+            "Tip": ((0, 0.6, 0), quat([0, 0, 1], 0), (1, 1, 1)), "SideA": ((0.1, 0.3, 0), quat([0, 1, 0], 30), (1, 1, 1)),
+            "SideB": ((-0.1, 0.3, 0), quat([0, 0, 1], 0), (1, 1, 1))}
+    names = list(rest)
+    parent = {"Root": None, "Mid": "Root", "Tip": "Mid", "SideA": "Mid", "SideB": "Mid"}
+    y = pos[:, 1]
+    w = np.zeros((len(pos), 5))
+    w[:, 0] = np.clip(1.2 - y, 0, 1)
+    w[:, 1] = np.clip(1 - np.abs(y - 1.1) / 0.7, 0, 1)
+    w[:, 2] = np.clip((y - 0.9) / 0.8, 0, 1)
+    w[:, 3] = np.where(pos[:, 0] > 0, 0.15, 0.0) * (y > 0.9) * (y < 1.7)
+    w[:, 4] = np.where(pos[:, 0] < 0, 0.1, 0.05) * (y > 0.9) * (y < 1.7)
+    w /= w.sum(1, keepdims=True)
+    half = len(tris) // 2
+    vert_sets = [np.unique(tris[:half]), np.unique(tris[half:])]
+    prims = []
+    for k, vs in enumerate(vert_sets):
+        remap = -np.ones(len(pos), int)
+        remap[vs] = np.arange(len(vs))
+        t = remap[tris[:half] if k == 0 else tris[half:]]
+        attrs = {"POSITION": b.accessor(pos[vs], target=34962)}
+        if with_normals:
+            attrs["NORMAL"] = b.accessor(normals[vs], target=34962)
+        if skinned:
+            order = np.argsort(-w[vs], axis=1)
+            if k == 0:  # 8 influences across JOINTS_0 and JOINTS_1, normalised unsigned bytes
+                j8 = np.pad(order, ((0, 0), (0, 3)))
+                w8 = np.pad(np.take_along_axis(w[vs], order, 1), ((0, 0), (0, 3)))
+                wb = np.round(w8 * 255).astype(int)
+                wb[:, 0] += 255 - wb.sum(1)
+                attrs.update(JOINTS_0=b.accessor(j8[:, :4], USHORT), WEIGHTS_0=b.accessor(wb[:, :4], UBYTE, True),
+                             JOINTS_1=b.accessor(j8[:, 4:], USHORT), WEIGHTS_1=b.accessor(wb[:, 4:], UBYTE, True))
+            else:  # the 4 heaviest as floats
+                j4 = order[:, :4]
+                w4 = np.take_along_axis(w[vs], j4, 1)
+                w4 /= w4.sum(1, keepdims=True)
+                attrs.update(JOINTS_0=b.accessor(j4, USHORT), WEIGHTS_0=b.accessor(w4))
+        prims.append(g.Primitive(attributes=g.Attributes(**attrs), indices=b.accessor(t.ravel(), UINT, target=34963)))
+    b.gltf.meshes.append(g.Mesh(name="bar", primitives=prims))
+    idx = {}
+    for n in reversed(names):
+        kids = [idx[c] for c in names if parent[c] == n and c in idx]
+        t, r, s = rest[n]
+        idx[n] = b.node(n, kids, translation=list(t), rotation=list(r), scale=list(s))
+    armature = b.node("Armature", [idx["Root"]], translation=[0.5, 0.2, -0.3], rotation=quat([0, 1, 0], 40),
+                      scale=[0.8, 0.8, 0.8])
+    mesh_node = b.node("body", mesh=0, skin=0 if skinned else None)
+    b.gltf.scenes[0].nodes = [armature, mesh_node]
+    if skinned:
+        world = {}
+        for n in names:
+            t, r, s = rest[n]
+            local = trs_matrix(t, r, s)
+            world[n] = local if parent[n] is None else world[parent[n]] @ local
+        arm = trs_matrix([0.5, 0.2, -0.3], quat([0, 1, 0], 40), [0.8, 0.8, 0.8])
+        ibm = np.array([np.linalg.inv(arm @ world[n]) for n in names])
+        b.gltf.skins.append(g.Skin(joints=[idx[n] for n in names], inverseBindMatrices=b.accessor(
+            ibm.transpose(0, 2, 1).reshape(-1, 16))))
+        # clip "steps": STEP rotations on Mid and Tip
+        t_in = b.accessor(np.array([0.0, 0.25, 0.5, 0.75]))
+        rots = b.accessor(np.array([quat([1, 0, 0], a) for a in (10, 40, -20, 10)]))
+        tip = b.accessor(np.array([quat([0, 0, 1], a) for a in (0, 30, 60, 0)]))
+        b.gltf.animations.append(g.Animation(name="steps", samplers=[
+            g.AnimationSampler(input=t_in, output=rots, interpolation="STEP"),
+            g.AnimationSampler(input=t_in, output=tip, interpolation="STEP")], channels=[
+            g.AnimationChannel(sampler=0, target=g.AnimationChannelTarget(node=idx["Mid"], path="rotation")),
+            g.AnimationChannel(sampler=1, target=g.AnimationChannelTarget(node=idx["Tip"], path="rotation"))]))
+        # clip "cubic": starts at 0.2 s; CUBICSPLINE translation of Root and rotation of SideA; LINEAR scale of Mid
+        c_in = b.accessor(np.array([0.2, 0.7, 1.2]))
+        tr = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 0], [0.1, 0.2, 0], [0.3, 0.1, 0.2], [0, -0.1, 0],
+                       [0, 0, 0], [0, 0.2, -0.1], [0, 0, 0]], float)  # (in, value, out) per key
+        qs = np.array([[0, 0, 0, 0], quat([0, 1, 0], 30), [0, 0, 0, 0], [0.1, 0, 0, 0], quat([1, 1, 0], 50),
+                       [0, 0.1, 0, 0], [0, 0, 0, 0], quat([0, 1, 0], -20), [0, 0, 0, 0]], float)
+        sc = np.array([[1, 1, 1], [1.5, 1.5, 1.5], [0.8, 0.8, 0.8]], float)
+        b.gltf.animations.append(g.Animation(name="cubic", samplers=[
+            g.AnimationSampler(input=c_in, output=b.accessor(tr), interpolation="CUBICSPLINE"),
+            g.AnimationSampler(input=c_in, output=b.accessor(qs), interpolation="CUBICSPLINE"),
+            g.AnimationSampler(input=c_in, output=b.accessor(sc), interpolation="LINEAR")], channels=[
+            g.AnimationChannel(sampler=0, target=g.AnimationChannelTarget(node=idx["Root"], path="translation")),
+            g.AnimationChannel(sampler=1, target=g.AnimationChannelTarget(node=idx["SideA"], path="rotation")),
+            g.AnimationChannel(sampler=2, target=g.AnimationChannelTarget(node=idx["Mid"], path="scale"))]))
+    return b.save(path)
