@@ -98,14 +98,14 @@ def _profile(s: np.ndarray, keys: list[tuple[float, float, float]]) -> np.ndarra
 def body_tubes() -> list[Tube]:
     tubes = []
     # torso, neck and head: from below the hips to the top of the head
-    spine = np.array([[0, 84, 0], *_chain(["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "HeadTop_End"])])
+    spine = np.array([[0, 89, 0], *_chain(["Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "HeadTop_End"])])
     path, seg = _refine(spine, 2.0)
     y = path[:, 1]
-    radius = _profile(y, [(84, 14, 10), (95, 16, 11), (105, 15, 10), (117, 15.5, 10.5), (130, 18, 11.5),
+    radius = _profile(y, [(89, 13, 8.5), (95, 15.5, 10.5), (105, 15, 10), (117, 15.5, 10.5), (130, 18, 11.5),
                           (140, 19, 11), (146, 10, 8), (148, 6, 6), (153, 6, 6), (156, 8.5, 9.5), (166, 9.5, 10.5),
                           (172, 7.5, 8.5), (175, 3, 3)])
     bones = ["Hips", "Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"]
-    v = np.interp(y, [84, 99, 101, 146, 148, 175], [TROUSERS[0] + 0.2, TROUSERS[1], SHIRT[0], SHIRT[1], SKIN[0], SKIN[1]])
+    v = np.interp(y, [89, 99, 101, 146, 148, 175], [TROUSERS[0] + 0.2, TROUSERS[1], SHIRT[0], SHIRT[1], SKIN[0], SKIN[1]])
     tubes.append(Tube(path, radius, [bones[k] for k in seg[:-1]], v, np.array([0.0, 0.0, -1.0])))
     for side, sx in (("Left", 1.0), ("Right", -1.0)):
         arm = _chain([f"{side}Shoulder", f"{side}Arm", f"{side}ForeArm", f"{side}Hand", f"{side}HandEnd"])
@@ -395,19 +395,20 @@ def draw_texture(size: int = 512) -> Image.Image:
     for y in range(t + 10, b, 24):
         d.rectangle([0, y, size, y + 5], fill=(230, 200, 60))
     band(SKIN, (236, 188, 150))
-    # the head spans v 0.91..1.0 of the torso tube; front (+z) is u = 0.5
-    def at(u, v):
-        return int(u * size), int((1 - v) * size)
-    hair_top = at(0, 1.0)[1]
-    d.rectangle([0, hair_top, size, at(0, 0.985)[1]], fill=(70, 44, 26))
-    d.rectangle([0, hair_top, int(0.3 * size), at(0, 0.955)[1]], fill=(70, 44, 26))
-    d.rectangle([int(0.7 * size), hair_top, size, at(0, 0.955)[1]], fill=(70, 44, 26))
-    for u in (0.455, 0.545):
-        x, y = at(u, 0.967)
-        d.ellipse([x - 7, y - 5, x + 7, y + 5], fill=(255, 255, 255))
-        d.ellipse([x - 3, y - 3, x + 3, y + 3], fill=(30, 30, 60))
-    x0, y0 = at(0.46, 0.943)
-    x1, y1 = at(0.54, 0.936)
+    # the torso tube maps y 148..175 cm (neck to crown) to v 0.75..1.0; its front (+z) is u = 0.5
+    def at(u, y_cm):
+        return int(u * size), int((1 - (SKIN[0] + (y_cm - 148) / 27 * (SKIN[1] - SKIN[0]))) * size)
+
+    hair = (70, 44, 26)
+    d.rectangle([0, at(0, 175.5)[1], size, at(0, 171)[1]], fill=hair)
+    d.rectangle([0, at(0, 175.5)[1], int(0.32 * size), at(0, 163)[1]], fill=hair)
+    d.rectangle([int(0.68 * size), at(0, 175.5)[1], size, at(0, 163)[1]], fill=hair)
+    for u in (0.46, 0.54):
+        x, y = at(u, 166.5)
+        d.ellipse([x - 8, y - 6, x + 8, y + 6], fill=(255, 255, 255))
+        d.ellipse([x - 4, y - 4, x + 4, y + 4], fill=(40, 30, 70))
+    x0, y0 = at(0.47, 160.5)
+    x1, y1 = at(0.53, 159.5)
     d.rectangle([x0, y0, x1, y1], fill=(160, 50, 50))
     return img
 
