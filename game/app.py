@@ -16,9 +16,13 @@ def load_character(args):
     if args.gltf is not None:
         from engine.convert.gltf import load_gltf_character
         return load_gltf_character(args.gltf)
+    if args.obj is not None and args.weights is None and args.htr is None:
+        from engine.formats import read_obj
+        return SkinnedGameObject.from_static_mesh(read_obj(args.obj), args.obj.stem)  # e.g. a posed OBJ
     given = [args.obj, args.weights, args.htr]
     if any(x is not None for x in given) and not all(x is not None for x in given):
-        raise EngineError("--obj, --weights and --htr go together (or give none for the sample character)")
+        raise EngineError("--obj, --weights and --htr go together (--obj alone shows a static mesh; "
+                          "none at all plays the sample character)")
     obj, weights, htr = (args.obj, args.weights, args.htr) if args.obj else (SAMPLE["obj"], SAMPLE["weights"],
                                                                             SAMPLE["htr"])
     return SkinnedGameObject.load(obj, weights, htr)

@@ -22,7 +22,7 @@ def size(text: str) -> tuple[int, int]:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m game", description="The skinning lab's character, playing.")
-    p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character)")
+    p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character); alone: a static mesh")
     p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
     p.add_argument("--htr", type=Path, action="append", help="an HTR clip; repeat for several clips")
     p.add_argument("--texture", type=Path, help="texture image (default: the MTL's map_Kd)")

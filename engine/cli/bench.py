@@ -18,9 +18,12 @@ INFLUENCES = 4
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("bench", help="benchmark the skinning paths (prints a table)")
+    p = sub.add_parser("bench", help="benchmark skinning, OBJ loading and headless rendering (prints tables)")
     p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000])
     p.add_argument("--repeat", type=int, default=20, help="frames timed per path (the naive loop runs once)")
+    p.add_argument("--only", choices=["skinning", "obj", "render"], action="append",
+                   help="run only these tables (default: all)")
+    p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
     p.set_defaults(run=run)
 
 
@@ -90,7 +93,19 @@ def measure(vertices: int, repeat: int) -> dict[str, float]:
 
 
 def run(args) -> int:
-    rows = []
+    tables = args.only or ["skinning", "obj", "render"]
+    if "skinning" in tables:
+        run_skinning(args)
+    if "obj" in tables:
+        from engine.cli.bench_obj import run_obj
+        run_obj(args.obj_triangles)
+    if "render" in tables:
+        from engine.cli.bench_render import run_render
+        run_render(args.repeat)
+    return 0
+
+
+def run_skinning(args) -> None:
     print("skinning per frame, best of", args.repeat, "frames; 41 joints, 4 influences per vertex")
     print("(a) the lab's loop in plain Python, positions and normals; (b) draw() walking the tree, per-joint")
     print("numpy; (c) draw() with the palette path; (b) and (c) also rebuild the GPU arrays;")
@@ -106,5 +121,4 @@ def run(args) -> int:
             ms = r[key] * 1000
             print(f"{v:>9,} | {label:<28} | {ms:>10.3f} | {influences / r[key] / 1e6:>9.1f} | "
                   f"{r['naive'] / r[key]:>7.0f}x")
-        rows.append(r)
-    return 0
+    print()

@@ -19,7 +19,7 @@ from scipy import sparse
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
 from engine.formats.obj import OBJMesh, read_obj
-from engine.formats.weights import SkinWeights, read_weights
+from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
 from engine.skinning.binding import SkinBinding
 from engine.skinning.equation import (
@@ -94,6 +94,16 @@ class SkinnedGameObject(GameObject):
         root = cls(name)
         root._init_character(mesh, weights, skeleton, list(clips))
         return root
+
+    @classmethod
+    def from_static_mesh(cls, mesh: OBJMesh, name: str = "mesh") -> SkinnedGameObject:
+        """A mesh with no skeleton (a posed OBJ, say): one root joint carries every vertex."""
+        n = mesh.vertex_count
+        skeleton = Skeleton(["Root"], np.array([-1]), np.eye(4)[None])
+        weights = SkinWeights([JointWeights("Root", np.arange(n), np.ones(n))], points=mesh.positions.copy())
+        clip = AnimationClip("static", 30.0, np.zeros((1, 1, 3)), np.array([[[0.0, 0.0, 0.0, 1.0]]]),
+                             np.ones((1, 1)), ["Root"])
+        return cls.from_data(mesh, weights, skeleton, [clip], name)
 
     def _init_character(self, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton,
                         clips: list[AnimationClip]) -> None:
