@@ -100,3 +100,20 @@ def test_truncated_obj_without_faces():
 def test_missing_file_is_a_format_error(tmp_path):
     with pytest.raises(FormatError, match="cannot read"):
         read_obj(tmp_path / "nope.obj")
+
+
+def test_fast_scan_and_careful_scan_agree():
+    """An indented line sends the whole file through the line-by-line scan: both must read the same mesh."""
+    fast = parse_obj(CUBE_PIECES, load_materials=False)
+    careful = parse_obj(CUBE_PIECES.replace(b"\nv 0 0 1", b"\n  v 0 0 1"), load_materials=False)
+    for name in ("positions", "uvs", "normals", "corners", "triangles"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(careful, name))
+    assert fast.pieces == careful.pieces and fast.material_ranges == careful.material_ranges
+    assert fast.mtllib == careful.mtllib == ["cube.mtl"]
+
+
+def test_tabs_extra_spaces_crlf_and_extra_vertex_columns():
+    text = b"v 0 0 0 1 0 0\r\nv\t1 0 0 1 0 0\r\nv 0  1 0 1 0 0\r\nf  1 2\t3 \r\n"
+    m = parse_obj(text)
+    np.testing.assert_allclose(m.positions, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(m.corner_v[m.triangles], [[0, 1, 2]])

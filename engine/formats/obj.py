@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FormatError
-
-_KEYWORDS = (b"v", b"vt", b"vn", b"f")
+from engine.formats import obj_lines
+from engine.formats.obj_lines import LineIndex
 
 
 @dataclass
@@ -161,8 +161,8 @@ def _floats(path, data: bytes, keyword: bytes, width: int) -> np.ndarray:
     return out
 
 
-def _faces(path, data: bytes, counts: dict[bytes, int]):
-    """Corner index triples (v, vt, vn; 0-based, -1 absent), the corner count of each face, face starts."""
+def _face_corners(path, data: bytes):
+    """Raw corner triples as written (0 where absent), corners per face, byte start of each face line."""
     pattern = re.compile(rb"^[ \t]*f[ \t]+([^\r\n#]*)", re.M)
     matches = list(pattern.finditer(data))
     if not matches:
@@ -200,6 +200,13 @@ def _faces(path, data: bytes, counts: dict[bytes, int]):
                                 f"face corners are integers v, v/vt, v//vn or v/vt/vn; got {got!r}")
             raise FormatError(path, None, "unreadable face corners")
         corners[sel, : n_slash + 1] = values.reshape(len(sel), n_slash + 1)
+    return corners, n_corners, starts
+
+
+def _resolve_corners(path, data: bytes, corners: np.ndarray, n_corners: np.ndarray, starts: np.ndarray,
+                     counts: dict[bytes, int]) -> np.ndarray:
+    """0-based (v, vt, vn) per corner, -1 where absent: negative indices resolved, ranges checked."""
+    corners = corners.copy()
     if (corners[:, 0] == 0).any():
         _bad_corner(path, data, starts, n_corners, int(np.argmax(corners[:, 0] == 0)),
                     "OBJ indices start at 1 (0 is not a vertex)")
@@ -228,7 +235,7 @@ def _faces(path, data: bytes, counts: dict[bytes, int]):
                         f"{counts[key]} '{key.decode()}' lines")
     if (corners[:, 0] < 0).any():
         _bad_corner(path, data, starts, n_corners, int(np.argmax(corners[:, 0] < 0)), "a corner needs a v index")
-    return corners, n_corners, starts
+    return corners
 
 
 def _bad_corner(path, data, starts, n_corners, corner: int, expected: str):
@@ -246,14 +253,17 @@ def _triangulate(n_corners: np.ndarray) -> np.ndarray:
     return np.stack([base, base + k + 1, base + k + 2], axis=1)
 
 
-def _markers(data: bytes, keyword: bytes, face_starts: np.ndarray, n_corners: np.ndarray) -> list[tuple[str, int]]:
-    """(name, first triangle) for each ``o``/``g``/``usemtl`` line."""
+def _markers(lines: LineIndex | None, data: bytes, keyword: bytes, face_starts: np.ndarray,
+             n_corners: np.ndarray) -> list[tuple[str, int]]:
+    """(name, first triangle) for each ``o``/``g``/``usemtl``/``mtllib`` line."""
     tri_before = np.concatenate([[0], np.cumsum(n_corners - 2)])
-    out = []
-    for m in re.finditer(rb"^[ \t]*(?:" + keyword + rb")[ \t]+([^\r\n]*)", data, re.M):
-        face = int(np.searchsorted(face_starts, m.start()))
-        out.append((m.group(1).decode("utf-8", "replace").strip(), int(tri_before[face])))
-    return out
+    if lines is not None:
+        found = [(int(lines.starts[i]), lines.text(i, len(word) + 1))
+                 for word in keyword.split(b"|") for i in lines.select(word)]
+    else:
+        pattern = rb"^[ \t]*(?:" + keyword + rb")[ \t]+([^\r\n]*)"
+        found = [(m.start(), m.group(1).decode("utf-8", "replace").strip()) for m in re.finditer(pattern, data, re.M)]
+    return [(name, int(tri_before[np.searchsorted(face_starts, pos)])) for pos, name in sorted(found)]
 
 
 def read_obj(path: str | PathLike, load_materials: bool = True) -> OBJMesh:
@@ -270,13 +280,20 @@ def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: b
     """Parse OBJ bytes; ``path`` names the file in errors and locates MTL files."""
     if b"\0" in data:
         raise FormatError(path, None, "an OBJ file is text; this one has NUL bytes")
-    positions = _floats(path, data, b"v", 3)
-    uvs = _floats(path, data, b"vt", 2)
-    normals = _floats(path, data, b"vn", 3)
+    lines = LineIndex(data)
+    fast = not lines.indented  # indented keywords are rare: the regex scan handles them
+    positions, uvs, normals = ((obj_lines.floats(lines, key, width) if fast else None) for key, width in
+                               ((b"v", 3), (b"vt", 2), (b"vn", 3)))
+    positions = positions if positions is not None else _floats(path, data, b"v", 3)
+    uvs = uvs if uvs is not None else _floats(path, data, b"vt", 2)
+    normals = normals if normals is not None else _floats(path, data, b"vn", 3)
     counts = {b"v": len(positions), b"vt": len(uvs), b"vn": len(normals)}
-    corners, n_corners, face_starts = _faces(path, data, counts)
-    if len(corners) == 0:
+    raw = obj_lines.face_corners(lines) if fast else None
+    raw_corners, n_corners, face_starts = raw if raw is not None else _face_corners(path, data)
+    if len(raw_corners) == 0:
         raise FormatError(path, None, "expected at least one face ('f' line)")
+    corners = _resolve_corners(path, data, raw_corners, n_corners, face_starts, counts)
+    marker_lines = lines if fast else None
     key = (corners[:, 0] * (counts[b"vt"] + 1) + (corners[:, 1] + 1)) * (counts[b"vn"] + 1) + (corners[:, 2] + 1)
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     # number GPU vertices in order of first appearance, so the arrays follow the file
@@ -286,9 +303,9 @@ def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: b
     unique_corners = corners[first[order]]
     triangles = rank[inverse.ravel()][_triangulate(n_corners)]
     mesh = OBJMesh(positions, uvs, normals, unique_corners, triangles,
-                   pieces=_markers(data, rb"o|g", face_starts, n_corners),
-                   material_ranges=_markers(data, rb"usemtl", face_starts, n_corners),
-                   mtllib=[name for name, _ in _markers(data, rb"mtllib", face_starts, n_corners)],
+                   pieces=_markers(marker_lines, data, b"o|g", face_starts, n_corners),
+                   material_ranges=_markers(marker_lines, data, b"usemtl", face_starts, n_corners),
+                   mtllib=[name for name, _ in _markers(marker_lines, data, b"mtllib", face_starts, n_corners)],
                    source=Path(path) if path is not None else None)
     if load_materials and path is not None:
         for lib in mesh.mtllib:
