@@ -7,10 +7,16 @@ import sys
 
 from engine.errors import EngineError
 
-HELP = """Space play/pause   <-/-> step (paused)   +/- speed   N/P next/previous clip
-T texture   B joints   X x-ray   M mesh   Tab next joint   F frame   H this help
-mouse: left orbit, right/middle pan, wheel zoom   W A S D Q E move camera
-Shift + arrows move the character"""
+HELP = """Space  play / pause
+<- ->  step one frame (paused)
++ -  playback speed
+N P  next / previous clip
+T  texture    B  joints    X  x-ray    M  mesh
+Tab  next joint    F  frame the character
+mouse: left orbit, right/middle pan, wheel zoom
+W A S D Q E  move the camera
+Shift + arrows  move the character
+H  hide this help"""
 
 
 def run_window(character, args) -> int:
@@ -37,7 +43,7 @@ def run_window(character, args) -> int:
     window.push_handlers(keys)
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=600, font_size=10, anchor_y="bottom")
     panel = pyglet.text.Label("", x=8, y=args.size[1] - 8, multiline=True, width=360, font_size=9, anchor_y="top")
-    help_label = pyglet.text.Label(HELP, x=8, y=args.size[1] // 2, multiline=True, width=700, font_size=10)
+    help_label = pyglet.text.Label(HELP, multiline=True, width=330, font_size=10, anchor_x="right", anchor_y="top")
     state = {"help": False, "fps": 0.0}
 
     def hierarchy_text() -> str:
@@ -65,9 +71,11 @@ def run_window(character, args) -> int:
                     f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")
         hud.draw()
         if view.options.bones:
+            panel.y = window.height - 8
             panel.text = hierarchy_text()
             panel.draw()
         if state["help"]:
+            help_label.x, help_label.y = window.width - 8, window.height - 8
             help_label.draw()
 
     @window.event
