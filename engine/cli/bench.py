@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton
+from engine.cli.timing import best_time
 from engine.formats.obj import OBJMesh
 from engine.formats.weights import JointWeights, SkinWeights
 from engine.maths import compose, euler_to_quat
@@ -57,16 +58,6 @@ def synthetic_character(vertices: int, seed: int = 0) -> SkinnedGameObject:
     return SkinnedGameObject.from_data(mesh, weights, skeleton, [clip], "bench")
 
 
-def _time(fn, repeat: int) -> float:
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def measure(vertices: int, repeat: int) -> dict[str, float]:
     character = synthetic_character(vertices)
     character.pose_mesh(seconds=0.5 / 30)
@@ -88,8 +79,8 @@ def measure(vertices: int, repeat: int) -> dict[str, float]:
     def palette_positions():
         character.palette.skin_positions(skin)
 
-    return {"naive": naive, "tree": _time(tree, repeat), "palette": _time(palette, repeat),
-            "palette_positions": _time(palette_positions, repeat)}
+    return {"naive": naive, "tree": best_time(tree, repeat), "palette": best_time(palette, repeat),
+            "palette_positions": best_time(palette_positions, repeat)}
 
 
 def run(args) -> int:

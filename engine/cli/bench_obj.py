@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
+from engine.cli.timing import best_time
 from engine.formats.obj import read_obj
 
 
@@ -30,15 +30,6 @@ def generate_obj(path: Path, triangles: int) -> None:
         f.write(("f %d/%d/%d %d/%d/%d %d/%d/%d\n" * len(tris)) % tuple(corners.ravel()))
 
 
-def _best(fn, repeat: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def run_obj(triangles: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.obj"
@@ -49,13 +40,13 @@ def run_obj(triangles: int) -> None:
               "(best of 3)")
         print(f"{'reader':<34} | {'seconds':>8} | {'Mtri/s':>7}")
         print("-" * 56)
-        ours = _best(lambda: read_obj(path, load_materials=False))
+        ours = best_time(lambda: read_obj(path, load_materials=False), 3, warmup=False)
         print(f"{'engine.formats.obj.read_obj':<34} | {ours:>8.3f} | {len(mesh.triangles) / ours / 1e6:>7.2f}")
         try:
             import trimesh
         except ImportError:
             print(f"{'trimesh.load':<34} | {'(trimesh is not installed)':>18}")
         else:
-            theirs = _best(lambda: trimesh.load(path, process=False, force="mesh"))
+            theirs = best_time(lambda: trimesh.load(path, process=False, force="mesh"), 3, warmup=False)
             print(f"{'trimesh.load (process=False)':<34} | {theirs:>8.3f} | {len(mesh.triangles) / theirs / 1e6:>7.2f}")
         print()

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FormatError
+from engine.formats.files import read_bytes
 from engine.maths import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
@@ -101,10 +102,7 @@ _FRAME_COLS = ("frame", "Tx", "Ty", "Tz", "Rx", "Ry", "Rz", "BoneScaleFactor")
 def read_htr(path: str | PathLike) -> HTRFile:
     """Read an HTR file; bad input raises :class:`FormatError` naming the line."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FormatError(path, None, f"cannot read the file ({exc.strerror})") from None
+    data = read_bytes(path)
     return parse_htr(data.decode("utf-8", errors="replace"), path)
 
 

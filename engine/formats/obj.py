@@ -16,6 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats import obj_lines
+from engine.formats.files import read_bytes
 from engine.formats.obj_lines import LineIndex
 
 
@@ -269,10 +270,7 @@ def _markers(lines: LineIndex | None, data: bytes, keyword: bytes, face_starts: 
 def read_obj(path: str | PathLike, load_materials: bool = True) -> OBJMesh:
     """Read an OBJ file (and its MTL libraries) into an :class:`OBJMesh`."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FormatError(path, None, f"cannot read the file ({exc.strerror})") from None
+    data = read_bytes(path)
     return parse_obj(data, path, load_materials)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from lxml import etree
 
 from engine.errors import FormatError
+from engine.formats.files import read_bytes
 
 
 @dataclass
@@ -139,10 +140,7 @@ def _values(path, points, owner: str, width: int) -> np.ndarray:
 def read_weights(path: str | PathLike) -> SkinWeights:
     """Read a Maya deformerWeights XML file."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise FormatError(path, None, f"cannot read the file ({exc.strerror})") from None
+    data = read_bytes(path)
     return parse_weights(data, path)
 
 
