@@ -37,13 +37,20 @@ def test_info_on_obj(tmp_path, capsys):
     assert s["vertices"] == 36 and s["faces"] == 64 and s["bbox_max"][1] == 20
 
 
-def test_info_on_a_bad_file_prints_the_message_and_exits_1(tmp_path):
-    bad = tmp_path / "bad.htr"
-    bad.write_text("[Header]\nEulerRotationOrder QQQ\n[SegmentNames&Hierarchy]\nA GLOBAL\n[BasePosition]\nA 0 0 0 0 0 0 1\n")
+@pytest.mark.parametrize("name, text, message", [
+    ("bad.htr", "[Header]\nEulerRotationOrder QQQ\n[SegmentNames&Hierarchy]\nA GLOBAL\n[BasePosition]\nA 0 0 0 0 0 0 1\n",
+     "{path}:[Header] EulerRotationOrder: unknown rotation order 'QQQ'; expected one of XYZ, XZY, YXZ, YZX, ZXY, ZYX"),
+    ("bad.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\n", "{path}:line 3: v index 3 out of range: the file has 2 'v' lines"),
+    ("bad.xml", '<deformerWeight><weights source="A"><point index="x" value="1"/></weights></deformerWeight>',
+     "{path}:line 1 <point> in <weights source='A'>: index must be a non-negative integer, got 'x'"),
+])
+def test_info_on_a_bad_file_prints_the_message_and_exits_1(tmp_path, name, text, message):
+    bad = tmp_path / name
+    bad.write_text(text)
     run = subprocess.run([sys.executable, "-m", "engine", "info", str(bad)], capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 1
     assert "Traceback" not in run.stderr
-    assert f"{bad}:[Header] EulerRotationOrder: unknown rotation order 'QQQ'" in run.stderr
+    assert run.stderr.strip() == "error: " + message.format(path=bad)
 
 
 def test_validate_warns_on_the_lab_base_pose(lab, capsys):

@@ -94,6 +94,10 @@ def test_walk_loops(guy):
     conj = first * np.array([-1, -1, -1, 1])
     delta = quat_multiply(conj, last)
     angle = np.degrees(2 * np.arccos(np.clip(np.abs(delta[:, 3]), 0, 1)))
-    assert angle.max() < 15.0  # one frame of motion at 30 fps
+    steps = [quat_multiply(clip.rotations[f] * np.array([-1, -1, -1, 1]), clip.rotations[f + 1])
+             for f in range(clip.num_frames - 1)]
+    largest_step = max(np.degrees(2 * np.arccos(np.clip(np.abs(s[:, 3]), 0, 1))).max() for s in steps)
+    assert angle.max() < 6.0  # last to first frame: a few degrees,
+    assert angle.max() <= largest_step + 1e-9  # no bigger than any other step of the cycle
     skeleton, again = AnimationClip.load(ASSETS / f"{NAME}_walk.htr")
     assert isinstance(skeleton, Skeleton) and again.num_frames == clip.num_frames

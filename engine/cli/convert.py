@@ -9,7 +9,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("convert", help="convert a rigged glTF/GLB into OBJ + weights XML + HTR clips")
     p.add_argument("model", type=Path)
     p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--clip", action="append", help="only these clips (default: all)")
+    p.add_argument("--clip", nargs="+", action="extend", help="only these clips (default: all)")
     p.add_argument("--fps", type=float, default=30.0)
     p.set_defaults(run=run)
 
