@@ -47,7 +47,7 @@ def configure(view, character, args) -> None:
     view.camera.yaw, view.camera.pitch = args.camera_yaw, args.camera_pitch
     if args.distance:
         view.camera.distance = args.distance
-    character.skinning_path = "palette" if args.palette else "tree"
+    character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
     if args.lab_playback:
         character.playback.mode = "lab"
     if args.clip is not None:

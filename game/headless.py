@@ -22,7 +22,7 @@ def make_view(character, args):
         window = pyglet.window.Window(width=16, height=16, visible=False)
     except Exception as exc:  # pyglet raises several kinds when no EGL device exists
         raise EngineError(f"cannot create a headless OpenGL context ({exc}); is Mesa's EGL installed?") from None
-    view = CharacterView(character, texture_for(character, args))
+    view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
     configure(view, character, args)
     return window, view
 

@@ -42,6 +42,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--camera-pitch", type=float, default=10.0)
     p.add_argument("--distance", type=float, help="camera distance (default: frame the character)")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
+    p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
     p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
     return p

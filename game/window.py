@@ -37,7 +37,7 @@ def run_window(character, args) -> int:
         window = pyglet.window.Window(*args.size, caption="skinning engine", resizable=True, config=config)
     except Exception as exc:  # pyglet raises several kinds when no display or GL context exists
         raise EngineError(f"cannot open a window ({exc})") from None
-    view = CharacterView(character, texture_for(character, args))
+    view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
     configure(view, character, args)
     keys = key.KeyStateHandler()
     window.push_handlers(keys)

@@ -34,6 +34,7 @@ def shots(tmp_path_factory):
         "walk_b": render(tmp, "walk_b", *common, "--clip", "walk", "--frames", "9"),
         "xray": render(tmp, "xray", *common, "--no-texture", "--xray"),
         "wide": render(tmp, "wide", "--size", "200x120", "--camera-yaw", "90"),
+        "walk_b_gpu": render(tmp, "walk_b_gpu", *common, "--clip", "walk", "--frames", "9", "--gpu", "--debug-gl"),
     }
 
 
@@ -79,6 +80,12 @@ def test_xray_shows_the_joint_colour_in_front_of_the_mesh(shots):
     assert plain_white.sum() < 5
     # the joints are drawn where the mesh is: most white pixels sit inside the untextured silhouette
     assert (white & silhouette(shots["plain"])).sum() > 0.6 * white.sum()
+
+
+def test_gpu_skinning_draws_what_the_cpu_path_draws(shots):
+    diff = np.abs(shots["walk_b_gpu"] - shots["walk_b"]).sum(axis=2)
+    assert (diff > 30).mean() < 0.002  # a few edge pixels at most
+    assert silhouette(shots["walk_b_gpu"]).mean() > 0.04
 
 
 def test_windowed_mode_without_a_display_says_so(tmp_path):

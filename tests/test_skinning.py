@@ -177,3 +177,24 @@ def test_lab_files_load_with_a_matching_skeleton(lab):
     first = root.pose_mesh(frame=0).positions.copy()
     assert np.isfinite(first).all()
     assert not np.allclose(root.pose_mesh(frame=50).positions, first)
+
+
+def test_gpu_influences_keep_the_four_heaviest_and_send_unweighted_vertices_to_the_root_slot():
+    mesh, weights, htr = two_joint_rig(bent())
+    lost = weights.joints[0].indices[:4]
+    keep = ~np.isin(weights.joints[0].indices, lost)
+    weights.joints[0].indices, weights.joints[0].weights = weights.joints[0].indices[keep], weights.joints[0].weights[keep]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        root = SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [AnimationClip.from_htr(htr)])
+    joints, w = root.binding.top_influences(4, mesh.corner_v, rest_slot=len(root.joints))
+    assert joints.shape == w.shape == (len(mesh.corners), 4)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
+    rest = np.isin(mesh.corner_v, lost)
+    assert (joints[rest, 0] == len(root.joints)).all() and (w[rest, 0] == 1).all()
+    root.skinning_path = "gpu"
+    root.pose_mesh(frame=1)
+    palette = root.gpu_palette
+    assert palette.shape == (3, 4, 4)
+    np.testing.assert_allclose(palette[-1], root.world_matrix)
+    np.testing.assert_allclose(palette[:2], root.joint_world_matrices() @ root.skeleton.inverse_bind)

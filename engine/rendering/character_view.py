@@ -33,12 +33,17 @@ class ViewOptions:
 class CharacterView(Component):
     """A component on the character's root: it receives the skinned mesh once per frame and draws it."""
 
-    def __init__(self, character: SkinnedGameObject, texture: Path | None = None):
+    def __init__(self, character: SkinnedGameObject, texture: Path | None = None, gpu: bool = False):
         self.character = character
         self.options = ViewOptions()
         self.camera = OrbitCamera()
         character.pose_mesh()  # first skinned arrays to size the buffers
-        self.mesh = MeshRenderer(character.skinned_mesh.update(), texture)
+        if gpu:
+            from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+            self.mesh = GpuMeshRenderer(character, texture)
+            character.skinning_path = "gpu"
+        else:
+            self.mesh = MeshRenderer(character.skinned_mesh.update(), texture)
         self.options.texture = self.mesh.texture is not None
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)

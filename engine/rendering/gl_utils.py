@@ -13,10 +13,10 @@ SHADERS = Path(__file__).resolve().parents[2] / "shaders"
 DEBUG = False
 
 
-def load_program(name: str) -> ShaderProgram:
-    """``shaders/<name>.vert`` + ``.frag``, compiled at run time."""
+def load_program(name: str, fragment: str | None = None) -> ShaderProgram:
+    """``shaders/<name>.vert`` + ``shaders/<fragment or name>.frag``, compiled at run time."""
     vert = (SHADERS / f"{name}.vert").read_text()
-    frag = (SHADERS / f"{name}.frag").read_text()
+    frag = (SHADERS / f"{fragment or name}.frag").read_text()
     return ShaderProgram(Shader(vert, "vertex"), Shader(frag, "fragment"))
 
 

@@ -70,6 +70,22 @@ class SkinBinding:
         return [(csc.indices[a:b].copy(), csc.data[a:b].copy())
                 for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
 
+    def top_influences(self, k: int, corner_v: np.ndarray, rest_slot: int) -> tuple[np.ndarray, np.ndarray]:
+        """(G,k) float32 joint indices and weights per GPU vertex: the ``k`` heaviest, renormalised.
+
+        Vertices no joint moves get joint ``rest_slot`` (the character root's slot in a GPU palette).
+        """
+        joints, weights = self.per_vertex()
+        pad = max(k - joints.shape[1], 0)
+        joints = np.pad(joints[:, :k], ((0, 0), (0, pad)), constant_values=-1)
+        weights = np.pad(weights[:, :k], ((0, 0), (0, pad)))
+        sums = weights.sum(axis=1)
+        rest = sums <= 0
+        weights = np.divide(weights, sums[:, None], out=np.zeros_like(weights), where=~rest[:, None])
+        joints[rest, 0], weights[rest, 0] = rest_slot, 1.0
+        joints = np.where(joints < 0, 0, joints)
+        return joints[corner_v].astype(np.float32), weights[corner_v].astype(np.float32)
+
     def per_vertex(self) -> tuple[np.ndarray, np.ndarray]:
         """(V,K) joint indices (-1 padding) and weights, for the naive baseline and the GPU path."""
         coo = self.matrix.tocoo()

@@ -125,7 +125,9 @@ class SkinnedGameObject(GameObject):
                                       self.bind_normals, dtype=np.float64)
         self._unweighted = self.binding.unweighted
         self._unweighted_corners = np.nonzero(self.palette.rest_corners)[0]
-        self.skinning_path = "tree"  # "tree": the lab's recursion; "palette": all joints at once
+        # "tree": the lab's recursion; "palette": all joints at once; "gpu": only the palette, for a shader
+        self.skinning_path = "tree"
+        self.gpu_palette = np.tile(np.eye(4), (len(skeleton) + 1, 1, 1))
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
         self.joints: list[SkinnedGameObject] = []
@@ -190,6 +192,14 @@ class SkinnedGameObject(GameObject):
         start = time.perf_counter()
         self.stats["joint_visits"] = 0
         mesh = self.skinned_mesh
+        if self.skinning_path == "gpu":
+            self.gpu_palette = np.concatenate([skinning_matrices(self.joint_world_matrices(),
+                                                                 self.skeleton.inverse_bind), self.world_matrix[None]])
+            self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
+            for component in self.components:
+                if component.enabled:
+                    component.draw()
+            return
         if self.skinning_path == "palette":
             self.skin_palette()
             for child in self.children:
