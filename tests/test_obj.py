@@ -117,3 +117,17 @@ def test_tabs_extra_spaces_crlf_and_extra_vertex_columns():
     m = parse_obj(text)
     np.testing.assert_allclose(m.positions, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     np.testing.assert_array_equal(m.corner_v[m.triangles], [[0, 1, 2]])
+
+
+def test_uvw_texture_coordinates_and_indented_files_read_alike():
+    text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0 0\nvt 1 0 0\nvt 0 1 0.5\nf 1/1 2/2 3/3\n"
+    fast = parse_obj(text)
+    careful = parse_obj(text.replace(b"\nvt 0 0 0", b"\n vt 0 0 0"))
+    np.testing.assert_allclose(fast.uvs, [[0, 0], [1, 0], [0, 1]])
+    np.testing.assert_allclose(careful.uvs, fast.uvs)
+
+
+def test_bad_values_are_named_on_both_scans():
+    for text in (b"v 0 0 0\nv 1 0 inf\nv 0 1 0\nf 1 2 3\n", b"v 0 0 0\n v 1 0 inf\nv 0 1 0\nf 1 2 3\n"):
+        with pytest.raises(FormatError, match=r"bad.obj:line 2: 'v' values must be finite"):
+            parse_obj(text, "bad.obj")

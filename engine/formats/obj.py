@@ -79,7 +79,7 @@ class OBJMesh:
         return None
 
     def ensure_normals(self) -> None:
-        """Give every corner a normal: area-weighted smooth normals per ``v`` where the file has none."""
+        """Give every corner a normal: where any corner has none, area-weighted smooth normals per ``v`` for all."""
         if len(self.corners) and (self.corners[:, 2] >= 0).all():
             return
         self.normals = vertex_normals(self.positions, self.corners[self.triangles][..., 0])
@@ -107,9 +107,9 @@ def vertex_normals(positions: np.ndarray, tri_v: np.ndarray) -> np.ndarray:
     """Area-weighted unit normals per position for triangles given as (F,3) position indices."""
     p = positions[tri_v]
     face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    acc = np.zeros_like(positions, dtype=np.float64)
-    for k in range(3):
-        np.add.at(acc, tri_v[:, k], face)
+    corner = tri_v.ravel()
+    face3 = np.repeat(face, 3, axis=0)  # each triangle's normal, once per corner
+    acc = np.stack([np.bincount(corner, weights=face3[:, d], minlength=len(positions)) for d in range(3)], axis=1)
     length = np.linalg.norm(acc, axis=1, keepdims=True)
     return np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
 
@@ -121,45 +121,30 @@ def _line_of(data: bytes, pos: int) -> int:
 
 
 def _floats(path, data: bytes, keyword: bytes, width: int) -> np.ndarray:
-    """All ``keyword`` lines as an (n, width) float array (extra columns such as w or colours dropped)."""
+    """The careful scan of the ``keyword`` lines, one at a time, naming the first line that is wrong.
+
+    Used where the one-pass numpy scan cannot read a file (indented lines, bad data); extra columns
+    such as a ``w`` or vertex colours are dropped.
+    """
     pattern = re.compile(rb"^[ \t]*" + keyword + rb"[ \t]+([^\r\n#]*)", re.M)
-    bodies = pattern.findall(data)
-    if not bodies:
-        return np.zeros((0, width))
-    joined = b" ".join(bodies).replace(b"\t", b" ")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            flat = np.array(joined.split(), dtype=np.float64)
-    except (ValueError, DeprecationWarning):
-        flat = None
-    tokens_per_line = None
-    if flat is not None:
-        if len(flat) == width * len(bodies):
-            tokens_per_line = width
-        else:
-            lens = np.fromiter((len(b.split()) for b in bodies), count=len(bodies), dtype=np.int64)
-            if (lens >= width).all():
-                starts = np.concatenate([[0], np.cumsum(lens)[:-1]])
-                return flat[starts[:, None] + np.arange(width)]
-    if tokens_per_line is None:
-        for m in pattern.finditer(data):
-            parts = m.group(1).split()
+    name = keyword.decode()
+    rows = []
+    for m in pattern.finditer(data):
+        parts = m.group(1).split()
+        try:
+            values = [float(p) for p in parts[:width]]
+        except ValueError:
+            values = None
+        if values is None or len(parts) < width or not np.isfinite(values).all():
             where = f"line {_line_of(data, m.start())}"
             if len(parts) < width:
-                raise FormatError(path, where, f"'{keyword.decode()}' needs {width} numbers, got {len(parts)}")
-            try:
-                [float(p) for p in parts[:width]]
-            except ValueError:
-                raise FormatError(path, where, f"'{keyword.decode()}' values must be numbers, got "
-                                  f"{m.group(1).decode(errors='replace').strip()!r}") from None
-        raise FormatError(path, None, f"unreadable '{keyword.decode()}' lines")
-    out = flat.reshape(-1, width)
-    if not np.isfinite(out).all():
-        bad = int(np.argwhere(~np.isfinite(out).all(axis=1))[0, 0])
-        m = list(pattern.finditer(data))[bad]
-        raise FormatError(path, f"line {_line_of(data, m.start())}", "values must be finite numbers")
-    return out
+                raise FormatError(path, where, f"'{name}' needs {width} numbers, got {len(parts)}")
+            if values is None:
+                raise FormatError(path, where, f"'{name}' values must be numbers, got "
+                                  f"{m.group(1).decode(errors='replace').strip()!r}")
+            raise FormatError(path, where, f"'{name}' values must be finite numbers")
+        rows.append(values)
+    return np.array(rows, dtype=np.float64).reshape(-1, width)
 
 
 def _face_corners(path, data: bytes):
@@ -205,7 +190,7 @@ def _face_corners(path, data: bytes):
 
 
 def _resolve_corners(path, data: bytes, corners: np.ndarray, n_corners: np.ndarray, starts: np.ndarray,
-                     counts: dict[bytes, int]) -> np.ndarray:
+                     counts: dict[bytes, int], lines: LineIndex | None) -> np.ndarray:
     """0-based (v, vt, vn) per corner, -1 where absent: negative indices resolved, ranges checked."""
     corners = corners.copy()
     if (corners[:, 0] == 0).any():
@@ -216,8 +201,11 @@ def _resolve_corners(path, data: bytes, corners: np.ndarray, n_corners: np.ndarr
         for col, key in enumerate((b"v", b"vt", b"vn")):
             neg = corners[:, col] < 0
             if neg.any():
-                line_starts = np.fromiter((m.start() for m in re.finditer(rb"^[ \t]*" + key + rb"[ \t]", data, re.M)),
-                                          dtype=np.int64)
+                if lines is not None:
+                    line_starts = lines.starts[lines.select(key)]
+                else:
+                    line_starts = np.fromiter((m.start() for m in re.finditer(rb"^[ \t]*" + key + rb"[ \t]", data,
+                                                                              re.M)), dtype=np.int64)
                 face_of_corner = np.repeat(np.arange(len(n_corners)), n_corners)
                 seen = np.searchsorted(line_starts, starts[face_of_corner[neg]])
                 corners[neg, col] = seen + corners[neg, col] + 1
@@ -290,8 +278,8 @@ def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: b
     raw_corners, n_corners, face_starts = raw if raw is not None else _face_corners(path, data)
     if len(raw_corners) == 0:
         raise FormatError(path, None, "expected at least one face ('f' line)")
-    corners = _resolve_corners(path, data, raw_corners, n_corners, face_starts, counts)
     marker_lines = lines if fast else None
+    corners = _resolve_corners(path, data, raw_corners, n_corners, face_starts, counts, marker_lines)
     key = (corners[:, 0] * (counts[b"vt"] + 1) + (corners[:, 1] + 1)) * (counts[b"vn"] + 1) + (corners[:, 2] + 1)
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     # number GPU vertices in order of first appearance, so the arrays follow the file

@@ -73,15 +73,38 @@ def parse_numbers(body: bytes, dtype) -> np.ndarray | None:
             return None
 
 
+def normalise_spaces(body: bytes) -> bytes:
+    """Single spaces between tokens, none at the ends of lines."""
+    body = body.replace(b"\t", b" ").replace(b"\r", b" ")
+    while b"  " in body:
+        body = body.replace(b"  ", b" ")
+    return body.replace(b" \n", b"\n").replace(b"\n ", b"\n").lstrip(b" ")
+
+
+def tokens_per_line(body: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Token count of each line of a :func:`normalise_spaces` body, and the raw bytes."""
+    raw = np.frombuffer(body, np.uint8)
+    ends = np.flatnonzero(raw == NEWLINE)
+    spaces = np.diff(np.searchsorted(np.flatnonzero(raw == SPACE), ends), prepend=0)
+    return spaces + 1, raw
+
+
 def floats(lines: LineIndex, keyword: bytes, width: int) -> np.ndarray | None:
-    """(n, width) values of the ``keyword`` lines, or None when they are not exactly ``width`` finite numbers."""
+    """(n, width) values of the ``keyword`` lines (extra columns dropped), or None if any is not a number."""
     chosen = lines.select(keyword)
     if not len(chosen):
         return np.zeros((0, width))
-    flat = parse_numbers(lines.bodies(chosen, keyword), np.float64)
-    if flat is None or len(flat) != width * len(chosen) or not np.isfinite(flat).all():
+    body = lines.bodies(chosen, keyword)
+    flat = parse_numbers(body, np.float64)
+    if flat is None or not np.isfinite(flat).all():
         return None
-    return flat.reshape(-1, width)
+    if len(flat) == width * len(chosen):
+        return flat.reshape(-1, width)
+    counts, _ = tokens_per_line(normalise_spaces(body))  # extra columns (w, vertex colours)
+    if len(counts) != len(chosen) or counts.sum() != len(flat) or (counts < width).any():
+        return None
+    first = np.cumsum(counts) - counts
+    return flat[first[:, None] + np.arange(width)]
 
 
 def face_corners(lines: LineIndex) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -93,19 +116,14 @@ def face_corners(lines: LineIndex) -> tuple[np.ndarray, np.ndarray, np.ndarray] 
     chosen = lines.select(b"f")
     if not len(chosen):
         return np.zeros((0, 3), np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    body = lines.bodies(chosen, b"f").replace(b"\t", b" ").replace(b"\r", b" ")
-    while b"  " in body:
-        body = body.replace(b"  ", b" ")
-    body = body.replace(b" \n", b"\n").replace(b"\n ", b"\n").lstrip(b" ").replace(b"//", b"/0/")
+    body = normalise_spaces(lines.bodies(chosen, b"f")).replace(b"//", b"/0/")
     if b"#" in body:
         return None
-    raw = np.frombuffer(body, np.uint8)
+    n_corners, raw = tokens_per_line(body)
     ends = np.flatnonzero(raw == NEWLINE)
     if len(ends) != len(chosen):
         return None
-    spaces = np.diff(np.searchsorted(np.flatnonzero(raw == SPACE), ends), prepend=0)
     slashes = np.diff(np.searchsorted(np.flatnonzero(raw == ord("/")), ends), prepend=0)
-    n_corners = spaces + 1
     form = slashes // n_corners
     if (n_corners < 3).any() or (slashes % n_corners).any() or form.max() > 2:
         return None
