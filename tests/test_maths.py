@@ -8,7 +8,7 @@ from engine.maths import (
     decompose,
     euler_to_matrix,
     euler_to_quat,
-    invert_rigid_scaled,
+    invert_affine,
     matrix_to_euler,
     quat_multiply,
     quat_to_matrix,
@@ -89,4 +89,4 @@ def test_compose_decompose_and_invert():
     np.testing.assert_allclose(t, [1, 2, 3])
     np.testing.assert_allclose(s, [2, 3, 4])
     np.testing.assert_allclose(quat_to_matrix(q2), quat_to_matrix(q), atol=1e-12)
-    np.testing.assert_allclose(invert_rigid_scaled(m) @ m, np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(invert_affine(m) @ m, np.eye(4), atol=1e-12)

@@ -198,3 +198,12 @@ def test_gpu_influences_keep_the_four_heaviest_and_send_unweighted_vertices_to_t
     assert palette.shape == (3, 4, 4)
     np.testing.assert_allclose(palette[-1], root.world_matrix)
     np.testing.assert_allclose(palette[:2], root.joint_world_matrices() @ root.skeleton.inverse_bind)
+
+
+def test_a_clip_from_another_skeleton_is_refused_with_a_clear_error():
+    from engine.errors import MismatchError
+    mesh, weights, htr = two_joint_rig(bent())
+    other = AnimationClip.from_htr(htr, "other")
+    other.joint_names = ["Lower", "Elbow"]
+    with pytest.raises(MismatchError, match="clip 'other' has no track for joint 'Upper'"):
+        SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [AnimationClip.from_htr(htr), other])

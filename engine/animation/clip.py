@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.errors import MismatchError
 from engine.formats.htr import HTRFile, read_htr
-from engine.maths import compose, euler_to_quat, invert_rigid_scaled, quat_multiply, slerp
+from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp
 
 
 def world_from_local(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
@@ -34,7 +35,7 @@ class Skeleton:
 
     def __post_init__(self) -> None:
         self.bind_world = world_from_local(self.bind_local, self.parents)
-        self.inverse_bind = invert_rigid_scaled(self.bind_world)  # (T_j^Bind)^-1, once, at load
+        self.inverse_bind = invert_affine(self.bind_world)  # (T_j^Bind)^-1, once, at load
         self._index = {n: i for i, n in enumerate(self.names)}
 
     def __len__(self) -> int:
@@ -122,6 +123,10 @@ class AnimationClip:
 
     def reordered(self, names: list[str]) -> AnimationClip:
         """This clip with joints in the order ``names`` (every name must be a joint of the clip)."""
+        missing = [n for n in names if n not in self.joint_names]
+        if missing:
+            raise MismatchError(f"clip {self.name!r} has no track for joint {missing[0]!r} of the skeleton "
+                                f"({len(missing)} joints missing): is it from another skeleton?")
         idx = [self.joint_names.index(n) for n in names]
         return AnimationClip(self.name, self.fps, self.translations[:, idx], self.rotations[:, idx],
                              self.scales[:, idx], list(names))

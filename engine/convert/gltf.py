@@ -24,7 +24,7 @@ from engine.errors import FormatError
 from engine.formats.htr import HTRFile, write_htr
 from engine.formats.obj import Material, OBJMesh, vertex_normals, write_obj
 from engine.formats.weights import JointWeights, SkinWeights, write_weights
-from engine.maths import compose, decompose, invert_rigid_scaled, matrix_to_euler, quat_multiply, quat_to_matrix
+from engine.maths import compose, decompose, invert_affine, matrix_to_euler, quat_multiply, quat_to_matrix
 
 M_TO_CM = 100.0
 ORDER = "ZYX"
@@ -162,13 +162,13 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     remap = {old: new for new, old in enumerate(order)}
     jparent = np.array([remap[jparent[k]] if jparent[k] >= 0 else -1 for k in order])
     joint_of = {n: k for k, n in enumerate(joint_nodes)}
-    bind = np.array([invert_rigid_scaled(_cm(ibm[n])) for n in joint_nodes])  # A_j
+    bind = np.array([invert_affine(_cm(ibm[n])) for n in joint_nodes])  # A_j
     t_bind, q_bind, s_bind = decompose(bind)
     if (np.abs(s_bind - s_bind.mean(axis=1, keepdims=True)) > 1e-4 * np.abs(s_bind).max()).any():
         notes.append("some bind matrices have non-uniform scale; HTR carries uniform scale only (approximated)")
     s_uniform = s_bind.mean(axis=1)
     rigid_bind = compose(t_bind, q_bind, 1.0)  # B_j = A_j · S_j^-1
-    base_local = np.array([rigid_bind[j] if jparent[j] < 0 else invert_rigid_scaled(rigid_bind[jparent[j]]) @ rigid_bind[j]
+    base_local = np.array([rigid_bind[j] if jparent[j] < 0 else invert_affine(rigid_bind[jparent[j]]) @ rigid_bind[j]
                            for j in range(len(joint_nodes))])
     base_t, base_q, _ = decompose(base_local)
     base_euler = matrix_to_euler(quat_to_matrix(base_q), ORDER)
@@ -201,7 +201,7 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
             k = joint_parent(node_index) if skinned else 0
             k = max(k, 0)
             jn = joint_nodes[k]
-            rel = (invert_rigid_scaled(_cm(rest_world[jn])) if jn >= 0 else np.eye(4)) @ _cm(rest_world[node_index])
+            rel = (invert_affine(_cm(rest_world[jn])) if jn >= 0 else np.eye(4)) @ _cm(rest_world[node_index])
             m = bind[k] @ rel
             p = p @ m[:3, :3].T + m[:3, 3]
             if n is not None:
@@ -275,7 +275,7 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
         local = w_htr.copy()
         for j in range(len(joint_nodes)):
             if jparent[j] >= 0:
-                local[:, j] = invert_rigid_scaled(w_htr[:, jparent[j]]) @ w_htr[:, j]
+                local[:, j] = invert_affine(w_htr[:, jparent[j]]) @ w_htr[:, j]
         lt, lq, ls = decompose(local)
         if (np.abs(ls - ls.mean(axis=2, keepdims=True)) > 1e-4 * max(np.abs(ls).max(), 1e-12)).any():
             notes.append(f"clip {clip_name}: non-uniform joint scale approximated by its mean (HTR has one scale)")

@@ -10,10 +10,9 @@ from engine.maths.rotation import (
     quat_to_matrix,
     slerp,
 )
-from engine.maths.trs import compose, decompose, invert_rigid_scaled, translation_matrix
+from engine.maths.trs import compose, decompose, invert_affine
 
 __all__ = [
     "ROTATION_ORDERS", "euler_to_matrix", "euler_to_quat", "matrix_to_euler", "matrix_to_quat",
-    "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_rigid_scaled",
-    "translation_matrix",
+    "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_affine",
 ]

@@ -7,15 +7,6 @@ import numpy as np
 from engine.maths.rotation import matrix_to_quat, quat_to_matrix
 
 
-def translation_matrix(t) -> np.ndarray:
-    """4x4 translation matrices for translations of shape (..., 3)."""
-    t = np.asarray(t, dtype=np.float64)
-    m = np.zeros(t.shape[:-1] + (4, 4))
-    m[..., 0, 0] = m[..., 1, 1] = m[..., 2, 2] = m[..., 3, 3] = 1.0
-    m[..., :3, 3] = t
-    return m
-
-
 def compose(translation, rotation, scale=1.0) -> np.ndarray:
     """``T @ R @ S``; ``rotation`` is a quaternion (..., 4) or a matrix (..., 3, 3); scale scalar or (..., 3)."""
     translation = np.asarray(translation, dtype=np.float64)
@@ -45,8 +36,8 @@ def decompose(m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return m[..., :3, 3].copy(), matrix_to_quat(rot), scale
 
 
-def invert_rigid_scaled(m) -> np.ndarray:
-    """Inverse of 4x4 affine transforms (general 3x3 part)."""
+def invert_affine(m) -> np.ndarray:
+    """Inverse of 4x4 affine transforms (any invertible 3x3 part, bottom row 0 0 0 1)."""
     m = np.asarray(m, dtype=np.float64)
     inv = np.zeros_like(m)
     lin_inv = np.linalg.inv(m[..., :3, :3])

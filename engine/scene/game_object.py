@@ -8,7 +8,7 @@ from typing import TypeVar
 import numpy as np
 
 from engine.errors import EngineError
-from engine.maths import compose, decompose, invert_rigid_scaled
+from engine.maths import compose, decompose, invert_affine
 from engine.scene.component import Component
 
 C = TypeVar("C", bound=Component)
@@ -123,7 +123,7 @@ class GameObject:
         child.parent = self
         self.children.append(child)
         if world is not None:
-            child.set_local_matrix(invert_rigid_scaled(self.world_matrix) @ world)
+            child.set_local_matrix(invert_affine(self.world_matrix) @ world)
         else:
             child._invalidate_world()
         return child

@@ -59,17 +59,6 @@ class SkinBinding:
         corner_matrix = matrix[mesh.corner_v].tocsr()
         return cls(matrix, corner_matrix, np.nonzero(unweighted)[0], int(off.sum()))
 
-    def joint_vertices(self, joint: int) -> tuple[np.ndarray, np.ndarray]:
-        """(vertex indices, weights) that joint ``joint`` moves."""
-        col = self.matrix.tocsc()[:, joint]
-        return col.indices.copy(), col.data.copy()
-
-    def columns(self, matrix: sparse.csr_matrix) -> list[tuple[np.ndarray, np.ndarray]]:
-        csc = matrix.tocsc()
-        csc.sort_indices()
-        return [(csc.indices[a:b].copy(), csc.data[a:b].copy())
-                for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
-
     def top_influences(self, k: int, corner_v: np.ndarray, rest_slot: int) -> tuple[np.ndarray, np.ndarray]:
         """(G,k) float32 joint indices and weights per GPU vertex: the ``k`` heaviest, renormalised.
 
