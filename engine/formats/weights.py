@@ -17,6 +17,21 @@ from engine.errors import FormatError
 from engine.formats.files import read_bytes
 
 
+def influence_table(vertex: np.ndarray, joint: np.ndarray, weight: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n,K) joint indices (-1 padding) and weights (0 padding) per vertex, heaviest first, from (vertex,
+    joint, weight) triples; K is the largest influence count (at least 1)."""
+    order = np.lexsort((-weight, vertex))
+    vertex, joint, weight = vertex[order], joint[order], weight[order]
+    counts = np.bincount(vertex, minlength=n)
+    k = max(int(counts.max()) if len(counts) else 1, 1)
+    slot = np.arange(len(vertex)) - np.repeat(np.cumsum(counts) - counts, counts)
+    joints = np.full((n, k), -1, np.int64)
+    weights = np.zeros((n, k))
+    joints[vertex, slot] = joint
+    weights[vertex, slot] = weight
+    return joints, weights
+
+
 @dataclass
 class JointWeights:
     """The vertices one joint influences: ``indices`` (n,) into the OBJ ``v`` lines and ``weights`` (n,)."""
@@ -60,17 +75,8 @@ class SkinWeights:
                             or [np.zeros(0, np.int64)])
         wt = np.concatenate([j.weights for j in self.joints] or [np.zeros(0)])
         keep = vi < n
-        vi, ji, wt = vi[keep], ji[keep], wt[keep]
-        order = np.lexsort((-wt, vi))
-        vi, ji, wt = vi[order], ji[order], wt[order]
-        counts = np.bincount(vi, minlength=n)
-        k = int(counts.max()) if len(counts) and counts.max() > 0 else 1
-        slot = np.arange(len(vi)) - np.repeat(np.cumsum(counts) - counts, counts)
-        joints = np.full((n, k), -1, np.int64)
-        weights = np.zeros((n, k))
-        joints[vi, slot] = ji
-        weights[vi, slot] = wt
-        if max_influences is not None and max_influences < k:
+        joints, weights = influence_table(vi[keep], ji[keep], wt[keep], n)
+        if max_influences is not None and max_influences < joints.shape[1]:
             joints, weights = joints[:, :max_influences], weights[:, :max_influences]
         return joints, weights
 

@@ -11,7 +11,7 @@ from scipy import sparse
 from engine.animation.clip import Skeleton
 from engine.errors import MismatchError
 from engine.formats.obj import OBJMesh
-from engine.formats.weights import SkinWeights
+from engine.formats.weights import SkinWeights, influence_table
 
 SUM_TOLERANCE = 0.0015  # Maya rounds to 3 decimals: sums of 0.999 to 1.001 are exact exports
 
@@ -78,12 +78,4 @@ class SkinBinding:
     def per_vertex(self) -> tuple[np.ndarray, np.ndarray]:
         """(V,K) joint indices (-1 padding) and weights, for the naive baseline and the GPU path."""
         coo = self.matrix.tocoo()
-        order = np.lexsort((-coo.data, coo.row))
-        r, c, w = coo.row[order], coo.col[order], coo.data[order]
-        counts = np.bincount(r, minlength=self.matrix.shape[0])
-        k = max(int(counts.max()) if len(counts) else 1, 1)
-        slot = np.arange(len(r)) - np.repeat(np.cumsum(counts) - counts, counts)
-        joints = np.full((self.matrix.shape[0], k), -1, np.int64)
-        weights = np.zeros((self.matrix.shape[0], k))
-        joints[r, slot], weights[r, slot] = c, w
-        return joints, weights
+        return influence_table(coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data, self.matrix.shape[0])
