@@ -45,13 +45,14 @@ def render_frames(character, args, view):
 
 def run_headless(character, args) -> int:
     window, view = make_view(character, args)
-    images, timings = [], []
+    images, timings, last = [], [], None
     for image, timing in render_frames(character, args, view):
         timings.append(timing)
-        if args.record is not None or image is not None:
+        last = image
+        if args.record is not None:
             images.append(image)
     if args.screenshot is not None:
-        Image.fromarray(images[-1]).save(args.screenshot)
+        Image.fromarray(last).save(args.screenshot)
         print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, frame {character.playback.frame} "
               f"of {character.clip.name})")
     if args.record is not None:

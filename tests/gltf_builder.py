@@ -93,6 +93,10 @@ def bar_rig(path, skinned=True, with_normals=True):
     w[:, 3] = np.where(pos[:, 0] > 0, 0.15, 0.0) * (y > 0.9) * (y < 1.7)
     w[:, 4] = np.where(pos[:, 0] < 0, 0.1, 0.05) * (y > 0.9) * (y < 1.7)
     w /= w.sum(1, keepdims=True)
+    # the mesh is stored where the skeleton is: inside the Armature's transform (the bind pose)
+    arm = trs_matrix([0.5, 0.2, -0.3], quat([0, 1, 0], 40), [0.8, 0.8, 0.8])
+    pos = pos @ arm[:3, :3].T + arm[:3, 3]
+    normals = normals @ arm[:3, :3].T / 0.8
     half = len(tris) // 2
     vert_sets = [np.unique(tris[:half]), np.unique(tris[half:])]
     prims = []
@@ -134,7 +138,6 @@ def bar_rig(path, skinned=True, with_normals=True):
             t, r, s = rest[n]
             local = trs_matrix(t, r, s)
             world[n] = local if parent[n] is None else world[parent[n]] @ local
-        arm = trs_matrix([0.5, 0.2, -0.3], quat([0, 1, 0], 40), [0.8, 0.8, 0.8])
         ibm = np.array([np.linalg.inv(arm @ world[n]) for n in names])
         b.gltf.skins.append(g.Skin(joints=[idx[n] for n in names], inverseBindMatrices=b.accessor(
             ibm.transpose(0, 2, 1).reshape(-1, 16))))

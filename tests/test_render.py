@@ -97,3 +97,26 @@ def test_windowed_mode_without_a_display_says_so(tmp_path):
     assert len(run.stderr.strip().splitlines()) == 1
 
 
+
+
+def test_a_missing_texture_warns_and_draws_untextured(tmp_path):
+    out = tmp_path / "untextured.png"
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--texture", str(tmp_path / "nope.png"),
+                          "--size", "160x120", "--screenshot", str(out)], capture_output=True, text=True, cwd=ROOT,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert f"texture {tmp_path / 'nope.png'} not found; drawing untextured" in run.stderr
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    red = (image[..., 0] > image[..., 1] + 60).sum()
+    assert red == 0 and silhouette(image).mean() > 0.03
+
+
+def test_a_gltf_loads_straight_into_the_demo(tmp_path):
+    from tests.gltf_builder import bar_rig
+    model = bar_rig(tmp_path / "bar.glb")
+    out = tmp_path / "bar.png"
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--gltf", str(model), "--clip", "cubic",
+                          "--frames", "10", "--size", "160x120", "--screenshot", str(out)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert silhouette(np.asarray(Image.open(out).convert("RGB")).astype(int)).mean() > 0.01
