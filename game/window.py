@@ -84,8 +84,8 @@ def run_window(character, args) -> int:
         actions = {key.SPACE: pb.toggle, key.T: lambda: setattr(o, "texture", not o.texture),
                    key.B: lambda: setattr(o, "bones", not o.bones), key.X: lambda: setattr(o, "xray", not o.xray),
                    key.M: lambda: setattr(o, "mesh", not o.mesh), key.H: lambda: state.update(help=not state["help"]),
-                   key.N: lambda: character.set_clip(character.clip_index + 1),
-                   key.P: lambda: character.set_clip(character.clip_index - 1),
+                   key.N: lambda: character.set_clip(character.clip_index + 1, fade=0.3),
+                   key.P: lambda: character.set_clip(character.clip_index - 1, fade=0.3),
                    key.F: lambda: view.camera.frame(*character.skinned_mesh.bounding_box())}
         if symbol in actions:
             actions[symbol]()

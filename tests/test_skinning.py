@@ -207,3 +207,21 @@ def test_a_clip_from_another_skeleton_is_refused_with_a_clear_error():
     other.joint_names = ["Lower", "Elbow"]
     with pytest.raises(MismatchError, match="clip 'other' has no track for joint 'Upper'"):
         SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [AnimationClip.from_htr(htr), other])
+
+
+def test_switching_clips_crossfades_smoothly():
+    mesh, weights, htr = two_joint_rig(bent(rz=0))  # every frame: Upper straight
+    other = two_joint_rig(bent(rz=0))[2]
+    other.frames[1, :, 5] = 80  # every frame: Upper turned 80 degrees
+    first, second = AnimationClip.from_htr(htr, "still"), AnimationClip.from_htr(other, "bent")
+    root = SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [first, second])
+    root.set_clip(1, fade=0.5)
+    upper = root.find("Upper")
+    np.testing.assert_allclose(quat_to_matrix(upper.rotation), np.eye(3), atol=1e-12)  # starts at the old pose
+    root.update(0.25)
+    expected = slerp(first.rotations[0, 1], second.rotations[0, 1], 0.5)  # smoothstep(0.5) = 0.5
+    np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(expected), atol=1e-12)
+    root.update(0.25)
+    np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(second.rotations[0, 1]), atol=1e-12)
+    root.set_clip(0)  # without a fade the switch is immediate
+    np.testing.assert_allclose(quat_to_matrix(upper.rotation), np.eye(3), atol=1e-12)

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy import sparse
 
+from engine.animation.blend import blend_poses, fade_weight
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
 from engine.formats.obj import OBJMesh, read_obj
@@ -56,6 +58,24 @@ class _Accumulator:
 
     def total(self) -> np.ndarray:
         return self.sum @ self.terms
+
+
+@dataclass
+class _Fade:
+    """The clip being faded out: it keeps playing while its weight goes to 0 over ``duration`` seconds."""
+
+    clip: AnimationClip
+    playback: Playback
+    duration: float
+    elapsed: float = 0.0
+
+    def advance(self, dt: float) -> None:
+        self.playback.advance(dt)
+        self.elapsed += dt
+
+    @property
+    def done(self) -> bool:
+        return self.elapsed >= self.duration
 
 
 class SkinnedGameObject(GameObject):
@@ -144,6 +164,7 @@ class SkinnedGameObject(GameObject):
             joint.set_local_matrix(skeleton.bind_local[j])
             self.joints.append(joint)
         self._pose = None
+        self._fade: _Fade | None = None
         self.clip_index = 0
         self.playback = Playback(self.clips[0].num_frames, self.clips[0].fps) if self.clips else None
         self.set_clip(0)
@@ -153,13 +174,16 @@ class SkinnedGameObject(GameObject):
     def clip(self) -> AnimationClip | None:
         return self.clips[self.clip_index] if self.clips else None
 
-    def set_clip(self, index: int) -> None:
+    def set_clip(self, index: int, fade: float = 0.0) -> None:
+        """Play clip ``index`` from its start; with ``fade`` seconds, crossfade from the current clip."""
         if not self.clips:
             return
+        old_clip, old = self.clip, self.playback
         self.clip_index = index % len(self.clips)
-        clip, old = self.clip, self.playback
+        clip = self.clip
         self.playback = Playback(clip.num_frames, clip.fps, speed=old.speed, loop=old.loop,
                                  playing=old.playing, mode=old.mode)
+        self._fade = _Fade(old_clip, old, fade) if fade > 0 and old_clip is not clip else None
         self.apply_pose()
 
     def apply_pose(self) -> None:
@@ -167,6 +191,10 @@ class SkinnedGameObject(GameObject):
         if self.clip is None:
             return
         self._pose = self.clip.sample(self.playback.frame_position, self.playback.loop)
+        if self._fade is not None:
+            fade = self._fade
+            previous = fade.clip.sample(fade.playback.frame_position, fade.playback.loop)
+            self._pose = blend_poses(previous, self._pose, fade_weight(fade.elapsed, fade.duration))
         for joint in self.joints:
             joint.pose_from_clip()
 
@@ -179,6 +207,10 @@ class SkinnedGameObject(GameObject):
     def update(self, dt: float) -> None:
         if self.is_root and self.clip is not None:
             self.playback.advance(dt)
+            if self._fade is not None:
+                self._fade.advance(dt * self.playback.speed if self.playback.playing else 0.0)
+                if self._fade.done:
+                    self._fade = None
             self.apply_pose()
         super().update(dt)
 
