@@ -1,10 +1,7 @@
 """glTF/GLB → the lab's OBJ + Maya weights XML + one HTR per clip, consistent by construction.
 
-The bind pose comes from the skin's ``inverseBindMatrices``: joint j's bind world transform is
-``A_j = inverse(IBM_j)``; the HTR ``[BasePosition]`` holds ``inverse(parent bind) · bind``. Each frame
-holds the joint's transform relative to its nearest joint ancestor (nodes between, and above the
-skeleton, are folded in), so that the HTR reproduces the glTF's own skinning ``sum w · G_j · IBM_j · v``.
-Metres become centimetres (the HTR is written in mm).
+The skeleton and clips come from :mod:`engine.convert.gltf_rig`; this module merges the meshes
+(metres become centimetres), gathers the weights and the material, and writes the files.
 """
 
 from __future__ import annotations
@@ -17,17 +14,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pygltflib
 from PIL import Image
+from scipy import sparse
 
 from engine.convert import gltf_reader as gr
+from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, safe_name, to_cm
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile, write_htr
 from engine.formats.obj import Material, OBJMesh, vertex_normals, write_obj
 from engine.formats.weights import JointWeights, SkinWeights, write_weights
-from engine.maths import compose, decompose, invert_affine, matrix_to_euler, quat_multiply, quat_to_matrix
-
-M_TO_CM = 100.0
-ORDER = "ZYX"
+from engine.maths import invert_affine
 
 
 @dataclass
@@ -40,25 +37,6 @@ class ConvertedCharacter:
     clips: dict[str, HTRFile]
     texture_png: bytes | None = None
     notes: list[str] = field(default_factory=list)
-
-
-def _safe_name(name: str, used: set[str]) -> str:
-    base = re.sub(r"\s+", "_", name.strip()) or "joint"
-    if base.upper() == "GLOBAL":
-        base = base + "_"
-    out, k = base, 1
-    while out in used:
-        k += 1
-        out = f"{base}_{k}"
-    used.add(out)
-    return out
-
-
-def _cm(m: np.ndarray) -> np.ndarray:
-    """Express a transform in centimetres: conjugation by a uniform scale only scales the translation."""
-    m = np.array(m, dtype=np.float64)
-    m[..., :3, 3] *= M_TO_CM
-    return m
 
 
 def _triangles(gltf, prim, count: int, path) -> np.ndarray:
@@ -115,10 +93,8 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     gltf = gr.load(path)
     if not gltf.meshes:
         raise FormatError(path, None, "the file has no mesh to convert")
-    parent = gr.parents(gltf)
-    rest_world = gr.global_transforms(gltf, None, np.zeros(1))[0]
     skinned = [i for i, n in enumerate(gltf.nodes) if n.mesh is not None and n.skin is not None]
-    static_nodes = [i for i, n in enumerate(gltf.nodes) if n.mesh is not None and n.skin is None]
+    static = [i for i, n in enumerate(gltf.nodes) if n.mesh is not None and n.skin is None]
     name = re.sub(r"\W+", "_", path.stem).strip("_") or "model"
     notes: list[str] = []
     if not skinned:
@@ -127,99 +103,74 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
             raise FormatError(path, "animations", "the file animates morph targets only; morph animation is not "
                               "supported (only skins are)")
         notes.append("the file has no skin: converted as a static mesh bound to one joint")
-    # -- skeleton: the union of the skins' joints, in skin order -----------------------------------------
-    joint_nodes: list[int] = []
-    ibm: dict[int, np.ndarray] = {}
-    for skin_index in sorted({gltf.nodes[i].skin for i in skinned}):
-        skin = gltf.skins[skin_index]
-        mats = (gr.accessor(gltf, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
-                if skin.inverseBindMatrices is not None else np.tile(np.eye(4), (len(skin.joints), 1, 1)))
-        for node, m in zip(skin.joints, mats, strict=True):
-            if node in ibm:
-                if not np.allclose(ibm[node], m, atol=1e-5):
-                    raise FormatError(path, f"skin {skin_index}", f"joint node {node} has two different inverse bind "
-                                      "matrices in two skins; merge the skins first")
-                continue
-            ibm[node] = m
-            joint_nodes.append(node)
-    if not joint_nodes:  # static: one joint at the origin carries everything
-        joint_nodes = [-1]
-        ibm[-1] = np.eye(4)
-    joint_of = {n: k for k, n in enumerate(joint_nodes)}
+    rig = build_rig(gltf, skinned, path)
+    mesh, joints, weights, material = _mesh(gltf, rig, skinned + static, path, name)
+    texture = _material(gltf, material, mesh, name)
+    skin_weights = _weights(joints, weights, rig.names, mesh.positions, name)
+    htr_clips: dict[str, HTRFile] = {}
     used: set[str] = set()
-    names = [_safe_name(gltf.nodes[n].name or f"joint{n}" if n >= 0 else "Root", used) for n in joint_nodes]
+    for index, animation in _animations(gltf, clips, path) if skinned else [(None, None)]:
+        if animation is None:
+            times, clip_name = np.zeros(1), "rest"
+        else:
+            start, end = _time_range(gltf, animation)
+            times = start + np.arange(int(np.floor((end - start) * fps + 1e-6)) + 1) / fps
+            clip_name = safe_name(re.sub(r"\W+", "_", animation.name or f"clip{index}"), used)
+        world = gr.global_transforms(gltf, animation, times)
+        joint_world = np.stack([world[:, n] if n >= 0 else np.tile(np.eye(4), (len(times), 1, 1)) for n in rig.nodes],
+                               axis=1)
+        htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name)
+    return ConvertedCharacter(name, mesh, skin_weights, htr_clips, texture, notes + rig.notes)
 
-    def joint_parent(node: int) -> int:
-        p = parent[node] if node >= 0 else -1
-        while p >= 0 and p not in joint_of:
-            p = parent[p]
-        return joint_of[p] if p >= 0 else -1
 
-    jparent = np.array([joint_parent(n) for n in joint_nodes])
-    order = gr.topological(jparent)  # parents before children for the HTR
-    joint_nodes = [joint_nodes[k] for k in order]
-    names = [names[k] for k in order]
-    remap = {old: new for new, old in enumerate(order)}
-    jparent = np.array([remap[jparent[k]] if jparent[k] >= 0 else -1 for k in order])
-    joint_of = {n: k for k, n in enumerate(joint_nodes)}
-    bind = np.array([invert_affine(_cm(ibm[n])) for n in joint_nodes])  # A_j
-    t_bind, q_bind, s_bind = decompose(bind)
-    if (np.abs(s_bind - s_bind.mean(axis=1, keepdims=True)) > 1e-4 * np.abs(s_bind).max()).any():
-        notes.append("some bind matrices have non-uniform scale; HTR carries uniform scale only (approximated)")
-    s_uniform = s_bind.mean(axis=1)
-    rigid_bind = compose(t_bind, q_bind, 1.0)  # B_j = A_j · S_j^-1
-    base_local = np.array([rigid_bind[j] if jparent[j] < 0 else invert_affine(rigid_bind[jparent[j]]) @ rigid_bind[j]
-                           for j in range(len(joint_nodes))])
-    base_t, base_q, _ = decompose(base_local)
-    base_euler = matrix_to_euler(quat_to_matrix(base_q), ORDER)
-    # -- mesh and weights -------------------------------------------------------------------------------
-    prims = _primitives(gltf, skinned + static_nodes, path)
+def _animations(gltf, clips: list[str] | None, path) -> list[tuple[int, pygltflib.Animation]]:
+    animations = list(enumerate(gltf.animations))
+    if not clips:
+        return animations
+    known = [a.name or f"clip{i}" for i, a in animations]
+    missing = set(clips) - set(known)
+    if missing:
+        raise FormatError(path, "animations", f"no clip named {sorted(missing)[0]!r}; the clips are {', '.join(known)}")
+    return [(i, a) for i, a in animations if (a.name or f"clip{i}") in set(clips)]
+
+
+def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
+    """The merged mesh (cm) and per-vertex influences (rig joint indices, weights), and the first material."""
+    prims = _primitives(gltf, mesh_nodes, path)
     if not prims:
         raise FormatError(path, "meshes", "no mesh primitive has POSITION data")
-    positions, normals, uvs, tris, infl_j, infl_w = [], [], [], [], [], []
-    material_index = None
-    offset = 0
+    parent_of = gr.parents(gltf)
+    rest_world = gr.global_transforms(gltf, None, np.zeros(1))[0]
+    positions, normals, uvs, tris, joints, weights = [], [], [], [], [], []
+    material, offset = None, 0
     has_normals = all("NORMAL" in a for _, a, _, _ in prims)
     has_uvs = all("TEXCOORD_0" in a for _, a, _, _ in prims)
     for node_index, attrs, tri, mat in prims:
-        p = attrs["POSITION"] * M_TO_CM
-        n = attrs.get("NORMAL")
+        p, n = attrs["POSITION"] * M_TO_CM, attrs.get("NORMAL")
         count = len(p)
         node = gltf.nodes[node_index]
         if node.skin is not None:
-            skin_joints = gltf.skins[node.skin].joints
-            js, ws = [], []
-            for set_ in ("0", "1"):
-                if f"JOINTS_{set_}" in attrs and f"WEIGHTS_{set_}" in attrs:
-                    local = attrs[f"JOINTS_{set_}"]
-                    js.append(np.array([joint_of[skin_joints[x]] for x in range(len(skin_joints))])[local])
-                    ws.append(attrs[f"WEIGHTS_{set_}"])
-            if not js:
-                raise FormatError(path, f"mesh of node {node.name!r}", "a skinned mesh needs JOINTS_0 and WEIGHTS_0")
-            j, w = np.hstack(js), np.hstack(ws)
-        else:  # rigidly attached to its nearest joint ancestor (or to the root joint)
-            k = joint_parent(node_index) if skinned else 0
-            k = max(k, 0)
-            jn = joint_nodes[k]
-            rel = (invert_affine(_cm(rest_world[jn])) if jn >= 0 else np.eye(4)) @ _cm(rest_world[node_index])
-            m = bind[k] @ rel
+            j, w = _skin_influences(gltf, rig, node, attrs, path)
+        else:  # rigidly attached to its nearest joint ancestor (or to the root joint): into bind space
+            k = max(rig.joint_ancestor(parent_of, node_index), 0)
+            jn = rig.nodes[k]
+            rel = (invert_affine(to_cm(rest_world[jn])) if jn >= 0 else np.eye(4)) @ to_cm(rest_world[node_index])
+            m = rig.bind[k] @ rel
             p = p @ m[:3, :3].T + m[:3, 3]
-            if n is not None:
-                n = n @ np.linalg.inv(m[:3, :3])
+            n = n @ np.linalg.inv(m[:3, :3]) if n is not None else None
             j, w = np.full((count, 1), k), np.ones((count, 1))
         positions.append(p)
         normals.append(n if n is not None else np.zeros((count, 3)))
         uv = attrs.get("TEXCOORD_0", np.zeros((count, 2)))
-        uvs.append(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]))
+        uvs.append(np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]))  # glTF's v runs downwards, OBJ's upwards
         tris.append(tri + offset)
-        infl_j.append(j)
-        infl_w.append(w)
-        if material_index is None and mat is not None:
-            material_index = mat
+        joints.append(j)
+        weights.append(w)
+        material = material if material is not None else mat
         offset += count
-    width = max(x.shape[1] for x in infl_j)
-    infl_j = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in infl_j])
-    infl_w = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in infl_w])
+    width = max(x.shape[1] for x in joints)
+    joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
+    weights = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in weights])
     positions, tris = np.vstack(positions), np.vstack(tris)
     normals = np.vstack(normals) if has_normals else _welded_normals(positions, tris)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
@@ -227,71 +178,41 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     corners = np.stack([v, v if has_uvs else -np.ones_like(v), v], 1)
     mesh = OBJMesh(positions, np.vstack(uvs) if has_uvs else np.zeros((0, 2)), normals, corners, tris,
                    pieces=[(name, 0)], source=path)
-    weights = _weights(infl_j, infl_w, names, positions, name)
-    texture = None
-    if material_index is not None:
-        mesh.material_ranges = [(f"{name}_material", 0)]
-        material = gltf.materials[material_index]
-        pbr = material.pbrMetallicRoughness
-        colour = tuple(pbr.baseColorFactor[:3]) if pbr and pbr.baseColorFactor else (0.8, 0.8, 0.8)
-        mat = Material(f"{name}_material", colour)
-        if pbr and pbr.baseColorTexture is not None:
-            source = gltf.textures[pbr.baseColorTexture.index].source
-            data = gr.image_bytes(gltf, source) if source is not None else None
-            if data is not None:
-                out = io.BytesIO()
-                Image.open(io.BytesIO(data)).convert("RGB").save(out, format="PNG")
-                texture = out.getvalue()
-                mat.texture = Path(f"{name}.png")
-        mesh.materials = {mat.name: mat}
-    # -- clips ------------------------------------------------------------------------------------------
-    animations = list(enumerate(gltf.animations)) if skinned else []
-    if clips:
-        wanted = set(clips)
-        known = [a.name or f"clip{i}" for i, a in animations]
-        missing = wanted - set(known)
-        if missing:
-            raise FormatError(path, "animations", f"no clip named {sorted(missing)[0]!r}; the clips are {', '.join(known)}")
-        animations = [(i, a) for i, a in animations if (a.name or f"clip{i}") in wanted]
-    htr_clips: dict[str, HTRFile] = {}
-    used_clip: set[str] = set()
-    header = {"FileType": "htr", "DataType": "HTRS", "FileVersion": "1", "DataFrameRate": f"{fps:g}",
-              "EulerRotationOrder": ORDER, "CalibrationUnits": "mm", "RotationUnits": "Degrees",
-              "GlobalAxisofGravity": "Y", "BoneLengthAxis": "Y", "ScaleFactor": "1.00"}
-    sources = animations or [(None, None)]
-    for i, animation in sources:
-        if animation is not None:
-            start, end = _time_range(gltf, animation)
-            times = start + np.arange(int(np.floor((end - start) * fps + 1e-6)) + 1) / fps
-            clip_name = _safe_name(re.sub(r"\W+", "_", animation.name or f"clip{i}"), used_clip)
-        else:
-            times, clip_name = np.zeros(1), "rest"
-        world = gr.global_transforms(gltf, animation, times)
-        g = np.stack([_cm(world[:, n]) if n >= 0 else np.tile(np.eye(4), (len(times), 1, 1)) for n in joint_nodes],
-                     axis=1)
-        # W_j = G_j · S_j^-1: the bind's scale moves from the bind pose into the joint's world transform
-        unscale = np.concatenate([np.repeat(1.0 / s_uniform[:, None], 3, 1), np.ones((len(s_uniform), 1))], axis=1)
-        w_htr = g * unscale[None, :, None, :]
-        local = w_htr.copy()
-        for j in range(len(joint_nodes)):
-            if jparent[j] >= 0:
-                local[:, j] = invert_affine(w_htr[:, jparent[j]]) @ w_htr[:, j]
-        lt, lq, ls = decompose(local)
-        if (np.abs(ls - ls.mean(axis=2, keepdims=True)) > 1e-4 * max(np.abs(ls).max(), 1e-12)).any():
-            notes.append(f"clip {clip_name}: non-uniform joint scale approximated by its mean (HTR has one scale)")
-        frame_q = quat_multiply(base_q[None] * np.array([-1, -1, -1, 1]), lq)  # R(base)^-1 · R(local)
-        data = np.zeros((len(joint_nodes), len(times), 7))
-        data[..., :3] = np.swapaxes(lt - base_t[None], 0, 1) * 10.0
-        data[..., 3:6] = np.swapaxes(matrix_to_euler(quat_to_matrix(frame_q), ORDER), 0, 1)
-        data[..., 6] = np.swapaxes(ls.mean(axis=2), 0, 1)
-        base = np.zeros((len(joint_nodes), 7))
-        base[:, :3] = base_t * 10.0
-        base[:, 3:6] = base_euler
-        base[:, 6] = np.linalg.norm(base_t, axis=1) * 10.0
-        htr = HTRFile(names, [names[p] if p >= 0 else None for p in jparent], base, data, np.arange(len(times)),
-                      dict(header))
-        htr_clips[clip_name] = htr
-    return ConvertedCharacter(name, mesh, weights, htr_clips, texture, notes)
+    return mesh, joints, weights, material
+
+
+def _skin_influences(gltf, rig: Rig, node, attrs, path) -> tuple[np.ndarray, np.ndarray]:
+    """JOINTS_0/1 as rig joint indices with WEIGHTS_0/1."""
+    to_rig = np.array([rig.index(n) for n in gltf.skins[node.skin].joints])
+    js, ws = [], []
+    for k in ("0", "1"):
+        if f"JOINTS_{k}" in attrs and f"WEIGHTS_{k}" in attrs:
+            js.append(to_rig[attrs[f"JOINTS_{k}"]])
+            ws.append(attrs[f"WEIGHTS_{k}"])
+    if not js:
+        raise FormatError(path, f"mesh of node {node.name!r}", "a skinned mesh needs JOINTS_0 and WEIGHTS_0")
+    return np.hstack(js), np.hstack(ws)
+
+
+def _material(gltf, index: int | None, mesh: OBJMesh, name: str) -> bytes | None:
+    """The first material as an MTL material on ``mesh``; its base-colour texture as PNG bytes."""
+    if index is None:
+        return None
+    pbr = gltf.materials[index].pbrMetallicRoughness
+    colour = tuple(pbr.baseColorFactor[:3]) if pbr and pbr.baseColorFactor else (0.8, 0.8, 0.8)
+    material = Material(f"{name}_material", colour)
+    mesh.material_ranges = [(material.name, 0)]
+    mesh.materials = {material.name: material}
+    if pbr is None or pbr.baseColorTexture is None:
+        return None
+    source = gltf.textures[pbr.baseColorTexture.index].source
+    data = gr.image_bytes(gltf, source) if source is not None else None
+    if data is None:
+        return None
+    out = io.BytesIO()
+    Image.open(io.BytesIO(data)).convert("RGB").save(out, format="PNG")
+    material.texture = Path(f"{name}.png")
+    return out.getvalue()
 
 
 def _time_range(gltf, animation) -> tuple[float, float]:
@@ -300,18 +221,16 @@ def _time_range(gltf, animation) -> tuple[float, float]:
 
 
 def _weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str) -> SkinWeights:
+    """Per-joint weights: a joint listed twice for a vertex is summed; each vertex's weights sum to 1."""
     n = len(positions)
     rows = np.repeat(np.arange(n), joints.shape[1])
-    cols, vals = joints.ravel(), weights.ravel()
-    keep = vals > 0
-    dense_key = rows[keep] * len(names) + cols[keep]
-    total = np.bincount(dense_key, weights=vals[keep], minlength=n * len(names)).reshape(n, len(names))
-    sums = total.sum(axis=1, keepdims=True)
-    total = np.divide(total, sums, out=np.zeros_like(total), where=sums > 0)
-    result = []
-    for k, joint in enumerate(names):
-        idx = np.nonzero(total[:, k] > 0)[0]
-        result.append(JointWeights(joint, idx, total[idx, k], layer=k))
+    keep = weights.ravel() > 0
+    table = sparse.csr_matrix((weights.ravel()[keep], (rows[keep], joints.ravel()[keep])), shape=(n, len(names)))
+    sums = np.asarray(table.sum(axis=1)).ravel()
+    table = (sparse.diags(np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)) @ table).tocsc()
+    table.sort_indices()
+    result = [JointWeights(joint, table.indices[a:b].astype(np.int64), table.data[a:b].copy(), layer=k)
+              for k, (joint, a, b) in enumerate(zip(names, table.indptr[:-1], table.indptr[1:], strict=True))]
     return SkinWeights(result, points=positions.copy(), shape_name=f"{name}Shape", file_name=f"{name}_weights.xml")
 
 

@@ -1,0 +1,134 @@
+"""The skeleton of a glTF, as the lab's HTR sees it: joints, their HTR parents, bind pose and clip tracks.
+
+Joint j's bind world transform is ``A_j = inverse(IBM_j)``. HTR base poses carry no scale, so ``A_j`` is
+split into a rigid ``B_j`` and a uniform scale ``s_j``; at time t the HTR world transform is
+``W_j = G_j · s_j^-1`` (``G_j`` the glTF joint's world transform), which makes the lab's equation
+``W_j · B_j^-1 · v`` equal the glTF's ``G_j · IBM_j · v``. Each joint's HTR parent is its nearest joint
+ancestor; nodes in between, and above the skeleton, are folded into the local transforms.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pygltflib
+
+from engine.convert import gltf_reader as gr
+from engine.errors import FormatError
+from engine.formats.htr import HTRFile
+from engine.maths import compose, decompose, invert_affine, matrix_to_euler, quat_multiply, quat_to_matrix
+
+M_TO_CM = 100.0
+ORDER = "ZYX"
+HEADER = {"FileType": "htr", "DataType": "HTRS", "FileVersion": "1", "EulerRotationOrder": ORDER,
+          "CalibrationUnits": "mm", "RotationUnits": "Degrees", "GlobalAxisofGravity": "Y", "BoneLengthAxis": "Y",
+          "ScaleFactor": "1.00"}
+
+
+def to_cm(m: np.ndarray) -> np.ndarray:
+    """A transform in centimetres: conjugating by a uniform scale only scales the translation."""
+    m = np.array(m, dtype=np.float64)
+    m[..., :3, 3] *= M_TO_CM
+    return m
+
+
+def safe_name(name: str, used: set[str]) -> str:
+    """An HTR-safe, unique name: no white space, not GLOBAL."""
+    base = re.sub(r"\s+", "_", name.strip()) or "joint"
+    if base.upper() == "GLOBAL":
+        base = base + "_"
+    out, k = base, 1
+    while out in used:
+        k += 1
+        out = f"{base}_{k}"
+    used.add(out)
+    return out
+
+
+@dataclass
+class Rig:
+    """Joints in HTR order (parents first): glTF node per joint (-1: a made-up root), names, parents, bind."""
+
+    nodes: list[int]
+    names: list[str]
+    parents: np.ndarray
+    bind: np.ndarray            # A_j, (J,4,4) cm
+    scale: np.ndarray           # s_j, uniform bind scale
+    base_t: np.ndarray          # HTR [BasePosition] translation (cm) and rotation of each joint
+    base_q: np.ndarray
+    notes: list[str] = field(default_factory=list)
+
+    def index(self, node: int) -> int:
+        return self.nodes.index(node)
+
+    def joint_ancestor(self, parent_of: np.ndarray, node: int) -> int:
+        """The rig index of the nearest joint strictly above ``node``, or -1."""
+        p = parent_of[node] if node >= 0 else -1
+        while p >= 0 and p not in self.nodes:
+            p = parent_of[p]
+        return self.nodes.index(p) if p >= 0 else -1
+
+
+def build_rig(gltf: pygltflib.GLTF2, skinned_nodes: list[int], path) -> Rig:
+    """The union of the skins' joints of ``skinned_nodes`` (one made-up root joint when there are none)."""
+    nodes: list[int] = []
+    ibm: dict[int, np.ndarray] = {}
+    for skin_index in sorted({gltf.nodes[i].skin for i in skinned_nodes}):
+        skin = gltf.skins[skin_index]
+        mats = (gr.accessor(gltf, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+                if skin.inverseBindMatrices is not None else np.tile(np.eye(4), (len(skin.joints), 1, 1)))
+        for node, m in zip(skin.joints, mats, strict=True):
+            if node in ibm:
+                if not np.allclose(ibm[node], m, atol=1e-5):
+                    raise FormatError(path, f"skin {skin_index}", f"joint node {node} has two different inverse bind "
+                                      "matrices in two skins; merge the skins first")
+                continue
+            ibm[node] = m
+            nodes.append(node)
+    if not nodes:
+        nodes, ibm[-1] = [-1], np.eye(4)
+    parent_of = gr.parents(gltf)
+    rig = Rig(nodes, [], np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 4)))
+    parents = np.array([rig.joint_ancestor(parent_of, n) for n in nodes])
+    order = gr.topological(parents)  # parents before children, as the HTR lists them
+    remap = {old: new for new, old in enumerate(order)}
+    rig.nodes = [nodes[k] for k in order]
+    rig.parents = np.array([remap[parents[k]] if parents[k] >= 0 else -1 for k in order])
+    used: set[str] = set()
+    rig.names = [safe_name(gltf.nodes[n].name or f"joint{n}", used) if n >= 0 else "Root" for n in rig.nodes]
+    rig.bind = np.array([invert_affine(to_cm(ibm[n])) for n in rig.nodes])
+    t, q, s = decompose(rig.bind)
+    if (np.abs(s - s.mean(axis=1, keepdims=True)) > 1e-4 * np.abs(s).max()).any():
+        rig.notes.append("some bind matrices have non-uniform scale; HTR carries uniform scale only (approximated)")
+    rig.scale = s.mean(axis=1)
+    rigid = compose(t, q, 1.0)  # B_j
+    base = np.array([rigid[j] if p < 0 else invert_affine(rigid[p]) @ rigid[j] for j, p in enumerate(rig.parents)])
+    rig.base_t, rig.base_q, _ = decompose(base)
+    return rig
+
+
+def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str) -> HTRFile:
+    """An HTR of the rig for glTF joint world transforms ``joint_world`` (F,J,4,4, metres) sampled at ``fps``."""
+    g = to_cm(joint_world)
+    unscale = np.concatenate([np.repeat(1.0 / rig.scale[:, None], 3, 1), np.ones((len(rig.scale), 1))], axis=1)
+    w = g * unscale[None, :, None, :]  # W_j = G_j · s_j^-1
+    local = w.copy()
+    for j, p in enumerate(rig.parents):
+        if p >= 0:
+            local[:, j] = invert_affine(w[:, p]) @ w[:, j]
+    lt, lq, ls = decompose(local)
+    if (np.abs(ls - ls.mean(axis=2, keepdims=True)) > 1e-4 * max(np.abs(ls).max(), 1e-12)).any():
+        rig.notes.append(f"clip {name}: non-uniform joint scale approximated by its mean (HTR has one scale)")
+    frame_q = quat_multiply(rig.base_q[None] * np.array([-1, -1, -1, 1]), lq)  # R(base)^-1 · R(local)
+    frames = np.zeros((len(rig.nodes), len(g), 7))
+    frames[..., :3] = np.swapaxes(lt - rig.base_t[None], 0, 1) * 10.0  # mm
+    frames[..., 3:6] = np.swapaxes(matrix_to_euler(quat_to_matrix(frame_q), ORDER), 0, 1)
+    frames[..., 6] = np.swapaxes(ls.mean(axis=2), 0, 1)
+    base = np.zeros((len(rig.nodes), 7))
+    base[:, :3] = rig.base_t * 10.0
+    base[:, 3:6] = matrix_to_euler(quat_to_matrix(rig.base_q), ORDER)
+    base[:, 6] = np.linalg.norm(rig.base_t, axis=1) * 10.0
+    return HTRFile(list(rig.names), [rig.names[p] if p >= 0 else None for p in rig.parents], base, frames,
+                   np.arange(len(g)), dict(HEADER, DataFrameRate=f"{fps:g}"))
