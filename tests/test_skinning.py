@@ -225,3 +225,22 @@ def test_switching_clips_crossfades_smoothly():
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(second.rotations[0, 1]), atol=1e-12)
     root.set_clip(0)  # without a fade the switch is immediate
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), np.eye(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("path", ["tree", "palette", "gpu"])
+def test_objects_attached_to_the_character_are_drawn_on_every_path(path):
+    from engine.scene import Component, GameObject
+
+    class Count(Component):
+        draws = 0
+
+        def draw(self):
+            self.draws += 1
+
+    root, _ = character(bent())
+    prop = root.add_child(GameObject("prop"))
+    counter = prop.add_component(Count())
+    root.skinning_path = path
+    root.draw()
+    assert counter.draws == 1
+    assert root.stats["mesh_handoffs"] == (0 if path == "gpu" else 1)  # the shader path hands no mesh over

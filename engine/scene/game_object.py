@@ -192,10 +192,14 @@ class GameObject:
         for child in list(self.children):
             child.update(dt)
 
-    def draw(self) -> None:
-        """Draw this object's components, then recurse into the children."""
+    def draw_components(self) -> None:
+        """Draw this object's enabled components."""
         for component in self.components:
             if component.enabled:
                 component.draw()
+
+    def draw(self) -> None:
+        """Draw this object's components, then recurse into the children."""
+        self.draw_components()
         for child in self.children:
             child.draw()

@@ -224,16 +224,12 @@ class SkinnedGameObject(GameObject):
         start = time.perf_counter()
         self.stats["joint_visits"] = 0
         mesh = self.skinned_mesh
-        if self.skinning_path == "gpu":
-            self.gpu_palette = np.concatenate([skinning_matrices(self.joint_world_matrices(),
-                                                                 self.skeleton.inverse_bind), self.world_matrix[None]])
-            self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
-            for component in self.components:
-                if component.enabled:
-                    component.draw()
-            return
-        if self.skinning_path == "palette":
-            self.skin_palette()
+        if self.skinning_path in ("gpu", "palette"):  # no tree walk: only what is not a joint is drawn
+            if self.skinning_path == "gpu":
+                self.gpu_palette = np.concatenate([skinning_matrices(self.joint_world_matrices(),
+                                                                     self.skeleton.inverse_bind), self.world_matrix[None]])
+            else:
+                self.skin_palette()
             for child in self.children:
                 if not isinstance(child, SkinnedGameObject):
                     child.draw()
@@ -246,14 +242,13 @@ class SkinnedGameObject(GameObject):
             mesh.normals = self.normal_terms.total()
             self._skin_unweighted()
             mesh.normals = normalize_rows(mesh.normals)
-        arrays = mesh.update()
+        if self.skinning_path != "gpu":  # the shader skins the bind mesh itself: nothing to hand over
+            arrays = mesh.update()
+            self.stats["mesh_handoffs"] += 1
+            for listener in self.mesh_listeners:
+                listener(arrays)
         self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
-        self.stats["mesh_handoffs"] += 1
-        for listener in self.mesh_listeners:
-            listener(arrays)
-        for component in self.components:
-            if component.enabled:
-                component.draw()
+        self.draw_components()
 
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""
