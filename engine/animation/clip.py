@@ -17,6 +17,11 @@ from engine.formats.htr import HTRFile, read_htr
 from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp
 
 
+def base_pose(htr: HTRFile) -> tuple[np.ndarray, np.ndarray]:
+    """Translation (cm) and rotation quaternion of every segment's ``[BasePosition]``."""
+    return htr.base[:, :3] * htr.to_cm, euler_to_quat(htr.base[:, 3:6], htr.rotation_order, htr.degrees)
+
+
 def world_from_local(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
     """World matrices (..., J, 4, 4) from local ones; parents come before children, -1 is a root."""
     world = np.empty_like(local)
@@ -49,8 +54,7 @@ class Skeleton:
 
     @classmethod
     def from_htr(cls, htr: HTRFile) -> Skeleton:
-        t = htr.base[:, :3] * htr.to_cm
-        q = euler_to_quat(htr.base[:, 3:6], htr.rotation_order, htr.degrees)
+        t, q = base_pose(htr)
         return cls(list(htr.segments), htr.parent_indices(), compose(t, q, 1.0))
 
     def bone_segments(self, world: np.ndarray) -> np.ndarray:
@@ -82,8 +86,7 @@ class AnimationClip:
     @classmethod
     def from_htr(cls, htr: HTRFile, name: str | None = None) -> AnimationClip:
         order, deg = htr.rotation_order, htr.degrees
-        base_t = htr.base[:, :3] * htr.to_cm
-        base_q = euler_to_quat(htr.base[:, 3:6], order, deg)
+        base_t, base_q = base_pose(htr)
         frames = np.swapaxes(htr.frames, 0, 1)  # (F, J, 7)
         translations = base_t[None] + frames[..., :3] * htr.to_cm
         rotations = quat_multiply(base_q[None], euler_to_quat(frames[..., 3:6], order, deg))

@@ -12,7 +12,7 @@ from pyglet import gl
 
 from engine.rendering.gl_utils import attribute, buffer, check_gl, load_program, update_buffer, upload_matrix, vertex_array
 
-STRIDE = 8 * 4  # position 3, normal 3, uv 2 floats
+LAYOUT = (3, 3, 2)  # position, normal, uv floats per vertex
 
 
 class MeshRenderer:
@@ -20,21 +20,28 @@ class MeshRenderer:
 
     def __init__(self, arrays: dict[str, np.ndarray], texture: Path | None = None,
                  base_colour=(0.62, 0.62, 0.64)):
-        self.program = load_program("mesh")
-        self.count = len(arrays["indices"])
+        self._setup(load_program("mesh"), self._interleave(arrays), LAYOUT, arrays["indices"], texture, base_colour,
+                    gl.GL_DYNAMIC_DRAW)
+
+    def _setup(self, program, vertices: np.ndarray, layout: tuple[int, ...], indices: np.ndarray,
+               texture: Path | None, base_colour, usage: int) -> None:
+        """Vertex array, buffers (``vertices`` interleaved by ``layout``), index buffer and texture, once."""
+        self.program = program
+        self.count = len(indices)
         self.vao = vertex_array()
         gl.glBindVertexArray(self.vao)
-        self.vbo = buffer(gl.GL_ARRAY_BUFFER, self._interleave(arrays))
-        self.ibo = buffer(gl.GL_ELEMENT_ARRAY_BUFFER, arrays["indices"].astype(np.uint32), gl.GL_STATIC_DRAW)
-        attribute(0, 3, STRIDE, 0)
-        attribute(1, 3, STRIDE, 12)
-        attribute(2, 2, STRIDE, 24)
+        self.vbo = buffer(gl.GL_ARRAY_BUFFER, vertices, usage)
+        self.ibo = buffer(gl.GL_ELEMENT_ARRAY_BUFFER, indices.astype(np.uint32), gl.GL_STATIC_DRAW)
+        stride, offset = sum(layout) * 4, 0
+        for location, size in enumerate(layout):
+            attribute(location, size, stride, offset)
+            offset += size * 4
         gl.glBindVertexArray(0)
         self.uploads = 0
         self.base_colour = base_colour
         self.texture = self._load_texture(texture) if texture is not None else None
         self.use_texture = self.texture is not None
-        check_gl("MeshRenderer init")
+        check_gl(f"{type(self).__name__} init")
 
     @staticmethod
     def _interleave(arrays: dict[str, np.ndarray]) -> np.ndarray:
