@@ -7,7 +7,8 @@ import warnings
 from pathlib import Path
 
 from engine.errors import EngineError
-from game.options import SAMPLE, parser
+from engine.skinning.sample import SAMPLE
+from game.options import parser
 
 
 def load_character(args):

@@ -2,51 +2,30 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from PIL import Image
 
-from engine.errors import EngineError
-
 
 def make_view(character, args):
-    import pyglet
-
     from engine.rendering import gl_utils
+    from engine.rendering.context import headless_context
+
+    window = headless_context()
     from engine.rendering.character_view import CharacterView
     from game.app import configure, texture_for
 
     gl_utils.DEBUG = args.debug_gl
-    try:
-        window = pyglet.window.Window(width=16, height=16, visible=False)
-    except Exception as exc:  # pyglet raises several kinds when no EGL device exists
-        raise EngineError(f"cannot create a headless OpenGL context ({exc}); is Mesa's EGL installed?") from None
     view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
     configure(view, character, args)
     return window, view
 
 
-def render_frames(character, args, view):
-    """Yield (H,W,3) images of ``args.frames`` frames at ``args.fps``, with per-frame timings."""
-    from engine.rendering.offscreen import Offscreen
-
-    target = Offscreen(*args.size)
-    view.camera.aspect = args.size[0] / args.size[1]
-    for i in range(args.frames):
-        if i:
-            character.update(1.0 / args.fps)
-        target.bind()
-        start = time.perf_counter()
-        character.draw()
-        total = (time.perf_counter() - start) * 1000
-        yield target.read(), {"total_ms": total, "skin_ms": character.stats["skin_ms"], **view.timing}
-
-
 def run_headless(character, args) -> int:
+    from engine.rendering.frames import render_frames
+
     window, view = make_view(character, args)
     images, timings, last = [], [], None
-    for image, timing in render_frames(character, args, view):
+    for image, timing in render_frames(character, view, args.size, args.frames, args.fps):
         timings.append(timing)
         last = image
         if args.record is not None:

@@ -5,10 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
-SAMPLE = {"obj": ASSETS / "guy.obj", "weights": ASSETS / "guy_weights.xml",
-          "htr": [ASSETS / f"guy_{clip}.htr" for clip in ("idle", "walk", "jab", "wave")]}
-
 
 def size(text: str) -> tuple[int, int]:
     try:

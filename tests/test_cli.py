@@ -97,8 +97,15 @@ def test_pose_writes_the_skinned_mesh_with_the_input_topology(tmp_path):
                  "--out", str(out)]) == 1
 
 
-@pytest.mark.parametrize("command", [["bench", "--sizes", "300", "--repeat", "1"]])
-def test_bench_prints_a_table(command, capsys):
-    assert main(command) == 0
+def test_bench_prints_the_skinning_table(capsys):
+    assert main(["bench", "--only", "skinning", "--sizes", "300", "--repeat", "1"]) == 0
     out = capsys.readouterr().out
-    assert "(b) per-joint tree (draw)" in out and "(c) palette (draw)" in out and "ms/frame" in out
+    for label in ("(a) naive loop", "(b) per-joint tree", "(c) palette", "(d) pose only (gpu)", "ms/frame"):
+        assert label in out
+
+
+def test_the_engine_never_imports_the_game():
+    import re
+    offenders = [str(p.relative_to(ROOT)) for p in (ROOT / "engine").rglob("*.py")
+                 if re.search(r"^\s*(from|import)\s+game\b", p.read_text(), re.M)]
+    assert offenders == []

@@ -85,8 +85,9 @@ def test_tree_and_palette_paths_agree_on_a_mixed_pose():
     tree = root.pose_mesh(seconds=0.04).positions.copy(), root.skinned_mesh.normals.copy()
     root.skinning_path = "palette"
     palette = root.pose_mesh(seconds=0.04).positions, root.skinned_mesh.normals
-    np.testing.assert_allclose(palette[0], tree[0], atol=1e-9)
-    np.testing.assert_allclose(palette[1], tree[1], atol=1e-9)
+    # float32 in the per-frame path: agreement to float32 precision on a 20-unit bar
+    np.testing.assert_allclose(palette[0], tree[0], atol=2e-6)
+    np.testing.assert_allclose(palette[1], tree[1], atol=2e-6)
 
 
 def test_interpolated_playback_halfway_is_the_slerp():
@@ -116,7 +117,8 @@ def test_draw_visits_each_joint_once_and_hands_the_mesh_over_once():
         assert calls["n"] == len(root.joints) * (frame + 1)
         assert len(handed) == frame + 1
         assert root.stats["joint_visits"] == len(root.joints)
-    assert set(handed[0]) == {"position", "normal", "uv", "indices"}
+    assert handed[0] is root.vertices  # the interleaved float32 array that is uploaded, handed over as it is
+    assert handed[0].dtype == np.float32 and handed[0].shape == (len(root.bind_mesh.corners), 8)
 
 
 def test_playback_is_frame_rate_independent_and_has_a_lab_mode():
@@ -187,7 +189,7 @@ def test_gpu_influences_keep_the_four_heaviest_and_send_unweighted_vertices_to_t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         root = SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [AnimationClip.from_htr(htr)])
-    joints, w = root.binding.top_influences(4, mesh.corner_v, rest_slot=len(root.joints))
+    joints, w = root.data.top_influences(4)
     assert joints.shape == w.shape == (len(mesh.corners), 4)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
     rest = np.isin(mesh.corner_v, lost)

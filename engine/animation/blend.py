@@ -1,19 +1,6 @@
-"""Blending two local poses (translation, rotation, scale per joint): the crossfade between clips."""
+"""The crossfade's weight over time (the blend itself is :meth:`engine.animation.pose.Pose.blend_from`)."""
 
 from __future__ import annotations
-
-import numpy as np
-
-from engine.maths import slerp
-
-Pose = tuple[np.ndarray, np.ndarray, np.ndarray]
-
-
-def blend_poses(a: Pose, b: Pose, weight: float) -> Pose:
-    """``weight`` 0 gives ``a``, 1 gives ``b``: lerp translations and scales, slerp rotations."""
-    ta, qa, sa = a
-    tb, qb, sb = b
-    return (1 - weight) * ta + weight * tb, slerp(qa, qb, np.full(len(qa), weight)), (1 - weight) * sa + weight * sb
 
 
 def fade_weight(elapsed: float, duration: float) -> float:

@@ -8,6 +8,7 @@ is the world transform built from ``[BasePosition]`` alone.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +23,26 @@ def base_pose(htr: HTRFile) -> tuple[np.ndarray, np.ndarray]:
     return htr.base[:, :3] * htr.to_cm, euler_to_quat(htr.base[:, 3:6], htr.rotation_order, htr.degrees)
 
 
-def world_from_local(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """World matrices (..., J, 4, 4) from local ones; parents come before children, -1 is a root."""
+def hierarchy_levels(parents: np.ndarray) -> list[np.ndarray]:
+    """Joint indices grouped by depth (roots first): every joint's parent is in an earlier group."""
+    depth = np.zeros(len(parents), np.int64)
+    for j, p in enumerate(parents):  # parents come before children
+        depth[j] = 0 if p < 0 else depth[p] + 1
+    return [np.nonzero(depth == d)[0] for d in range(int(depth.max(initial=-1)) + 1)]
+
+
+def world_from_local(local: np.ndarray, parents: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
+    """World matrices (..., J, 4, 4) from local ones, one batched product per depth of the hierarchy.
+
+    Parents come before children; a joint whose parent is -1 hangs from ``root`` (identity if None).
+    """
+    parents = np.asarray(parents)
     world = np.empty_like(local)
-    for j, p in enumerate(parents):
-        world[..., j, :, :] = local[..., j, :, :] if p < 0 else world[..., p, :, :] @ local[..., j, :, :]
+    for level in hierarchy_levels(parents):
+        above = parents[level]
+        top = above < 0
+        world[..., level[~top], :, :] = world[..., above[~top], :, :] @ local[..., level[~top], :, :]
+        world[..., level[top], :, :] = local[..., level[top], :, :] if root is None else root @ local[..., level[top], :, :]
     return world
 
 
@@ -103,22 +119,35 @@ class AnimationClip:
         """Exact local (translation, rotation, scale) of one frame, as the lab shows it."""
         return self.translations[frame], self.rotations[frame], self.scales[frame]
 
-    def sample(self, frame_position: float, loop: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Local pose at a fractional frame: lerp translation and scale, slerp rotation."""
+    def frame_pair(self, frame_position: float, loop: bool = True) -> tuple[int, int, float]:
+        """The two whole frames around a fractional one, and how far (0..1) it is from the first."""
         n = self.num_frames
         if loop:
             frame_position = frame_position % n
         else:
             frame_position = min(max(frame_position, 0.0), n - 1)
-        f0 = int(np.floor(frame_position))
+        f0 = min(int(np.floor(frame_position)), n - 1)
         alpha = frame_position - f0
         f1 = (f0 + 1) % n if loop else min(f0 + 1, n - 1)
         if alpha < 1e-12 or f0 == f1:
+            return f0, f0, 0.0
+        return f0, f1, alpha
+
+    def sample(self, frame_position: float, loop: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Local pose at a fractional frame: lerp translation and scale, slerp rotation (the numpy reference
+        of :meth:`engine.animation.pose.Pose.sample`)."""
+        f0, f1, alpha = self.frame_pair(frame_position, loop)
+        if f0 == f1:
             return self.frame_pose(f0)
         t = (1 - alpha) * self.translations[f0] + alpha * self.translations[f1]
         s = (1 - alpha) * self.scales[f0] + alpha * self.scales[f1]
         q = slerp(self.rotations[f0], self.rotations[f1], alpha)
         return t, q, s
+
+    @cached_property
+    def scale_tracks(self) -> np.ndarray:
+        """(F,J,3) contiguous per-axis scales, as the pose kernels take them."""
+        return np.ascontiguousarray(np.repeat(self.scales[..., None], 3, axis=-1), dtype=np.float64)
 
     def local_matrices(self, frame_position: float, loop: bool = True) -> np.ndarray:
         t, q, s = self.sample(frame_position, loop)

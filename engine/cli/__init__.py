@@ -1,4 +1,4 @@
-"""``python -m engine``: info, pose, validate, bench, convert."""
+"""``python -m engine``: info, pose, validate, bench, convert, export."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from engine.errors import EngineError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from engine.cli import bench, convert, info, pose, validate
+    from engine.cli import bench, convert, export, info, pose, validate
 
     parser = argparse.ArgumentParser(prog="python -m engine", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (info, pose, validate, bench, convert):
+    for module in (info, pose, validate, bench, convert, export):
         module.add_parser(sub)
     return parser
 

@@ -1,4 +1,9 @@
-"""``python -m engine bench``: skinning time per frame, naive loop vs per-joint numpy vs palette."""
+"""``python -m engine bench``: per-frame skinning cost, tables as printed.
+
+Default: the skinning paths on synthetic meshes, OBJ loading and headless rendering. ``--peer raylib
+MODEL.glb`` compares each path with raylib on the same file, ``--crowd N`` runs N sample characters,
+``--scaling`` tabulates the cost against vertices and joints.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +17,7 @@ from engine.formats.obj import OBJMesh
 from engine.formats.weights import JointWeights, SkinWeights
 from engine.maths import compose, euler_to_quat
 from engine.skinning import SkinnedGameObject
-from engine.skinning.equation import naive_skin, skinning_matrices
+from engine.skinning.kernels import _linear_blend
 
 JOINTS = 41
 INFLUENCES = 4
@@ -25,11 +30,20 @@ def add_parser(sub) -> None:
     p.add_argument("--only", choices=["skinning", "obj", "render"], action="append",
                    help="run only these tables (default: all)")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
+    p.add_argument("--peer", choices=["raylib"], help="compare with raylib's UpdateModelAnimation on MODEL")
+    p.add_argument("model", nargs="?", help="with --peer: a rigged glTF/GLB file")
+    p.add_argument("--clip", type=int, default=0, help="with --peer: the animation index")
+    p.add_argument("--json", action="store_true", help="with --peer: print one JSON object instead of the table")
+    p.add_argument("--crowd", type=int, metavar="N", help="N instances of the sample character")
+    p.add_argument("--scaling", action="store_true", help="ms per frame against vertices and joints")
+    p.add_argument("--scaling-vertices", type=int, nargs="+", default=[1_000, 5_000, 20_000, 50_000, 100_000, 200_000])
+    p.add_argument("--scaling-joints", type=int, nargs="+", default=[20, 50, 100, 200])
+    p.add_argument("--frames", type=int, default=300, help="frames timed for --peer, --crowd and --scaling")
     p.set_defaults(run=run)
 
 
-def synthetic_character(vertices: int, seed: int = 0) -> SkinnedGameObject:
-    """A grid mesh of ``vertices`` points, 41 joints, 4 influences per vertex, a 2-frame random clip."""
+def synthetic_character(vertices: int, seed: int = 0, joints: int = JOINTS) -> SkinnedGameObject:
+    """A grid mesh of ``vertices`` points, ``joints`` joints, 4 influences per vertex, a 2-frame random clip."""
     rng = np.random.default_rng(seed)
     side = int(np.ceil(np.sqrt(vertices)))
     grid = np.stack(np.meshgrid(np.arange(side), np.arange(side), indexing="ij"), -1).reshape(-1, 2)[:vertices]
@@ -40,50 +54,54 @@ def synthetic_character(vertices: int, seed: int = 0) -> SkinnedGameObject:
     normals = np.tile([0.0, 0.0, 1.0], (vertices, 1))
     corners = np.stack([np.arange(vertices), -np.ones(vertices, int), np.arange(vertices)], 1)
     mesh = OBJMesh(positions, np.zeros((0, 2)), normals, corners, tris)
-    names = [f"joint{j}" for j in range(JOINTS)]
-    parents = np.array([-1] + [int(rng.integers(0, j)) for j in range(1, JOINTS)])
-    bind_local = compose(rng.normal(0, 5, (JOINTS, 3)), euler_to_quat(rng.uniform(-30, 30, (JOINTS, 3))), 1.0)
+    names = [f"joint{j}" for j in range(joints)]
+    parents = np.array([-1] + [int(rng.integers(0, j)) for j in range(1, joints)])
+    bind_local = compose(rng.normal(0, 5, (joints, 3)), euler_to_quat(rng.uniform(-30, 30, (joints, 3))), 1.0)
     skeleton = Skeleton(names, parents, bind_local)
-    influence = np.argsort(rng.random((vertices, JOINTS)), axis=1)[:, :INFLUENCES]
+    influence = np.argsort(rng.random((vertices, joints)), axis=1)[:, :INFLUENCES]
     w = rng.random((vertices, INFLUENCES)) + 0.1
     w /= w.sum(1, keepdims=True)
-    joints = []
-    for j in range(JOINTS):
+    per_joint = []
+    for j in range(joints):
         v, k = np.nonzero(influence == j)
-        joints.append(JointWeights(names[j], v, w[v, k]))
-    weights = SkinWeights(joints, points=positions)
+        per_joint.append(JointWeights(names[j], v, w[v, k]))
+    weights = SkinWeights(per_joint, points=positions)
     t = np.repeat(bind_local[None, :, :3, 3], 2, 0)
-    q = euler_to_quat(rng.uniform(-40, 40, (2, JOINTS, 3)))
-    clip = AnimationClip("bench", 30.0, t, q, np.ones((2, JOINTS)), names)
+    q = euler_to_quat(rng.uniform(-40, 40, (2, joints, 3)))
+    clip = AnimationClip("bench", 30.0, t, q, np.ones((2, joints)), names)
     return SkinnedGameObject.from_data(mesh, weights, skeleton, [clip], "bench")
 
 
 def measure(vertices: int, repeat: int) -> dict[str, float]:
+    """Seconds per frame (``update`` + ``draw``, no GL) of each path, and of the uncompiled blend loop."""
     character = synthetic_character(vertices)
     character.pose_mesh(seconds=0.5 / 30)
-    skin = skinning_matrices(character.joint_world_matrices(), character.skeleton.inverse_bind)
-    joint_index, weights = character.binding.per_vertex()
-    positions = character.bind_mesh.positions
+    pose, data = character.pose, character.data
+    out = character.vertices.copy()
     start = time.perf_counter()
-    naive_skin(skin, positions, character.bind_normals, joint_index, weights)
+    _linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, out)
     naive = time.perf_counter() - start
 
-    def tree():
-        character.skinning_path = "tree"
-        character.draw()
+    def frame(path):
+        def run_frame():
+            character.skinning_path = path
+            character.update(1 / 60)
+            character.draw()
+        return run_frame
 
-    def palette():
-        character.skinning_path = "palette"
-        character.draw()
-
-    def palette_positions():
-        character.palette.skin_positions(skin)
-
-    return {"naive": naive, "tree": best_time(tree, repeat), "palette": best_time(palette, repeat),
-            "palette_positions": best_time(palette_positions, repeat)}
+    return {"naive": naive, **{path: best_time(frame(path), repeat) for path in ("tree", "palette", "gpu")}}
 
 
 def run(args) -> int:
+    if args.peer or args.crowd or args.scaling:
+        from engine.cli import bench_frames
+        if args.peer:
+            bench_frames.run_peer(args)
+        if args.crowd:
+            bench_frames.run_crowd(args.crowd, args.frames)
+        if args.scaling:
+            bench_frames.run_scaling(args.scaling_vertices, args.scaling_joints, args.frames)
+        return 0
     tables = args.only or ["skinning", "obj", "render"]
     if "skinning" in tables:
         run_skinning(args)
@@ -97,18 +115,18 @@ def run(args) -> int:
 
 
 def run_skinning(args) -> None:
-    print("skinning per frame, best of", args.repeat, "frames; 41 joints, 4 influences per vertex")
-    print("(a) the lab's loop in plain Python, positions and normals; (b) draw() walking the tree, per-joint")
-    print("numpy; (c) draw() with the palette path; (b) and (c) also rebuild the GPU arrays;")
-    print("(c') the palette blend of positions alone.\n")
+    print("skinning per frame (update + draw, no GL), best of", args.repeat, "frames; 41 joints, 4 influences")
+    print("(a) the palette blend's loop run as plain Python (the compiled kernel's source, uncompiled);")
+    print("(b) the lab's tree walk, per-joint numpy; (c) the compiled palette blend; (d) the pose alone, for")
+    print("the GPU path. (b) and (c) write the interleaved float32 vertex array that is uploaded.\n")
     header = f"{'vertices':>9} | {'path':<28} | {'ms/frame':>10} | {'Minfl/s':>9} | {'vs (a)':>8}"
     print(header)
     print("-" * len(header))
     for v in args.sizes:
         r = measure(v, args.repeat)
         influences = v * INFLUENCES
-        for key, label in (("naive", "(a) naive loop"), ("tree", "(b) per-joint tree (draw)"),
-                           ("palette", "(c) palette (draw)"), ("palette_positions", "(c') palette, positions")):
+        for key, label in (("naive", "(a) naive loop"), ("tree", "(b) per-joint tree"),
+                           ("palette", "(c) palette"), ("gpu", "(d) pose only (gpu)")):
             ms = r[key] * 1000
             print(f"{v:>9,} | {label:<28} | {ms:>10.3f} | {influences / r[key] / 1e6:>9.1f} | "
                   f"{r['naive'] / r[key]:>7.0f}x")

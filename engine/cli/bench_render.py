@@ -4,32 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
+SIZE = (640, 480)
+
 
 def run_render(frames: int) -> None:
-    import pyglet
+    from engine.rendering.context import headless_context
 
-    pyglet.options["headless"] = True
-    from game.headless import make_view, render_frames
-    from game.options import parser
+    window = headless_context()
+    from engine.rendering.character_view import CharacterView
+    from engine.rendering.frames import render_frames
+    from engine.skinning.sample import load_sample
 
-    args = parser().parse_args(["--headless", "--frames", str(max(frames, 10)), "--size", "640x480",
-                                "--clip", "walk"])
-    from game.app import load_character
     for path in ("tree", "palette", "gpu"):
-        character = load_character(args)
-        args.palette, args.gpu = path == "palette", path == "gpu"
-        window, view = make_view(character, args)
+        character = load_sample()
+        character.set_clip(1)  # walk
+        view = CharacterView(character, character.bind_mesh.texture_path, gpu=path == "gpu")
+        character.skinning_path = path
         rows = np.array([[t["skin_ms"], t["upload_ms"], t["draw_ms"], t["total_ms"]]
-                         for _, t in list(render_frames(character, args, view))[1:]])
-        window.close()
+                         for _, t in list(render_frames(character, view, SIZE, max(frames, 10), 30.0))[1:]])
         skin, upload, draw, total = rows.mean(axis=0)
         if path == "tree":
-            print(f"headless rendering, sample character ({character.bind_mesh.vertex_count:,} vertices, "
-                  f"{len(character.joints)} joints), 640x480, mean of {len(rows)} frames")
+            print(f"headless rendering, sample character ({character.data.drawn:,} vertices, "
+                  f"{len(character.joints)} joints), {SIZE[0]}x{SIZE[1]}, mean of {len(rows)} frames")
             print(f"{'skinning path':<14} | {'fps':>6} | {'skin ms':>8} | {'upload ms':>9} | {'draw ms':>8} | {'frame ms':>8}")
             print("-" * 68)
         print(f"{path:<14} | {1000 / total:>6.0f} | {skin:>8.2f} | {upload:>9.2f} | {draw:>8.2f} | {total:>8.2f}")
+    window.close()
     print("(frame = skinning + upload + draw + reading the pixels back; draw includes glFinish; on the gpu path")
-    print(" 'skin' is the joint palette alone and the skinning itself runs inside 'draw', here on llvmpipe's CPU)")
-
-
+    print(" 'skin' is the pose and palette alone and the skinning itself runs inside 'draw', on llvmpipe's CPU)")

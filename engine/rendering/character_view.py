@@ -43,7 +43,7 @@ class CharacterView(Component):
             self.mesh = GpuMeshRenderer(character, texture)
             character.skinning_path = "gpu"
         else:
-            self.mesh = MeshRenderer(character.skinned_mesh.update(), texture)
+            self.mesh = MeshRenderer(character.vertices, character.data.indices, texture)
         self.options.texture = self.mesh.texture is not None
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)

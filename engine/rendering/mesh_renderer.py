@@ -16,12 +16,11 @@ LAYOUT = (3, 3, 2)  # position, normal, uv floats per vertex
 
 
 class MeshRenderer:
-    """Receives the GPU arrays the root hands over (``upload``) and draws them lit and textured."""
+    """Receives the interleaved vertex array the root hands over (``upload``) and draws it lit and textured."""
 
-    def __init__(self, arrays: dict[str, np.ndarray], texture: Path | None = None,
+    def __init__(self, vertices: np.ndarray, indices: np.ndarray, texture: Path | None = None,
                  base_colour=(0.62, 0.62, 0.64)):
-        self._setup(load_program("mesh"), self._interleave(arrays), LAYOUT, arrays["indices"], texture, base_colour,
-                    gl.GL_DYNAMIC_DRAW)
+        self._setup(load_program("mesh"), vertices, LAYOUT, indices, texture, base_colour, gl.GL_DYNAMIC_DRAW)
 
     def _setup(self, program, vertices: np.ndarray, layout: tuple[int, ...], indices: np.ndarray,
                texture: Path | None, base_colour, usage: int) -> None:
@@ -44,10 +43,6 @@ class MeshRenderer:
         check_gl(f"{type(self).__name__} init")
 
     @staticmethod
-    def _interleave(arrays: dict[str, np.ndarray]) -> np.ndarray:
-        return np.hstack([arrays["position"], arrays["normal"], arrays["uv"]]).astype(np.float32)
-
-    @staticmethod
     def _load_texture(path: Path) -> int | None:
         try:
             image = Image.open(path).convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
@@ -65,9 +60,9 @@ class MeshRenderer:
         gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR)
         return name.value
 
-    def upload(self, arrays: dict[str, np.ndarray]) -> None:
-        """Once per frame: overwrite the vertex buffer with the newly skinned vertices."""
-        update_buffer(gl.GL_ARRAY_BUFFER, self.vbo, self._interleave(arrays))
+    def upload(self, vertices: np.ndarray) -> None:
+        """Once per frame: overwrite the vertex buffer with the newly skinned (G,8) float32 vertices."""
+        update_buffer(gl.GL_ARRAY_BUFFER, self.vbo, vertices)
         self.uploads += 1
         check_gl("MeshRenderer upload")
 

@@ -20,12 +20,10 @@ SUM_TOLERANCE = 0.0015  # Maya rounds to 3 decimals: sums of 0.999 to 1.001 are 
 class SkinBinding:
     """Weights attached to a mesh and a skeleton, normalised.
 
-    ``matrix`` (V,J) sparse, rows summing to 1 (or 0 for an unweighted vertex); ``corner_matrix`` (G,J)
-    the same rows for each GPU vertex (through ``mesh.corner_v``).
+    ``matrix`` (V,J) sparse, rows summing to 1 (or 0 for an unweighted vertex).
     """
 
     matrix: sparse.csr_matrix
-    corner_matrix: sparse.csr_matrix
     unweighted: np.ndarray
     renormalised: int
 
@@ -56,26 +54,9 @@ class SkinBinding:
         matrix = sparse.diags(scale) @ matrix
         matrix = matrix.tocsr()
         matrix.eliminate_zeros()
-        corner_matrix = matrix[mesh.corner_v].tocsr()
-        return cls(matrix, corner_matrix, np.nonzero(unweighted)[0], int(off.sum()))
-
-    def top_influences(self, k: int, corner_v: np.ndarray, rest_slot: int) -> tuple[np.ndarray, np.ndarray]:
-        """(G,k) float32 joint indices and weights per GPU vertex: the ``k`` heaviest, renormalised.
-
-        Vertices no joint moves get joint ``rest_slot`` (the character root's slot in a GPU palette).
-        """
-        joints, weights = self.per_vertex()
-        pad = max(k - joints.shape[1], 0)
-        joints = np.pad(joints[:, :k], ((0, 0), (0, pad)), constant_values=-1)
-        weights = np.pad(weights[:, :k], ((0, 0), (0, pad)))
-        sums = weights.sum(axis=1)
-        rest = sums <= 0
-        weights = np.divide(weights, sums[:, None], out=np.zeros_like(weights), where=~rest[:, None])
-        joints[rest, 0], weights[rest, 0] = rest_slot, 1.0
-        joints = np.where(joints < 0, 0, joints)
-        return joints[corner_v].astype(np.float32), weights[corner_v].astype(np.float32)
+        return cls(matrix, np.nonzero(unweighted)[0], int(off.sum()))
 
     def per_vertex(self) -> tuple[np.ndarray, np.ndarray]:
-        """(V,K) joint indices (-1 padding) and weights, for the naive baseline and the GPU path."""
+        """(V,K) joint indices (-1 padding) and weights, heaviest first."""
         coo = self.matrix.tocoo()
         return influence_table(coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data, self.matrix.shape[0])

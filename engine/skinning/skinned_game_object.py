@@ -1,10 +1,19 @@
 """``SkinnedGameObject``: the lab's character. The root owns the mesh and playback; joints are its children.
 
-Per frame, as in the lab: ``update(dt)`` poses every joint from its clip track; ``draw()`` on the root
-clears the intermediate mesh, recurses so that each joint computes its term of the skinning equation
-(:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves at once and stores it in
-the intermediate mesh's accumulator, then sums the terms per vertex, renormalises the normals, rebuilds
-the GPU arrays of the skinned :class:`OBJMesh` once and hands them to whoever renders (``mesh_listeners``).
+Per frame, as in the lab: ``update(dt)`` samples the clip into the character's :class:`Pose` (every
+joint's local TRS at once) and computes every joint's matrices in one batch; the joint objects read
+their ``local_matrix``/``world_matrix`` from it. ``draw()`` on the root then skins the mesh:
+
+- ``"tree"``, the lab's recursion: each joint adds its term of the skinning equation
+  (:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves into its slice of the
+  accumulator; the root sums them per vertex, renormalises the normals and writes the result into the
+  interleaved float32 vertex array;
+- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.linear_blend`)
+  writing the same array;
+- ``"gpu"``: nothing is skinned on the CPU; the renderer uploads the joint palette and the shader skins.
+
+The vertex array is handed to ``mesh_listeners`` once per frame (one upload); several characters made
+with :meth:`instance` share one :class:`SkinData` and each has its own pose and vertex array.
 """
 
 from __future__ import annotations
@@ -15,49 +24,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy import sparse
 
-from engine.animation.blend import blend_poses, fade_weight
+from engine.animation.blend import fade_weight
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
+from engine.animation.pose import Pose
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
-from engine.skinning.binding import SkinBinding
-from engine.skinning.equation import (
-    PaletteSkinner,
-    joint_normal_term,
-    joint_term,
-    normal_matrix,
-    normalize_rows,
-    skinning_matrices,
-    weighted_points,
-)
+from engine.skinning.equation import joint_term, normalize_rows
+from engine.skinning.kernels import linear_blend
+from engine.skinning.skin_data import SkinData
 
-MeshListener = Callable[[dict[str, np.ndarray]], None]
-
-
-class _Accumulator:
-    """Where the joints' terms go: one row per (vertex, joint) pair, each joint's rows contiguous.
-
-    ``total()`` sums the rows of each vertex: ``sum_j`` of the skinning equation.
-    """
-
-    def __init__(self, matrix: sparse.csr_matrix):
-        csc = matrix.tocsc()
-        csc.sort_indices()
-        self.slices = [slice(int(a), int(b)) for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
-        self.rows = [csc.indices[s].copy() for s in self.slices]
-        self.weights = [csc.data[s].copy() for s in self.slices]
-        nnz = len(csc.indices)
-        self.sum = sparse.csr_matrix((np.ones(nnz), (csc.indices, np.arange(nnz))), shape=(matrix.shape[0], nnz))
-        self.terms = np.zeros((nnz, 3))
-
-    def clear(self) -> None:
-        self.terms[:] = 0.0
-
-    def total(self) -> np.ndarray:
-        return self.sum @ self.terms
+MeshListener = Callable[[np.ndarray], None]
+SKINNING_PATHS = ("tree", "palette", "gpu")
 
 
 @dataclass
@@ -67,6 +47,7 @@ class _Fade:
     clip: AnimationClip
     playback: Playback
     duration: float
+    pose: Pose
     elapsed: float = 0.0
 
     def advance(self, dt: float) -> None:
@@ -85,14 +66,6 @@ class SkinnedGameObject(GameObject):
         super().__init__(name)
         self.character = character if character is not None else self
         self.joint_index = joint_index
-        # a joint's share of the equation: the vertices it moves, their weights, and w_ji·v_i, w_ji·n_i
-        self.inverse_bind = np.eye(4)
-        self.vertex_indices = np.zeros(0, np.int64)
-        self.vertex_weights = np.zeros(0)
-        self.weighted_bind_points = np.zeros((0, 4))
-        self.weighted_bind_normals = np.zeros((0, 3))
-        self.vertex_slots = slice(0, 0)
-        self.corner_slots = slice(0, 0)
 
     @property
     def is_root(self) -> bool:
@@ -111,8 +84,13 @@ class SkinnedGameObject(GameObject):
     @classmethod
     def from_data(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton,
                   clips: Sequence[AnimationClip], name: str = "character") -> SkinnedGameObject:
+        return cls.instance(SkinData.build(mesh, weights, skeleton, list(clips)), name)
+
+    @classmethod
+    def instance(cls, data: SkinData, name: str = "character") -> SkinnedGameObject:
+        """A character on shared bind data: its own joints, pose, playback and vertex array."""
         root = cls(name)
-        root._init_character(mesh, weights, skeleton, list(clips))
+        root._init_character(data)
         return root
 
     @classmethod
@@ -125,49 +103,155 @@ class SkinnedGameObject(GameObject):
                              np.ones((1, 1)), ["Root"])
         return cls.from_data(mesh, weights, skeleton, [clip], name)
 
-    def _init_character(self, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton,
-                        clips: list[AnimationClip]) -> None:
-        mesh.ensure_normals()
-        self.bind_mesh = mesh
-        self.skeleton = skeleton
-        self.clips = [c.reordered(skeleton.names) for c in clips]
-        self.binding = SkinBinding.build(mesh, weights, skeleton)
-        # the intermediate mesh ("we are effectively creating a new OBJ file every frame"): same v order
-        # and topology; one normal per GPU vertex, since a normal follows its corner's v weights
-        skinned = mesh.copy()
-        skinned.normals = mesh.normals[mesh.corners[:, 2]]
-        skinned.corners[:, 2] = np.arange(len(mesh.corners))
-        self.skinned_mesh = skinned
-        self.bind_normals = skinned.normals.copy()
-        self.vertex_terms = _Accumulator(self.binding.matrix)
-        self.normal_terms = _Accumulator(self.binding.corner_matrix)
-        self.palette = PaletteSkinner(self.binding.matrix, self.binding.corner_matrix, mesh.positions,
-                                      self.bind_normals, dtype=np.float64)
-        self._unweighted = self.binding.unweighted
-        self._unweighted_corners = np.nonzero(self.palette.rest_corners)[0]
-        # "tree": the lab's recursion; "palette": all joints at once; "gpu": only the palette, for a shader
+    def _init_character(self, data: SkinData) -> None:
+        self.data = data
+        self.pose = Pose(data.skeleton)
+        # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
+        self.vertices = data.vertices.copy()
+        self.terms = np.zeros((data.tree.pairs, 6), np.float32)
         self.skinning_path = "tree"
-        self.gpu_palette = np.tile(np.eye(4), (len(skeleton) + 1, 1, 1))
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
+        self._root_moved = True
+        self._attachments: list[GameObject] | None = None
         self.joints: list[SkinnedGameObject] = []
-        for j, joint_name in enumerate(skeleton.names):
+        for j, joint_name in enumerate(data.skeleton.names):
             joint = SkinnedGameObject(joint_name, self, j)
-            joint.inverse_bind = skeleton.inverse_bind[j]
-            joint.vertex_slots, joint.corner_slots = self.vertex_terms.slices[j], self.normal_terms.slices[j]
-            joint.vertex_indices, joint.vertex_weights = self.vertex_terms.rows[j], self.vertex_terms.weights[j]
-            joint.weighted_bind_points = weighted_points(joint.vertex_weights, mesh.positions[joint.vertex_indices])
-            joint.weighted_bind_normals = (self.bind_normals[self.normal_terms.rows[j]]
-                                           * self.normal_terms.weights[j][:, None])
-            parent = self if skeleton.parents[j] < 0 else self.joints[skeleton.parents[j]]
-            parent.add_child(joint)
-            joint.set_local_matrix(skeleton.bind_local[j])
+            parent = self if data.skeleton.parents[j] < 0 else self.joints[data.skeleton.parents[j]]
+            GameObject.add_child(parent, joint)
             self.joints.append(joint)
-        self._pose = None
         self._fade: _Fade | None = None
         self.clip_index = 0
         self.playback = Playback(self.clips[0].num_frames, self.clips[0].fps) if self.clips else None
         self.set_clip(0)
+
+    # shared data, by its lab names
+    @property
+    def bind_mesh(self) -> OBJMesh:
+        return self.data.mesh
+
+    @property
+    def skeleton(self) -> Skeleton:
+        return self.data.skeleton
+
+    @property
+    def clips(self) -> list[AnimationClip]:
+        return self.data.clips
+
+    @property
+    def binding(self):
+        return self.data.binding
+
+    # -- a joint's transform lives in the character's pose ---------------------------------------
+    def _joint_pose(self) -> tuple[Pose, int] | None:
+        return (self.character.pose, self.joint_index) if self.joint_index >= 0 else None
+
+    @property
+    def position(self) -> np.ndarray:
+        at = self._joint_pose()
+        return GameObject.position.fget(self) if at is None else at[0].translations[at[1]].copy()
+
+    @position.setter
+    def position(self, value) -> None:
+        at = self._joint_pose()
+        if at is None:
+            GameObject.position.fset(self, value)
+        else:
+            self.set_local(value, at[0].rotations[at[1]], at[0].scales[at[1]])
+
+    @property
+    def rotation(self) -> np.ndarray:
+        at = self._joint_pose()
+        return GameObject.rotation.fget(self) if at is None else at[0].rotations[at[1]].copy()
+
+    @rotation.setter
+    def rotation(self, value) -> None:
+        at = self._joint_pose()
+        if at is None:
+            GameObject.rotation.fset(self, value)
+        else:
+            q = np.asarray(value, dtype=np.float64).reshape(4)
+            self.set_local(at[0].translations[at[1]], q / np.linalg.norm(q), at[0].scales[at[1]])
+
+    @property
+    def scale(self) -> np.ndarray:
+        at = self._joint_pose()
+        return GameObject.scale.fget(self) if at is None else at[0].scales[at[1]].copy()
+
+    @scale.setter
+    def scale(self, value) -> None:
+        at = self._joint_pose()
+        if at is None:
+            GameObject.scale.fset(self, value)
+        else:
+            self.set_local(at[0].translations[at[1]], at[0].rotations[at[1]], value)
+
+    def set_local(self, position, rotation, scale) -> None:
+        at = self._joint_pose()
+        if at is None:
+            super().set_local(position, rotation, scale)
+            return
+        pose, j = at
+        pose.translations[j] = np.asarray(position, dtype=np.float64).reshape(3)
+        pose.rotations[j] = np.asarray(rotation, dtype=np.float64).reshape(4)
+        pose.scales[j] = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,))
+        pose.dirty = True
+        self._invalidate_world()
+
+    @property
+    def local_matrix(self) -> np.ndarray:
+        if self.is_root:
+            return super().local_matrix
+        return self.character.computed_pose().local[self.joint_index]
+
+    @property
+    def world_matrix(self) -> np.ndarray:
+        if self.is_root:
+            return super().world_matrix
+        return self.character.computed_pose().world[self.joint_index]
+
+    def _invalidate_world(self) -> None:
+        if self.is_root:
+            self._root_moved = True
+            super()._invalidate_world()
+        else:  # the joints' world matrices are recomputed as a batch; objects hanging from joints are told
+            self.character._invalidate_attachments()
+
+    def _attachment_list(self) -> list[GameObject]:
+        """Objects attached to joints (not joints themselves), in skeleton order."""
+        if self._attachments is None:
+            self._attachments = [c for j in self.joints for c in j.children if not isinstance(c, SkinnedGameObject)]
+        return self._attachments
+
+    def _invalidate_attachments(self) -> None:
+        """Objects attached to joints drop their cached world matrices."""
+        for attached in self._attachment_list():
+            attached._invalidate_world()
+
+    def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+        self.character._attachments = None
+        return super().add_child(child, keep_world)
+
+    def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+        self.character._attachments = None
+        return super().remove_child(child, keep_world)
+
+    def computed_pose(self) -> Pose:
+        """The pose with every joint's matrices up to date (computed in one batch when anything changed)."""
+        pose = self.pose
+        if pose.dirty or self._root_moved:
+            pose.compute(self.world_matrix)
+            self._root_moved = False
+        return pose
+
+    def joint_world_matrices(self) -> np.ndarray:
+        """(J,4,4) world matrices of the joints, in skeleton order."""
+        return self.computed_pose().world
+
+    @property
+    def gpu_palette(self) -> np.ndarray:
+        """(J+1,4,4) skinning matrices ``T_j^W · (T_j^Bind)^-1``, then the root's (for unweighted vertices)."""
+        return self.computed_pose().palette()
 
     # -- playback --------------------------------------------------------------------------------
     @property
@@ -183,36 +267,46 @@ class SkinnedGameObject(GameObject):
         clip = self.clip
         self.playback = Playback(clip.num_frames, clip.fps, speed=old.speed, loop=old.loop,
                                  playing=old.playing, mode=old.mode)
-        self._fade = _Fade(old_clip, old, fade) if fade > 0 and old_clip is not clip else None
+        fading = fade > 0 and old_clip is not clip
+        self._fade = _Fade(old_clip, old, fade, Pose(self.skeleton)) if fading else None
         self.apply_pose()
 
     def apply_pose(self) -> None:
-        """Sample the clip at the playback position; every joint then takes its local pose from it."""
+        """Sample the clip at the playback position into the pose (crossfading from the old clip)."""
         if self.clip is None:
             return
-        self._pose = self.clip.sample(self.playback.frame_position, self.playback.loop)
-        if self._fade is not None:
-            fade = self._fade
-            previous = fade.clip.sample(fade.playback.frame_position, fade.playback.loop)
-            self._pose = blend_poses(previous, self._pose, fade_weight(fade.elapsed, fade.duration))
-        for joint in self.joints:
-            joint.pose_from_clip()
-
-    def pose_from_clip(self) -> None:
-        """A joint's local transform for the current time, from its own track."""
-        t, q, s = self.character._pose
-        j = self.joint_index
-        self.set_local(t[j], q[j], s[j])
+        self.pose.sample(self.clip, self.playback.frame_position, self.playback.loop)
+        fade = self._fade
+        if fade is not None:
+            fade.pose.sample(fade.clip, fade.playback.frame_position, fade.playback.loop)
+            self.pose.blend_from(fade.pose, fade_weight(fade.elapsed, fade.duration))
+        self._invalidate_attachments()
 
     def update(self, dt: float) -> None:
-        if self.is_root and self.clip is not None:
+        """The root advances playback and poses every joint, then updates components as the scene graph does:
+        its own, its non-joint children, and, parents first, each joint's components and attachments."""
+        if not self.is_root:
+            super().update(dt)
+            return
+        if self.clip is not None:
             self.playback.advance(dt)
             if self._fade is not None:
                 self._fade.advance(dt * self.playback.speed if self.playback.playing else 0.0)
                 if self._fade.done:
                     self._fade = None
             self.apply_pose()
-        super().update(dt)
+        for component in self.components:
+            if component.enabled:
+                component.update(dt)
+        for child in list(self.children):
+            if not isinstance(child, SkinnedGameObject):
+                child.update(dt)
+        for joint in self.joints:  # a flat walk in skeleton order (parents first) instead of the recursion
+            for component in joint.components:
+                if component.enabled:
+                    component.update(dt)
+        for attached in self._attachment_list():
+            attached.update(dt)
 
     # -- drawing: the lab's skinning pipeline ----------------------------------------------------
     def draw(self) -> None:
@@ -223,63 +317,58 @@ class SkinnedGameObject(GameObject):
             return
         start = time.perf_counter()
         self.stats["joint_visits"] = 0
-        mesh = self.skinned_mesh
-        if self.skinning_path in ("gpu", "palette"):  # no tree walk: only what is not a joint is drawn
-            if self.skinning_path == "gpu":
-                self.gpu_palette = np.concatenate([skinning_matrices(self.joint_world_matrices(),
-                                                                     self.skeleton.inverse_bind), self.world_matrix[None]])
-            else:
+        self.computed_pose()
+        if self.skinning_path == "tree":
+            self.add_skinning_terms()  # the root's own term: the vertices no joint moves
+            for child in self.children:
+                child.draw()
+            total = self.data.tree.total @ self.terms  # v'_i = sum_j of the joints' terms
+            self.vertices[:, :3] = total[:, :3]
+            normalize_rows(total[:, 3:], out=self.vertices[:, 3:6])
+        else:  # no tree walk: only what is not a joint is drawn
+            if self.skinning_path == "palette":
                 self.skin_palette()
             for child in self.children:
                 if not isinstance(child, SkinnedGameObject):
                     child.draw()
-        else:
-            self.vertex_terms.clear()
-            self.normal_terms.clear()
-            for child in self.children:
-                child.draw()
-            mesh.positions = self.vertex_terms.total()  # v'_i = sum_j of the joints' terms
-            mesh.normals = self.normal_terms.total()
-            self._skin_unweighted()
-            mesh.normals = normalize_rows(mesh.normals)
         if self.skinning_path != "gpu":  # the shader skins the bind mesh itself: nothing to hand over
-            arrays = mesh.update()
             self.stats["mesh_handoffs"] += 1
             for listener in self.mesh_listeners:
-                listener(arrays)
+                listener(self.vertices)
         self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
         self.draw_components()
 
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""
         character = self.character
-        character.stats["joint_visits"] += 1
-        if not len(self.vertex_indices):
+        j = self.joint_index if self.joint_index >= 0 else len(character.joints)  # the root: the last slot
+        if self.joint_index >= 0:
+            character.stats["joint_visits"] += 1
+        tree = character.data.tree
+        rows = tree.rows[j]
+        if not len(rows):
             return
-        skin = skinning_matrices(self.world_matrix, self.inverse_bind)  # T_j^W · (T_j^Bind)^-1
-        character.vertex_terms.terms[self.vertex_slots] = joint_term(skin, self.weighted_bind_points)
-        character.normal_terms.terms[self.corner_slots] = joint_normal_term(normal_matrix(skin),
-                                                                            self.weighted_bind_normals)
-
-    def _skin_unweighted(self) -> None:
-        """Vertices no joint moves stay in the bind pose, carried by the character root."""
-        rest = self.world_matrix
-        if len(self._unweighted):
-            p = self.bind_mesh.positions[self._unweighted]
-            self.skinned_mesh.positions[self._unweighted] = p @ rest[:3, :3].T + rest[:3, 3]
-        if len(self._unweighted_corners):
-            n = self.bind_normals[self._unweighted_corners]
-            self.skinned_mesh.normals[self._unweighted_corners] = n @ normal_matrix(rest).T
-
-    def joint_world_matrices(self) -> np.ndarray:
-        """(J,4,4) world matrices of the joints, in skeleton order."""
-        return np.stack([j.world_matrix for j in self.joints])
+        pose = character.pose
+        # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
+        joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows, character.terms[tree.slices[j]])
 
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
-        skin = skinning_matrices(self.joint_world_matrices(), self.skeleton.inverse_bind)
-        self.skinned_mesh.positions = self.palette.skin_positions(skin, rest=self.world_matrix)
-        self.skinned_mesh.normals = self.palette.skin_normals(skin, rest=self.world_matrix)
+        pose, data = self.computed_pose(), self.data
+        linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, self.vertices)
+
+    # -- the skinned mesh as an OBJMesh ----------------------------------------------------------
+    @property
+    def skinned_mesh(self) -> OBJMesh:
+        """The current skinned mesh in the bind mesh's ``v`` order and topology, one normal per GPU vertex."""
+        data, mesh = self.data, self.data.mesh
+        positions = np.zeros((mesh.vertex_count, 3))
+        positions[data.corner_v] = self.vertices[:, :3]
+        skinned = mesh.copy()
+        skinned.positions = positions
+        skinned.normals = self.vertices[: data.drawn, 3:6].astype(np.float64)
+        skinned.corners[:, 2] = np.arange(data.drawn)
+        return skinned
 
     def pose_mesh(self, frame: int | None = None, seconds: float | None = None) -> OBJMesh:
         """The skinned mesh at a whole frame (0 is the first in the file) or a time, without GL."""
@@ -289,4 +378,6 @@ class SkinnedGameObject(GameObject):
             self.playback.seek_time(seconds)
         self.apply_pose()
         self.draw()
+        if self.skinning_path == "gpu":
+            self.skin_palette()
         return self.skinned_mesh

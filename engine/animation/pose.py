@@ -1,0 +1,62 @@
+"""``Pose``: the local TRS of every joint of one character, and the matrices made from it, in batches.
+
+Per frame a character samples its clip (and crossfades) straight into these arrays, then
+:meth:`Pose.compute` turns them into local, world and skinning matrices for all joints in one compiled
+call. The joints' ``GameObject`` s read views of these arrays; a joint moved by hand writes into them
+and marks the pose dirty.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.animation.clip import AnimationClip, Skeleton
+from engine.animation.pose_kernels import interpolate_trs, pose_matrices
+from engine.maths import decompose
+
+
+class Pose:
+    """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3); the results
+    ``local``/``world`` (J,4,4), and the palette ``skin`` (J+1,12) / ``normal`` (J+1,9) float32 whose last
+    row is the character root's own matrix (for vertices no joint moves)."""
+
+    def __init__(self, skeleton: Skeleton):
+        n = len(skeleton)
+        self.parents = np.ascontiguousarray(skeleton.parents, dtype=np.int64)
+        self.inverse_bind = np.ascontiguousarray(skeleton.inverse_bind, dtype=np.float64)
+        self.translations, self.rotations, self.scales = (np.ascontiguousarray(a) for a in decompose(skeleton.bind_local))
+        self.local = np.zeros((n, 4, 4))
+        self.world = np.zeros((n, 4, 4))
+        self.skin = np.zeros((n + 1, 12), np.float32)
+        self.normal = np.zeros((n + 1, 9), np.float32)
+        self.dirty = True
+
+    def __len__(self) -> int:
+        return len(self.parents)
+
+    def sample(self, clip: AnimationClip, frame_position: float, loop: bool = True) -> None:
+        """The clip's local pose at a fractional frame (lerp translation and scale, slerp rotation)."""
+        f0, f1, alpha = clip.frame_pair(frame_position, loop)
+        t, q, s = clip.translations, clip.rotations, clip.scale_tracks
+        interpolate_trs(t[f0], q[f0], s[f0], t[f1], q[f1], s[f1], alpha, self.translations, self.rotations,
+                        self.scales)
+        self.dirty = True
+
+    def blend_from(self, other: Pose, weight: float) -> None:
+        """Crossfade: ``weight`` 0 keeps ``other``'s pose, 1 keeps this one."""
+        interpolate_trs(other.translations, other.rotations, other.scales, self.translations, self.rotations,
+                        self.scales, weight, self.translations, self.rotations, self.scales)
+        self.dirty = True
+
+    def compute(self, root: np.ndarray) -> None:
+        """Local, world (under ``root``) and skinning matrices of every joint, in one call."""
+        pose_matrices(self.translations, self.rotations, self.scales, self.parents, root, self.inverse_bind,
+                      self.local, self.world, self.skin, self.normal)
+        self.dirty = False
+
+    def palette(self) -> np.ndarray:
+        """The skinning matrices as (J+1,4,4): ``T_j^W · (T_j^Bind)^-1`` per joint, then the root."""
+        out = np.zeros((len(self.skin), 4, 4))
+        out[:, :3, :] = self.skin.reshape(-1, 3, 4)
+        out[:, 3, 3] = 1.0
+        return out

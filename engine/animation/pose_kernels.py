@@ -1,0 +1,97 @@
+"""Compiled pose kernels (numba): sampling and crossfading every joint's TRS, and all joint matrices at once.
+
+The readable numpy forms of the same maths are the reference the tests compare with:
+:meth:`engine.animation.clip.AnimationClip.sample`, :func:`engine.maths.compose`,
+:func:`engine.animation.clip.world_from_local` and :func:`engine.skinning.equation.normal_matrix`.
+numba compiles each kernel once per machine (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, fastmath=True)
+def interpolate_trs(t0, q0, s0, t1, q1, s1, alpha, out_t, out_q, out_s):  # pragma: no cover - compiled
+    """Per joint: lerp translation and scale, slerp rotation (shortest arc), from pose 0 to pose 1 by ``alpha``.
+
+    Sampling a clip between two frames and crossfading two clips are both this one step.
+    """
+    for j in range(t0.shape[0]):
+        for c in range(3):
+            out_t[j, c] = (1.0 - alpha) * t0[j, c] + alpha * t1[j, c]
+            out_s[j, c] = (1.0 - alpha) * s0[j, c] + alpha * s1[j, c]
+        dot = q0[j, 0] * q1[j, 0] + q0[j, 1] * q1[j, 1] + q0[j, 2] * q1[j, 2] + q0[j, 3] * q1[j, 3]
+        sign = 1.0
+        if dot < 0.0:
+            sign, dot = -1.0, -dot
+        if dot > 1.0:
+            dot = 1.0
+        theta = np.arccos(dot)
+        sin_theta = np.sin(theta)
+        if sin_theta < 1e-6:
+            wa, wb = 1.0 - alpha, alpha
+        else:
+            wa, wb = np.sin((1.0 - alpha) * theta) / sin_theta, np.sin(alpha * theta) / sin_theta
+        wb *= sign
+        norm = 0.0
+        for c in range(4):
+            out_q[j, c] = wa * q0[j, c] + wb * q1[j, c]
+            norm += out_q[j, c] * out_q[j, c]
+        norm = np.sqrt(norm)
+        for c in range(4):
+            out_q[j, c] /= norm
+
+
+@njit(cache=True, fastmath=True)
+def pose_matrices(t, q, s, parents, root, inverse_bind, local, world, skin, normal):  # pragma: no cover
+    """Local ``T·R·S``, world ``parent · local`` (parents come before children, -1 hangs from ``root``), the
+    skinning matrices ``T_j^W · (T_j^Bind)^-1`` as (3x4 rows, float32) and their normal rotations.
+
+    ``skin`` and ``normal`` have one more row than there are joints: the root's own matrix, which carries
+    the vertices no joint moves.
+    """
+    n = t.shape[0]
+    for j in range(n):
+        x, y, z, w = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+        inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
+        x, y, z, w = x * inv, y * inv, z * inv, w * inv
+        sx, sy, sz = s[j, 0], s[j, 1], s[j, 2]
+        m = local[j]
+        m[0, 0], m[0, 1], m[0, 2] = (1 - 2 * (y * y + z * z)) * sx, 2 * (x * y - z * w) * sy, 2 * (x * z + y * w) * sz
+        m[1, 0], m[1, 1], m[1, 2] = 2 * (x * y + z * w) * sx, (1 - 2 * (x * x + z * z)) * sy, 2 * (y * z - x * w) * sz
+        m[2, 0], m[2, 1], m[2, 2] = 2 * (x * z - y * w) * sx, 2 * (y * z + x * w) * sy, (1 - 2 * (x * x + y * y)) * sz
+        m[0, 3], m[1, 3], m[2, 3] = t[j, 0], t[j, 1], t[j, 2]
+        m[3, 0], m[3, 1], m[3, 2], m[3, 3] = 0.0, 0.0, 0.0, 1.0
+        parent = root if parents[j] < 0 else world[parents[j]]
+        _affine_product(parent, m, world[j])
+        _skin_rows(world[j], inverse_bind[j], skin[j], normal[j])
+    _skin_rows(root, np.eye(4), skin[n], normal[n])
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _affine_product(a, b, out):  # pragma: no cover - compiled
+    """``out = a · b`` for 4x4 affine matrices (bottom row 0 0 0 1)."""
+    for r in range(3):
+        for c in range(4):
+            out[r, c] = a[r, 0] * b[0, c] + a[r, 1] * b[1, c] + a[r, 2] * b[2, c] + (a[r, 3] if c == 3 else 0.0)
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _skin_rows(world, inverse_bind, skin_row, normal_row):  # pragma: no cover - compiled
+    """``M = world · inverse_bind`` as 12 floats, and its normal rotation (cofactors / det^(2/3)) as 9."""
+    for r in range(3):
+        for c in range(4):
+            v = world[r, 0] * inverse_bind[0, c] + world[r, 1] * inverse_bind[1, c] + world[r, 2] * inverse_bind[2, c]
+            skin_row[4 * r + c] = v + (world[r, 3] if c == 3 else 0.0)
+    a = skin_row
+    c00, c01, c02 = a[5] * a[10] - a[6] * a[9], a[6] * a[8] - a[4] * a[10], a[4] * a[9] - a[5] * a[8]
+    c10, c11, c12 = a[9] * a[2] - a[10] * a[1], a[10] * a[0] - a[8] * a[2], a[8] * a[1] - a[9] * a[0]
+    c20, c21, c22 = a[1] * a[6] - a[2] * a[5], a[2] * a[4] - a[0] * a[6], a[0] * a[5] - a[1] * a[4]
+    det = a[0] * c00 + a[1] * c01 + a[2] * c02
+    k = 1.0 / np.cbrt(det) ** 2
+    normal_row[0], normal_row[1], normal_row[2] = c00 * k, c01 * k, c02 * k
+    normal_row[3], normal_row[4], normal_row[5] = c10 * k, c11 * k, c12 * k
+    normal_row[6], normal_row[7], normal_row[8] = c20 * k, c21 * k, c22 * k

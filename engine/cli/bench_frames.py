@@ -1,0 +1,109 @@
+"""Benchmarks of whole frames (update + skinning + upload): beside raylib, crowds, and scaling tables."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from engine.cli.frame_cost import Uploader, median_frame_ms, path_costs
+from engine.errors import EngineError
+from engine.skinning import SKINNING_PATHS, SkinnedGameObject
+
+FRAME_BUDGET_MS = 1000.0 / 60.0
+
+
+def raylib_ms(model: Path, clip: int, frames: int) -> tuple[float | None, str]:
+    """raylib's median ``UpdateModelAnimation`` time on ``model`` in a child process, or None and why not."""
+    if importlib.util.find_spec("pyray") is None:
+        return None, "raylib is not installed (pip install -e '.[bench]'): its column is left empty"
+    command = [sys.executable, "-m", "engine.cli.raylib_peer", str(model), "--clip", str(clip), "--frames", str(frames)]
+    if not os.environ.get("DISPLAY"):
+        if shutil.which("xvfb-run") is None:
+            return None, "no display and no xvfb-run (apt-get install xvfb) for raylib's window: its column is left empty"
+        command = ["xvfb-run", "-a", *command]
+    try:
+        run = subprocess.run(command, capture_output=True, text=True, timeout=300)
+        result = json.loads(run.stdout.strip().splitlines()[-1])
+    except (subprocess.TimeoutExpired, json.JSONDecodeError, IndexError, OSError) as exc:
+        return None, f"raylib did not run on {model} ({type(exc).__name__}): its column is left empty"
+    if "error" in result:
+        return None, result["error"]
+    return result["median_ms"], f"raylib {result['vertices']:,} vertices, {result['bones']} bones"
+
+
+def run_peer(args) -> None:
+    from engine.convert.gltf import load_gltf_character
+    from engine.rendering.context import headless_context
+
+    if not args.model:
+        raise EngineError("bench --peer raylib needs MODEL.glb")
+    model = Path(args.model)
+    first = load_gltf_character(model)
+    if not 0 <= args.clip < len(first.clips):
+        raise EngineError(f"{model}: --clip {args.clip} is outside 0..{len(first.clips) - 1}")
+    window = headless_context()
+    ms = path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip)
+    window.close()
+    peer, note = raylib_ms(model, args.clip, args.frames)
+    vertices, joints = first.data.drawn, len(first.joints)
+    if args.json:
+        print(json.dumps({"model": str(model), "vertices": vertices, "joints": joints, "raylib_ms": peer, "ms": ms}))
+        return
+    print(f"{model.name}: {vertices:,} vertices, {joints} joints, clip {first.clips[args.clip].name!r}; median of "
+          f"{args.frames} frames of update(1/60) + skinning + upload ({note})")
+    print(f"{'path':<8} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6}")
+    print("-" * 42)
+    for path in SKINNING_PATHS:
+        ratio = f"{ms[path] / peer:>5.2f}x" if peer else "     -"
+        print(f"{path:<8} | {ms[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio}")
+    print()
+
+
+def run_crowd(count: int, frames: int) -> None:
+    """``count`` sample characters on one shared SkinData, each with its own clip, phase and vertex buffer."""
+    from engine.rendering.context import headless_context
+    from engine.skinning.sample import load_sample
+
+    window = headless_context()
+    from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer  # pyglet's GL, once headless is chosen
+    template = load_sample()
+    print(f"crowd of {count} sample characters ({template.data.drawn:,} vertices, {len(template.joints)} joints each), "
+          f"median of {frames} frames of update + skinning + upload for all of them")
+    print(f"{'path':<8} | {'ms/frame':>9} | {'ms each':>8} | {'fit in 16.7 ms':>14}")
+    print("-" * 50)
+    for path in SKINNING_PATHS:
+        crowd = [SkinnedGameObject.instance(template.data, f"npc{i}") for i in range(count)]
+        shared = GpuMeshRenderer(crowd[0]) if path == "gpu" else None
+        uploaders = []
+        for i, character in enumerate(crowd):
+            character.set_clip(i)
+            character.playback.seek_time((0.37 * i) % character.clip.duration)
+            uploaders.append(Uploader(character, path, shared))
+        ms = median_frame_ms(uploaders, frames)
+        print(f"{path:<8} | {ms:>9.3f} | {ms / count:>8.3f} | {int(FRAME_BUDGET_MS / (ms / count)):>14,}")
+    window.close()
+    print()
+
+
+def run_scaling(vertex_counts: list[int], joint_counts: list[int], frames: int) -> None:
+    """The synthetic mesh at each vertex count (41 joints), then at 10,000 vertices with each joint count."""
+    from engine.cli.bench import JOINTS, synthetic_character
+    from engine.rendering.context import headless_context
+
+    window = headless_context()
+    frames = min(frames, 60)
+    print(f"ms per frame (update + skinning + upload, median of {frames}) against size; 4 influences per vertex")
+    print(f"{'vertices':>9} | {'joints':>6} | " + " | ".join(f"{p:>8}" for p in SKINNING_PATHS))
+    print("-" * 48)
+    cases = [(v, JOINTS) for v in vertex_counts] + [(10_000, j) for j in joint_counts]
+    for vertices, joints in cases:
+        base = synthetic_character(vertices, joints=joints)
+        ms = path_costs(lambda base=base: SkinnedGameObject.instance(base.data), frames)
+        print(f"{vertices:>9,} | {joints:>6} | " + " | ".join(f"{ms[p]:>8.3f}" for p in SKINNING_PATHS))
+    window.close()
+    print()

@@ -1,0 +1,47 @@
+"""``python -m engine export``: the lab's files (OBJ + weights XML + HTR clips) as one rigged, animated GLB."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from engine.errors import EngineError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("export", help="write a lab character (OBJ + weights + HTR clips) as a rigged, animated GLB")
+    p.add_argument("character", type=Path,
+                   help="the character's OBJ; its weights and clips are <stem>_weights.xml and <stem>_*.htr beside it "
+                        "unless --weights/--htr say otherwise ('sample' for the project's sample character)")
+    p.add_argument("--weights", type=Path)
+    p.add_argument("--htr", type=Path, action="append", help="a clip (repeat for several)")
+    p.add_argument("--gltf", type=Path, required=True, help="the .glb file to write")
+    p.set_defaults(run=run)
+
+
+def character_files(obj: Path, weights: Path | None, htr: list[Path] | None) -> tuple[Path, Path, list[Path]]:
+    """The OBJ, weights and HTR files of a character named by its OBJ (sibling files by the converter's names)."""
+    weights = weights or obj.with_name(f"{obj.stem}_weights.xml")
+    clips = htr or sorted(p for p in obj.parent.glob(f"{obj.stem}_*") if p.suffix.lower() == ".htr")
+    if not obj.is_file():
+        raise EngineError(f"{obj}: no such OBJ file")
+    if not weights.is_file():
+        raise EngineError(f"{weights}: no weights file for {obj.name} (give --weights)")
+    if not clips:
+        raise EngineError(f"{obj.parent}: no {obj.stem}_*.htr clips beside {obj.name} (give --htr)")
+    return obj, weights, clips
+
+
+def run(args) -> int:
+    from engine.convert.gltf_writer import export_glb
+    from engine.skinning import SkinnedGameObject
+    from engine.skinning.sample import SAMPLE
+
+    if str(args.character) == "sample":
+        obj, weights, clips = SAMPLE["obj"], SAMPLE["weights"], SAMPLE["htr"]
+    else:
+        obj, weights, clips = character_files(args.character, args.weights, args.htr)
+    character = SkinnedGameObject.load(obj, weights, clips)
+    path = export_glb(character.data, args.gltf, obj.stem)
+    print(f"wrote {path} ({character.data.drawn:,} vertices, {len(character.joints)} joints, "
+          f"{len(character.clips)} clips: {', '.join(c.name for c in character.clips)})")
+    return 0

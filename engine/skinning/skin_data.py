@@ -1,0 +1,109 @@
+"""``SkinData``: what every instance of one character shares (bind mesh, skeleton, clips, weights), laid out
+once for the per-frame paths.
+
+Skinning happens per GPU vertex (each distinct ``v/vt/vn`` corner), straight into the interleaved float32
+array that is uploaded: position (3), normal (3), uv (2). ``v`` lines that no face uses get a GPU vertex
+of their own past ``drawn`` so that every ``v`` is skinned (the posed OBJ keeps them), but no triangle
+draws it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from engine.animation.clip import AnimationClip, Skeleton
+from engine.formats.obj import OBJMesh
+from engine.formats.weights import SkinWeights, influence_table
+from engine.skinning.binding import SkinBinding
+
+VERTEX_FLOATS = 8  # position, normal, uv
+
+
+@dataclass
+class TreeLayout:
+    """The lab's accumulator: one row per (GPU vertex, joint) pair, each joint's rows contiguous.
+
+    Joint ``j`` (the last slot is the root, for vertices no joint moves) writes its terms into
+    ``slices[j]`` from ``rows[j]``, its weighted bind data ``(w v, w, w n)`` (R,7); ``total`` (G, pairs)
+    sums each GPU vertex's rows: the ``sum_j`` of the equation.
+    """
+
+    slices: list[slice]
+    rows: list[np.ndarray]
+    total: sparse.csr_matrix
+    pairs: int
+
+
+@dataclass
+class SkinData:
+    mesh: OBJMesh
+    skeleton: Skeleton
+    clips: list[AnimationClip]
+    binding: SkinBinding
+    corner_v: np.ndarray
+    drawn: int
+    vertices: np.ndarray
+    indices: np.ndarray
+    joints: np.ndarray
+    weights: np.ndarray
+    tree: TreeLayout
+
+    @classmethod
+    def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, clips: list[AnimationClip]) -> SkinData:
+        mesh.ensure_normals()
+        binding = SkinBinding.build(mesh, weights, skeleton)
+        drawn = len(mesh.corners)
+        unused = np.setdiff1d(np.arange(mesh.vertex_count), mesh.corner_v)
+        corner_v = np.concatenate([mesh.corner_v, unused]).astype(np.int64)
+        vertices = np.zeros((len(corner_v), VERTEX_FLOATS), np.float32)
+        vertices[:, :3] = mesh.positions[corner_v]
+        vertices[:drawn, 3:6] = mesh.normals[mesh.corners[:, 2]]
+        if len(mesh.uvs):
+            has_uv = mesh.corners[:, 1] >= 0
+            vertices[:drawn, 6:8][has_uv] = mesh.uvs[mesh.corners[has_uv, 1]]
+        # the weights per GPU vertex, with the root's slot (index J) for vertices no joint moves
+        per_corner = binding.matrix[corner_v].tocsr()
+        rest = np.asarray(per_corner.sum(axis=1)).ravel() <= 0
+        rest_column = sparse.csr_matrix((np.ones(rest.sum()), (np.nonzero(rest)[0], np.zeros(rest.sum(), int))),
+                                        shape=(len(corner_v), 1))
+        with_rest = sparse.hstack([per_corner, rest_column]).tocsr()
+        coo = with_rest.tocoo()
+        joints, w = influence_table(coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data, len(corner_v))
+        return cls(mesh, skeleton, [c.reordered(skeleton.names) for c in clips], binding, corner_v, drawn, vertices,
+                   mesh.triangles.astype(np.uint32).ravel(), np.where(joints < 0, 0, joints).astype(np.int32),
+                   w.astype(np.float32), _tree_layout(with_rest, vertices))
+
+    @property
+    def vertex_count(self) -> int:
+        """GPU vertices, including the undrawn ones for unused ``v`` lines."""
+        return len(self.corner_v)
+
+    def top_influences(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(G,k) float32 joint indices and weights per GPU vertex: the ``k`` heaviest, renormalised (the GPU
+        path's attributes). Vertices no joint moves point at the root's slot (index J) with weight 1."""
+        joints, weights = self.joints[:, :k], self.weights[:, :k]
+        pad = k - joints.shape[1]
+        joints, weights = np.pad(joints, ((0, 0), (0, pad))), np.pad(weights, ((0, 0), (0, pad)))
+        return joints.astype(np.float32), (weights / weights.sum(axis=1, keepdims=True)).astype(np.float32)
+
+    @property
+    def bind_rows(self) -> np.ndarray:
+        """(G,6) float32 bind position and normal per GPU vertex (a view of the vertex template)."""
+        return self.vertices[:, :6]
+
+
+def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray) -> TreeLayout:
+    csc = weights.tocsc()
+    csc.sort_indices()
+    slices = [slice(int(a), int(b)) for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
+    rows = []
+    for s in slices:
+        g, w = csc.indices[s], csc.data[s].astype(np.float32)[:, None]
+        rows.append(np.hstack([vertices[g, :3] * w, w, vertices[g, 3:6] * w]).astype(np.float32))
+    pairs = len(csc.indices)
+    total = sparse.csr_matrix((np.ones(pairs, np.float32), (csc.indices, np.arange(pairs))),
+                              shape=(weights.shape[0], pairs))
+    return TreeLayout(slices, rows, total, pairs)
