@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import sys
 import warnings
 from pathlib import Path
 
+from engine.cli.report import run_reporting
 from engine.errors import EngineError
 from engine.skinning.sample import SAMPLE
 from game.options import parser
@@ -15,6 +15,8 @@ def load_character(args):
     from engine.skinning import SkinnedGameObject
 
     if args.gltf is not None:
+        if any(x is not None for x in (args.obj, args.weights, args.htr)):
+            raise EngineError("--gltf is a whole character: give it alone, without --obj, --weights or --htr")
         from engine.convert.gltf import load_gltf_character
         return load_gltf_character(args.gltf)
     if args.obj is not None and args.weights is None and args.htr is None:
@@ -55,7 +57,7 @@ def configure(view, character, args) -> None:
         names = [c.name for c in character.clips]
         match = [i for i, n in enumerate(names) if n == args.clip or n.endswith("_" + args.clip)]
         if args.clip.isdigit():
-            match = [int(args.clip)]
+            match = [int(args.clip)] if int(args.clip) < len(names) else []
         if not match:
             raise EngineError(f"no clip {args.clip!r}; the clips are {', '.join(names)}")
         character.set_clip(match[0])
@@ -65,16 +67,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
-    import pyglet
-    if args.headless:
-        pyglet.options["headless"] = True
-    try:
+
+    def run() -> int:
+        import pyglet
+        if args.headless:
+            pyglet.options["headless"] = True
         character = load_character(args)
         if args.headless:
             from game.headless import run_headless
             return run_headless(character, args)
         from game.window import run_window
         return run_window(character, args)
-    except EngineError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+
+    return run_reporting(run, args.debug)

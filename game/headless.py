@@ -2,8 +2,19 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 from PIL import Image
+
+from engine.formats.files import atomic_write_bytes
+
+
+def save_image(path, image: Image.Image, **options) -> None:
+    """Encode in memory, then write the file whole (never a truncated image)."""
+    out = io.BytesIO()
+    image.save(out, **options)
+    atomic_write_bytes(path, out.getvalue())
 
 
 def make_view(character, args):
@@ -31,12 +42,13 @@ def run_headless(character, args) -> int:
         if args.record is not None:
             images.append(image)
     if args.screenshot is not None:
-        Image.fromarray(last).save(args.screenshot)
+        save_image(args.screenshot, Image.fromarray(last), format="PNG")
         print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, frame {character.playback.frame} "
               f"of {character.clip.name})")
     if args.record is not None:
         frames = [Image.fromarray(im).convert("P", palette=Image.Palette.ADAPTIVE, colors=128) for im in images]
-        frames[0].save(args.record, save_all=True, append_images=frames[1:], duration=int(1000 / args.fps), loop=0)
+        save_image(args.record, frames[0], format="GIF", save_all=True, append_images=frames[1:],
+                   duration=int(1000 / args.fps), loop=0)
         print(f"wrote {args.record} ({len(frames)} frames)")
     t = np.array([[x["skin_ms"], x["upload_ms"], x["draw_ms"], x["total_ms"]] for x in timings[1:] or timings])
     print("ms per frame  skin {:.2f}  upload {:.2f}  draw {:.2f}  total {:.2f}  ({:.0f} fps)".format(

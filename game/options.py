@@ -5,19 +5,57 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from engine.cli.report import OneLineParser
+
 
 def size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 640x480, got {text!r}") from None
-    if w <= 0 or h <= 0:
-        raise argparse.ArgumentTypeError("width and height must be positive")
+    if not (0 < w <= MAX_SIZE and 0 < h <= MAX_SIZE):
+        raise argparse.ArgumentTypeError(f"width and height must be 1 to {MAX_SIZE}, got {text!r}")
     return w, h
 
 
+MAX_SIZE = 8192  # the largest offscreen image llvmpipe and common GPUs render
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (0 < value < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number above 0, got {text!r}")
+    return value
+
+
+def image_path(suffix: str):
+    """An output image path: the right extension, in a folder that exists, not a folder itself."""
+    def check(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() != suffix:
+            raise argparse.ArgumentTypeError(f"expected a {suffix} file name, got {text!r}")
+        if path.is_dir() or not path.parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{text!r} is a folder or is in a folder that does not exist")
+        return path
+    return check
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m game", description="The skinning lab's character, playing.")
+    p = OneLineParser(prog="python -m game", description="The skinning lab's character, playing.")
+    p.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character); alone: a static mesh")
     p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
     p.add_argument("--htr", type=Path, action="append", help="an HTR clip; repeat for several clips")
@@ -25,10 +63,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--gltf", type=Path, help="load a rigged glTF/GLB directly")
     p.add_argument("--clip", help="start with this clip (name or index)")
     p.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
-    p.add_argument("--frames", type=int, default=1, help="headless: frames to render")
-    p.add_argument("--fps", type=float, default=30.0, help="headless: simulated frames per second")
-    p.add_argument("--screenshot", type=Path, help="headless: save the last frame as PNG")
-    p.add_argument("--record", type=Path, help="headless: save all frames as an animated GIF")
+    p.add_argument("--frames", type=positive_int, default=1, help="headless: frames to render")
+    p.add_argument("--fps", type=positive_float, default=30.0, help="headless: simulated frames per second")
+    p.add_argument("--screenshot", type=image_path(".png"), help="headless: save the last frame as PNG")
+    p.add_argument("--record", type=image_path(".gif"), help="headless: save all frames as an animated GIF")
     p.add_argument("--size", type=size, default=(800, 600), help="WIDTHxHEIGHT")
     p.add_argument("--no-texture", action="store_true")
     p.add_argument("--bones", action="store_true", help="draw the joints as lines")
@@ -36,7 +74,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-mesh", action="store_true")
     p.add_argument("--camera-yaw", type=float, default=25.0)
     p.add_argument("--camera-pitch", type=float, default=10.0)
-    p.add_argument("--distance", type=float, help="camera distance (default: frame the character)")
+    p.add_argument("--distance", type=positive_float, help="camera distance (default: frame the character)")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
     p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import argparse
-import sys
 import warnings
 
-from engine.errors import EngineError
+from engine.cli.report import OneLineParser, run_reporting
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> OneLineParser:
     from engine.cli import bench, convert, export, info, pose, validate
 
-    parser = argparse.ArgumentParser(prog="python -m engine", description=__doc__)
+    parser = OneLineParser(prog="python -m engine", description=__doc__)
+    parser.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
     for module in (info, pose, validate, bench, convert, export):
         module.add_parser(sub)
@@ -24,11 +23,4 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
-    try:
-        return int(args.run(args) or 0)
-    except EngineError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    return run_reporting(lambda: args.run(args), args.debug)

@@ -24,8 +24,12 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     character = SkinnedGameObject.load(args.obj, args.weights, args.htr)
     clip = character.clip
+    # one rule for both: the time must lie within the clip's frames (no wrapping past the end)
     if args.frame is not None and not 0 <= args.frame < clip.num_frames:
-        raise EngineError(f"{args.htr}: --frame {args.frame} is outside 0..{clip.num_frames - 1}")
+        raise EngineError(f"{args.htr}: --frame {args.frame} is outside the clip's frames 0..{clip.num_frames - 1}")
+    last = (clip.num_frames - 1) / clip.fps
+    if args.time is not None and not 0 <= args.time <= last:
+        raise EngineError(f"{args.htr}: --time {args.time} is outside the clip's frames, 0..{last:.4g} s")
     mesh = character.pose_mesh(frame=args.frame, seconds=args.time)
     when = f"frame {args.frame}" if args.frame is not None else f"time {args.time} s"
     write_obj(mesh, args.out, header=f"{args.obj.name} skinned by {args.htr.name} at {when}")

@@ -21,6 +21,7 @@ from scipy import sparse
 from engine.convert import gltf_reader as gr
 from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, safe_name, to_cm
 from engine.errors import FormatError
+from engine.formats.files import atomic_write_bytes, staged_folder
 from engine.formats.htr import HTRFile, write_htr
 from engine.formats.obj import Material, OBJMesh, vertex_normals, write_obj
 from engine.formats.weights import JointWeights, SkinWeights, write_weights
@@ -237,26 +238,17 @@ def _weights(joints: np.ndarray, weights: np.ndarray, names: list[str], position
 def convert_file(path: str | Path, out: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> list[Path]:
     """Convert and write ``<name>.obj/.mtl/.png``, ``<name>_weights.xml`` and ``<name>_<clip>.htr`` into ``out``."""
     character = convert(path, clips, fps)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     for note in character.notes:
         print(f"note: {note}")
-    written = []
-    if character.texture_png is not None:
-        (out / f"{character.name}.png").write_bytes(character.texture_png)
-        written.append(out / f"{character.name}.png")
-    obj = out / f"{character.name}.obj"
-    write_obj(character.mesh, obj, header=f"{character.name}: converted from {Path(path).name} (units: centimeter)")
-    written.append(obj)
-    if character.mesh.materials:
-        written.append(obj.with_suffix(".mtl"))
-    write_weights(character.weights, out / f"{character.name}_weights.xml", decimals=6)
-    written.append(out / f"{character.name}_weights.xml")
-    for clip, htr in character.clips.items():
-        target = out / f"{character.name}_{clip}.htr"
-        write_htr(htr, target)
-        written.append(target)
-    return written
+    with staged_folder(out) as stage:  # every file is written, then all move into ``out`` together
+        if character.texture_png is not None:
+            atomic_write_bytes(stage / f"{character.name}.png", character.texture_png)
+        obj = stage / f"{character.name}.obj"
+        write_obj(character.mesh, obj, header=f"{character.name}: converted from {Path(path).name} (units: centimeter)")
+        write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
+        for clip, htr in character.clips.items():
+            write_htr(htr, stage / f"{character.name}_{clip}.htr")
+    return stage.written
 
 
 def load_gltf_character(path: str | Path, fps: float = 30.0):

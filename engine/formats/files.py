@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from os import PathLike
 from pathlib import Path
 
@@ -43,3 +46,42 @@ def atomic_write_bytes(path: str | PathLike, data: bytes) -> None:
 
 def atomic_write_text(path: str | PathLike, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+class StagedFolder:
+    """Where :func:`staged_folder` has files written: ``stage / name`` is a path in the staging folder."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.asked: list[str] = []
+        self.written: list[Path] = []
+
+    def __truediv__(self, name: str) -> Path:
+        self.asked.append(name)
+        return self.path / name
+
+
+@contextmanager
+def staged_folder(target: str | PathLike) -> Iterator[StagedFolder]:
+    """Write several files into ``target`` all together or not at all.
+
+    They are written into a hidden staging folder beside ``target`` and moved in when the block ends
+    without an error; on an error ``target`` is left as it was (not even created).
+    """
+    target = Path(target)
+    if target.exists() and not target.is_dir():
+        raise FormatError(target, None, "expected a folder to write into; this is a file")
+    anchor = next(p for p in [target.parent, *target.parent.parents] if p.is_dir())
+    try:
+        stage = StagedFolder(Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=anchor)))
+    except OSError as exc:
+        raise FormatError(target, None, f"cannot write into this folder ({exc.strerror or exc})") from None
+    try:
+        yield stage
+        target.mkdir(parents=True, exist_ok=True)
+        order = {name: i for i, name in reversed(list(enumerate(stage.asked)))}
+        for staged in sorted(stage.path.iterdir(), key=lambda p: (order.get(p.name, len(order)), p.name)):
+            os.replace(staged, target / staged.name)
+            stage.written.append(target / staged.name)
+    finally:
+        shutil.rmtree(stage.path, ignore_errors=True)

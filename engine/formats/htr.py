@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FormatError
-from engine.formats.files import read_bytes
+from engine.formats.files import atomic_write_text, read_bytes
 from engine.maths import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
@@ -308,4 +308,4 @@ def write_htr(htr: HTRFile, path: str | PathLike) -> None:
         out += [f"[{s}]", "# Tx<tab>Ty<tab>Tz<tab>Rx<tab>Ry<tab>Rz<tab>BoneScaleFactor<CR>"]
         out += [f"{n}" + "".join(f"\t{v:.6f}" for v in row) for n, row in zip(htr.frame_numbers, track, strict=True)]
     out.append("[EndOfFile]")
-    Path(path).write_text("\n".join(out) + "\n")
+    atomic_write_text(path, "\n".join(out) + "\n")

@@ -16,7 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats import obj_lines
-from engine.formats.files import read_bytes
+from engine.formats.files import atomic_write_text, read_bytes
 from engine.formats.obj_lines import LineIndex
 
 
@@ -318,9 +318,12 @@ def read_mtl(path: str | PathLike) -> dict[str, Material]:
             continue
         elif parts[0] == "Kd":
             try:
-                current.diffuse = tuple(float(x) for x in parts[1:4])  # type: ignore[assignment]
+                values = [float(x) for x in parts[1:4]]
             except ValueError:
-                raise FormatError(path, f"line {number}", "Kd takes three numbers") from None
+                values = []
+            if len(values) not in (1, 3) or not np.isfinite(values).all():
+                raise FormatError(path, f"line {number}", "Kd takes three finite numbers (or one, for a grey)")
+            current.diffuse = tuple(values * 3 if len(values) == 1 else values)  # type: ignore[assignment]
         elif parts[0] == "map_Kd" and len(parts) > 1:
             current.texture = path.parent / parts[-1]
     return materials
@@ -356,9 +359,10 @@ def write_obj(mesh: OBJMesh, path: str | PathLike, header: str | None = None, wr
             out.append(f"{markers[marker_i][2]} {markers[marker_i][3]}\n")
             marker_i += 1
         out.extend(faces[lo:hi])
-    path.write_text("".join(out))
-    if write_mtl and mesh.materials:
-        write_mtl_file(mesh.materials, path.with_suffix(".mtl"))
+    mtl = mtl_text(mesh.materials, path.with_suffix(".mtl")) if write_mtl and mesh.materials else None
+    if mtl is not None:  # the library first, so that a written OBJ never names a missing one
+        atomic_write_text(path.with_suffix(".mtl"), mtl)
+    atomic_write_text(path, "".join(out))
 
 
 _CORNER_FORMS = {(True, True): ("%d/%d/%d", [0, 1, 2]), (False, True): ("%d//%d", [0, 2]),
@@ -378,6 +382,11 @@ def _face_lines(c: np.ndarray) -> list[str]:
 
 
 def write_mtl_file(materials: dict[str, Material], path: str | PathLike) -> None:
+    atomic_write_text(path, mtl_text(materials, path))
+
+
+def mtl_text(materials: dict[str, Material], path: str | PathLike) -> str:
+    """The MTL file for ``materials``, with texture paths relative to ``path``'s folder where they can be."""
     path = Path(path)
     lines = []
     for m in materials.values():
@@ -386,4 +395,4 @@ def write_mtl_file(materials: dict[str, Material], path: str | PathLike) -> None
             tex = Path(m.texture)
             lines.append(f"map_Kd {tex.name if tex.parent == path.parent else tex}")
         lines.append("")
-    path.write_text("\n".join(lines))
+    return "\n".join(lines)

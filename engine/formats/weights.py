@@ -14,7 +14,7 @@ import numpy as np
 from lxml import etree
 
 from engine.errors import FormatError
-from engine.formats.files import read_bytes
+from engine.formats.files import atomic_write_bytes, read_bytes
 
 
 def influence_table(vertex: np.ndarray, joint: np.ndarray, weight: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -224,4 +224,4 @@ def write_weights(weights: SkinWeights, path: str | PathLike, decimals: int = 3)
                               max=str(int(j.indices.max()) if len(j.indices) else 0))
         for i, w in zip(j.indices, j.weights, strict=True):
             etree.SubElement(el, "point", index=str(int(i)), value=f"{w:.{decimals}f}")
-    etree.ElementTree(root).write(str(path), xml_declaration=True, encoding=None, pretty_print=True)
+    atomic_write_bytes(path, etree.tostring(root, xml_declaration=True, encoding="ASCII", pretty_print=True))
