@@ -39,8 +39,7 @@ def run_window(character, args) -> int:
         raise EngineError(f"cannot open a window ({exc})") from None
     view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
     configure(view, character, args)
-    keys = key.KeyStateHandler()
-    window.push_handlers(keys)
+    keys = key.KeyStateHandler()  # pushed after the window's own handlers below, on a frame of its own
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=600, font_size=10, anchor_y="bottom")
     panel = pyglet.text.Label("", x=8, y=args.size[1] - 8, multiline=True, width=360, font_size=9, anchor_y="top")
     help_label = pyglet.text.Label(HELP, multiline=True, width=330, font_size=10, anchor_x="right", anchor_y="top")
@@ -121,6 +120,8 @@ def run_window(character, args) -> int:
                          (keys[key.E] - keys[key.Q]) * speed)
         character.update(dt)
 
+    # on its own handler frame, so that on_key_press above does not replace the tracker's (W A S D Q E)
+    window.push_handlers(keys)
     pyglet.clock.schedule_interval(tick, 1 / 60)
     pyglet.app.run()
     return 0

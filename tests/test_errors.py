@@ -139,3 +139,20 @@ def test_a_failing_convert_leaves_the_output_folder_as_it_was(tmp_path, monkeypa
     monkeypatch.undo()
     written = gltf.convert_file(model, out)
     assert {p.parent for p in written} == {out} and (out / "bar_weights.xml").exists()
+
+
+def test_a_byte_order_mark_hides_no_line(tmp_path):
+    from engine.formats import read_htr, read_obj, write_htr
+    (tmp_path / "bom.obj").write_bytes(b"\xef\xbb\xbfv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert read_obj(tmp_path / "bom.obj").vertex_count == 3
+    _, _, htr = two_joint_rig()
+    write_htr(htr, tmp_path / "plain.htr")
+    (tmp_path / "bom.htr").write_bytes(b"\xef\xbb\xbf" + (tmp_path / "plain.htr").read_bytes())
+    assert read_htr(tmp_path / "bom.htr").segments == ["Lower", "Upper"]
+
+
+def test_info_json_is_json_even_for_infinite_numbers(tmp_path, capsys):
+    import json
+    (tmp_path / "far.obj").write_text("v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert main(["info", "--json", str(tmp_path / "far.obj")]) == 0
+    json.loads(capsys.readouterr().out)  # strict JSON: no Infinity or NaN

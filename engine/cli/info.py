@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -61,9 +62,20 @@ def summarise(path: Path) -> dict:
 def run(args) -> int:
     summary = summarise(args.file)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(_finite(summary), indent=2, allow_nan=False))
     else:
         print(f"{args.file}")
         for key, value in summary.items():
             print(f"  {key:>20}: {value}")
     return 0
+
+
+def _finite(value):
+    """``value`` with every NaN or infinity replaced by None: JSON has no such numbers."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -23,6 +23,14 @@ def read_bytes(path: str | PathLike) -> bytes:
         raise FormatError(path, None, f"cannot read the file ({exc.strerror or exc})") from None
 
 
+UTF8_BOM = b"\xef\xbb\xbf"
+
+
+def without_bom(data: bytes) -> bytes:
+    """Text files saved by some editors start with a UTF-8 byte-order mark: it is not part of the first line."""
+    return data[len(UTF8_BOM):] if data.startswith(UTF8_BOM) else data
+
+
 def atomic_write_bytes(path: str | PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` whole or not at all: a temporary file in the same folder, renamed when complete."""
     path = Path(path)

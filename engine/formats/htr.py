@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FormatError
-from engine.formats.files import atomic_write_text, read_bytes
+from engine.formats.files import atomic_write_text, read_bytes, without_bom
 from engine.maths import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
@@ -103,7 +103,7 @@ def read_htr(path: str | PathLike) -> HTRFile:
     """Read an HTR file; bad input raises :class:`FormatError` naming the line."""
     path = Path(path)
     data = read_bytes(path)
-    return parse_htr(data.decode("utf-8", errors="replace"), path)
+    return parse_htr(without_bom(data).decode("utf-8", errors="replace"), path)
 
 
 def parse_htr(text: str, path: str | PathLike | None = None) -> HTRFile:

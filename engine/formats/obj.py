@@ -16,7 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats import obj_lines
-from engine.formats.files import atomic_write_text, read_bytes
+from engine.formats.files import atomic_write_text, read_bytes, without_bom
 from engine.formats.obj_lines import LineIndex
 
 
@@ -264,6 +264,7 @@ def read_obj(path: str | PathLike, load_materials: bool = True) -> OBJMesh:
 
 def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: bool = True) -> OBJMesh:
     """Parse OBJ bytes; ``path`` names the file in errors and locates MTL files."""
+    data = without_bom(data)
     if b"\0" in data:
         raise FormatError(path, None, "an OBJ file is text; this one has NUL bytes")
     lines = LineIndex(data)
