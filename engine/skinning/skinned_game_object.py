@@ -59,6 +59,27 @@ class _Fade:
         return self.elapsed >= self.duration
 
 
+def _pose_property(field: str, base: property) -> property:
+    """``GameObject``'s ``position``/``rotation``/``scale``; on a joint it reads and writes the character's pose."""
+
+    def get(self) -> np.ndarray:
+        at = self._joint_pose()
+        return base.fget(self) if at is None else getattr(at[0], field)[at[1]].copy()
+
+    def set_(self, value) -> None:
+        at = self._joint_pose()
+        if at is None:
+            base.fset(self, value)
+            return
+        pose, j = at
+        parts = {"translations": pose.translations[j], "rotations": pose.rotations[j], "scales": pose.scales[j]}
+        value = np.asarray(value, dtype=np.float64)
+        parts[field] = value / np.linalg.norm(value) if field == "rotations" else value
+        self.set_local(parts["translations"], parts["rotations"], parts["scales"])
+
+    return property(get, set_)
+
+
 class SkinnedGameObject(GameObject):
     """A joint of a skinned character, or, for the root made by :meth:`load`, the character itself."""
 
@@ -146,45 +167,9 @@ class SkinnedGameObject(GameObject):
     def _joint_pose(self) -> tuple[Pose, int] | None:
         return (self.character.pose, self.joint_index) if self.joint_index >= 0 else None
 
-    @property
-    def position(self) -> np.ndarray:
-        at = self._joint_pose()
-        return GameObject.position.fget(self) if at is None else at[0].translations[at[1]].copy()
-
-    @position.setter
-    def position(self, value) -> None:
-        at = self._joint_pose()
-        if at is None:
-            GameObject.position.fset(self, value)
-        else:
-            self.set_local(value, at[0].rotations[at[1]], at[0].scales[at[1]])
-
-    @property
-    def rotation(self) -> np.ndarray:
-        at = self._joint_pose()
-        return GameObject.rotation.fget(self) if at is None else at[0].rotations[at[1]].copy()
-
-    @rotation.setter
-    def rotation(self, value) -> None:
-        at = self._joint_pose()
-        if at is None:
-            GameObject.rotation.fset(self, value)
-        else:
-            q = np.asarray(value, dtype=np.float64).reshape(4)
-            self.set_local(at[0].translations[at[1]], q / np.linalg.norm(q), at[0].scales[at[1]])
-
-    @property
-    def scale(self) -> np.ndarray:
-        at = self._joint_pose()
-        return GameObject.scale.fget(self) if at is None else at[0].scales[at[1]].copy()
-
-    @scale.setter
-    def scale(self, value) -> None:
-        at = self._joint_pose()
-        if at is None:
-            GameObject.scale.fset(self, value)
-        else:
-            self.set_local(at[0].translations[at[1]], at[0].rotations[at[1]], value)
+    position = _pose_property("translations", GameObject.position)
+    rotation = _pose_property("rotations", GameObject.rotation)
+    scale = _pose_property("scales", GameObject.scale)
 
     def set_local(self, position, rotation, scale) -> None:
         at = self._joint_pose()
