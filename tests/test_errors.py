@@ -151,8 +151,12 @@ def test_a_byte_order_mark_hides_no_line(tmp_path):
     assert read_htr(tmp_path / "bom.htr").segments == ["Lower", "Upper"]
 
 
-def test_info_json_is_json_even_for_infinite_numbers(tmp_path, capsys):
+def test_info_json_is_strict_json_and_huge_coordinates_are_refused(tmp_path, capsys):
     import json
+
+    from engine.cli.info import _finite
+    assert json.loads(json.dumps(_finite({"a": [float("inf"), 1.0], "b": float("nan")}), allow_nan=False)) == \
+        {"a": [None, 1.0], "b": None}
     (tmp_path / "far.obj").write_text("v 0 0 0\nv 1e308 0 0\nv 0 1 0\nf 1 2 3\n")
-    assert main(["info", "--json", str(tmp_path / "far.obj")]) == 0
-    json.loads(capsys.readouterr().out)  # strict JSON: no Infinity or NaN
+    assert main(["info", "--json", str(tmp_path / "far.obj")]) == 1
+    assert "far.obj:line 2: 'v' values must be finite numbers of magnitude at most 1e+09" in capsys.readouterr().err

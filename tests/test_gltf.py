@@ -105,7 +105,10 @@ def test_unsupported_inputs_get_clear_messages(tmp_path, capsys):
         convert(tmp_path / "meshopt.glb")
     morph = bar_rig(tmp_path / "morph.glb", skinned=False)
     g = pygltflib.GLTF2().load(str(morph))
-    g.animations = [pygltflib.Animation(name="m", samplers=[pygltflib.AnimationSampler(input=0, output=0)],
+    times = len(g.accessors)  # the first two floats of the positions' view, read as increasing key times
+    g.accessors.append(pygltflib.Accessor(bufferView=g.accessors[0].bufferView, componentType=5126, count=1,
+                                          type="SCALAR"))
+    g.animations = [pygltflib.Animation(name="m", samplers=[pygltflib.AnimationSampler(input=times, output=0)],
                                         channels=[pygltflib.AnimationChannel(
                                             sampler=0, target=pygltflib.AnimationChannelTarget(node=0, path="weights"))])]
     g.save_binary(str(morph))

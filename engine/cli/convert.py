@@ -4,13 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from engine.cli.arguments import frame_rate
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("convert", help="convert a rigged glTF/GLB into OBJ + weights XML + HTR clips")
     p.add_argument("model", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--clip", nargs="+", action="extend", help="only these clips (default: all)")
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--fps", type=frame_rate, default=30.0, help="sampling rate of the clips (at most 1000)")
     p.set_defaults(run=run)
 
 

@@ -50,13 +50,13 @@ def summarise(path: Path) -> dict:
                 "rotation_order": h.rotation_order, "units": h.units,
                 "rotation_units": "degrees" if h.degrees else "radians", "scale_factor": h.scale_factor}
     w = read_weights(path)
-    counts, sums = w.influence_counts(), w.sums()
+    _, counts, sums = w.referenced()
     weighted = sums[sums > 0]
     return {"kind": "weights", "shape": w.shape_name, "shape_points": len(w.points), "joints": len(w.joints),
             "largest_index": w.max_index, "max_influences": int(counts.max()) if len(counts) else 0,
             "sum_min": float(np.round(weighted.min(), 6)) if len(weighted) else None,
             "sum_max": float(np.round(weighted.max(), 6)) if len(weighted) else None,
-            "unweighted_vertices": int((sums <= 0).sum())}
+            "unweighted_vertices": w.vertex_count() - len(weighted)}
 
 
 def run(args) -> int:

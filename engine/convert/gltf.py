@@ -23,6 +23,7 @@ from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, safe_name
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_bytes, staged_folder
 from engine.formats.htr import HTRFile, write_htr
+from engine.formats.limits import MAX_FRAMES
 from engine.formats.obj import Material, OBJMesh, vertex_normals, write_obj
 from engine.formats.weights import JointWeights, SkinWeights, write_weights
 from engine.maths import invert_affine
@@ -41,7 +42,10 @@ class ConvertedCharacter:
 
 
 def _triangles(gltf, prim, count: int, path) -> np.ndarray:
-    idx = gr.accessor(gltf, prim.indices)[:, 0] if prim.indices is not None else np.arange(count)
+    idx = gr.accessor(gltf, prim.indices, "indices")[:, 0] if prim.indices is not None else np.arange(count)
+    if len(idx) and not 0 <= idx.min() <= idx.max() < count:
+        raise FormatError(path, f"accessors[{prim.indices}] (indices)", f"a triangle index reaches vertex "
+                          f"{int(idx.max())}, but the primitive has {count} vertices")
     mode = 4 if prim.mode is None else prim.mode
     if mode == 4:
         return idx[: len(idx) // 3 * 3].reshape(-1, 3)
@@ -76,11 +80,14 @@ def _primitives(gltf, mesh_nodes, path):
             if prim.extensions and any(e in gr.UNSUPPORTED for e in prim.extensions):
                 ext = next(e for e in prim.extensions if e in gr.UNSUPPORTED)
                 raise FormatError(path, f"mesh {mesh.name!r}", f"{gr.UNSUPPORTED[ext]} is not supported")
-            attrs = {"POSITION": gr.accessor(gltf, a.POSITION)}
+            attrs = {"POSITION": gr.accessor(gltf, a.POSITION, "POSITION")}
             for key in ("NORMAL", "TEXCOORD_0", "JOINTS_0", "WEIGHTS_0", "JOINTS_1", "WEIGHTS_1"):
                 value = getattr(a, key, None)
                 if value is not None:
-                    attrs[key] = gr.accessor(gltf, value)
+                    attrs[key] = gr.accessor(gltf, value, key)
+                    if len(attrs[key]) != len(attrs["POSITION"]):
+                        raise FormatError(path, f"accessors[{value}] ({key})", f"{len(attrs[key])} values for "
+                                          f"{len(attrs['POSITION'])} vertices: one per vertex expected")
             if prim.targets:
                 warnings.warn(f"{path}: mesh {mesh.name!r} has morph targets; they are not converted (rest shape used)",
                               stacklevel=3)
@@ -91,6 +98,8 @@ def _primitives(gltf, mesh_nodes, path):
 def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> ConvertedCharacter:
     """Convert a glTF/GLB file in memory."""
     path = Path(path)
+    if not 0 < fps <= 1000:
+        raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
     gltf = gr.load(path)
     if not gltf.meshes:
         raise FormatError(path, None, "the file has no mesh to convert")
@@ -107,7 +116,8 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     rig = build_rig(gltf, skinned, path)
     mesh, joints, weights, material = _mesh(gltf, rig, skinned + static, path, name)
     texture = _material(gltf, material, mesh, name)
-    skin_weights = _weights(joints, weights, rig.names, mesh.positions, name)
+    skin_weights = (_weights(joints, weights, rig.names, mesh.positions, name, path, notes) if skinned
+                    else _weights(joints, weights, rig.names, mesh.positions, name, path, []))
     htr_clips: dict[str, HTRFile] = {}
     used: set[str] = set()
     for index, animation in _animations(gltf, clips, path) if skinned else [(None, None)]:
@@ -115,12 +125,16 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
             times, clip_name = np.zeros(1), "rest"
         else:
             start, end = _time_range(gltf, animation)
-            times = start + np.arange(int(np.floor((end - start) * fps + 1e-6)) + 1) / fps
             clip_name = safe_name(re.sub(r"\W+", "_", animation.name or f"clip{index}"), used)
+            count = int(np.floor((end - start) * fps + 1e-6)) + 1
+            if count > MAX_FRAMES:
+                raise FormatError(path, f"animations[{index}] {clip_name!r}", f"{end - start:g} s at {fps:g} fps is "
+                                  f"{count:,} frames; a clip may have at most {MAX_FRAMES:,} frames")
+            times = start + np.arange(count) / fps
         world = gr.global_transforms(gltf, animation, times)
         joint_world = np.stack([world[:, n] if n >= 0 else np.tile(np.eye(4), (len(times), 1, 1)) for n in rig.nodes],
                                axis=1)
-        htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name)
+        htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name, path)
     return ConvertedCharacter(name, mesh, skin_weights, htr_clips, texture, notes + rig.notes)
 
 
@@ -188,7 +202,11 @@ def _skin_influences(gltf, rig: Rig, node, attrs, path) -> tuple[np.ndarray, np.
     js, ws = [], []
     for k in ("0", "1"):
         if f"JOINTS_{k}" in attrs and f"WEIGHTS_{k}" in attrs:
-            js.append(to_rig[attrs[f"JOINTS_{k}"]])
+            joints = attrs[f"JOINTS_{k}"]
+            if not 0 <= joints.min() <= joints.max() < len(to_rig):
+                raise FormatError(path, f"mesh of node {node.name!r} JOINTS_{k}", f"joint {int(joints.max())} is "
+                                  f"not in skin {node.skin}, which has {len(to_rig)} joints (0 to {len(to_rig) - 1})")
+            js.append(to_rig[joints])
             ws.append(attrs[f"WEIGHTS_{k}"])
     if not js:
         raise FormatError(path, f"mesh of node {node.name!r}", "a skinned mesh needs JOINTS_0 and WEIGHTS_0")
@@ -211,7 +229,11 @@ def _material(gltf, index: int | None, mesh: OBJMesh, name: str) -> bytes | None
     if data is None:
         return None
     out = io.BytesIO()
-    Image.open(io.BytesIO(data)).convert("RGB").save(out, format="PNG")
+    try:
+        Image.open(io.BytesIO(data)).convert("RGB").save(out, format="PNG")
+    except (OSError, ValueError, Image.DecompressionBombError) as exc:
+        raise FormatError(gltf._path, f"images[{source}]", f"the base colour texture is not a readable image "
+                          f"({type(exc).__name__})") from None
     material.texture = Path(f"{name}.png")
     return out.getvalue()
 
@@ -221,13 +243,22 @@ def _time_range(gltf, animation) -> tuple[float, float]:
     return float(min(k.min() for k in keys)), float(max(k.max() for k in keys))
 
 
-def _weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str) -> SkinWeights:
-    """Per-joint weights: a joint listed twice for a vertex is summed; each vertex's weights sum to 1."""
+def _weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str,
+             path, notes: list[str]) -> SkinWeights:
+    """Per-joint weights: a joint listed twice for a vertex is summed; each vertex's weights sum to 1.
+
+    A mesh whose weights are all zero would stand still: refused. Vertices with no weight follow the
+    character's root, with a note.
+    """
     n = len(positions)
     rows = np.repeat(np.arange(n), joints.shape[1])
     keep = weights.ravel() > 0
     table = sparse.csr_matrix((weights.ravel()[keep], (rows[keep], joints.ravel()[keep])), shape=(n, len(names)))
     sums = np.asarray(table.sum(axis=1)).ravel()
+    if not (sums > 0).any():
+        raise FormatError(path, "WEIGHTS_0", "every skin weight is zero: no vertex would follow the skeleton")
+    if (sums <= 0).any():
+        notes.append(f"{int((sums <= 0).sum())} vertices have no skin weight; they follow the character's root")
     table = (sparse.diags(np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)) @ table).tocsc()
     table.sort_indices()
     result = [JointWeights(joint, table.indices[a:b].astype(np.int64), table.data[a:b].copy(), layer=k)

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import base64
+import binascii
 from pathlib import Path
 
 import numpy as np
 import pygltflib
 
+from engine.convert.gltf_checks import Checker, check_document
 from engine.errors import FormatError
+from engine.formats.limits import MAX_COORDINATE
 from engine.maths import compose, slerp
 
 _COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
@@ -37,22 +41,33 @@ def load(path: str | Path) -> pygltflib.GLTF2:
         if ext in UNSUPPORTED:
             raise FormatError(path, f"extensionsRequired {ext}", f"{UNSUPPORTED[ext]} is not supported; "
                               "re-export without it (e.g. gltf-transform decompress/dequantize)")
-    if any(b.uri for b in gltf.buffers):
-        base = path.parent
-        blobs = []
-        for b in gltf.buffers:
-            if b.uri.startswith("data:"):
-                blobs.append(gltf.decode_data_uri(b.uri))
-            else:
-                try:
-                    blobs.append((base / b.uri).read_bytes())
-                except OSError:
-                    raise FormatError(path, f"buffer {b.uri!r}", "the buffer file is missing") from None
-        gltf._blobs = blobs  # type: ignore[attr-defined]
-    else:
-        gltf._blobs = [gltf.binary_blob() or b""]  # type: ignore[attr-defined]
+    Checker(gltf, [], path).objects()
+    blobs = []
+    for k, b in enumerate(gltf.buffers or []):
+        if b.uri and b.uri.startswith("data:"):
+            blobs.append(_data_uri(path, f"buffers[{k}]", b.uri))
+        elif b.uri:
+            try:
+                blobs.append((path.parent / b.uri).read_bytes())
+            except OSError:
+                raise FormatError(path, f"buffers[{k}] {b.uri!r}", "the buffer file is missing") from None
+        else:  # the GLB's own binary chunk belongs to the first buffer
+            blobs.append((gltf.binary_blob() or b"") if k == 0 else b"")
+    gltf._blobs = blobs  # type: ignore[attr-defined]
     gltf._path = path  # type: ignore[attr-defined]
+    check_document(gltf, gltf._blobs, path)  # type: ignore[attr-defined]
     return gltf
+
+
+def _data_uri(path: Path, where: str, uri: str) -> bytes:
+    """The bytes of a base64 ``data:`` URI, or a FormatError saying it is not one."""
+    head, _, payload = uri.partition(",")
+    if not head.endswith(";base64"):
+        raise FormatError(path, where, "a data: URI must be base64 (data:...;base64,...)")
+    try:
+        return base64.b64decode(payload, validate=True)
+    except (binascii.Error, ValueError):
+        raise FormatError(path, where, "the data: URI is not valid base64") from None
 
 
 def buffer_view_bytes(gltf: pygltflib.GLTF2, index: int) -> bytes:
@@ -62,8 +77,12 @@ def buffer_view_bytes(gltf: pygltflib.GLTF2, index: int) -> bytes:
     return blob[start:start + view.byteLength]
 
 
-def accessor(gltf: pygltflib.GLTF2, index: int) -> np.ndarray:
-    """The data of accessor ``index`` as float64 (normalised integers scaled) or int64, shape (count, width)."""
+def accessor(gltf: pygltflib.GLTF2, index: int, what: str = "") -> np.ndarray:
+    """The data of accessor ``index`` as float64 (normalised integers scaled) or int64, shape (count, width).
+
+    Bounds were checked by :func:`check_document`; float values must be finite and within
+    ``MAX_COORDINATE / 100`` (metres), or a FormatError names the accessor and ``what`` it is.
+    """
     acc = gltf.accessors[index]
     dtype = np.dtype(_COMPONENTS[acc.componentType]).newbyteorder("<")
     width = _WIDTH[acc.type]
@@ -89,10 +108,18 @@ def accessor(gltf: pygltflib.GLTF2, index: int) -> np.ndarray:
                             offset=s.indices.byteOffset or 0)
         vals = np.frombuffer(buffer_view_bytes(gltf, s.values.bufferView), dtype, count=s.count * width,
                              offset=s.values.byteOffset or 0).reshape(s.count, width)
+        if (idx >= acc.count).any():
+            raise FormatError(gltf._path, f"accessors[{index}].sparse", f"an index reaches past count {acc.count}")
         out[idx] = vals
     if acc.normalized and dtype.type in _NORMALISE:
         return np.maximum(out.astype(np.float64) / _NORMALISE[dtype.type], -1.0)
-    return out.astype(np.float64) if dtype.kind == "f" else out.astype(np.int64)
+    if dtype.kind != "f":
+        return out.astype(np.int64)
+    out = out.astype(np.float64)
+    if not (np.abs(out) <= MAX_COORDINATE / 100).all():  # NaN fails too
+        where = f"accessors[{index}]" + (f" ({what})" if what else "")
+        raise FormatError(gltf._path, where, f"values must be finite numbers of magnitude at most {MAX_COORDINATE / 100:g}")
+    return out
 
 
 def node_trs(node: pygltflib.Node) -> tuple[np.ndarray, np.ndarray, np.ndarray] | np.ndarray:
@@ -114,19 +141,43 @@ def parents(gltf: pygltflib.GLTF2) -> np.ndarray:
 
 
 def topological(parent: np.ndarray) -> list[int]:
-    order, done = [], set()
-
-    def visit(i: int) -> None:
-        if i in done:
-            return
-        if parent[i] >= 0:
-            visit(int(parent[i]))
-        done.add(i)
-        order.append(i)
-
+    """Indices with every parent before its children (the hierarchy is acyclic: checked at load)."""
+    order, done = [], np.zeros(len(parent), bool)
     for i in range(len(parent)):
-        visit(i)
+        chain = []
+        while i >= 0 and not done[i]:
+            chain.append(i)
+            i = int(parent[i])
+        for j in reversed(chain):
+            done[j] = True
+            order.append(j)
     return order
+
+
+def channel_keys(gltf: pygltflib.GLTF2, animation: pygltflib.Animation, channel) -> tuple[np.ndarray, np.ndarray]:
+    """A channel's key times and values, checked: times increasing, one value (three for CUBICSPLINE) per
+    time, of the target's width, and no rotation key of zero length."""
+    where = f"animation {animation.name or ''!r} samplers[{channel.sampler}]"
+    sampler = animation.samplers[channel.sampler]
+    times = accessor(gltf, sampler.input, f"{where} input")
+    values = accessor(gltf, sampler.output, f"{where} output")
+    if times.shape[1] != 1:
+        raise FormatError(gltf._path, f"{where} input", "key times must be SCALAR")  # type: ignore[attr-defined]
+    times = times[:, 0]
+    if (np.diff(times) <= 0).any():
+        raise FormatError(gltf._path, f"{where} input", "key times must be increasing")  # type: ignore[attr-defined]
+    cubic = sampler.interpolation == "CUBICSPLINE"
+    width = 4 if channel.target.path == "rotation" else 3
+    if values.shape != (len(times) * (3 if cubic else 1), width):
+        raise FormatError(gltf._path, f"{where} output",  # type: ignore[attr-defined]
+                          f"expected {len(times) * (3 if cubic else 1)} values of {width} numbers for "
+                          f"{len(times)} key times, got {values.shape[0]} of {values.shape[1]}")
+    if channel.target.path == "rotation":
+        keys = values.reshape(len(times), 3, 4)[:, 1] if cubic else values
+        if (np.linalg.norm(keys, axis=1) < 1e-6).any():
+            raise FormatError(gltf._path, f"{where} output",  # type: ignore[attr-defined]
+                              "a rotation key is a zero-length quaternion")
+    return times, values
 
 
 def sample_channel(times: np.ndarray, values: np.ndarray, interpolation: str, t: np.ndarray,
@@ -171,8 +222,7 @@ def global_transforms(gltf: pygltflib.GLTF2, animation: pygltflib.Animation | No
             if channel.target.node is None or channel.target.path not in ("translation", "rotation", "scale"):
                 continue
             sampler = animation.samplers[channel.sampler]
-            times = accessor(gltf, sampler.input)[:, 0]
-            values = accessor(gltf, sampler.output)
+            times, values = channel_keys(gltf, animation, channel)
             tracks[(channel.target.node, channel.target.path)] = sample_channel(
                 times, values, sampler.interpolation or "LINEAR", t, channel.target.path == "rotation")
     local = np.empty((len(t), n, 4, 4))
@@ -196,7 +246,7 @@ def image_bytes(gltf: pygltflib.GLTF2, image_index: int) -> bytes | None:
         return buffer_view_bytes(gltf, image.bufferView)
     if image.uri:
         if image.uri.startswith("data:"):
-            return gltf.decode_data_uri(image.uri)
+            return _data_uri(gltf._path, f"images[{image_index}]", image.uri)  # type: ignore[attr-defined]
         path = gltf._path.parent / image.uri  # type: ignore[attr-defined]
         return path.read_bytes() if path.exists() else None
     return None

@@ -77,8 +77,13 @@ def build_rig(gltf: pygltflib.GLTF2, skinned_nodes: list[int], path) -> Rig:
     ibm: dict[int, np.ndarray] = {}
     for skin_index in sorted({gltf.nodes[i].skin for i in skinned_nodes}):
         skin = gltf.skins[skin_index]
-        mats = (gr.accessor(gltf, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+        mats = (gr.accessor(gltf, skin.inverseBindMatrices, "inverseBindMatrices").reshape(-1, 4, 4).transpose(0, 2, 1)
                 if skin.inverseBindMatrices is not None else np.tile(np.eye(4), (len(skin.joints), 1, 1)))
+        mats = mats[:len(skin.joints)]
+        singular = np.abs(np.linalg.det(mats[:, :3, :3])) < 1e-12
+        if singular.any():
+            raise FormatError(path, f"skins[{skin_index}] inverseBindMatrices", f"the inverse bind matrix of joint "
+                              f"node {skin.joints[int(np.argmax(singular))]} is singular (it cannot be inverted)")
         for node, m in zip(skin.joints, mats, strict=True):
             if node in ibm:
                 if not np.allclose(ibm[node], m, atol=1e-5):
@@ -109,9 +114,14 @@ def build_rig(gltf: pygltflib.GLTF2, skinned_nodes: list[int], path) -> Rig:
     return rig
 
 
-def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str) -> HTRFile:
+def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None) -> HTRFile:
     """An HTR of the rig for glTF joint world transforms ``joint_world`` (F,J,4,4, metres) sampled at ``fps``."""
     g = to_cm(joint_world)
+    flat = np.abs(np.linalg.det(g[..., :3, :3])) < 1e-12
+    if flat.any():
+        frame, joint = (int(x[0]) for x in np.nonzero(flat))
+        raise FormatError(path, f"animation {name!r}", f"joint {rig.names[joint]!r} is scaled to nothing at frame "
+                          f"{frame}; an HTR joint needs a scale above 0")
     unscale = np.concatenate([np.repeat(1.0 / rig.scale[:, None], 3, 1), np.ones((len(rig.scale), 1))], axis=1)
     w = g * unscale[None, :, None, :]  # W_j = G_j · s_j^-1
     local = w.copy()

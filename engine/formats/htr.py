@@ -7,7 +7,6 @@ turns them into transforms. Arrays: ``base`` (N,7) ``Tx Ty Tz Rx Ry Rz BoneLengt
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, field
 from os import PathLike
@@ -17,6 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_text, read_bytes, without_bom
+from engine.formats.limits import MAX_COORDINATE
 from engine.maths import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
@@ -78,13 +78,19 @@ class HTRFile:
         return np.array([-1 if p is None else index[p] for p in self.parents], dtype=np.int64)
 
 
+# Sane header values: a frame rate or scale outside these ranges is a broken file, and would overflow the pose.
+HEADER_RANGES = {"DataFrameRate": (1e-3, 1e5), "ScaleFactor": (1e-6, 1e6), "NumSegments": (1, 1e5),
+                 "NumFrames": (1, 1e8)}
+
+
 def _number(path, line_no: int, text: str, what: str) -> float:
     try:
         value = float(text)
     except ValueError:
         raise FormatError(path, f"line {line_no}", f"{what} must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise FormatError(path, f"line {line_no}", f"{what} must be a finite number, got {text!r}")
+    if not abs(value) <= MAX_COORDINATE:
+        raise FormatError(path, f"line {line_no}",
+                          f"{what} must be a finite number of magnitude at most {MAX_COORDINATE:g}, got {text!r}")
     return value
 
 
@@ -186,14 +192,18 @@ def _assemble(path, header, hierarchy, base, tracks, seen_sections, ended, last_
     rot_units = header.get("RotationUnits", "Degrees").lower()
     if not (rot_units.startswith("deg") or rot_units.startswith("rad")):
         raise FormatError(path, "[Header] RotationUnits", f"expected Degrees or Radians, got {rot_units!r}")
-    for key in ("DataFrameRate", "ScaleFactor", "NumSegments", "NumFrames"):
+    for key, (low, high) in HEADER_RANGES.items():
         if key in header:
             try:
                 value = float(header[key])
             except ValueError:
                 value = float("nan")
-            if not math.isfinite(value) or value <= 0 and key != "NumFrames":
-                raise FormatError(path, f"[Header] {key}", f"expected a positive number, got {header[key]!r}")
+            if not low <= value <= high:
+                raise FormatError(path, f"[Header] {key}", f"expected a number from {low:g} to {high:g}, "
+                                  f"got {header[key]!r}")
+    for key in ("NumSegments", "NumFrames"):
+        if key in header and not header[key].isdigit():
+            raise FormatError(path, f"[Header] {key}", f"expected a whole number, got {header[key]!r}")
     segments: list[str] = []
     parents: list[str | None] = []
     for child, parent, line_no in hierarchy:
@@ -236,6 +246,8 @@ def _assemble(path, header, hierarchy, base, tracks, seen_sections, ended, last_
     counts = {s: len(tracks.get(s, [])) for s in segments}
     if num_frames is None:
         num_frames = max(counts.values())
+    if num_frames == 0:
+        raise FormatError(path, "[Header] NumFrames", "the file has no frames; an HTR clip needs at least one")
     for s in segments:
         if counts[s] != num_frames:
             raise FormatError(path, f"[{s}]", f"segment {s!r} has {counts[s]} frames, expected {num_frames}"

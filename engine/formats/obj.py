@@ -17,6 +17,7 @@ import numpy as np
 from engine.errors import FormatError
 from engine.formats import obj_lines
 from engine.formats.files import atomic_write_text, read_bytes, without_bom
+from engine.formats.limits import MAX_COORDINATE
 from engine.formats.obj_lines import LineIndex
 
 
@@ -135,16 +136,28 @@ def _floats(path, data: bytes, keyword: bytes, width: int) -> np.ndarray:
             values = [float(p) for p in parts[:width]]
         except ValueError:
             values = None
-        if values is None or len(parts) < width or not np.isfinite(values).all():
+        if values is None or len(parts) < width or not (np.abs(values) <= MAX_COORDINATE).all():
             where = f"line {_line_of(data, m.start())}"
             if len(parts) < width:
                 raise FormatError(path, where, f"'{name}' needs {width} numbers, got {len(parts)}")
             if values is None:
                 raise FormatError(path, where, f"'{name}' values must be numbers, got "
                                   f"{m.group(1).decode(errors='replace').strip()!r}")
-            raise FormatError(path, where, f"'{name}' values must be finite numbers")
+            raise FormatError(path, where, f"'{name}' values must be finite numbers of magnitude at most "
+                              f"{MAX_COORDINATE:g}")
         rows.append(values)
     return np.array(rows, dtype=np.float64).reshape(-1, width)
+
+
+def _refuse_bare_lines(path, data: bytes, lines: LineIndex) -> None:
+    """A ``v``, ``vt``, ``vn`` or ``f`` line with nothing after it would silently shift every later index."""
+    for keyword, what in ((b"v", "3 numbers"), (b"vt", "2 numbers"), (b"vn", "3 numbers"), (b"f", "3 corners")):
+        bare = lines.bare(keyword)
+        if lines.indented and not len(bare):
+            match = re.search(rb"^[ \t]*" + keyword + rb"[ \t]*\r?$", data, re.M)
+            bare = [data.count(b"\n", 0, match.start())] if match else []
+        if len(bare):
+            raise FormatError(path, f"line {int(bare[0]) + 1}", f"'{keyword.decode()}' needs {what}, got none")
 
 
 def _face_corners(path, data: bytes):
@@ -219,9 +232,10 @@ def _resolve_corners(path, data: bytes, corners: np.ndarray, n_corners: np.ndarr
         bad = corners[:, col] >= counts[key]
         if bad.any():
             i = int(np.argmax(bad))
+            written = corners[i, col] + 1
+            shown = f"{written}" if written < np.iinfo(np.int64).max else "beyond 2^63"
             _bad_corner(path, data, starts, n_corners, i,
-                        f"{key.decode()} index {corners[i, col] + 1} out of range: the file has "
-                        f"{counts[key]} '{key.decode()}' lines")
+                        f"{key.decode()} index {shown} out of range: the file has {counts[key]} '{key.decode()}' lines")
     if (corners[:, 0] < 0).any():
         _bad_corner(path, data, starts, n_corners, int(np.argmax(corners[:, 0] < 0)), "a corner needs a v index")
     return corners
@@ -268,6 +282,7 @@ def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: b
     if b"\0" in data:
         raise FormatError(path, None, "an OBJ file is text; this one has NUL bytes")
     lines = LineIndex(data)
+    _refuse_bare_lines(path, data, lines)
     fast = not lines.indented  # indented keywords are rare: the regex scan handles them
     positions, uvs, normals = ((obj_lines.floats(lines, key, width) if fast else None) for key, width in
                                ((b"v", 3), (b"vt", 2), (b"vn", 3)))
@@ -297,6 +312,8 @@ def parse_obj(data: bytes, path: str | PathLike | None = None, load_materials: b
     if load_materials and path is not None:
         for lib in mesh.mtllib:
             mtl_path = Path(path).parent / lib
+            if mtl_path.is_dir():
+                raise FormatError(path, f"mtllib {lib}", "the material library is a folder, not an MTL file")
             if mtl_path.exists():
                 mesh.materials.update(read_mtl(mtl_path))
             else:
@@ -309,7 +326,8 @@ def read_mtl(path: str | PathLike) -> dict[str, Material]:
     path = Path(path)
     materials: dict[str, Material] = {}
     current: Material | None = None
-    for number, raw in enumerate(path.read_text(errors="replace").splitlines(), 1):
+    text = without_bom(read_bytes(path)).decode("utf-8", "replace")
+    for number, raw in enumerate(text.splitlines(), 1):
         parts = raw.split("#", 1)[0].split()
         if not parts:
             continue

@@ -10,7 +10,9 @@ import warnings
 
 import numpy as np
 
-SPACE, TAB, NEWLINE = 32, 9, 10
+from engine.formats.limits import MAX_COORDINATE
+
+SPACE, TAB, NEWLINE, RETURN = 32, 9, 10, 13
 
 
 class LineIndex:
@@ -36,6 +38,12 @@ class LineIndex:
         k = len(keyword)
         match = np.all(self.heads[:, :k] == np.frombuffer(keyword, np.uint8), axis=1)
         return np.flatnonzero(match & np.isin(self.heads[:, k], (SPACE, TAB)))
+
+    def bare(self, keyword: bytes) -> np.ndarray:
+        """Indices of the lines that hold ``keyword`` and nothing else."""
+        k = len(keyword)
+        match = np.all(self.heads[:, :k] == np.frombuffer(keyword, np.uint8), axis=1)
+        return np.flatnonzero(match & np.isin(self.heads[:, k], (NEWLINE, RETURN)))
 
     def bodies(self, lines: np.ndarray, keyword: bytes) -> bytes:
         """The chosen ``keyword`` lines without the keyword, each ending with ``\\n``, joined.
@@ -96,7 +104,7 @@ def floats(lines: LineIndex, keyword: bytes, width: int) -> np.ndarray | None:
         return np.zeros((0, width))
     body = lines.bodies(chosen, keyword)
     flat = parse_numbers(body, np.float64)
-    if flat is None or not np.isfinite(flat).all():
+    if flat is None or not (np.abs(flat) <= MAX_COORDINATE).all():  # NaN fails too
         return None
     if len(flat) == width * len(chosen):
         return flat.reshape(-1, width)

@@ -15,6 +15,7 @@ from lxml import etree
 
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_bytes, read_bytes
+from engine.formats.limits import MAX_COORDINATE, MAX_INDEX
 
 
 def influence_table(vertex: np.ndarray, joint: np.ndarray, weight: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +68,13 @@ class SkinWeights:
         """Vertices covered: the shape's point count, or one past the largest index."""
         return max(len(self.points), self.max_index + 1)
 
+    def referenced(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The vertex indices some joint names, with their influence counts and weight sums (sized by the file)."""
+        vi = np.concatenate([j.indices for j in self.joints] or [np.zeros(0, np.int64)])
+        wt = np.concatenate([j.weights for j in self.joints] or [np.zeros(0)])
+        vertices, inverse, counts = np.unique(vi, return_inverse=True, return_counts=True)
+        return vertices, counts, np.bincount(inverse.ravel(), wt, minlength=len(vertices))
+
     def per_vertex(self, num_vertices: int | None = None, max_influences: int | None = None):
         """(V,K) joint indices (into :attr:`joints`, -1 padding) and weights (0 padding), heaviest first."""
         n = self.vertex_count() if num_vertices is None else num_vertices
@@ -102,22 +110,28 @@ def _attr(path, el, name: str) -> str:
     return value
 
 
-def _indices(path, points, owner: str) -> np.ndarray:
+def _indices(path, points, owner: str, limit: int = MAX_INDEX) -> np.ndarray:
+    """The ``index`` attributes of ``points``: whole numbers from 0 to ``limit``, or the first bad one named."""
     raw = [p.get("index") for p in points]
     try:
         values = np.array(raw, dtype=np.int64) if raw else np.zeros(0, np.int64)
     except (TypeError, ValueError, OverflowError):
         values = None
-    if values is None or (values < 0).any():
-        for p, r in zip(points, raw, strict=True):
-            try:
-                ok = r is not None and int(r) >= 0
-            except ValueError:
-                ok = False
-            if not ok:
-                raise FormatError(path, f"line {p.sourceline} <point> in {owner}",
-                                  f"index must be a non-negative integer, got {r!r}")
-    return values
+    if values is not None and ((values >= 0) & (values <= limit)).all():
+        return values
+    for p, r in zip(points, raw, strict=True):
+        try:
+            value = int(r) if r is not None else -1
+        except ValueError:
+            value = -1
+        if value < 0:
+            raise FormatError(path, f"line {p.sourceline} <point> in {owner}",
+                              f"index must be a non-negative integer, got {r!r}")
+        if value > limit:
+            expected = (f"the shape has {limit + 1} points (indices 0 to {limit})" if limit < MAX_INDEX
+                        else f"at most {MAX_INDEX}")
+            raise FormatError(path, f"line {p.sourceline} <point> in {owner}", f"index {r} is too large: {expected}")
+    raise FormatError(path, owner, "unreadable point indices")
 
 
 def _values(path, points, owner: str, width: int) -> np.ndarray:
@@ -177,9 +191,15 @@ def parse_weights(data: bytes, path: str | PathLike | None = None) -> SkinWeight
         result.shape_name = shape.get("name", "shape")
         points = shape.findall("point")
         owner = f"<shape name={result.shape_name!r}>"
-        idx = _indices(path, points, owner)
+        idx = _indices(path, points, owner, limit=len(points) - 1)  # Maya numbers the points 0..n-1
         xyz = _values(path, points, owner, 3)
-        pts = np.zeros((int(idx.max()) + 1 if len(idx) else 0, 3))
+        if len(np.unique(idx)) != len(idx):
+            raise FormatError(path, f"line {shape.sourceline} {owner}", "a point index appears twice")
+        if (np.abs(xyz) > MAX_COORDINATE).any():
+            bad = points[int(np.argmax((np.abs(xyz) > MAX_COORDINATE).any(axis=1)))]
+            raise FormatError(path, f"line {bad.sourceline} <point> in {owner}",
+                              f"coordinates must be of magnitude at most {MAX_COORDINATE:g}")
+        pts = np.zeros((len(idx), 3))
         pts[idx] = xyz
         size = shape.get("size")
         if size is not None and size.isdigit() and int(size) != len(points):
@@ -190,7 +210,7 @@ def parse_weights(data: bytes, path: str | PathLike | None = None) -> SkinWeight
         name = _attr(path, el, "source")
         owner = f"<weights source={name!r}>"
         points = el.findall("point")
-        idx = _indices(path, points, owner)
+        idx = _indices(path, points, owner, limit=len(result.points) - 1 if shape is not None else MAX_INDEX)
         w = _values(path, points, owner, 1)
         if (w < 0).any():
             bad = points[int(np.argmax(w < 0))]

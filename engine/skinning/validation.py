@@ -72,6 +72,8 @@ def validate(positions: np.ndarray, weights: SkinWeights, skeleton: Skeleton, me
     counts = weights.influence_counts(n)
     r.notes.append(f"influences per vertex: at most {int(counts.max()) if n else 0}; weight sums "
                    f"{sums.min() if n else 0:.3f}..{sums.max() if n else 0:.3f}")
+    if not (np.isfinite(skeleton.bind_world).all() and np.isfinite(positions).all()):
+        r.errors.append("the bind pose or the mesh holds numbers too large to compute with (not finite)")
     if not r.errors:
         _check_fit(r, positions, weights, skeleton, mesh_name)
     return r
@@ -108,7 +110,7 @@ def _check_fit(r: Report, positions: np.ndarray, weights: SkinWeights, skeleton:
         dist = min([_segment_distance(centroid, joints[j], e) for e in ends] or
                    [float(np.linalg.norm(centroid - joints[j]))])
         checked += 1
-        if dist > FIT_THRESHOLD * size:
+        if not dist <= FIT_THRESHOLD * size:  # a NaN distance is a misfit too
             misfits.append((dist, jw.name))
     if checked and misfits:
         misfits.sort(reverse=True)
