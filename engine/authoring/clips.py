@@ -1,9 +1,10 @@
-"""The sample character's clips (idle, walk, jab, wave), posed by functions of the phase, written as HTR."""
+"""The sample character's clips (idle, walk, run, jab, wave), posed by functions of the phase, written as HTR."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from engine.authoring.gait import RUN, WALK, Gait, hips_offset, leg_angles
 from engine.authoring.skeleton import INDEX, JOINTS, NAMES, WORLD
 from engine.formats.htr import HTRFile
 from engine.maths import euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix, slerp
@@ -33,16 +34,24 @@ def idle(p: float):
             "LeftShoulder": _rot(z=1.5 * b), "RightShoulder": _rot(z=-1.5 * b)}, (0, 0.4 * b, 0)
 
 
-def walk(p: float):
-    s, c = np.sin(2 * np.pi * p), np.cos(2 * np.pi * p)
-    knee_l = 30 * max(0.0, np.sin(2 * np.pi * p + 1.2)) + 4
-    knee_r = 30 * max(0.0, np.sin(2 * np.pi * p + 1.2 + np.pi)) + 4
-    return {"LeftUpLeg": _rot(x=-24 * s), "RightUpLeg": _rot(x=24 * s),
-            "LeftLeg": _rot(x=knee_l), "RightLeg": _rot(x=knee_r),
-            "LeftFoot": _rot(x=-8 * s), "RightFoot": _rot(x=8 * s),
-            "LeftArm": _rot(x=20 * s) @ _rot(z=-72), "RightArm": _rot(x=-20 * s) @ _rot(z=72),
-            "LeftForeArm": _rot(y=12 + 8 * max(0.0, s)), "RightForeArm": _rot(y=-12 - 8 * max(0.0, -s)),
-            "Spine": _rot(y=5 * s), "Spine2": _rot(y=-7 * s), "Hips": _rot(z=2 * s)}, (0, 1.5 * abs(c) - 1.5, 0)
+def locomotion(gait: Gait):
+    """A walk or run pose function: planted legs from :mod:`engine.authoring.gait`, arms and spine swinging."""
+    def pose(p: float):
+        s = np.sin(2 * np.pi * p)
+        joints = {}
+        for side, offset in (("Left", 0.0), ("Right", 0.5)):
+            thigh, knee, foot = leg_angles(gait, p + offset)
+            joints.update({f"{side}UpLeg": _rot(x=thigh), f"{side}Leg": _rot(x=knee), f"{side}Foot": _rot(x=foot)})
+        # the left leg is in stance first (swinging back), so the left arm swings forwards (-x) with it
+        a, e = gait.arm_swing, gait.elbow
+        joints.update({"LeftArm": _rot(x=-a * s) @ _rot(z=-72), "RightArm": _rot(x=a * s) @ _rot(z=72),
+                       "LeftForeArm": _rot(y=e + 8 * max(0.0, -s)), "RightForeArm": _rot(y=-e - 8 * max(0.0, s)),
+                       "Spine": _rot(y=-5 * s, x=gait.crouch * 0.6), "Spine2": _rot(y=7 * s)})
+        return joints, (0, hips_offset(gait, p), 0)
+    return pose
+
+
+walk, run = locomotion(WALK), locomotion(RUN)
 
 
 def _ease(x: float) -> float:
@@ -77,7 +86,8 @@ def _blend(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
     return quat_to_matrix(slerp(matrix_to_quat(a), matrix_to_quat(b), t))
 
 
-CLIPS = {"idle": (60, idle), "walk": (32, walk), "jab": (45, jab), "wave": (90, wave)}
+CLIPS = {"idle": (60, idle), "walk": (WALK.frames, walk), "run": (RUN.frames, run), "jab": (45, jab),
+         "wave": (90, wave)}
 
 
 def build_htr(frames: int, pose, fps: int) -> HTRFile:
