@@ -8,7 +8,7 @@ from pathlib import Path
 from engine.cli.report import run_reporting
 from engine.errors import EngineError
 from engine.skinning.sample import SAMPLE
-from game.options import parser
+from game.options import SCENE_ONLY, VIEWER_ONLY, parser
 
 
 def load_character(args):
@@ -47,7 +47,8 @@ def configure(view, character, args) -> None:
     o = view.options
     o.texture = o.texture and not args.no_texture
     o.bones, o.xray, o.mesh = args.bones or args.xray, args.xray, not args.no_mesh
-    view.camera.yaw, view.camera.pitch = args.camera_yaw, args.camera_pitch
+    view.camera.yaw = 25.0 if args.camera_yaw is None else args.camera_yaw
+    view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
     if args.distance:
         view.camera.distance = args.distance
     character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
@@ -63,8 +64,23 @@ def configure(view, character, args) -> None:
         character.set_clip(match[0])
 
 
+def wants_viewer(args, argv: list[str]) -> bool:
+    """``view`` first, or any model file: the viewer; otherwise the playable scene. Options of the other mode
+    are refused in one line rather than ignored."""
+    viewer = bool(argv[:1] == ["view"]) or any(x is not None for x in (args.obj, args.weights, args.htr, args.gltf))
+    mode, other = ("viewer", SCENE_ONLY) if viewer else ("playable scene", VIEWER_ONLY)
+    given = [name for name in other if getattr(args, name) not in (None, False)]
+    if given:
+        flag = "--" + given[0].replace("_", "-")
+        hint = "python -m game (no model files)" if viewer else "python -m game view"
+        raise EngineError(f"{flag} is not an option of the {mode}; it belongs to {hint}")
+    return viewer
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    import sys
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parser().parse_args(argv[1:] if argv[:1] == ["view"] else argv)
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
 
@@ -72,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         import pyglet
         if args.headless:
             pyglet.options["headless"] = True
+        if not wants_viewer(args, argv):
+            from game.scene_runner import run_scene
+            return run_scene(args)
         character = load_character(args)
         if args.headless:
             from game.headless import run_headless

@@ -17,6 +17,13 @@ def save_image(path, image: Image.Image, **options) -> None:
     atomic_write_bytes(path, out.getvalue())
 
 
+def save_gif(path, images: list[np.ndarray], fps: float) -> None:
+    """An animated GIF of (H,W,3) frames, looping, written whole."""
+    frames = [Image.fromarray(im).convert("P", palette=Image.Palette.ADAPTIVE, colors=128) for im in images]
+    save_image(path, frames[0], format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / fps),
+               loop=0)
+
+
 def make_view(character, args):
     from engine.rendering import gl_utils
     from engine.rendering.context import headless_context
@@ -46,10 +53,8 @@ def run_headless(character, args) -> int:
         print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, frame {character.playback.frame} "
               f"of {character.clip.name})")
     if args.record is not None:
-        frames = [Image.fromarray(im).convert("P", palette=Image.Palette.ADAPTIVE, colors=128) for im in images]
-        save_image(args.record, frames[0], format="GIF", save_all=True, append_images=frames[1:],
-                   duration=int(1000 / args.fps), loop=0)
-        print(f"wrote {args.record} ({len(frames)} frames)")
+        save_gif(args.record, images, args.fps)
+        print(f"wrote {args.record} ({len(images)} frames)")
     t = np.array([[x["skin_ms"], x["upload_ms"], x["draw_ms"], x["total_ms"]] for x in timings[1:] or timings])
     print("ms per frame  skin {:.2f}  upload {:.2f}  draw {:.2f}  total {:.2f}  ({:.0f} fps)".format(
         *t.mean(0), 1000 / t[:, 3].mean()))

@@ -9,8 +9,31 @@ from engine.cli.arguments import image_path, positive_float, positive_int, size
 from engine.cli.report import OneLineParser
 
 
+def count(text: str) -> int:
+    """A whole number from 0 to 200."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value <= 200:
+        raise argparse.ArgumentTypeError(f"must be 0 to 200, got {value}")
+    return value
+
+
+def log_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() != ".jsonl" or path.is_dir() or not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"expected a .jsonl file in a folder that exists, got {text!r}")
+    return path
+
+
+VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance")
+SCENE_ONLY = ("npcs", "script", "input", "log")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="python -m game", description="The skinning lab's character, playing.")
+    p = OneLineParser(prog="python -m game", description="The playable scene (no model files), or the viewer: "
+                      "python -m game view [--obj ... --weights ... --htr ... | --gltf ...].")
     p.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character); alone: a static mesh")
     p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
@@ -28,11 +51,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--bones", action="store_true", help="draw the joints as lines")
     p.add_argument("--xray", action="store_true", help="draw the joints over the mesh")
     p.add_argument("--no-mesh", action="store_true")
-    p.add_argument("--camera-yaw", type=float, default=25.0)
-    p.add_argument("--camera-pitch", type=float, default=10.0)
+    p.add_argument("--camera-yaw", type=float, help="degrees (viewer default 25, scene: behind the player)")
+    p.add_argument("--camera-pitch", type=float, help="degrees above the horizon (viewer default 10)")
     p.add_argument("--distance", type=positive_float, help="camera distance (default: frame the character)")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
     p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
     p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
+    scene = p.add_argument_group("the playable scene")
+    scene.add_argument("--npcs", type=count, help="NPC characters around the player (default 8)")
+    scripted = scene.add_mutually_exclusive_group()
+    scripted.add_argument("--script", type=Path, help="input script file: hold KEYS SECONDS / tap KEYS / wait SECONDS")
+    scripted.add_argument("--input", help='input script inline, e.g. "hold W 2.0; tap J; hold W+Shift 1.5"')
+    scene.add_argument("--log", type=log_path, help="write one JSON object per frame (player position, speed, "
+                       "blend weights, feet)")
     return p

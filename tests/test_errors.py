@@ -63,11 +63,15 @@ def test_the_game_refuses_bad_argument_values_in_one_line(args, expected):
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--clip", "99"], "no clip '99'"),
+    (["view", "--clip", "99"], "no clip '99'"),
     (["--gltf", "x.glb", "--obj", "y.obj"], "--gltf is a whole character"),
+    (["--clip", "walk"], "--clip is not an option of the playable scene; it belongs to python -m game view"),
+    (["view", "--npcs", "3"], "--npcs is not an option of the viewer"),
+    (["--input", "hold W two"], "command 1 'hold W two': expected a number of seconds"),
+    (["--input", "hold Z 1"], "unknown key 'Z'"),
 ])
 def test_the_game_refuses_contradictions_in_one_line(args, expected):
-    run = subprocess.run([sys.executable, "-m", "game", "--headless", *args], capture_output=True, text=True,
+    run = subprocess.run([sys.executable, "-m", "game", *args, "--headless"], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
     assert run.returncode == 1
     assert expected in one_line(run.stderr)

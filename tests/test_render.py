@@ -15,7 +15,7 @@ GREY = np.array([128, 128, 128])
 
 def render(tmp_path, name, *args):
     out = tmp_path / f"{name}.png"
-    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--screenshot", str(out), *args],
+    run = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--screenshot", str(out), *args],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     if run.returncode != 0 and "cannot create a headless OpenGL context" in run.stderr:
         pytest.skip(run.stderr.strip())

@@ -31,6 +31,16 @@ class Pose:
         self.normal = np.zeros((n + 1, 9), np.float32)
         self.dirty = True
 
+    @classmethod
+    def like(cls, other: Pose) -> Pose:
+        """A second pose of the same skeleton (a scratch pose for blending), starting as a copy of ``other``."""
+        pose = cls.__new__(cls)
+        pose.parents, pose.inverse_bind = other.parents, other.inverse_bind
+        for name in ("translations", "rotations", "scales", "local", "world", "skin", "normal"):
+            setattr(pose, name, getattr(other, name).copy())
+        pose.dirty = True
+        return pose
+
     def __len__(self) -> int:
         return len(self.parents)
 

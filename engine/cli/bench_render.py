@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 SIZE = (640, 480)
@@ -29,6 +31,35 @@ def run_render(frames: int) -> None:
             print(f"{'skinning path':<14} | {'fps':>6} | {'skin ms':>8} | {'upload ms':>9} | {'draw ms':>8} | {'frame ms':>8}")
             print("-" * 68)
         print(f"{path:<14} | {1000 / total:>6.0f} | {skin:>8.2f} | {upload:>9.2f} | {draw:>8.2f} | {total:>8.2f}")
+    for path in ("palette", "gpu"):
+        scene_row(path, max(frames, 10))
     window.close()
     print("(frame = skinning + upload + draw + reading the pixels back; draw includes glFinish; on the gpu path")
-    print(" 'skin' is the pose and palette alone and the skinning itself runs inside 'draw', on llvmpipe's CPU)")
+    print(" 'skin' is the pose and palette alone and the skinning itself runs inside 'draw', on llvmpipe's CPU;")
+    print(" scene = the game's playable scene: the player walking and 8 NPCs, animators, ground, props, shadows)")
+
+
+def scene_row(path: str, frames: int) -> None:
+    """The playable scene (player + 8 NPCs) rendered headless: update, skinning and upload, render, read back."""
+    from engine.gameplay.input import parse_script
+    from engine.gameplay.sample_scene import attach_view, build
+    from engine.rendering.offscreen import Offscreen
+
+    game = build(npcs=8, script=parse_script("hold W 1000"), path=path)
+    view = attach_view(game, game.player.bind_mesh.texture_path)
+    target = Offscreen(*SIZE)
+    game.camera.aspect = SIZE[0] / SIZE[1]
+    rows = []
+    for i in range(frames + 1):
+        start = time.perf_counter()
+        game.scene.advance(1 / 30)
+        target.bind()
+        game.scene.draw()
+        skinned = time.perf_counter()
+        view.render()
+        target.read()
+        if i:  # the first frame compiles and uploads
+            rows.append([(skinned - start) * 1000, view.timing["draw_ms"], (time.perf_counter() - start) * 1000])
+    update_skin, draw, total = np.mean(rows, axis=0)
+    print(f"{'scene ' + path:<14} | {1000 / total:>6.0f} | {update_skin:>8.2f} | {'(in skin)':>9} | {draw:>8.2f} | "
+          f"{total:>8.2f}")

@@ -20,12 +20,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from engine.animation.blend import fade_weight
+from engine.animation.blend import Crossfade
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
 from engine.animation.pose import Pose
@@ -38,25 +37,6 @@ from engine.skinning.skin_data import SkinData
 
 MeshListener = Callable[[np.ndarray], None]
 SKINNING_PATHS = ("tree", "palette", "gpu")
-
-
-@dataclass
-class _Fade:
-    """The clip being faded out: it keeps playing while its weight goes to 0 over ``duration`` seconds."""
-
-    clip: AnimationClip
-    playback: Playback
-    duration: float
-    pose: Pose
-    elapsed: float = 0.0
-
-    def advance(self, dt: float) -> None:
-        self.playback.advance(dt)
-        self.elapsed += dt
-
-    @property
-    def done(self) -> bool:
-        return self.elapsed >= self.duration
 
 
 def _pose_property(field: str, base: property) -> property:
@@ -141,7 +121,8 @@ class SkinnedGameObject(GameObject):
             parent = self if data.skeleton.parents[j] < 0 else self.joints[data.skeleton.parents[j]]
             GameObject.add_child(parent, joint)
             self.joints.append(joint)
-        self._fade: _Fade | None = None
+        self._fade: Crossfade | None = None
+        self.playback_enabled = True  # False when an Animator component poses the character instead
         self.clip_index = 0
         self.playback = Playback(self.clips[0].num_frames, self.clips[0].fps) if self.clips else None
         self.set_clip(0)
@@ -253,7 +234,7 @@ class SkinnedGameObject(GameObject):
         self.playback = Playback(clip.num_frames, clip.fps, speed=old.speed, loop=old.loop,
                                  playing=old.playing, mode=old.mode)
         fading = fade > 0 and old_clip is not clip
-        self._fade = _Fade(old_clip, old, fade, Pose(self.skeleton)) if fading else None
+        self._fade = Crossfade(old_clip, old, fade, Pose(self.skeleton)) if fading else None
         self.apply_pose()
 
     def apply_pose(self) -> None:
@@ -264,7 +245,7 @@ class SkinnedGameObject(GameObject):
         fade = self._fade
         if fade is not None:
             fade.pose.sample(fade.clip, fade.playback.frame_position, fade.playback.loop)
-            self.pose.blend_from(fade.pose, fade_weight(fade.elapsed, fade.duration))
+            self.pose.blend_from(fade.pose, fade.weight)
         self._invalidate_attachments()
 
     def update(self, dt: float) -> None:
@@ -273,7 +254,7 @@ class SkinnedGameObject(GameObject):
         if not self.is_root:
             super().update(dt)
             return
-        if self.clip is not None:
+        if self.clip is not None and self.playback_enabled:
             self.playback.advance(dt)
             if self._fade is not None:
                 self._fade.advance(dt * self.playback.speed if self.playback.playing else 0.0)

@@ -1,0 +1,1 @@
+"""Gameplay components: input actions, the character controller, the follow camera."""

@@ -1,0 +1,66 @@
+"""``CharacterController``: input actions to a velocity relative to the camera, limited, and the body turned.
+
+The desired velocity points where the move stick points as seen from the camera, at walk or run speed
+(the clips' own stride speeds); the velocity approaches it with limited acceleration, the body turns towards
+its motion at a limited rate, and the Animator's ``speed`` parameter is the resulting ground speed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from engine.gameplay.input import InputState
+from engine.maths.rotation import axis_quat
+from engine.scene.component import Component
+
+
+def camera_axes(yaw_degrees: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ground-plane forward and right of an orbit camera at ``yaw`` (it looks from its eye to its target)."""
+    yaw = np.radians(yaw_degrees)
+    return -np.array([np.sin(yaw), 0.0, np.cos(yaw)]), np.array([np.cos(yaw), 0.0, -np.sin(yaw)])
+
+
+class CharacterController(Component):
+    """Moves its owner (a character's root) on the ground; ``heading`` is the facing in degrees about +y."""
+
+    def __init__(self, state: InputState, camera_yaw: Callable[[], float], walk_speed: float, run_speed: float,
+                 acceleration: float = 500.0, turn_rate: float = 540.0):
+        self.state, self.camera_yaw = state, camera_yaw
+        self.walk_speed, self.run_speed = walk_speed, run_speed
+        self.acceleration, self.turn_rate = acceleration, turn_rate
+        self.velocity = np.zeros(3)
+        self.heading = 0.0
+        self.animator = None
+
+    def desired_velocity(self) -> np.ndarray:
+        right, forward = self.state.move()
+        f, r = camera_axes(self.camera_yaw())
+        direction = f * forward + r * right
+        norm = float(np.linalg.norm(direction))
+        if norm == 0:
+            return np.zeros(3)
+        speed = self.run_speed if "run" in self.state.held else self.walk_speed
+        return direction / norm * speed
+
+    def update(self, dt: float) -> None:
+        change = self.desired_velocity() - self.velocity
+        limit = self.acceleration * dt
+        size = float(np.linalg.norm(change))
+        self.velocity = self.velocity + (change if size <= limit else change / size * limit)
+        speed = float(np.linalg.norm(self.velocity))
+        if speed > 1.0:
+            target = float(np.degrees(np.arctan2(self.velocity[0], self.velocity[2])))  # +z faces heading 0
+            turn = (target - self.heading + 180.0) % 360.0 - 180.0
+            step = self.turn_rate * dt
+            self.heading = (self.heading + float(np.clip(turn, -step, step))) % 360.0
+            # move along the facing, so the body never slides sideways while it turns
+            facing = np.array([np.sin(np.radians(self.heading)), 0.0, np.cos(np.radians(self.heading))])
+            self.owner.position = self.owner.position + facing * speed * dt
+        self.owner.rotation = axis_quat(1, np.radians(self.heading))
+        if self.animator is None:
+            from engine.animation.animator import Animator
+            self.animator = self.owner.get_component(Animator)
+        if self.animator is not None:
+            self.animator.parameters["speed"] = speed if speed > 1.0 else 0.0

@@ -1,0 +1,117 @@
+"""Input as actions (move, run, jab, wave, camera), from the keyboard or from a script.
+
+Keys map to actions (``KEY_ACTIONS``); an :class:`InputState` holds the actions held now and those pressed
+since the last update. A :class:`ScriptedInput` component plays a script such as
+``"hold W 2.0; tap J; hold W+Shift 1.5; wait 1"`` into an InputState, one fixed step at a time, so tests and
+headless runs drive the game exactly as a player's keys would.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from engine.errors import EngineError
+from engine.scene.component import Component
+
+KEY_ACTIONS = {"W": "forward", "UP": "forward", "S": "back", "DOWN": "back", "A": "left", "LEFT": "left",
+               "D": "right", "RIGHT": "right", "SHIFT": "run", "J": "jab", "E": "wave"}
+ACTIONS = ("forward", "back", "left", "right", "run", "jab", "wave")
+
+
+@dataclass
+class InputState:
+    """Actions held, and actions pressed since the last :meth:`consume` (a tap lasts one update)."""
+
+    held: set[str] = field(default_factory=set)
+    pressed: set[str] = field(default_factory=set)
+
+    def press(self, action: str) -> None:
+        self.pressed.add(action)
+
+    def move(self) -> tuple[float, float]:
+        """The move stick: (right, forward), each -1, 0 or 1."""
+        h = self.held
+        return float(("right" in h) - ("left" in h)), float(("forward" in h) - ("back" in h))
+
+    def consume(self, action: str) -> bool:
+        """Whether ``action`` was pressed, forgetting the press."""
+        if action in self.pressed:
+            self.pressed.discard(action)
+            return True
+        return False
+
+
+@dataclass
+class Command:
+    verb: str          # hold, tap or wait
+    actions: frozenset[str]
+    seconds: float
+
+
+def parse_script(text: str, source: str = "--input") -> list[Command]:
+    """Commands separated by ``;`` or new lines: ``hold KEYS SECONDS``, ``tap KEYS``, ``wait SECONDS``;
+    KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E). ``#`` starts a comment."""
+    out = []
+    for number, raw in enumerate(text.replace(";", "\n").splitlines(), 1):
+        words = raw.split("#", 1)[0].split()
+        if not words:
+            continue
+        where = f"{source}: command {number} {' '.join(words)!r}"
+        verb = words[0].lower()
+        shape = {"hold": 3, "tap": 2, "wait": 2}.get(verb)
+        if shape is None or len(words) != shape:
+            raise EngineError(f"{where}: expected 'hold KEYS SECONDS', 'tap KEYS' or 'wait SECONDS'")
+        actions: frozenset[str] = frozenset()
+        if verb != "wait":
+            keys = words[1].upper().split("+")
+            unknown = [k for k in keys if k not in KEY_ACTIONS]
+            if unknown:
+                raise EngineError(f"{where}: unknown key {unknown[0]!r}; keys are {', '.join(KEY_ACTIONS)}")
+            actions = frozenset(KEY_ACTIONS[k] for k in keys)
+        seconds = 0.0
+        if verb != "tap":
+            try:
+                seconds = float(words[-1])
+            except ValueError:
+                seconds = -1.0
+            if not 0 <= seconds <= 3600:
+                raise EngineError(f"{where}: expected a number of seconds from 0 to 3600, got {words[-1]!r}")
+        out.append(Command(verb, actions, seconds))
+    return out
+
+
+def read_script(path: str | Path) -> list[Command]:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise EngineError(f"{path}: cannot read the script ({exc.strerror or exc})") from None
+    return parse_script(text, str(path))
+
+
+class ScriptedInput(Component):
+    """Plays commands into ``state``: a hold keeps its actions held for its seconds, a tap presses once."""
+
+    def __init__(self, state: InputState, commands: list[Command]):
+        self.state, self.commands = state, list(commands)
+        self.index, self.elapsed = 0, 0.0
+
+    @property
+    def finished(self) -> bool:
+        return self.index >= len(self.commands)
+
+    def update(self, dt: float) -> None:
+        self.state.held.clear()
+        while not self.finished:
+            command = self.commands[self.index]
+            if command.verb == "tap":
+                for action in command.actions:
+                    self.state.press(action)
+                self.index += 1
+                continue
+            if self.elapsed < command.seconds - 1e-9:
+                if command.verb == "hold":
+                    self.state.held |= command.actions
+                self.elapsed += dt
+                return
+            self.index, self.elapsed = self.index + 1, 0.0

@@ -1,0 +1,131 @@
+"""Draws a scene of characters: the ground grid, props, each character's skinned mesh and its blob shadow.
+
+Each character hands its skinned vertex array to its own :class:`MeshRenderer` once per draw (the
+characters may share bind data, never a vertex buffer); the texture is loaded once for all of them.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from pyglet import gl
+
+from engine.rendering.camera import OrbitCamera
+from engine.rendering.gl_utils import attribute, buffer, check_gl, load_program, update_buffer, upload_matrix, vertex_array
+from engine.rendering.line_renderer import LineRenderer, grid
+from engine.rendering.mesh_renderer import MeshRenderer
+from engine.rendering.shapes import disc_fan
+
+SKY = (0.55, 0.62, 0.70)
+
+
+class ShadowRenderer:
+    """Blob shadows: a soft dark disc on the ground under each character, alpha-blended."""
+
+    SEGMENTS = 24
+
+    def __init__(self, capacity: int):
+        self.program = load_program("shadow")
+        self.capacity = capacity
+        self.vao = vertex_array()
+        gl.glBindVertexArray(self.vao)
+        self.vbo = buffer(gl.GL_ARRAY_BUFFER, np.zeros((capacity * self.SEGMENTS * 3, 4), np.float32))
+        attribute(0, 3, 16, 0)
+        attribute(1, 1, 16, 12)
+        gl.glBindVertexArray(0)
+        self.count = 0
+
+    def set(self, centres: np.ndarray, radius: float) -> None:
+        data = disc_fan(centres[: self.capacity], radius, self.SEGMENTS)
+        update_buffer(gl.GL_ARRAY_BUFFER, self.vbo, data)
+        self.count = len(data)
+
+    def draw(self, view_projection: np.ndarray) -> None:
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        gl.glDepthMask(gl.GL_FALSE)
+        self.program.use()
+        upload_matrix(self.program, "view_projection", view_projection)
+        gl.glBindVertexArray(self.vao)
+        gl.glDrawArrays(gl.GL_TRIANGLES, 0, self.count)
+        gl.glBindVertexArray(0)
+        self.program.stop()
+        gl.glDepthMask(gl.GL_TRUE)
+        gl.glDisable(gl.GL_BLEND)
+        check_gl("ShadowRenderer draw")
+
+
+class SceneView:
+    """The camera and everything drawn for a scene; :meth:`render` draws one frame into the bound target."""
+
+    def __init__(self, camera: OrbitCamera | None = None, capacity: int = 64):
+        self.camera = camera or OrbitCamera()
+        self.characters: list[tuple[object, MeshRenderer]] = []
+        self.props: list[MeshRenderer] = []
+        self.ground: MeshRenderer | None = None
+        self.grid = LineRenderer(4000)
+        self.grid.set(*grid(half=1500.0, step=100.0, colour=(0.36, 0.42, 0.36)))
+        self.shadows = ShadowRenderer(capacity)
+        self.shadow_radius = 28.0
+        self._texture: int | None = None
+        self.timing = {"draw_ms": 0.0}
+
+    def add_character(self, character, texture: Path | None = None) -> MeshRenderer:
+        """Draw ``character``: on the CPU paths its mesh listener uploads its vertices into a buffer of its own; on
+        the gpu path its renderer uploads its joint palette."""
+        own_texture = texture if self._texture is None else None
+        if character.skinning_path == "gpu":
+            from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+            renderer: MeshRenderer = GpuMeshRenderer(character, own_texture)
+        else:
+            renderer = MeshRenderer(character.vertices, character.data.indices, own_texture)
+        if self._texture is None:
+            self._texture = renderer.texture
+        else:
+            renderer.texture, renderer.use_texture = self._texture, self._texture is not None
+        character.mesh_listeners.append(renderer.upload)
+        self.characters.append((character, renderer))
+        return renderer
+
+    def add_prop(self, vertices: np.ndarray, indices: np.ndarray, colour=(0.55, 0.45, 0.35)) -> MeshRenderer:
+        prop = MeshRenderer(vertices, indices.reshape(-1), None, base_colour=colour)
+        prop.upload(vertices)
+        self.props.append(prop)
+        return prop
+
+    def set_ground(self, vertices: np.ndarray, indices: np.ndarray, colour=(0.46, 0.52, 0.42)) -> None:
+        """The ground: drawn first; the grid and the shadows then lie on it, under everything else."""
+        self.ground = MeshRenderer(vertices, indices.reshape(-1), None, base_colour=colour)
+        self.ground.upload(vertices)
+
+    def render(self) -> None:
+        start = time.perf_counter()
+        cam = self.camera
+        gl.glClearColor(*SKY, 1.0)
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        vp = cam.view_projection()
+        if self.ground is not None:
+            self.ground.draw(vp, cam.eye)
+        gl.glDisable(gl.GL_DEPTH_TEST)  # on the ground plane: over the ground, under what is drawn next
+        self.grid.draw(vp)
+        if self.characters:
+            self.shadows.set(np.array([c.world_position for c, _ in self.characters]), self.shadow_radius)
+            self.shadows.draw(vp)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        for prop in self.props:
+            prop.draw(vp, cam.eye)
+        for _, renderer in self.characters:
+            renderer.draw(vp, cam.eye)
+        gl.glFinish()
+        self.timing["draw_ms"] = (time.perf_counter() - start) * 1000
+
+    def pixel_of(self, point: np.ndarray, size: tuple[int, int]) -> tuple[float, float]:
+        """Where a world point lands in a ``size`` image (x right, y down), for tests and overlays."""
+        clip = self.camera.view_projection() @ np.append(point, 1.0)
+        ndc = clip[:3] / clip[3]
+        return (ndc[0] + 1) / 2 * size[0], (1 - ndc[1]) / 2 * size[1]
+
+

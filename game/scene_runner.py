@@ -1,0 +1,159 @@
+"""Running the playable scene: headless (scripted input, screenshots, GIF, log) or in a window (keyboard, mouse)."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+from PIL import Image
+
+from engine.errors import EngineError
+from engine.formats.files import atomic_write_text
+from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
+from engine.gameplay.sample_scene import attach_view, build, frame_record
+from game.app import texture_for
+from game.headless import save_gif, save_image
+
+CONTROLS = """W A S D / arrows  move (relative to the camera)
+Shift  run     J / left click  jab     E  wave
+mouse drag  orbit     wheel  zoom
+H  hide this help     Esc  quit"""
+
+
+def script_of(args):
+    if args.script is not None:
+        return read_script(args.script)
+    if args.input is not None:
+        return parse_script(args.input)
+    return None
+
+
+def make_game(args):
+    game = build(npcs=8 if args.npcs is None else args.npcs, script=script_of(args),
+                 path="gpu" if args.gpu else ("tree" if args.lab_playback else "palette"))
+    if args.camera_yaw is not None:
+        game.camera.yaw = args.camera_yaw
+    if args.camera_pitch is not None:
+        game.camera.pitch = args.camera_pitch
+    return game
+
+
+def run_scene(args) -> int:
+    if args.headless:
+        return run_scene_headless(args)
+    return run_scene_window(args)
+
+
+def run_scene_headless(args) -> int:
+    from engine.rendering.context import headless_context
+    from engine.rendering.offscreen import Offscreen
+
+    window = headless_context()
+    game = make_game(args)
+    view = attach_view(game, texture_for(game.player, args))
+    target = Offscreen(*args.size)
+    game.camera.aspect = args.size[0] / args.size[1]
+    images, log, last, draw_ms = [], [], None, []
+    for i in range(args.frames):
+        if i:
+            game.scene.advance(1.0 / args.fps)
+        log.append(frame_record(game))
+        if args.record is not None or i == args.frames - 1:
+            start = time.perf_counter()
+            target.bind()
+            game.scene.draw()
+            view.render()
+            last = target.read()
+            draw_ms.append((time.perf_counter() - start) * 1000)
+            if args.record is not None:
+                images.append(last)
+    if args.log is not None:
+        atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
+        print(f"wrote {args.log} ({len(log)} frames)")
+    if args.screenshot is not None:
+        save_image(args.screenshot, Image.fromarray(last), format="PNG")
+        print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, t {game.scene.time:.2f} s, "
+              f"{1 + len(game.npcs)} characters)")
+    if args.record is not None:
+        save_gif(args.record, images, args.fps)
+        print(f"wrote {args.record} ({len(images)} frames)")
+    print(f"ms per drawn frame {np.mean(draw_ms):.2f} (skinning, upload and render of {1 + len(game.npcs)} "
+          "characters)")
+    window.close()
+    return 0
+
+
+def run_scene_window(args) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith("linux"):
+        raise EngineError("no display to open a window on; use --headless --screenshot out.png (or run under Xvfb)")
+    import pyglet
+    from pyglet.window import key, mouse
+
+    try:
+        config = pyglet.gl.Config(major_version=3, minor_version=3, depth_size=24, double_buffer=True)
+        window = pyglet.window.Window(*args.size, caption="skinning engine: playable scene", resizable=True,
+                                      config=config)
+    except Exception as exc:  # pyglet raises several kinds when no display or GL context exists
+        raise EngineError(f"cannot open a window ({exc})") from None
+    game = make_game(args)
+    view = attach_view(game, texture_for(game.player, args))
+    keys = key.KeyStateHandler()
+    names = {getattr(key, name): name for name in KEY_ACTIONS if name != "SHIFT"}
+    names.update({key.LSHIFT: "SHIFT", key.RSHIFT: "SHIFT"})
+    hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=560, font_size=10, anchor_y="bottom")
+    help_label = pyglet.text.Label(CONTROLS, multiline=True, width=420, font_size=10, anchor_y="top")
+    state = {"help": True, "fps": 0.0}
+
+    def poll_keys() -> None:
+        if game.script is None:
+            game.input.held = {KEY_ACTIONS[name] for symbol, name in names.items() if keys[symbol]}
+
+    @window.event
+    def on_draw():
+        window.clear()
+        game.camera.aspect = window.width / max(window.height, 1)
+        game.scene.draw()
+        view.render()
+        record = frame_record(game)["player"]
+        blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
+        hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
+                    f"fps {state['fps']:.0f}   characters {1 + len(game.npcs)}   H: help")
+        hud.draw()
+        if state["help"] and window.width >= 440 and window.height >= 200:
+            help_label.x, help_label.y = 8, window.height - 8
+            help_label.draw()
+
+    @window.event
+    def on_key_press(symbol, modifiers):
+        if symbol == key.H:
+            state["help"] = not state["help"]
+        elif symbol == key.J:
+            game.input.press("jab")
+        elif symbol == key.E:
+            game.input.press("wave")
+
+    @window.event
+    def on_mouse_press(x, y, button, modifiers):
+        if button == mouse.LEFT:
+            game.input.press("jab")
+
+    @window.event
+    def on_mouse_drag(x, y, dx, dy, buttons, modifiers):
+        game.follow.orbit(-dx * 0.3, -dy * 0.3)
+
+    @window.event
+    def on_mouse_scroll(x, y, scroll_x, scroll_y):
+        game.follow.zoom(scroll_y)
+
+    def tick(dt):
+        state["fps"] = 0.9 * state["fps"] + 0.1 / max(dt, 1e-6)
+        poll_keys()
+        game.scene.advance(dt)
+
+    window.push_handlers(keys)  # a frame of its own, after the window's handlers
+    pyglet.clock.schedule_interval(tick, 1 / 60)
+    pyglet.app.run()
+    return 0

@@ -1,0 +1,220 @@
+"""The playable scene, driven by scripted input: movement, blend space, foot skate, layers, events, rendering."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.animation.animator import Animator
+from engine.animation.layers import joint_mask
+from engine.errors import EngineError
+from engine.gameplay.controller import camera_axes
+from engine.gameplay.input import InputState, ScriptedInput, parse_script
+from engine.gameplay.sample_scene import attach_view, build, frame_record
+from engine.gameplay.wander import WanderingController
+from engine.maths import quat_multiply
+from engine.scene.scene import Scene
+from tests.conftest import ROOT
+
+STEP = 1 / 60
+
+
+def play(script: str, seconds: float, npcs: int = 0):
+    """Run the scene ``seconds`` at 60 Hz under ``script``; the game and one log record per step."""
+    game = build(npcs=npcs, script=parse_script(script))
+    records = []
+    for _ in range(int(round(seconds / STEP))):
+        game.scene.advance(STEP)
+        records.append(frame_record(game))
+    return game, records
+
+
+def test_holding_w_walks_forward_along_the_camera_then_releasing_returns_to_idle():
+    game, records = play("hold W 2.0; wait 1.5", 3.5)
+    forward, _ = camera_axes(game.camera.yaw)
+    at_release = next(r for r in records if r["t"] >= 2.0 - 1e-9)
+    moved = np.array(at_release["player"]["position"]) @ forward
+    assert moved >= 0.75 * game.walk_speed * 2.0, (moved, game.walk_speed)
+    assert at_release["player"]["blend"]["walk"] > 0.9
+    assert records[-1]["player"]["blend"]["idle"] == 1.0 and records[-1]["player"]["speed"] == 0.0
+
+
+def test_shift_runs_and_the_speeds_come_from_the_clips_strides():
+    game, records = play("hold W+Shift 2.0", 2.0)
+    assert 60 < game.walk_speed < game.run_speed  # measured from the clips' planted feet, cm/s
+    assert records[-1]["player"]["speed"] == pytest.approx(game.run_speed, abs=1e-3)
+    assert records[-1]["player"]["blend"]["run"] == pytest.approx(1.0)
+
+
+def contact_drifts(records, after: float) -> list[float]:
+    """Per contact phase of the lower foot (within 2 cm of the lowest foot height): its largest horizontal
+    drift from where it touched down, in cm."""
+    t = np.array([r["t"] for r in records])
+    feet = np.array([[r["player"]["feet"]["left"], r["player"]["feet"]["right"]] for r in records])
+    ground = feet[:, :, 1].min()
+    lower = np.argmin(feet[:, :, 1], axis=1)
+    contact = (feet[np.arange(len(t)), lower, 1] <= ground + 2.0) & (t > after)
+    drifts, k = [], 0
+    while k < len(t):
+        if not contact[k]:
+            k += 1
+            continue
+        foot, start = lower[k], k
+        while k < len(t) and contact[k] and lower[k] == foot:
+            k += 1
+        path = feet[start:k, foot][:, [0, 2]]
+        drifts.append(float(np.linalg.norm(path - path[0], axis=1).max()))
+    return drifts[1:-1]  # whole phases only
+
+
+@pytest.mark.parametrize("keys", ["W", "W+Shift"])
+def test_foot_skate_at_steady_walk_and_run_is_under_2_cm_per_contact_phase(keys):
+    _, records = play(f"hold {keys} 5.0", 5.0)
+    drifts = contact_drifts(records, after=1.5)  # steady: well past the acceleration
+    assert len(drifts) >= 4
+    assert max(drifts) < 2.0, drifts
+
+
+def joint_angles(game) -> np.ndarray:
+    """Each joint's local rotation as an angle from the bind pose's, degrees."""
+    return game.player.pose.rotations.copy()
+
+
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = quat_multiply(a * np.array([-1, -1, -1, 1]), b)
+    return np.degrees(2 * np.arccos(np.clip(np.abs(d[..., 3]), 0, 1)))
+
+
+def test_a_jab_while_walking_moves_the_arms_only_and_the_spine_blends_without_a_jump():
+    plain = build(npcs=0, script=parse_script("hold W 3.0"))
+    jab = build(npcs=0, script=parse_script("hold W 1.0; tap J; hold W 2.0"))
+    skeleton = plain.player.skeleton
+    mask = joint_mask(skeleton, "Spine1", ramp=1)
+    legs = [skeleton.index(n) for n in skeleton.names if "Leg" in n or "Foot" in n or "Toe" in n]
+    arm, spine = skeleton.index("RightForeArm"), skeleton.index("Spine")
+    assert mask[legs].max() == 0 and mask[arm] == 1 and 0 < mask[spine] < 1
+    leg_diff, arm_diff, spine_steps, plain_steps = 0.0, 0.0, [], []
+    last_jab, last_plain = None, None
+    for _ in range(180):
+        plain.scene.advance(STEP)
+        jab.scene.advance(STEP)
+        a, b = joint_angles(plain), joint_angles(jab)
+        leg_diff = max(leg_diff, float(angle_between(a[legs], b[legs]).max()))
+        arm_diff = max(arm_diff, float(angle_between(a[arm], b[arm])))
+        if last_jab is not None:
+            spine_steps.append(float(angle_between(last_jab[[spine, spine + 1]], b[[spine, spine + 1]]).max()))
+            plain_steps.append(float(angle_between(last_plain[[spine, spine + 1]], a[[spine, spine + 1]]).max()))
+        last_jab, last_plain = b, a
+    assert leg_diff < 1.0  # the legs follow the walk cycle
+    assert arm_diff > 20.0  # the arm jabs
+    assert max(spine_steps) < max(plain_steps) + 3.0  # no jump at the mask boundary as the layer fades in/out
+    animator = jab.player.get_component(Animator)
+    hits = [t for t, name in animator.fired if name == "jab_hit"]
+    assert len(hits) == 1 and hits[0] == pytest.approx(1.0 + 0.4 * 1.5, abs=2 * STEP)
+
+
+def test_the_scene_steps_at_a_fixed_rate_and_drops_a_long_stall():
+    scene = Scene(step=1 / 60, max_steps=5)
+    assert scene.advance(0.05) == 3 and scene.time == pytest.approx(0.05)
+    assert scene.advance(1.0) == 5  # a one-second stall: five steps, the rest dropped
+    assert scene.advance(0.0) <= 1
+
+
+def test_scripts_hold_tap_and_wait():
+    state = InputState()
+    script = ScriptedInput(state, parse_script("hold W+Shift 0.05; tap J\nwait 0.02 # a pause"))
+    held = []
+    for _ in range(8):
+        script.update(STEP)
+        held.append(sorted(state.held))
+    assert held[:3] == [["forward", "run"]] * 3 and held[3:] == [[]] * 5
+    assert state.consume("jab") and not state.consume("jab")
+    for bad in ("hold W", "jump 2", "tap Q", "wait -1"):
+        with pytest.raises(EngineError, match="--input: command 1"):
+            parse_script(bad)
+
+
+def test_the_controller_limits_acceleration_and_turns_the_body_to_its_motion():
+    game, records = play("hold D 1.5", 1.5)
+    speeds = [r["player"]["speed"] for r in records]
+    assert speeds[0] <= 500.0 * STEP + 1e-6  # limited acceleration
+    controller_heading = game.player.rotation
+    facing = np.array([2 * (controller_heading[0] * controller_heading[2] + controller_heading[3] * controller_heading[1]),
+                       0.0, 1 - 2 * (controller_heading[0] ** 2 + controller_heading[1] ** 2)])
+    _, right = camera_axes(game.camera.yaw)
+    assert facing @ right > 0.99  # facing where it walks: to the camera's right
+
+
+def test_npcs_share_the_players_bind_data_and_wander():
+    game, records = play("wait 6", 6.0, npcs=4)
+    assert all(n.data is game.player.data for n in game.npcs)
+    assert all(n.vertices is not game.player.vertices for n in game.npcs)
+    moved = [np.linalg.norm(n.position - n.get_component(WanderingController).home) for n in game.npcs]
+    assert sum(m > 20.0 for m in moved) >= 2, moved
+
+
+def run_game(tmp_path, *args):
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--size", "640x480", *args],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    if run.returncode != 0 and "cannot create a headless OpenGL context" in run.stderr:
+        pytest.skip(run.stderr.strip())
+    assert run.returncode == 0, run.stderr
+    return run
+
+
+@pytest.mark.render
+def test_the_scene_renders_the_player_and_npcs_moving_into_a_screenshot_gif_and_log(tmp_path):
+    shot, gif, log = tmp_path / "scene.png", tmp_path / "scene.gif", tmp_path / "scene.jsonl"
+    run_game(tmp_path, "--frames", "24", "--fps", "12", "--input", "hold W 1.0; tap J; hold W+Shift 1.0",
+             "--screenshot", str(shot), "--record", str(gif), "--log", str(log))
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert image.shape == (480, 640, 3)
+    frames = []
+    with Image.open(gif) as animation:
+        for k in range(animation.n_frames):
+            animation.seek(k)
+            frames.append(np.asarray(animation.convert("RGB")).astype(int))
+    assert len(frames) == 24
+    # the player stands mid-image, in front of the camera: a silhouette unlike the ground around it
+    ground = np.median(image[-20:].reshape(-1, 3), axis=0)
+    centre = image[120:340, 260:380]
+    assert (np.abs(centre - ground).sum(axis=2) > 80).mean() > 0.1
+    # NPCs and props elsewhere, and the picture changes as everyone moves
+    assert (np.abs(frames[0] - frames[-1]).sum(axis=2) > 60).mean() > 0.01
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(lines) == 24 and set(lines[0]["player"]) >= {"position", "speed", "blend", "feet"}
+    assert lines[-1]["player"]["blend"]["run"] > 0.5
+
+
+@pytest.mark.render
+def test_every_npc_in_view_is_drawn_where_it_stands():
+    from engine.rendering.context import headless_context
+    from engine.rendering.offscreen import Offscreen
+    window = headless_context()
+    try:
+        game = build(npcs=8, script=parse_script("wait 2"))
+        view = attach_view(game, game.player.bind_mesh.texture_path)
+        game.camera.pitch, game.camera.distance, game.follow.smoothing = 60.0, 1500.0, 0.0
+        for _ in range(60):
+            game.scene.advance(STEP)
+        target = Offscreen(640, 480)
+        game.camera.aspect = 640 / 480
+        target.bind()
+        game.scene.draw()
+        view.render()
+        image = target.read().astype(int)
+        seen = 0
+        for character in [game.player, *game.npcs]:
+            x, y = view.pixel_of(character.world_position + [0, 120, 0], (640, 480))  # the chest: a striped shirt
+            if 10 <= x < 630 and 10 <= y < 470:
+                patch = image[int(y) - 4:int(y) + 5, int(x) - 4:int(x) + 5]
+                assert (patch.max(axis=2) - patch.min(axis=2)).max() > 60, character.name
+                seen += 1
+        assert seen >= 6
+    finally:
+        window.close()
