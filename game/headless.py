@@ -30,7 +30,7 @@ def make_view(character, args):
 
     window = headless_context()
     from engine.rendering.character_view import CharacterView
-    from game.app import configure, texture_for
+    from game.viewer_setup import configure, texture_for
 
     gl_utils.DEBUG = args.debug_gl
     view = CharacterView(character, texture_for(character, args), gpu=args.gpu)

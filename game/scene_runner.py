@@ -14,8 +14,8 @@ from engine.errors import EngineError
 from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
 from engine.gameplay.sample_scene import attach_view, build, frame_record
-from game.app import texture_for
 from game.headless import save_gif, save_image
+from game.viewer_setup import texture_for
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
 Shift  run     J / left click  jab     E  wave

@@ -29,7 +29,7 @@ def run_window(character, args) -> int:
 
     from engine.rendering import gl_utils
     from engine.rendering.character_view import CharacterView
-    from game.app import configure, texture_for
+    from game.viewer_setup import configure, texture_for
 
     gl_utils.DEBUG = args.debug_gl
     try:

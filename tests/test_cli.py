@@ -109,3 +109,14 @@ def test_the_engine_never_imports_the_game():
     offenders = [str(p.relative_to(ROOT)) for p in (ROOT / "engine").rglob("*.py")
                  if re.search(r"^\s*(from|import)\s+game\b", p.read_text(), re.M)]
     assert offenders == []
+
+
+def test_the_game_modules_import_each_other_without_a_cycle():
+    import re
+    graph = {p.stem: set(re.findall(r"^\s*from\s+game\.(\w+)\s+import", p.read_text(), re.M))
+             for p in (ROOT / "game").glob("*.py")}
+
+    def reaches(start: str, goal: str, seen: set[str]) -> bool:
+        return any(n == goal or (n not in seen and reaches(n, goal, seen | {n})) for n in graph.get(start, ()))
+    cycles = [m for m in graph if reaches(m, m, {m})]
+    assert cycles == [], cycles

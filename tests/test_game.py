@@ -218,3 +218,48 @@ def test_every_npc_in_view_is_drawn_where_it_stands():
         assert seen >= 6
     finally:
         window.close()
+
+
+def test_the_animator_crossfades_between_named_clips():
+    from engine.skinning.sample import load_sample
+    guy = load_sample()
+    animator = guy.add_component(Animator({c.name.split("_", 1)[-1]: c for c in guy.clips}))
+    assert not guy.playback_enabled  # the animator poses the character now
+    animator.play("idle", fade=0)
+    guy.update(STEP)
+    idle = guy.pose.rotations.copy()
+    animator.play("wave", fade=0.5)
+    guy.update(STEP)
+    early = guy.pose.rotations.copy()
+    for _ in range(40):
+        guy.update(STEP)
+    wave = guy.clips[4]
+    arm = guy.skeleton.index("RightArm")
+    assert angle_between(early[arm], idle[arm]) < 2.0  # a fade starts where the old clip was
+    expected = wave.rotations[int(round(41 * STEP * wave.fps)) % wave.num_frames, arm]
+    assert angle_between(guy.pose.rotations[arm], expected) < 3.0  # and ends on the new clip
+
+
+def test_the_blend_space_weighs_its_neighbours_and_shares_one_phase():
+    from engine.animation.blend_space import BlendPoint, BlendSpace1D
+    from engine.skinning.sample import load_sample
+    clips = {c.name.split("_", 1)[-1]: c for c in load_sample().clips}
+    space = BlendSpace1D([BlendPoint("idle", clips["idle"], 0.0), BlendPoint("walk", clips["walk"], 75.0),
+                          BlendPoint("run", clips["run"], 190.0)])
+    assert space.weights(0) == {"idle": 1.0, "walk": 0.0, "run": 0.0}
+    assert space.weights(132.5) == pytest.approx({"idle": 0.0, "walk": 0.5, "run": 0.5})
+    assert space.weights(500)["run"] == 1.0
+    walk_cycle, run_cycle = 32 / 30, 20 / 30
+    assert space.cycle_duration(132.5) == pytest.approx((walk_cycle + run_cycle) / 2)
+    assert space.cycle_duration(10.0) == pytest.approx(walk_cycle)  # from standing: the walk's rate
+    space.advance(0.25 * walk_cycle, 75.0)
+    assert space.phase == pytest.approx(0.25)  # walk and run are both a quarter through their cycles
+
+
+def test_the_follow_camera_eases_towards_the_player():
+    game, _ = play("hold W 2.0", 2.0)
+    aim = game.player.world_position + [0, game.follow.height, 0]
+    assert np.linalg.norm(game.camera.target - aim) < 0.25 * game.walk_speed  # lags by about the smoothing time
+    game.follow.zoom(2)
+    game.follow.orbit(30, 0)
+    assert game.camera.distance < 520 and game.camera.yaw == pytest.approx(210.0)
