@@ -119,6 +119,7 @@ def run_scene_window(args) -> int:
         view.render()
         record = frame_record(game)["player"]
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
+        hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
         hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
                     f"fps {state['fps']:.0f}   characters {1 + len(game.npcs)}   H: help")
         hud.draw()

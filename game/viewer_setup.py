@@ -20,10 +20,15 @@ def load_character(args):
     if args.obj is not None and args.weights is None and args.htr is None:
         from engine.formats import read_obj
         return SkinnedGameObject.from_static_mesh(read_obj(args.obj), args.obj.stem)  # e.g. a posed OBJ
+    if args.htr is not None and args.obj is None and args.weights is None:  # a clip before any skin
+        from engine.animation.clip import AnimationClip
+        skeleton, first = AnimationClip.load(args.htr[0])
+        clips = [first] + [AnimationClip.load(p)[1] for p in args.htr[1:]]
+        return SkinnedGameObject.from_skeleton(skeleton, clips, Path(args.htr[0]).stem)
     given = [args.obj, args.weights, args.htr]
     if any(x is not None for x in given) and not all(x is not None for x in given):
-        raise EngineError("--obj, --weights and --htr go together (--obj alone shows a static mesh; "
-                          "none at all plays the sample character)")
+        raise EngineError("--obj, --weights and --htr go together (--obj alone shows a static mesh, --htr alone "
+                          "the skeleton; none at all plays the sample character)")
     obj, weights, htr = (args.obj, args.weights, args.htr) if args.obj else (SAMPLE["obj"], SAMPLE["weights"],
                                                                             SAMPLE["htr"])
     return SkinnedGameObject.load(obj, weights, htr)
@@ -44,11 +49,12 @@ def texture_for(character, args) -> Path | None:
 def configure(view, character, args) -> None:
     o = view.options
     o.texture = o.texture and not args.no_texture
-    o.bones, o.xray, o.mesh = args.bones or args.xray, args.xray, not args.no_mesh
+    o.bones, o.xray, o.mesh = args.bones, args.xray, not args.no_mesh
+    if args.htr is not None and args.obj is None:  # a skeleton alone: its joints are what there is to see
+        o.bones, o.texture = True, False
     view.camera.yaw = 25.0 if args.camera_yaw is None else args.camera_yaw
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
-    if args.distance:
-        view.camera.distance = args.distance
+    view.camera.aspect = args.size[0] / args.size[1]
     character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
     if args.lab_playback:
         character.playback.mode = "lab"
@@ -60,3 +66,6 @@ def configure(view, character, args) -> None:
         if not match:
             raise EngineError(f"no clip {args.clip!r}; the clips are {', '.join(names)}")
         character.set_clip(match[0])
+    view.frame_clip()  # the whole clip in view
+    if args.distance:
+        view.camera.distance = args.distance

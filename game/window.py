@@ -7,16 +7,14 @@ import sys
 
 from engine.errors import EngineError
 
-HELP = """Space  play / pause
-<- ->  step one frame (paused)
-+ -  playback speed
-N P  next / previous clip
-T  texture    B  joints    X  x-ray    M  mesh
-Tab  next joint    F  frame the character
-mouse: left orbit, right/middle pan, wheel zoom
-W A S D Q E  move the camera
-Shift + arrows  move the character
-H  hide this help"""
+SPEEDS = (0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 8.0)
+
+
+def next_speed(speed: float, direction: int) -> float:
+    """The next playback speed up (+1) or down (-1) the steps, which pass through exactly 1.00."""
+    if direction > 0:
+        return next((s for s in SPEEDS if s > speed + 1e-9), SPEEDS[-1])
+    return next((s for s in reversed(SPEEDS) if s < speed - 1e-9), SPEEDS[0])
 
 
 def run_window(character, args) -> int:
@@ -28,7 +26,9 @@ def run_window(character, args) -> int:
     from pyglet.window import key, mouse
 
     from engine.rendering import gl_utils
+    from engine.rendering.camera import ground_axes
     from engine.rendering.character_view import CharacterView
+    from game.viewer_overlay import ViewerOverlay
     from game.viewer_setup import configure, texture_for
 
     gl_utils.DEBUG = args.debug_gl
@@ -40,63 +40,45 @@ def run_window(character, args) -> int:
     view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
     configure(view, character, args)
     keys = key.KeyStateHandler()  # pushed after the window's own handlers below, on a frame of its own
-    hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=600, font_size=10, anchor_y="bottom")
-    panel = pyglet.text.Label("", x=8, y=args.size[1] - 8, multiline=True, width=360, font_size=9, anchor_y="top")
-    help_label = pyglet.text.Label(HELP, multiline=True, width=330, font_size=10, anchor_x="right", anchor_y="top")
-    state = {"help": False, "fps": 0.0}
+    overlay = ViewerOverlay(character, view.options)
+    state = {"fps": 0.0}
 
-    def hierarchy_text() -> str:
-        sel = view.options.selected
-        lines = []
-        for j, name in enumerate(character.skeleton.names):
-            depth, p = 0, character.skeleton.parents[j]
-            while p >= 0:
-                depth, p = depth + 1, character.skeleton.parents[p]
-            lines.append(("> " if j == sel else "  ") + "  " * depth + name)
-        if sel is not None:
-            joint = character.joints[sel]
-            lines.append(f"local {joint.position.round(1).tolist()}  world {joint.world_position.round(1).tolist()}")
-        return "\n".join(lines)
+    def hud_text() -> str:
+        pb, clip = character.playback, character.clip
+        return (f"{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
+                f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
+                f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path})  vertices "
+                f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")
 
     @window.event
     def on_draw():
         window.clear()
         view.camera.aspect = window.width / max(window.height, 1)
         character.draw()
-        pb, clip = character.playback, character.clip
-        hud.text = (f"{clip.name}  frame {pb.frame}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
-                    f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
-                    f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path})  vertices "
-                    f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")
-        hud.draw()
-        if view.options.bones:
-            panel.y = window.height - 8
-            panel.text = hierarchy_text()
-            panel.draw()
-        if state["help"]:
-            help_label.x, help_label.y = window.width - 8, window.height - 8
-            help_label.draw()
+        overlay.layout(window.width, window.height, hud_text())
+        overlay.draw()
 
     @window.event
     def on_key_press(symbol, modifiers):
         o, pb = view.options, character.playback
         actions = {key.SPACE: pb.toggle, key.T: lambda: setattr(o, "texture", not o.texture),
                    key.B: lambda: setattr(o, "bones", not o.bones), key.X: lambda: setattr(o, "xray", not o.xray),
-                   key.M: lambda: setattr(o, "mesh", not o.mesh), key.H: lambda: state.update(help=not state["help"]),
+                   key.M: lambda: setattr(o, "mesh", not o.mesh),
+                   key.H: lambda: setattr(overlay, "show_help", not overlay.show_help),
                    key.N: lambda: character.set_clip(character.clip_index + 1, fade=0.3),
                    key.P: lambda: character.set_clip(character.clip_index - 1, fade=0.3),
-                   key.F: lambda: view.camera.frame(*character.skinned_mesh.bounding_box())}
+                   key.F: view.frame_clip}
         if symbol in actions:
             actions[symbol]()
-        elif symbol in (key.PLUS, key.EQUAL, key.NUM_ADD):
-            pb.speed = min(pb.speed * 1.25, 8.0)
-        elif symbol in (key.MINUS, key.NUM_SUBTRACT):
-            pb.speed = max(pb.speed / 1.25, 0.05)
+        elif symbol in (key.PLUS, key.EQUAL, key.NUM_ADD, key.MINUS, key.NUM_SUBTRACT):
+            pb.speed = next_speed(pb.speed, 1 if symbol in (key.PLUS, key.EQUAL, key.NUM_ADD) else -1)
         elif symbol == key.TAB:
-            o.bones = True
             o.selected = 0 if o.selected is None else (o.selected + 1) % len(character.joints)
+            if not o.joints_shown:
+                o.bones = True
         elif symbol in (key.LEFT, key.RIGHT, key.UP, key.DOWN) and modifiers & key.MOD_SHIFT:
-            step = {key.LEFT: (-5, 0, 0), key.RIGHT: (5, 0, 0), key.UP: (0, 0, -5), key.DOWN: (0, 0, 5)}[symbol]
+            forward, right = ground_axes(view.camera.yaw)  # as seen from the camera
+            step = {key.LEFT: -right, key.RIGHT: right, key.UP: forward, key.DOWN: -forward}[symbol] * 5.0
             character.position = character.position + step
         elif symbol in (key.LEFT, key.RIGHT) and not pb.playing:
             pb.step(1 if symbol == key.RIGHT else -1)
@@ -107,7 +89,7 @@ def run_window(character, args) -> int:
         if buttons & mouse.LEFT:
             view.camera.orbit(-dx * 0.4, -dy * 0.4)
         elif buttons & (mouse.RIGHT | mouse.MIDDLE):
-            view.camera.pan(-dx, -dy)
+            view.camera.pan(-dx, -dy, window.height)  # the point under the cursor follows it
 
     @window.event
     def on_mouse_scroll(x, y, scroll_x, scroll_y):

@@ -8,6 +8,7 @@ uniform int use_texture;
 uniform vec3 base_colour;
 uniform vec3 light_direction;  // towards the light
 uniform vec3 eye;
+uniform float opacity;  // below 1: x-ray, the joints inside show through
 out vec4 colour;
 void main() {
     vec3 n = normalize(v_normal);
@@ -17,5 +18,5 @@ void main() {
     vec3 albedo = use_texture == 1 ? texture(diffuse_map, v_uv).rgb : base_colour;
     float diffuse = max(dot(n, l), 0.0);
     float specular = pow(max(dot(n, h), 0.0), 32.0) * 0.15;
-    colour = vec4(albedo * (0.28 + 0.72 * diffuse) + vec3(specular), 1.0);
+    colour = vec4(albedo * (0.28 + 0.72 * diffuse) + vec3(specular), opacity);
 }

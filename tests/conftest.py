@@ -2,26 +2,39 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 
 import numpy as np
+import pyglet
 import pytest
 
 from engine.formats.htr import HTRFile
 from engine.formats.obj import OBJMesh
 from engine.formats.weights import JointWeights, SkinWeights
 
+pyglet.options["headless"] = True  # in-process renders use EGL; windowed runs are child processes
+
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+# the third-party files (lab/, gltf/, fbx/): ../shared beside the project, or wherever SKINNING_SHARED says
+SHARED = Path(os.environ.get("SKINNING_SHARED", ROOT.parent / "shared")).expanduser()
 LAB = SHARED / "lab"
 ASSETS = ROOT / "assets"
+
+
+def pytest_report_header(config) -> str:
+    """One line at the start of the run: where the lab files were found, or that the tests needing them skip."""
+    if (LAB / "jab.HTR").exists():
+        return f"lab files: {LAB} (set SKINNING_SHARED to use another folder)"
+    return (f"lab files: not found at {LAB}; the tests that need them skip (set SKINNING_SHARED to the folder "
+            "holding lab/, gltf/ and fbx/)")
 
 
 @pytest.fixture
 def lab() -> Path:
     if not (LAB / "jab.HTR").exists():
-        pytest.skip("../shared/lab is not here (third-party lab files are only on the project's machines)")
+        pytest.skip(f"no lab files at {LAB} (third-party files; set SKINNING_SHARED)")
     return LAB
 
 

@@ -13,11 +13,11 @@ from PIL import Image
 from engine.animation.animator import Animator
 from engine.animation.layers import joint_mask
 from engine.errors import EngineError
-from engine.gameplay.controller import camera_axes
 from engine.gameplay.input import InputState, ScriptedInput, parse_script
 from engine.gameplay.sample_scene import attach_view, build, frame_record
 from engine.gameplay.wander import WanderingController
 from engine.maths import quat_multiply
+from engine.rendering.camera import ground_axes
 from engine.scene.scene import Scene
 from tests.conftest import ROOT
 
@@ -36,7 +36,7 @@ def play(script: str, seconds: float, npcs: int = 0):
 
 def test_holding_w_walks_forward_along_the_camera_then_releasing_returns_to_idle():
     game, records = play("hold W 2.0; wait 1.5", 3.5)
-    forward, _ = camera_axes(game.camera.yaw)
+    forward, _ = ground_axes(game.camera.yaw)
     at_release = next(r for r in records if r["t"] >= 2.0 - 1e-9)
     moved = np.array(at_release["player"]["position"]) @ forward
     assert moved >= 0.75 * game.walk_speed * 2.0, (moved, game.walk_speed)
@@ -146,7 +146,7 @@ def test_the_controller_limits_acceleration_and_turns_the_body_to_its_motion():
     controller_heading = game.player.rotation
     facing = np.array([2 * (controller_heading[0] * controller_heading[2] + controller_heading[3] * controller_heading[1]),
                        0.0, 1 - 2 * (controller_heading[0] ** 2 + controller_heading[1] ** 2)])
-    _, right = camera_axes(game.camera.yaw)
+    _, right = ground_axes(game.camera.yaw)
     assert facing @ right > 0.99  # facing where it walks: to the camera's right
 
 

@@ -13,13 +13,8 @@ import numpy as np
 
 from engine.gameplay.input import InputState
 from engine.maths.rotation import axis_quat
+from engine.rendering.camera import ground_axes
 from engine.scene.component import Component
-
-
-def camera_axes(yaw_degrees: float) -> tuple[np.ndarray, np.ndarray]:
-    """Ground-plane forward and right of an orbit camera at ``yaw`` (it looks from its eye to its target)."""
-    yaw = np.radians(yaw_degrees)
-    return -np.array([np.sin(yaw), 0.0, np.cos(yaw)]), np.array([np.cos(yaw), 0.0, -np.sin(yaw)])
 
 
 class CharacterController(Component):
@@ -36,7 +31,7 @@ class CharacterController(Component):
 
     def desired_velocity(self) -> np.ndarray:
         right, forward = self.state.move()
-        f, r = camera_axes(self.camera_yaw())
+        f, r = ground_axes(self.camera_yaw())
         direction = f * forward + r * right
         norm = float(np.linalg.norm(direction))
         if norm == 0:

@@ -8,6 +8,12 @@ import numpy as np
 import pyrr
 
 
+def ground_axes(yaw_degrees: float) -> tuple[np.ndarray, np.ndarray]:
+    """Forward and right on the ground of an orbit camera at ``yaw`` (it looks from its eye to its target)."""
+    yaw = np.radians(yaw_degrees)
+    return -np.array([np.sin(yaw), 0.0, np.cos(yaw)]), np.array([np.cos(yaw), 0.0, -np.sin(yaw)])
+
+
 @dataclass
 class OrbitCamera:
     target: np.ndarray = field(default_factory=lambda: np.array([0.0, 90.0, 0.0]))
@@ -35,23 +41,29 @@ class OrbitCamera:
         self.yaw = (self.yaw + d_yaw) % 360
         self.pitch = float(np.clip(self.pitch + d_pitch, -85, 85))
 
-    def pan(self, dx: float, dy: float) -> None:
-        yaw = np.radians(self.yaw)
-        right = np.array([np.cos(yaw), 0.0, -np.sin(yaw)])
-        self.target = self.target + (right * dx + np.array([0.0, 1.0, 0.0]) * dy) * self.distance * 0.002
+    def units_per_pixel(self, viewport_height: int) -> float:
+        """World units one pixel spans at the target's distance."""
+        return 2.0 * self.distance * np.tan(np.radians(self.fov) / 2) / max(viewport_height, 1)
+
+    def pan(self, dx: float, dy: float, viewport_height: int = 600) -> None:
+        """Move the target by (dx, dy) pixels of a ``viewport_height``-pixel view (the scene follows the cursor
+        when the caller passes the cursor's motion negated)."""
+        _, right = ground_axes(self.yaw)
+        up = np.array([0.0, 1.0, 0.0])
+        self.target = self.target + (right * dx + up * dy) * self.units_per_pixel(viewport_height)
 
     def zoom(self, steps: float) -> None:
         self.distance = float(np.clip(self.distance * 0.9 ** steps, 10.0, 4000.0))
 
     def move(self, forward: float, right: float, up: float) -> None:
         """Move target and eye together (the lab's W A S D Q E camera)."""
-        yaw = np.radians(self.yaw)
-        f = -np.array([np.sin(yaw), 0.0, np.cos(yaw)])
-        r = np.array([np.cos(yaw), 0.0, -np.sin(yaw)])
+        f, r = ground_axes(self.yaw)
         self.target = self.target + f * forward + r * right + np.array([0.0, up, 0.0])
 
     def frame(self, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Aim at a bounding box and back off until it fits."""
+        """Aim at a bounding box and back off until its bounding sphere fits, across and up and down."""
         self.target = (lo + hi) / 2
         radius = float(np.linalg.norm(hi - lo)) / 2
-        self.distance = radius / np.sin(np.radians(self.fov) / 2) * 1.05
+        half_v = np.radians(self.fov) / 2
+        half_h = np.arctan(np.tan(half_v) * self.aspect)
+        self.distance = radius / np.sin(min(half_v, half_h)) * 1.05

@@ -20,14 +20,23 @@ BONE_COLOUR = np.array([1.0, 1.0, 1.0])
 SELECTED_COLOUR = np.array([1.0, 0.8, 0.1])
 
 
+XRAY_OPACITY = 0.3
+
+
 @dataclass
 class ViewOptions:
+    """``bones``: the joints drawn over the mesh; ``xray``: the mesh see-through, with the joints inside."""
+
     texture: bool = True
     bones: bool = False
     xray: bool = False
     mesh: bool = True
     grid: bool = True
     selected: int | None = None
+
+    @property
+    def joints_shown(self) -> bool:
+        return self.bones or self.xray or not self.mesh
 
 
 class CharacterView(Component):
@@ -47,13 +56,17 @@ class CharacterView(Component):
         self.options.texture = self.mesh.texture is not None
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)
-        self.bones = LineRenderer(2 * n_joints + n_joints)
+        self.bones = LineRenderer(2 * n_joints + n_joints + 1)
         self.grid = LineRenderer(2000)
         self.grid.set(*grid())
         self.timing = {"upload_ms": 0.0, "draw_ms": 0.0}
-        lo, hi = character.skinned_mesh.bounding_box()
-        self.camera.frame(lo, hi)
+        self.frame_clip()
         character.add_component(self)
+
+    def frame_clip(self) -> None:
+        """Aim the camera so the whole current clip stays in view (its bounding box over all its frames)."""
+        from engine.rendering.framing import clip_bounds
+        self.camera.frame(*clip_bounds(self.character))
 
     def upload(self, arrays: dict[str, np.ndarray]) -> None:
         start = time.perf_counter()
@@ -78,11 +91,12 @@ class CharacterView(Component):
             self.grid.draw(vp)
         if o.mesh:
             self.mesh.use_texture = o.texture
-            self.mesh.draw(vp, cam.eye)
-        if o.bones:
-            self._draw_bones(vp, o.xray or not o.mesh)
+            self.mesh.draw(vp, cam.eye, opacity=XRAY_OPACITY if o.xray else 1.0)
+        if o.joints_shown:
+            self._draw_bones(vp)
 
-    def _draw_bones(self, vp: np.ndarray, xray: bool) -> None:
+    def _draw_bones(self, vp: np.ndarray) -> None:
+        """The joints as lines and points, drawn over everything (they sit inside the mesh)."""
         c = self.character
         world = c.joint_world_matrices()
         segments = c.skeleton.bone_segments(world)
@@ -93,10 +107,14 @@ class CharacterView(Component):
             colours[child == self.options.selected] = SELECTED_COLOUR
             joint_colours[self.options.selected] = SELECTED_COLOUR
         points = np.vstack([segments.reshape(-1, 3), world[:, :3, 3]])
-        self.bones.set(points, np.vstack([colours.reshape(-1, 3), joint_colours]))
-        if xray:
-            gl.glDisable(gl.GL_DEPTH_TEST)
+        selected = self.options.selected
+        extra = [world[selected, :3, 3]] if selected is not None else []
+        self.bones.set(np.vstack([points, *extra]) if extra else points,
+                       np.vstack([colours.reshape(-1, 3), joint_colours, *[SELECTED_COLOUR[None]] * len(extra)]))
+        gl.glDisable(gl.GL_DEPTH_TEST)
         gl.glLineWidth(1.0)  # wide lines are not in the core profile
         self.bones.draw(vp, gl.GL_LINES, count=len(segments) * 2)
         self.bones.draw(vp, gl.GL_POINTS, point_size=7.0, first=len(segments) * 2, count=len(world))
+        if extra:  # the selected joint, large enough to find at a glance
+            self.bones.draw(vp, gl.GL_POINTS, point_size=16.0, first=len(segments) * 2 + len(world), count=1)
         gl.glEnable(gl.GL_DEPTH_TEST)

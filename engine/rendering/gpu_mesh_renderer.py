@@ -47,7 +47,7 @@ class GpuMeshRenderer(MeshRenderer):
                               pose.normal.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
         self.uploads += 1
 
-    def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6)) -> None:
+    def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         self.program.use()
         self.upload_palette()
-        super().draw(view_projection, eye, light)
+        super().draw(view_projection, eye, light, opacity)

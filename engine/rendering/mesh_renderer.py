@@ -66,9 +66,15 @@ class MeshRenderer:
         self.uploads += 1
         check_gl("MeshRenderer upload")
 
-    def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6)) -> None:
+    def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
+        """Draw lit; with ``opacity`` below 1 the mesh is blended over what is behind it and writes no depth."""
         p = self.program
         p.use()
+        p["opacity"] = float(opacity)
+        if opacity < 1.0:
+            gl.glEnable(gl.GL_BLEND)
+            gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+            gl.glDepthMask(gl.GL_FALSE)
         upload_matrix(p, "view_projection", view_projection)
         p["eye"] = tuple(float(x) for x in eye)
         p["light_direction"] = tuple(light)
@@ -83,4 +89,7 @@ class MeshRenderer:
         gl.glDrawElements(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(0))
         gl.glBindVertexArray(0)
         p.stop()
+        if opacity < 1.0:
+            gl.glDepthMask(gl.GL_TRUE)
+            gl.glDisable(gl.GL_BLEND)
         check_gl("MeshRenderer draw")

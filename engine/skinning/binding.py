@@ -45,11 +45,11 @@ class SkinBinding:
         sums = np.asarray(matrix.sum(axis=1)).ravel()
         unweighted = sums <= 0
         off = (~unweighted) & (np.abs(sums - 1) > SUM_TOLERANCE)
-        if warn and (off.any() or unweighted.any()):
-            warnings.warn(
-                f"{weights.path or 'weights'}: {int(off.sum())} vertices have weights not summing to 1 "
-                f"(normalised); {int(unweighted.sum())} vertices have no weight (they stay in the bind pose)",
-                stacklevel=2)
+        findings = ([f"{int(off.sum())} vertices have weights not summing to 1 (normalised)"] if off.any() else []) + (
+            [f"{int(unweighted.sum())} vertices have no weight (they follow the character's root)"]
+            if unweighted.any() else [])
+        if warn and findings:
+            warnings.warn(f"{weights.path or 'weights'}: {'; '.join(findings)}", stacklevel=2)
         scale = np.where(unweighted, 0.0, 1.0 / np.where(unweighted, 1.0, sums))
         matrix = sparse.diags(scale) @ matrix
         matrix = matrix.tocsr()

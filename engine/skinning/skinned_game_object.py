@@ -104,6 +104,13 @@ class SkinnedGameObject(GameObject):
                              np.ones((1, 1)), ["Root"])
         return cls.from_data(mesh, weights, skeleton, [clip], name)
 
+    @classmethod
+    def from_skeleton(cls, skeleton: Skeleton, clips: Sequence[AnimationClip], name: str = "skeleton") -> SkinnedGameObject:
+        """A skeleton with no skin (an HTR alone): a marker at each joint stands in for the mesh."""
+        from engine.skinning.joint_markers import joint_markers
+        mesh, weights = joint_markers(skeleton)
+        return cls.from_data(mesh, weights, skeleton, clips, name)
+
     def _init_character(self, data: SkinData) -> None:
         self.data = data
         self.pose = Pose(data.skeleton)

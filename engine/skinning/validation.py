@@ -32,6 +32,12 @@ class Report:
         return "\n".join(lines + [f"{verdict}: {len(self.errors)} errors, {len(self.warnings)} warnings"])
 
 
+def listed(names: list[str], limit: int = 8) -> str:
+    """The first ``limit`` names, with "…" (and how many more) when there are more."""
+    more = len(names) - limit
+    return ", ".join(names[:limit]) + (f", … ({more} more)" if more > 0 else "")
+
+
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
     denom = float(ab @ ab)
@@ -57,10 +63,10 @@ def validate(positions: np.ndarray, weights: SkinWeights, skeleton: Skeleton, me
                               "(different mesh, or vertices in another order?)")
     unknown = [j for j in weights.joint_names if j not in skeleton]
     if unknown:
-        r.errors.append(f"{len(unknown)} joints of the weights are not in the skeleton: {', '.join(unknown[:8])}")
+        r.errors.append(f"{len(unknown)} joints of the weights are not in the skeleton: {listed(unknown)}")
     unused = [j for j in skeleton.names if j not in set(weights.joint_names)]
     if unused:
-        r.notes.append(f"{len(unused)} skeleton joints have no weights element: {', '.join(unused[:8])}")
+        r.notes.append(f"{len(unused)} skeleton joints have no weights element: {listed(unused)}")
     sums = weights.sums(n)
     off = (sums > 0) & (np.abs(sums - 1) > SUM_TOLERANCE)
     if off.any():
@@ -68,7 +74,7 @@ def validate(positions: np.ndarray, weights: SkinWeights, skeleton: Skeleton, me
         r.warnings.append(f"{int(off.sum())} vertices have weights summing to {lo:.3f}..{hi:.3f}, not 1 "
                           "(they will be normalised)")
     if (sums <= 0).any():
-        r.warnings.append(f"{int((sums <= 0).sum())} vertices have no weight (they stay in the bind pose)")
+        r.warnings.append(f"{int((sums <= 0).sum())} vertices have no weight (they follow the character's root)")
     counts = weights.influence_counts(n)
     r.notes.append(f"influences per vertex: at most {int(counts.max()) if n else 0}; weight sums "
                    f"{sums.min() if n else 0:.3f}..{sums.max() if n else 0:.3f}")
@@ -114,7 +120,7 @@ def _check_fit(r: Report, positions: np.ndarray, weights: SkinWeights, skeleton:
             misfits.append((dist, jw.name))
     if checked and misfits:
         misfits.sort(reverse=True)
-        worst = ", ".join(f"{name} {d:.1f}" for d, name in misfits[:5])
+        worst = listed([f"{name} {d:.1f}" for d, name in misfits], 5)
         r.warnings.append(
             f"the skeleton's base pose does not fit {mesh_name}: {len(misfits)} of {checked} weighted joints have "
             f"their vertices more than {FIT_THRESHOLD * size:.1f} units ({FIT_THRESHOLD:.0%} of the skeleton) "

@@ -1,0 +1,114 @@
+"""The windowed viewer and game under Xvfb, driven by real key events from xdotool, checked on screen pixels.
+
+Skipped when Xvfb or xdotool is missing (``.ci/run`` installs both). With no window manager, keys go to the
+window under the pointer, so the pointer is parked on the window first.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+
+pytestmark = [pytest.mark.render,
+              pytest.mark.skipif(not (shutil.which("Xvfb") and shutil.which("xdotool")), reason="needs Xvfb and xdotool")]
+SIZE = (320, 240)
+
+
+@pytest.fixture
+def display():
+    number = 90 + os.getpid() % 500
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    name = f":{number}"
+    for _ in range(100):
+        if subprocess.run(["xdotool", "getmouselocation"], env={**os.environ, "DISPLAY": name},
+                          capture_output=True).returncode == 0:
+            break
+        time.sleep(0.05)
+    yield name
+    server.terminate()
+    server.wait()
+
+
+class Window:
+    """A demo process on ``display`` and the keys and pixels of its window."""
+
+    def __init__(self, display: str, *args: str):
+        self.env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": os.environ.get("XDG_RUNTIME_DIR", "/tmp")}
+        self.display = display
+        self.process = subprocess.Popen([sys.executable, "-m", "game", *args, "--size", f"{SIZE[0]}x{SIZE[1]}"],
+                                        cwd=ROOT, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                        text=True)
+        found = self.xdotool("search", "--sync", "--onlyvisible", "--name", "skinning engine", timeout=120)
+        self.id = found.split()[0]
+        geometry = self.xdotool("getwindowgeometry", "--shell", self.id)
+        values = dict(line.split("=") for line in geometry.split())
+        self.x, self.y = int(values["X"]), int(values["Y"])
+        self.xdotool("mousemove", str(self.x + SIZE[0] // 2), str(self.y + SIZE[1] - 5))
+        time.sleep(1.5)  # the first frames compile the shaders
+
+    def xdotool(self, *args: str, timeout: float = 30) -> str:
+        run = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=timeout)
+        assert run.returncode == 0, run.stderr
+        return run.stdout
+
+    def key(self, name: str, hold: float = 0.0) -> None:
+        if hold:
+            self.xdotool("keydown", name)
+            time.sleep(hold)
+            self.xdotool("keyup", name)
+        else:
+            self.xdotool("key", name)
+        time.sleep(0.5)
+
+    def pixels(self) -> np.ndarray:
+        from PIL import ImageGrab
+        box = (self.x, self.y, self.x + SIZE[0], self.y + SIZE[1])
+        return np.asarray(ImageGrab.grab(bbox=box, xdisplay=self.display).convert("RGB")).astype(int)
+
+    def close(self) -> None:
+        self.process.terminate()
+        self.process.communicate(timeout=30)
+
+
+def silhouette(image: np.ndarray) -> float:
+    """The share of the window the character covers (what is not the lab's grey background or its grid)."""
+    return float((np.abs(image - 128).sum(axis=2) > 45).mean())
+
+
+def test_the_viewer_answers_w_b_and_tab(display):
+    window = Window(display, "view", "--no-texture")
+    try:
+        start = window.pixels()
+        window.key("w", hold=1.0)  # W moves the camera forward: the character grows
+        closer = window.pixels()
+        assert silhouette(closer) > 1.15 * silhouette(start), (silhouette(start), silhouette(closer))
+        window.key("b")  # B alone: the joints drawn over the mesh
+        bones = window.pixels()
+        white = lambda im: int((im > 240).all(axis=2).sum())  # noqa: E731
+        assert white(bones) > white(closer) + 50
+        window.key("Tab")  # the selected joint: a large yellow point
+        selected = window.pixels()
+        yellow = (selected[..., 0] > 220) & (selected[..., 1] > 170) & (selected[..., 2] < 80)
+        assert yellow.sum() > 40
+    finally:
+        window.close()
+
+
+def test_the_game_walks_the_player_on_w(display):
+    window = Window(display, "--npcs", "2", "--no-texture")
+    try:
+        start = window.pixels()
+        window.key("w", hold=1.5)  # the player walks away from the camera, which follows: the ground scrolls
+        moved = window.pixels()
+        assert (np.abs(moved - start).sum(axis=2) > 40).mean() > 0.01
+    finally:
+        window.close()
