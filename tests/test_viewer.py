@@ -156,3 +156,17 @@ def test_an_htr_alone_shows_its_skeleton_moving(tmp_path, htr):
     b = render(tmp_path, "b", "--htr", str(path), "--frames", "20", "--size", "240x240")
     assert ((a > 240).all(axis=2)).sum() > 50  # bones and joints
     assert (np.abs(a - b).sum(axis=2) > 60).sum() > 20  # and they move
+
+
+def test_a_right_drag_pans_the_scene_with_the_cursor():
+    from engine.rendering.camera import OrbitCamera
+    camera = OrbitCamera(aspect=4 / 3)
+    point = camera.target.copy()
+
+    def pixel(p):
+        clip = camera.view_projection() @ np.append(p, 1.0)
+        return (clip[0] / clip[3] + 1) / 2 * 800, (1 - clip[1] / clip[3]) / 2 * 600
+    before = pixel(point)
+    camera.pan(-40, -25, 600)  # the cursor moved 40 px right and 25 px up (pyglet's y is up)
+    after = pixel(point)
+    assert after[0] - before[0] == pytest.approx(40, abs=0.5) and before[1] - after[1] == pytest.approx(25, abs=0.5)
