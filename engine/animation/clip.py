@@ -145,9 +145,11 @@ class AnimationClip:
         return t, q, s
 
     @cached_property
-    def scale_tracks(self) -> np.ndarray:
-        """(F,J,3) contiguous per-axis scales, as the pose kernels take them."""
-        return np.ascontiguousarray(np.repeat(self.scales[..., None], 3, axis=-1), dtype=np.float64)
+    def packed_tracks(self) -> np.ndarray:
+        """(F,J,10) contiguous translation, rotation and per-axis scale of every frame, as the kernels take them."""
+        scales = np.repeat(self.scales[..., None], 3, axis=-1)
+        return np.ascontiguousarray(np.concatenate([self.translations, self.rotations, scales], axis=-1),
+                                    dtype=np.float64)
 
     def local_matrices(self, frame_position: float, loop: bool = True) -> np.ndarray:
         t, q, s = self.sample(frame_position, loop)

@@ -8,61 +8,72 @@ and marks the pose dirty.
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton
-from engine.animation.pose_kernels import interpolate_trs, pose_matrices
+from engine.animation.pose_kernels import interpolate_trs, pose_matrices, sample_clip
 from engine.maths import decompose
 
 
 class Pose:
-    """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3); the results
-    ``local``/``world`` (J,4,4), and the palette ``skin`` (J+1,12) / ``normal`` (J+1,9) float32 whose last
-    row is the character root's own matrix (for vertices no joint moves)."""
+    """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3), which are views of
+    one packed (J,10) array ``trs`` (what the kernels take); the results ``local``/``world`` (J,4,4), and the
+    palette ``skin`` (J+1,12) / ``normal`` (J+1,9) float32 whose last row is the character root's own matrix
+    (for vertices no joint moves)."""
 
     def __init__(self, skeleton: Skeleton):
         n = len(skeleton)
         self.parents = np.ascontiguousarray(skeleton.parents, dtype=np.int64)
-        self.inverse_bind = np.ascontiguousarray(skeleton.inverse_bind, dtype=np.float64)
-        self.translations, self.rotations, self.scales = (np.ascontiguousarray(a) for a in decompose(skeleton.bind_local))
+        self.inverse_bind = np.ascontiguousarray(np.concatenate([skeleton.inverse_bind, np.eye(4)[None]]))
+        self.trs = np.ascontiguousarray(np.concatenate(decompose(skeleton.bind_local), axis=1))
+        self._views()
         self.local = np.zeros((n, 4, 4))
         self.world = np.zeros((n, 4, 4))
         self.skin = np.zeros((n + 1, 12), np.float32)
         self.normal = np.zeros((n + 1, 9), np.float32)
         self.dirty = True
+        self._pointers = None
 
     @classmethod
     def like(cls, other: Pose) -> Pose:
         """A second pose of the same skeleton (a scratch pose for blending), starting as a copy of ``other``."""
         pose = cls.__new__(cls)
         pose.parents, pose.inverse_bind = other.parents, other.inverse_bind
-        for name in ("translations", "rotations", "scales", "local", "world", "skin", "normal"):
+        for name in ("trs", "local", "world", "skin", "normal"):
             setattr(pose, name, getattr(other, name).copy())
-        pose.dirty = True
+        pose._views()
+        pose.dirty, pose._pointers = True, None
         return pose
+
+    def _views(self) -> None:
+        self.translations, self.rotations, self.scales = self.trs[:, 0:3], self.trs[:, 3:7], self.trs[:, 7:10]
 
     def __len__(self) -> int:
         return len(self.parents)
 
     def sample(self, clip: AnimationClip, frame_position: float, loop: bool = True) -> None:
         """The clip's local pose at a fractional frame (lerp translation and scale, slerp rotation)."""
-        f0, f1, alpha = clip.frame_pair(frame_position, loop)
-        t, q, s = clip.translations, clip.rotations, clip.scale_tracks
-        interpolate_trs(t[f0], q[f0], s[f0], t[f1], q[f1], s[f1], alpha, self.translations, self.rotations,
-                        self.scales)
+        sample_clip(clip.packed_tracks, float(frame_position), bool(loop), self.trs)
         self.dirty = True
 
     def blend_from(self, other: Pose, weight: float) -> None:
         """Crossfade: ``weight`` 0 keeps ``other``'s pose, 1 keeps this one."""
-        interpolate_trs(other.translations, other.rotations, other.scales, self.translations, self.rotations,
-                        self.scales, weight, self.translations, self.rotations, self.scales)
+        interpolate_trs(other.trs, self.trs, float(weight), self.trs)
         self.dirty = True
 
     def compute(self, root: np.ndarray) -> None:
         """Local, world (under ``root``) and skinning matrices of every joint, in one call."""
-        pose_matrices(self.translations, self.rotations, self.scales, self.parents, root, self.inverse_bind,
-                      self.local, self.world, self.skin, self.normal)
+        pose_matrices(self.trs, self.parents, root, self.inverse_bind, self.local, self.world, self.skin, self.normal)
         self.dirty = False
+
+    def pointers(self) -> tuple[ctypes.c_void_p, ctypes.c_void_p]:
+        """C pointers to the float32 palette arrays (made once: the arrays never move), for GL uploads."""
+        if self._pointers is None:
+            self._pointers = (self.skin.ctypes.data_as(ctypes.POINTER(ctypes.c_float)),
+                              self.normal.ctypes.data_as(ctypes.POINTER(ctypes.c_float)))
+        return self._pointers
 
     def palette(self) -> np.ndarray:
         """The skinning matrices as (J+1,4,4): ``T_j^W · (T_j^Bind)^-1`` per joint, then the root."""

@@ -13,16 +13,13 @@ from numba import njit
 
 
 @njit(cache=True, fastmath=True)
-def interpolate_trs(t0, q0, s0, t1, q1, s1, alpha, out_t, out_q, out_s):  # pragma: no cover - compiled
-    """Per joint: lerp translation and scale, slerp rotation (shortest arc), from pose 0 to pose 1 by ``alpha``.
-
-    Sampling a clip between two frames and crossfading two clips are both this one step.
-    """
-    for j in range(t0.shape[0]):
-        for c in range(3):
-            out_t[j, c] = (1.0 - alpha) * t0[j, c] + alpha * t1[j, c]
-            out_s[j, c] = (1.0 - alpha) * s0[j, c] + alpha * s1[j, c]
-        dot = q0[j, 0] * q1[j, 0] + q0[j, 1] * q1[j, 1] + q0[j, 2] * q1[j, 2] + q0[j, 3] * q1[j, 3]
+def interpolate_trs(a, b, alpha, out):  # pragma: no cover - compiled
+    """Per joint of packed TRS rows (J,10): lerp translation and scale, slerp rotation (shortest arc), from
+    ``a`` to ``b`` by ``alpha``. Sampling a clip between two frames and crossfading two clips are both this step."""
+    for j in range(a.shape[0]):
+        for c in (0, 1, 2, 7, 8, 9):
+            out[j, c] = (1.0 - alpha) * a[j, c] + alpha * b[j, c]
+        dot = a[j, 3] * b[j, 3] + a[j, 4] * b[j, 4] + a[j, 5] * b[j, 5] + a[j, 6] * b[j, 6]
         sign = 1.0
         if dot < 0.0:
             sign, dot = -1.0, -dot
@@ -36,38 +33,56 @@ def interpolate_trs(t0, q0, s0, t1, q1, s1, alpha, out_t, out_q, out_s):  # prag
             wa, wb = np.sin((1.0 - alpha) * theta) / sin_theta, np.sin(alpha * theta) / sin_theta
         wb *= sign
         norm = 0.0
-        for c in range(4):
-            out_q[j, c] = wa * q0[j, c] + wb * q1[j, c]
-            norm += out_q[j, c] * out_q[j, c]
+        for c in range(3, 7):
+            out[j, c] = wa * a[j, c] + wb * b[j, c]
+            norm += out[j, c] * out[j, c]
         norm = np.sqrt(norm)
-        for c in range(4):
-            out_q[j, c] /= norm
+        for c in range(3, 7):
+            out[j, c] /= norm
 
 
 @njit(cache=True, fastmath=True)
-def pose_matrices(t, q, s, parents, root, inverse_bind, local, world, skin, normal):  # pragma: no cover
-    """Local ``T·R·S``, world ``parent · local`` (parents come before children, -1 hangs from ``root``), the
-    skinning matrices ``T_j^W · (T_j^Bind)^-1`` as (3x4 rows, float32) and their normal rotations.
+def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
+    """A clip's packed TRS tracks (F,J,10) at a fractional frame ``position`` (wrapped when ``loop``, else
+    clamped), into ``out`` (J,10): the frame pair of :meth:`AnimationClip.frame_pair`, then the blend."""
+    n = tracks.shape[0]
+    if loop:
+        position = position % n
+    else:
+        position = min(max(position, 0.0), n - 1.0)
+    f0 = min(int(np.floor(position)), n - 1)
+    alpha = position - f0
+    f1 = (f0 + 1) % n if loop else min(f0 + 1, n - 1)
+    if alpha < 1e-12 or f0 == f1:
+        f1, alpha = f0, 0.0
+    interpolate_trs(tracks[f0], tracks[f1], alpha, out)
 
-    ``skin`` and ``normal`` have one more row than there are joints: the root's own matrix, which carries
-    the vertices no joint moves.
+
+@njit(cache=True, fastmath=True)
+def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):  # pragma: no cover
+    """Local ``T·R·S`` of packed TRS rows, world ``parent · local`` (parents come before children, -1 hangs
+    from ``root``), the skinning matrices ``T_j^W · (T_j^Bind)^-1`` as (3x4 rows, float32) and their normal
+    rotations.
+
+    ``skin``, ``normal`` and ``inverse_bind`` have one more row than there are joints: the root's own
+    matrix (its inverse bind is the identity), which carries the vertices no joint moves.
     """
-    n = t.shape[0]
+    n = trs.shape[0]
     for j in range(n):
-        x, y, z, w = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+        x, y, z, w = trs[j, 3], trs[j, 4], trs[j, 5], trs[j, 6]
         inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
         x, y, z, w = x * inv, y * inv, z * inv, w * inv
-        sx, sy, sz = s[j, 0], s[j, 1], s[j, 2]
+        sx, sy, sz = trs[j, 7], trs[j, 8], trs[j, 9]
         m = local[j]
         m[0, 0], m[0, 1], m[0, 2] = (1 - 2 * (y * y + z * z)) * sx, 2 * (x * y - z * w) * sy, 2 * (x * z + y * w) * sz
         m[1, 0], m[1, 1], m[1, 2] = 2 * (x * y + z * w) * sx, (1 - 2 * (x * x + z * z)) * sy, 2 * (y * z - x * w) * sz
         m[2, 0], m[2, 1], m[2, 2] = 2 * (x * z - y * w) * sx, 2 * (y * z + x * w) * sy, (1 - 2 * (x * x + y * y)) * sz
-        m[0, 3], m[1, 3], m[2, 3] = t[j, 0], t[j, 1], t[j, 2]
+        m[0, 3], m[1, 3], m[2, 3] = trs[j, 0], trs[j, 1], trs[j, 2]
         m[3, 0], m[3, 1], m[3, 2], m[3, 3] = 0.0, 0.0, 0.0, 1.0
         parent = root if parents[j] < 0 else world[parents[j]]
         _affine_product(parent, m, world[j])
         _skin_rows(world[j], inverse_bind[j], skin[j], normal[j])
-    _skin_rows(root, np.eye(4), skin[n], normal[n])
+    _skin_rows(root, inverse_bind[n], skin[n], normal[n])
 
 
 @njit(cache=True, fastmath=True, inline="always")

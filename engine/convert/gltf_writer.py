@@ -70,7 +70,8 @@ def export_glb(data: SkinData, path: str | Path, name: str = "character") -> Pat
 def _animation(b: Builder, clip, nodes: list[int]) -> None:
     times = b.accessor(np.arange(clip.num_frames) / clip.fps)
     samplers, channels = [], []
-    tracks = (("translation", clip.translations * CM_TO_M), ("rotation", clip.rotations), ("scale", clip.scale_tracks))
+    scales = np.repeat(clip.scales[..., None], 3, axis=-1)
+    tracks = (("translation", clip.translations * CM_TO_M), ("rotation", clip.rotations), ("scale", scales))
     for j, node in enumerate(nodes):
         for path, values in tracks:
             samplers.append(g.AnimationSampler(input=times, output=b.accessor(values[:, j]), interpolation="LINEAR"))

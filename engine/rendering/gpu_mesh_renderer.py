@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ctypes
 from pathlib import Path
 
 import numpy as np
@@ -42,9 +41,9 @@ class GpuMeshRenderer(MeshRenderer):
         (the shader applies the normal rows from the left, so they need no transpose). ``character``: another
         instance on the same bind data (a crowd drawn with one renderer)."""
         pose = (character or self.character).computed_pose()
-        gl.glUniform4fv(self.palette_location, 3 * len(pose.skin), pose.skin.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
-        gl.glUniformMatrix3fv(self.normal_location, len(pose.normal), gl.GL_FALSE,
-                              pose.normal.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
+        skin, normal = pose.pointers()
+        gl.glUniform4fv(self.palette_location, 3 * len(pose.skin), skin)
+        gl.glUniformMatrix3fv(self.normal_location, len(pose.normal), gl.GL_FALSE, normal)
         self.uploads += 1
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:

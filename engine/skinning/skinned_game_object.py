@@ -122,6 +122,8 @@ class SkinnedGameObject(GameObject):
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
         self._root_moved = True
         self._attachments: list[GameObject] | None = None
+        self._extras: list[GameObject] | None = None
+        self._joint_components: list | None = None
         self.joints: list[SkinnedGameObject] = []
         for j, joint_name in enumerate(data.skeleton.names):
             joint = SkinnedGameObject(joint_name, self, j)
@@ -201,12 +203,32 @@ class SkinnedGameObject(GameObject):
         for attached in self._attachment_list():
             attached._invalidate_world()
 
+    def _extras_list(self) -> list[GameObject]:
+        """The root's children that are not joints (kept until the children change)."""
+        if self._extras is None:
+            self._extras = [c for c in self.children if not isinstance(c, SkinnedGameObject)]
+        return self._extras
+
+    def _joint_component_list(self) -> list:
+        """The joints' components in skeleton order (kept until a joint's components change)."""
+        if self._joint_components is None:
+            self._joint_components = [c for joint in self.joints for c in joint.components]
+        return self._joint_components
+
+    def add_component(self, component):
+        self.character._joint_components = None
+        return super().add_component(component)
+
+    def remove_component(self, component) -> None:
+        self.character._joint_components = None
+        super().remove_component(component)
+
     def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
-        self.character._attachments = None
+        self.character._attachments = self.character._extras = None
         return super().add_child(child, keep_world)
 
     def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
-        self.character._attachments = None
+        self.character._attachments = self.character._extras = None
         return super().remove_child(child, keep_world)
 
     def computed_pose(self) -> Pose:
@@ -271,13 +293,11 @@ class SkinnedGameObject(GameObject):
         for component in self.components:
             if component.enabled:
                 component.update(dt)
-        for child in list(self.children):
-            if not isinstance(child, SkinnedGameObject):
-                child.update(dt)
-        for joint in self.joints:  # a flat walk in skeleton order (parents first) instead of the recursion
-            for component in joint.components:
-                if component.enabled:
-                    component.update(dt)
+        for child in self._extras_list():
+            child.update(dt)
+        for component in self._joint_component_list():  # a flat walk, parents first, instead of the recursion
+            if component.enabled:
+                component.update(dt)
         for attached in self._attachment_list():
             attached.update(dt)
 
