@@ -128,14 +128,14 @@ def test_a_one_number_kd_is_a_grey_and_writes_back(tmp_path):
 
 
 def test_a_failing_convert_leaves_the_output_folder_as_it_was(tmp_path, monkeypatch):
-    from engine.convert import gltf
+    from engine.convert import converted, gltf
     from tests.gltf_builder import bar_rig
     model = bar_rig(tmp_path / "bar.glb")
     out = tmp_path / "out"
 
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(gltf, "write_weights", disk_full)
+    monkeypatch.setattr(converted, "write_weights", disk_full)
     with pytest.raises(OSError):
         gltf.convert_file(model, out)
     assert not out.exists()

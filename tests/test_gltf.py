@@ -130,7 +130,8 @@ def greenman():
 def test_greenman_all_clips_match_the_gltf_skinning(greenman, tmp_path):
     written = check_against_reference(greenman, tmp_path / "out", every=3)
     assert len([p for p in written if p.suffix == ".htr"]) == 4
-    assert (tmp_path / "out" / "greenman.png").exists()
+    pngs = sorted((tmp_path / "out").glob("*.png"))
+    assert len(pngs) == 1 and f"map_Kd {pngs[0].name}" in (tmp_path / "out" / "greenman.mtl").read_text()
 
 
 def test_greenman_round_trip_renders(greenman, tmp_path):

@@ -8,37 +8,21 @@ from __future__ import annotations
 
 import io
 import re
-import tempfile
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pygltflib
 from PIL import Image
-from scipy import sparse
 
 from engine.convert import gltf_reader as gr
+from engine.convert.converted import ConvertedCharacter, playable, skin_weights, write_character
 from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, safe_name, to_cm
 from engine.errors import FormatError
-from engine.formats.files import atomic_write_bytes, staged_folder
-from engine.formats.htr import HTRFile, write_htr
+from engine.formats.htr import HTRFile
 from engine.formats.limits import MAX_FRAMES
-from engine.formats.obj import Material, OBJMesh, vertex_normals, write_obj
-from engine.formats.weights import JointWeights, SkinWeights, write_weights
+from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
-
-
-@dataclass
-class ConvertedCharacter:
-    """The lab's three files, in memory."""
-
-    name: str
-    mesh: OBJMesh
-    weights: SkinWeights
-    clips: dict[str, HTRFile]
-    texture_png: bytes | None = None
-    notes: list[str] = field(default_factory=list)
 
 
 def _triangles(gltf, prim, count: int, path) -> np.ndarray:
@@ -114,10 +98,9 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
                               "supported (only skins are)")
         notes.append("the file has no skin: converted as a static mesh bound to one joint")
     rig = build_rig(gltf, skinned, path)
-    mesh, joints, weights, material = _mesh(gltf, rig, skinned + static, path, name)
-    texture = _material(gltf, material, mesh, name)
-    skin_weights = (_weights(joints, weights, rig.names, mesh.positions, name, path, notes) if skinned
-                    else _weights(joints, weights, rig.names, mesh.positions, name, path, []))
+    mesh, joints, weights, ranges = _mesh(gltf, rig, skinned + static, path, name)
+    textures = _materials(gltf, ranges, mesh, name)
+    weights_file = skin_weights(joints, weights, rig.names, mesh.positions, name, path, notes if skinned else [])
     htr_clips: dict[str, HTRFile] = {}
     used: set[str] = set()
     for index, animation in _animations(gltf, clips, path) if skinned else [(None, None)]:
@@ -135,7 +118,7 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
         joint_world = np.stack([world[:, n] if n >= 0 else np.tile(np.eye(4), (len(times), 1, 1)) for n in rig.nodes],
                                axis=1)
         htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name, path)
-    return ConvertedCharacter(name, mesh, skin_weights, htr_clips, texture, notes + rig.notes)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes)
 
 
 def _animations(gltf, clips: list[str] | None, path) -> list[tuple[int, pygltflib.Animation]]:
@@ -150,14 +133,15 @@ def _animations(gltf, clips: list[str] | None, path) -> list[tuple[int, pygltfli
 
 
 def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
-    """The merged mesh (cm) and per-vertex influences (rig joint indices, weights), and the first material."""
+    """The merged mesh (cm), per-vertex influences (rig joint indices, weights), and each primitive's glTF
+    material with its first triangle."""
     prims = _primitives(gltf, mesh_nodes, path)
     if not prims:
         raise FormatError(path, "meshes", "no mesh primitive has POSITION data")
     parent_of = gr.parents(gltf)
     rest_world = gr.global_transforms(gltf, None, np.zeros(1))[0]
     positions, normals, uvs, tris, joints, weights = [], [], [], [], [], []
-    material, offset = None, 0
+    ranges, offset, first_tri = [], 0, 0
     has_normals = all("NORMAL" in a for _, a, _, _ in prims)
     has_uvs = all("TEXCOORD_0" in a for _, a, _, _ in prims)
     for node_index, attrs, tri, mat in prims:
@@ -181,7 +165,8 @@ def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
         tris.append(tri + offset)
         joints.append(j)
         weights.append(w)
-        material = material if material is not None else mat
+        ranges.append((mat, first_tri))
+        first_tri += len(tri)
         offset += count
     width = max(x.shape[1] for x in joints)
     joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
@@ -193,7 +178,7 @@ def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
     corners = np.stack([v, v if has_uvs else -np.ones_like(v), v], 1)
     mesh = OBJMesh(positions, np.vstack(uvs) if has_uvs else np.zeros((0, 2)), normals, corners, tris,
                    pieces=[(name, 0)], source=path)
-    return mesh, joints, weights, material
+    return mesh, joints, weights, ranges
 
 
 def _skin_influences(gltf, rig: Rig, node, attrs, path) -> tuple[np.ndarray, np.ndarray]:
@@ -213,16 +198,38 @@ def _skin_influences(gltf, rig: Rig, node, attrs, path) -> tuple[np.ndarray, np.
     return np.hstack(js), np.hstack(ws)
 
 
-def _material(gltf, index: int | None, mesh: OBJMesh, name: str) -> bytes | None:
-    """The first material as an MTL material on ``mesh``; its base-colour texture as PNG bytes."""
-    if index is None:
-        return None
-    pbr = gltf.materials[index].pbrMetallicRoughness
-    colour = tuple(pbr.baseColorFactor[:3]) if pbr and pbr.baseColorFactor else (0.8, 0.8, 0.8)
-    material = Material(f"{name}_material", colour)
-    mesh.material_ranges = [(material.name, 0)]
-    mesh.materials = {material.name: material}
-    if pbr is None or pbr.baseColorTexture is None:
+def _materials(gltf, ranges: list[tuple[int | None, int]], mesh: OBJMesh, name: str) -> dict[str, bytes]:
+    """One MTL material per glTF material the primitives use (base colour factor and alpha, base-colour
+    texture as PNG), a ``usemtl`` range per primitive; returns the textures, file name → PNG bytes."""
+    textures: dict[str, bytes] = {}
+    materials: dict[str, Material] = {}
+    names: dict[int | None, str] = {}
+    for index, _ in ranges:
+        if index in names:
+            continue
+        source = gltf.materials[index] if index is not None else None
+        label = re.sub(r"\W+", "_", source.name or f"material{index}").strip("_") if source is not None else "default"
+        material_name = f"{name}_{label}"
+        while material_name in materials:
+            material_name += "_"
+        names[index] = material_name
+        pbr = source.pbrMetallicRoughness if source is not None else None
+        factor = list(pbr.baseColorFactor) if pbr is not None and pbr.baseColorFactor else [0.8, 0.8, 0.8, 1.0]
+        material = Material(material_name, tuple(float(c) for c in factor[:3]), opacity=float(factor[3]))
+        materials[material_name] = material
+        png = _texture_png(gltf, pbr) if pbr is not None else None
+        if png is not None:
+            file_name = f"{material_name}.png"
+            textures[file_name] = png
+            material.texture = Path(file_name)
+    mesh.materials = materials
+    mesh.material_ranges = [(names[index], first) for index, first in ranges]
+    return textures
+
+
+def _texture_png(gltf, pbr) -> bytes | None:
+    """The base-colour texture as PNG bytes (None when there is none)."""
+    if pbr.baseColorTexture is None:
         return None
     source = gltf.textures[pbr.baseColorTexture.index].source
     data = gr.image_bytes(gltf, source) if source is not None else None
@@ -234,7 +241,6 @@ def _material(gltf, index: int | None, mesh: OBJMesh, name: str) -> bytes | None
     except (OSError, ValueError, Image.DecompressionBombError) as exc:
         raise FormatError(gltf._path, f"images[{source}]", f"the base colour texture is not a readable image "
                           f"({type(exc).__name__})") from None
-    material.texture = Path(f"{name}.png")
     return out.getvalue()
 
 
@@ -243,61 +249,11 @@ def _time_range(gltf, animation) -> tuple[float, float]:
     return float(min(k.min() for k in keys)), float(max(k.max() for k in keys))
 
 
-def _weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str,
-             path, notes: list[str]) -> SkinWeights:
-    """Per-joint weights: a joint listed twice for a vertex is summed; each vertex's weights sum to 1.
-
-    A mesh whose weights are all zero would stand still: refused. Vertices with no weight follow the
-    character's root, with a note.
-    """
-    n = len(positions)
-    rows = np.repeat(np.arange(n), joints.shape[1])
-    keep = weights.ravel() > 0
-    table = sparse.csr_matrix((weights.ravel()[keep], (rows[keep], joints.ravel()[keep])), shape=(n, len(names)))
-    sums = np.asarray(table.sum(axis=1)).ravel()
-    if not (sums > 0).any():
-        raise FormatError(path, "WEIGHTS_0", "every skin weight is zero: no vertex would follow the skeleton")
-    if (sums <= 0).any():
-        notes.append(f"{int((sums <= 0).sum())} vertices have no skin weight; they follow the character's root")
-    table = (sparse.diags(np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)) @ table).tocsc()
-    table.sort_indices()
-    result = [JointWeights(joint, table.indices[a:b].astype(np.int64), table.data[a:b].copy(), layer=k)
-              for k, (joint, a, b) in enumerate(zip(names, table.indptr[:-1], table.indptr[1:], strict=True))]
-    return SkinWeights(result, points=positions.copy(), shape_name=f"{name}Shape", file_name=f"{name}_weights.xml")
-
-
 def convert_file(path: str | Path, out: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> list[Path]:
     """Convert and write ``<name>.obj/.mtl/.png``, ``<name>_weights.xml`` and ``<name>_<clip>.htr`` into ``out``."""
-    character = convert(path, clips, fps)
-    for note in character.notes:
-        print(f"note: {note}")
-    with staged_folder(out) as stage:  # every file is written, then all move into ``out`` together
-        if character.texture_png is not None:
-            atomic_write_bytes(stage / f"{character.name}.png", character.texture_png)
-        obj = stage / f"{character.name}.obj"
-        write_obj(character.mesh, obj, header=f"{character.name}: converted from {Path(path).name} (units: centimeter)")
-        write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
-        for clip, htr in character.clips.items():
-            write_htr(htr, stage / f"{character.name}_{clip}.htr")
-    return stage.written
+    return write_character(convert(path, clips, fps), out, Path(path).name)
 
 
 def load_gltf_character(path: str | Path, fps: float = 30.0):
     """A playable SkinnedGameObject straight from a glTF/GLB file (the same conversion, in memory)."""
-    from engine.animation.clip import AnimationClip, Skeleton
-    from engine.skinning import SkinnedGameObject
-
-    character = convert(path, None, fps)
-    for note in character.notes:
-        warnings.warn(f"{path}: {note}", stacklevel=2)
-    if character.texture_png is not None:
-        folder = Path(tempfile.mkdtemp(prefix="gltf_texture_"))
-        texture = folder / f"{character.name}.png"
-        texture.write_bytes(character.texture_png)
-        for material in character.mesh.materials.values():
-            material.texture = texture
-    first = next(iter(character.clips.values()))
-    clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
-    return SkinnedGameObject.from_data(character.mesh, character.weights, Skeleton.from_htr(first), clips,
-                                       character.name)
-
+    return playable(convert(path, None, fps), path)

@@ -92,9 +92,16 @@ def build_rig(gltf: pygltflib.GLTF2, skinned_nodes: list[int], path) -> Rig:
                 continue
             ibm[node] = m
             nodes.append(node)
+    names = [gltf.nodes[n].name or f"joint{n}" for n in range(len(gltf.nodes))]
+    return rig_from_joints(nodes, ibm, gr.parents(gltf), names)
+
+
+def rig_from_joints(nodes: list[int], ibm: dict[int, np.ndarray], parent_of: np.ndarray, node_names: list[str]) -> Rig:
+    """The rig of joint nodes (indices into a node tree with ``parent_of``) and their inverse bind matrices
+    (metres): HTR parents by nearest joint ancestor, parents first, safe names, bind pose split into a rigid
+    part and a uniform scale. No joints: one made-up root joint."""
     if not nodes:
-        nodes, ibm[-1] = [-1], np.eye(4)
-    parent_of = gr.parents(gltf)
+        nodes, ibm = [-1], {-1: np.eye(4)}
     rig = Rig(nodes, [], np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 4)))
     parents = np.array([rig.joint_ancestor(parent_of, n) for n in nodes])
     order = gr.topological(parents)  # parents before children, as the HTR lists them
@@ -102,7 +109,7 @@ def build_rig(gltf: pygltflib.GLTF2, skinned_nodes: list[int], path) -> Rig:
     rig.nodes = [nodes[k] for k in order]
     rig.parents = np.array([remap[parents[k]] if parents[k] >= 0 else -1 for k in order])
     used: set[str] = set()
-    rig.names = [safe_name(gltf.nodes[n].name or f"joint{n}", used) if n >= 0 else "Root" for n in rig.nodes]
+    rig.names = [safe_name(node_names[n], used) if n >= 0 else "Root" for n in rig.nodes]
     rig.bind = np.array([invert_affine(to_cm(ibm[n])) for n in rig.nodes])
     t, q, s = decompose(rig.bind)
     if (np.abs(s - s.mean(axis=1, keepdims=True)) > 1e-4 * np.abs(s).max()).any():

@@ -28,6 +28,7 @@ class Material:
     name: str
     diffuse: tuple[float, float, float] = (0.8, 0.8, 0.8)
     texture: Path | None = None
+    opacity: float = 1.0  # MTL ``d``: 1 opaque
 
 
 @dataclass
@@ -343,6 +344,14 @@ def read_mtl(path: str | PathLike) -> dict[str, Material]:
             if len(values) not in (1, 3) or not np.isfinite(values).all():
                 raise FormatError(path, f"line {number}", "Kd takes three finite numbers (or one, for a grey)")
             current.diffuse = tuple(values * 3 if len(values) == 1 else values)  # type: ignore[assignment]
+        elif parts[0] in ("d", "Tr"):
+            try:
+                value = float(parts[1]) if len(parts) > 1 else float("nan")
+            except ValueError:
+                value = float("nan")
+            if not 0.0 <= value <= 1.0:
+                raise FormatError(path, f"line {number}", f"{parts[0]} takes one number from 0 to 1")
+            current.opacity = value if parts[0] == "d" else 1.0 - value
         elif parts[0] == "map_Kd" and len(parts) > 1:
             current.texture = path.parent / parts[-1]
     return materials
@@ -410,6 +419,8 @@ def mtl_text(materials: dict[str, Material], path: str | PathLike) -> str:
     lines = []
     for m in materials.values():
         lines += [f"newmtl {m.name}", "Ka 0 0 0", "Kd {:.6f} {:.6f} {:.6f}".format(*m.diffuse), "Ks 0 0 0"]
+        if m.opacity < 1.0:
+            lines.append(f"d {m.opacity:.6f}")
         if m.texture is not None:
             tex = Path(m.texture)
             lines.append(f"map_Kd {tex.name if tex.parent == path.parent else tex}")

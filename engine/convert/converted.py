@@ -1,0 +1,96 @@
+"""What every converter produces: the lab's three files in memory, and how they are written or played.
+
+A converter (glTF, FBX) fills a :class:`ConvertedCharacter`; :func:`write_character` writes it into a folder
+all at once, :func:`playable` makes a character of it for the demo.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import sparse
+
+from engine.errors import FormatError
+from engine.formats.files import atomic_write_bytes, staged_folder
+from engine.formats.htr import HTRFile, write_htr
+from engine.formats.obj import OBJMesh, write_obj
+from engine.formats.weights import JointWeights, SkinWeights, write_weights
+
+
+@dataclass
+class ConvertedCharacter:
+    """The lab's three files, in memory: no mesh and weights for an animation-only file; ``textures`` are
+    file name → bytes, written beside the OBJ that the materials name them from."""
+
+    name: str
+    mesh: OBJMesh | None
+    weights: SkinWeights | None
+    clips: dict[str, HTRFile]
+    textures: dict[str, bytes] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+def skin_weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str,
+             path, notes: list[str]) -> SkinWeights:
+    """Per-joint weights: a joint listed twice for a vertex is summed; each vertex's weights sum to 1.
+
+    A mesh whose weights are all zero would stand still: refused. Vertices with no weight follow the
+    character's root, with a note.
+    """
+    n = len(positions)
+    rows = np.repeat(np.arange(n), joints.shape[1])
+    keep = weights.ravel() > 0
+    table = sparse.csr_matrix((weights.ravel()[keep], (rows[keep], joints.ravel()[keep])), shape=(n, len(names)))
+    sums = np.asarray(table.sum(axis=1)).ravel()
+    if not (sums > 0).any():
+        raise FormatError(path, "WEIGHTS_0", "every skin weight is zero: no vertex would follow the skeleton")
+    if (sums <= 0).any():
+        notes.append(f"{int((sums <= 0).sum())} vertices have no skin weight; they follow the character's root")
+    table = (sparse.diags(np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)) @ table).tocsc()
+    table.sort_indices()
+    result = [JointWeights(joint, table.indices[a:b].astype(np.int64), table.data[a:b].copy(), layer=k)
+              for k, (joint, a, b) in enumerate(zip(names, table.indptr[:-1], table.indptr[1:], strict=True))]
+    return SkinWeights(result, points=positions.copy(), shape_name=f"{name}Shape", file_name=f"{name}_weights.xml")
+
+
+def write_character(character: ConvertedCharacter, out: str | Path, source: str) -> list[Path]:
+    """Write ``<name>.obj/.mtl`` (+ textures), ``<name>_weights.xml`` and ``<name>_<clip>.htr`` into ``out``,
+    all or nothing; the notes are printed. Returns the files written."""
+    for note in character.notes:
+        print(f"note: {note}")
+    with staged_folder(out) as stage:  # every file is written, then all move into ``out`` together
+        for file_name, data in character.textures.items():
+            atomic_write_bytes(stage / file_name, data)
+        if character.mesh is not None:
+            obj = stage / f"{character.name}.obj"
+            write_obj(character.mesh, obj, header=f"{character.name}: converted from {source} (units: centimeter)")
+            write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
+        for clip, htr in character.clips.items():
+            write_htr(htr, stage / f"{character.name}_{clip}.htr")
+    return stage.written
+
+
+def playable(character: ConvertedCharacter, path):
+    """A playable SkinnedGameObject of a converted character (its textures in a temporary folder)."""
+    from engine.animation.clip import AnimationClip, Skeleton
+    from engine.skinning import SkinnedGameObject
+
+    for note in character.notes:
+        warnings.warn(f"{path}: {note}", stacklevel=3)
+    if character.mesh is None:
+        raise FormatError(path, None, "the file holds animation only (no mesh); give it to a character with --anim")
+    if character.textures:
+        folder = Path(tempfile.mkdtemp(prefix="converted_textures_"))
+        for file_name, data in character.textures.items():
+            (folder / file_name).write_bytes(data)
+        for material in character.mesh.materials.values():
+            if material.texture is not None:
+                material.texture = folder / Path(material.texture).name
+    first = next(iter(character.clips.values()))
+    clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
+    return SkinnedGameObject.from_data(character.mesh, character.weights, Skeleton.from_htr(first), clips,
+                                       character.name)
