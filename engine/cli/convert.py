@@ -8,18 +8,35 @@ from engine.cli.arguments import frame_rate
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("convert", help="convert a rigged glTF/GLB into OBJ + weights XML + HTR clips")
+    p = sub.add_parser("convert", help="convert a rigged glTF/GLB or FBX into OBJ + weights XML + HTR clips")
     p.add_argument("model", type=Path)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--clip", nargs="+", action="extend", help="only these clips (default: all)")
     p.add_argument("--fps", type=frame_rate, default=30.0, help="sampling rate of the clips (at most 1000)")
+    p.add_argument("--strip-namespace", action="store_true", help="FBX: mixamorig:Hips becomes Hips")
     p.set_defaults(run=run)
 
 
-def run(args) -> int:
-    from engine.convert.gltf import convert_file
+def is_fbx(path: Path) -> bool:
+    """An FBX by its name or, whatever the name, by its first bytes."""
+    if path.suffix.lower() == ".fbx":
+        return True
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(64)
+    except OSError:
+        return False
+    return head.startswith(b"Kaydara FBX Binary") or head.lstrip().startswith(b"; FBX")
 
-    written = convert_file(args.model, args.out, clips=args.clip, fps=args.fps)
+
+def run(args) -> int:
+    if is_fbx(args.model):
+        from engine.convert.fbx import convert_fbx_file
+        written = convert_fbx_file(args.model, args.out, clips=args.clip, fps=args.fps,
+                                   strip_namespace=args.strip_namespace)
+    else:
+        from engine.convert.gltf import convert_file
+        written = convert_file(args.model, args.out, clips=args.clip, fps=args.fps)
     for path in written:
         print(f"wrote {path}")
     return 0

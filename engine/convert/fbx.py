@@ -1,0 +1,274 @@
+"""FBX (Mixamo, Maya, Blender, 3ds Max) → the lab's OBJ + Maya weights XML + one HTR per animation stack.
+
+The scene comes from :mod:`engine.convert.fbx_scene` (ufbx, in a child process), in metres with Y up. A
+skin cluster maps its mesh's geometry space to its bone (``geometry_to_bone``); each mesh's vertices are
+put in the bind-time world space and each joint gets the inverse bind matrix that takes them back, so the
+lab's equation ``W_j · B_j^-1 · v`` equals the FBX's ``W_j(t) · geometry_to_bone · v``. Pieces are merged
+into one mesh (the lab's instruction), one MTL material per FBX material. The rig and the clips are made
+as for glTF (:mod:`engine.convert.gltf_rig`).
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from engine.convert.converted import ConvertedCharacter, playable, skin_weights, write_character
+from engine.convert.fbx_scene import FbxMesh, FbxScene, load_fbx
+from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, rig_from_joints, safe_name, to_cm
+from engine.errors import FormatError
+from engine.formats.htr import HTRFile
+from engine.formats.obj import Material, OBJMesh, vertex_normals
+from engine.maths import invert_affine
+
+STILL = 1e-7  # metres: a stack whose joints move less than this is still; one that also holds the bind pose
+# (Mixamo's "Take 001" beside the real clip) says nothing and is dropped
+
+
+def strip(name: str) -> str:
+    """``mixamorig:Hips`` → ``Hips``."""
+    return name.rsplit(":", 1)[-1]
+
+
+def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 30.0,
+                strip_namespace: bool = False) -> ConvertedCharacter:
+    """Convert an FBX file in memory (no mesh: an animation-only file, clips alone)."""
+    path = Path(path)
+    if not 0 < fps <= 1000:
+        raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
+    scene = load_fbx(path, fps)
+    name = re.sub(r"\W+", "_", path.stem).strip("_") or "model"
+    node_names = [strip(n) if strip_namespace else n for n in scene.node_names]
+    node_names = [n or f"node{k}" for k, n in enumerate(node_names)]
+    notes: list[str] = []
+    meshes = [m for m in scene.meshes if len(m.faces)]
+    skinned = [m for m in meshes if m.clusters]
+    if meshes and not skinned:
+        notes.append("the file has no skin: converted as a static mesh bound to one joint")
+    joints, ibm = _joints(scene, skinned, notes) if skinned or meshes else _animation_joints(scene)
+    rig = rig_from_joints(joints, ibm, scene.node_parents, node_names)
+    mesh = weights_file = None
+    textures: dict[str, bytes] = {}
+    if meshes:
+        mesh, joints_of, weights_of = _merged_mesh(scene, rig, meshes, ibm, name, notes)
+        textures = _materials(scene, mesh, name, notes)
+        weights_file = skin_weights(joints_of, weights_of, rig.names, mesh.positions, name, path,
+                                    notes if skinned else [])
+        methods = {m.skinning_method for m in skinned} - {0, None}
+        if methods:
+            notes.append("the skin is set to dual-quaternion skinning in the file; the weights are the lab's "
+                         "linear blend weights (the game can skin it with dual quaternions: --dq)")
+    htr_clips = _clips(scene, rig, clips, fps, notes)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes)
+
+
+def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[list[int], dict[int, np.ndarray]]:
+    """The clusters' bones, each with the inverse bind matrix ``geometry_to_bone · geometry_to_world^-1`` of
+    its mesh (the mesh's vertices are placed where its node puts them; the clusters' own bind-time matrices
+    disagree with each other in real files)."""
+    joints: list[int] = []
+    ibm: dict[int, np.ndarray] = {}
+    for mesh in skinned:
+        for c in mesh.clusters:
+            m = c.geometry_to_bone @ invert_affine(mesh.geometry_to_world)
+            if c.bone in ibm:
+                if not np.allclose(ibm[c.bone], m, atol=1e-5 * max(1.0, np.abs(m[:3, 3]).max())):
+                    notes.append(f"mesh {mesh.name!r}: joint {scene.node_names[c.bone]!r} has another bind pose "
+                                 "than in an earlier mesh; the first is used")
+                continue
+            ibm[c.bone] = m
+            joints.append(c.bone)
+    return joints, ibm
+
+
+def _animation_joints(scene: FbxScene) -> tuple[list[int], dict[int, np.ndarray]]:
+    """An animation-only file: its bone nodes (all non-root nodes when none is marked a bone), rest as bind."""
+    nodes = [k for k in range(len(scene.node_names)) if scene.node_is_bone[k]]
+    if not nodes:
+        nodes = [k for k in range(len(scene.node_names)) if scene.node_parents[k] >= 0]
+    return nodes, {k: invert_affine(scene.node_rest_world[k]) for k in nodes}
+
+
+def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int, np.ndarray], name: str,
+                 notes: list[str]):
+    """One mesh of every piece (cm, bind pose), its corners and triangles grouped by material, and per-vertex
+    influences (rig joint indices and weights)."""
+    positions, uvs, normals, corner_rows, tris, tri_material, joints, weights = [], [], [], [], [], [], [], []
+    v_offset = uv_offset = n_offset = corner_offset = 0
+    for mesh in meshes:
+        to_world = _to_bind_world(scene, rig, mesh, ibm)
+        p = mesh.positions @ to_world[:3, :3].T + to_world[:3, 3]
+        positions.append(p * M_TO_CM)
+        count = len(p)
+        j, w = _influences(rig, mesh, count)
+        joints.append(j)
+        weights.append(w)
+        corners = len(mesh.corner_v)
+        uv_index = -np.ones(corners, np.int64)
+        if mesh.uv is not None:
+            uvs.append(mesh.uv[0])
+            uv_index = mesh.uv[1] + uv_offset
+            uv_offset += len(mesh.uv[0])
+        n_index = -np.ones(corners, np.int64)
+        if mesh.normal is not None:
+            rotation = np.linalg.inv(to_world[:3, :3]).T
+            n = mesh.normal[0] @ rotation.T
+            normals.append(n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12))
+            n_index = mesh.normal[1] + n_offset
+            n_offset += len(mesh.normal[0])
+        corner_rows.append(np.stack([mesh.corner_v + v_offset, uv_index, n_index], 1))
+        fan, face_of = _fan(mesh.faces)
+        tris.append(fan + corner_offset)
+        local = mesh.face_material[face_of] if len(mesh.face_material) else np.zeros(len(fan), np.int64)
+        scene_material = np.array(mesh.materials + [-1])[np.clip(local, 0, len(mesh.materials))] \
+            if mesh.materials else np.full(len(fan), -1)
+        tri_material.append(scene_material)
+        v_offset += count
+        corner_offset += corners
+    rows = np.vstack(corner_rows)
+    if normals and any(m.normal is None for m in meshes):
+        notes.append("some pieces have no normals: smooth normals were made for the whole mesh")
+        normals = []
+    tris, tri_material = np.vstack(tris), np.concatenate(tri_material)
+    order = np.argsort(tri_material, kind="stable")  # one usemtl group per material
+    tris, tri_material = tris[order], tri_material[order]
+    positions = np.vstack(positions)
+    if not normals:
+        smooth = vertex_normals(positions, rows[:, 0][tris])
+        normals, rows[:, 2] = [smooth], rows[:, 0]
+    unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+    mesh = OBJMesh(positions, np.vstack(uvs) if uvs else np.zeros((0, 2)), np.vstack(normals), unique,
+                   inverse.ravel()[tris], pieces=[(name, 0)], source=scene.path)
+    starts = np.flatnonzero(np.r_[True, np.diff(tri_material) != 0])
+    mesh.material_ranges = [(int(tri_material[s]), int(s)) for s in starts]  # names filled in by _materials
+    width = max(x.shape[1] for x in joints)
+    joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
+    weights = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in weights])
+    return mesh, joints, weights
+
+
+def _to_bind_world(scene: FbxScene, rig: Rig, mesh: FbxMesh, ibm: dict[int, np.ndarray]) -> np.ndarray:
+    """The matrix taking this mesh's geometry into the bind pose the rig's joints were given."""
+    if mesh.clusters:
+        return mesh.geometry_to_world
+    k = max(rig.joint_ancestor(scene.node_parents, mesh.node), 0)  # a rigid piece: follows its nearest joint
+    jn = rig.nodes[k]
+    rel = (invert_affine(scene.node_rest_world[jn]) if jn >= 0 else np.eye(4)) @ mesh.geometry_to_world
+    return invert_affine(ibm[jn]) @ rel if jn >= 0 else rel
+
+
+def _influences(rig: Rig, mesh: FbxMesh, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(V,K) rig joint indices and weights of a piece, from its clusters (a rigid piece: its joint)."""
+    if not mesh.clusters:
+        return np.zeros((count, 1), np.int64), np.ones((count, 1))
+    vertex = np.concatenate([c.vertices for c in mesh.clusters])
+    joint = np.concatenate([np.full(len(c.vertices), rig.index(c.bone)) for c in mesh.clusters])
+    weight = np.concatenate([c.weights for c in mesh.clusters])
+    if len(vertex) and not 0 <= vertex.min() <= vertex.max() < count:
+        raise FormatError(None, f"mesh {mesh.name!r}", "a skin cluster names a vertex the mesh does not have")
+    slots = np.bincount(vertex, minlength=count)
+    width = max(int(slots.max()) if len(slots) else 1, 1)
+    order = np.argsort(vertex, kind="stable")
+    vertex, joint, weight = vertex[order], joint[order], weight[order]
+    slot = np.arange(len(vertex)) - np.repeat(np.cumsum(slots) - slots, slots)
+    j, w = np.zeros((count, width), np.int64), np.zeros((count, width))
+    j[vertex, slot], w[vertex, slot] = joint, weight
+    return j, w
+
+
+def _fan(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fan triangles (indices of face corners) of polygons given as (first corner, corner count)."""
+    faces = faces[faces[:, 1] >= 3]
+    n_tris = faces[:, 1] - 2
+    face = np.repeat(np.arange(len(faces)), n_tris)
+    k = np.arange(n_tris.sum()) - np.repeat(np.cumsum(n_tris) - n_tris, n_tris)
+    base = faces[face, 0]
+    return np.stack([base, base + k + 1, base + k + 2], 1), face
+
+
+def _materials(scene: FbxScene, mesh: OBJMesh, name: str, notes: list[str]) -> dict[str, bytes]:
+    """MTL materials for the FBX materials the triangles use (diffuse colour, opacity, texture as PNG)."""
+    textures: dict[str, bytes] = {}
+    names: dict[int, str] = {}
+    for index, _ in mesh.material_ranges:
+        if index in names:
+            continue
+        source = scene.materials[index] if index >= 0 else {"name": "default", "diffuse": [0.8, 0.8, 0.8], "opacity": 1.0}
+        label = re.sub(r"\W+", "_", strip(source["name"]) or f"material{index}").strip("_") or f"material{index}"
+        material = Material(f"{name}_{label}", tuple(float(c) for c in source["diffuse"]),
+                            opacity=float(min(max(source.get("opacity", 1.0), 0.0), 1.0)))
+        while material.name in mesh.materials:
+            material.name += "_"
+        png = _texture_png(scene, index, source, notes) if index >= 0 else None
+        if png is not None:
+            textures[f"{material.name}.png"] = png
+            material.texture = Path(f"{material.name}.png")
+        mesh.materials[material.name] = material
+        names[index] = material.name
+    mesh.material_ranges = [(names[index], first) for index, first in mesh.material_ranges]
+    return textures
+
+
+def _texture_png(scene: FbxScene, index: int, source: dict, notes: list[str]) -> bytes | None:
+    data = scene.textures.get(index)
+    file_name = source.get("texture")
+    if data is None and file_name:
+        for candidate in (Path(file_name), scene.path.parent / Path(file_name).name):
+            if candidate.is_file():
+                data = candidate.read_bytes()
+                break
+        else:
+            notes.append(f"material {source['name']!r}: texture {Path(file_name).name!r} is not beside the file "
+                         "(drawn in its colour)")
+    if data is None:
+        return None
+    out = io.BytesIO()
+    try:
+        Image.open(io.BytesIO(data)).convert("RGB").save(out, format="PNG")
+    except (OSError, ValueError, Image.DecompressionBombError):
+        notes.append(f"material {source['name']!r}: its texture is not a readable image (drawn in its colour)")
+        return None
+    return out.getvalue()
+
+
+def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes: list[str]) -> dict[str, HTRFile]:
+    """One HTR per animation stack (still or empty stacks dropped with a note); none: the rest pose."""
+    stacks = scene.stacks
+    if clips:
+        known = [s.name for s in stacks]
+        missing = [c for c in clips if c not in known]
+        if missing:
+            raise FormatError(scene.path, "animation stacks", f"no stack named {missing[0]!r}; the stacks are "
+                              f"{', '.join(known) or 'none'}")
+        stacks = [s for s in stacks if s.name in clips]
+    out: dict[str, HTRFile] = {}
+    used: set[str] = set()
+    rest = np.stack([scene.node_rest_world[n] if n >= 0 else np.eye(4) for n in rig.nodes])
+    for stack in stacks:
+        joint_world = np.stack([stack.world[:, n] if n >= 0 else np.tile(np.eye(4), (len(stack.world), 1, 1))
+                                for n in rig.nodes], axis=1)
+        still = np.ptp(joint_world, axis=0).max() < STILL
+        if still and np.abs(to_cm(joint_world[0]) - rig.bind).max() < STILL * 1e3:
+            notes.append(f"animation stack {stack.name!r} holds the bind pose and does not move: dropped")
+            continue
+        clip_name = safe_name(re.sub(r"\W+", "_", stack.name).strip("_") or "clip", used)
+        out[clip_name] = clip_htr(rig, joint_world, fps, clip_name, scene.path)
+    if not out:
+        out["rest"] = clip_htr(rig, rest[None], fps, "rest", scene.path)
+    return out
+
+
+def convert_fbx_file(path: str | Path, out: str | Path, clips: list[str] | None = None, fps: float = 30.0,
+                     strip_namespace: bool = False) -> list[Path]:
+    """Convert and write the lab's files into ``out`` (an animation-only file: its HTR files alone)."""
+    return write_character(convert_fbx(path, clips, fps, strip_namespace), out, Path(path).name)
+
+
+def load_fbx_character(path: str | Path, fps: float = 30.0, strip_namespace: bool = True):
+    """A playable SkinnedGameObject straight from an FBX file (the same conversion, in memory)."""
+    return playable(convert_fbx(path, None, fps, strip_namespace), path)
+

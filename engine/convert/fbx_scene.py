@@ -1,0 +1,131 @@
+"""An FBX file as plain arrays: :mod:`engine.convert.fbx_reader` run in a child process, its answer loaded.
+
+A crash of the ufbx binding, a hang or a runaway allocation ends only the child; here it becomes one
+:class:`FormatError` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from engine.convert.fbx_reader import EXIT_REFUSED
+from engine.errors import FormatError
+from engine.formats.files import read_bytes
+
+TIMEOUT = 300.0
+MEMORY_LIMIT = 4 << 30  # address space of the child
+
+
+@dataclass
+class Cluster:
+    bone: int                   # node index
+    vertices: np.ndarray
+    weights: np.ndarray
+    geometry_to_bone: np.ndarray
+    geometry_to_world: np.ndarray
+
+
+@dataclass
+class FbxMesh:
+    name: str
+    node: int
+    positions: np.ndarray       # (V,3) control points, geometry space, metres
+    corner_v: np.ndarray        # (C,) control point of each face corner
+    faces: np.ndarray           # (F,2) first corner and corner count
+    face_material: np.ndarray   # (F,) index into ``materials`` (may be empty)
+    materials: list[int]        # scene material indices
+    uv: tuple[np.ndarray, np.ndarray] | None       # values, index per corner
+    normal: tuple[np.ndarray, np.ndarray] | None
+    geometry_to_world: np.ndarray
+    clusters: list[Cluster]
+    skinning_method: int | None  # ufbx: 0 linear, 1 rigid, 2 dual quaternion, 3 blended; None: no skin
+    dq_vertices: np.ndarray
+    dq_weights: np.ndarray
+
+
+@dataclass
+class FbxStack:
+    name: str
+    begin: float
+    end: float
+    world: np.ndarray           # (F,N,4,4) node world matrices sampled at the scene's ``fps``
+
+
+@dataclass
+class FbxScene:
+    path: Path
+    node_names: list[str]
+    node_parents: np.ndarray
+    node_is_bone: np.ndarray
+    node_rest_world: np.ndarray
+    conversion: np.ndarray      # the file's own space → this scene's (Y up, metres)
+    materials: list[dict]
+    textures: dict[int, bytes]  # embedded texture content by material index
+    meshes: list[FbxMesh]
+    stacks: list[FbxStack]
+    fps: float
+    unit_meters: float
+
+
+def looks_like_fbx(path: Path) -> bool:
+    head = read_bytes(path)[:64]
+    return head.startswith(b"Kaydara FBX Binary") or b"FBXHeaderExtension" in read_bytes(path)[:4096] or \
+        head.lstrip().startswith(b"; FBX")
+
+
+def load_fbx(path: str | Path, fps: float = 30.0) -> FbxScene:
+    """Read ``path`` in a child process (ufbx) and return its scene, or raise FormatError naming the file."""
+    path = Path(path)
+    read_bytes(path)  # a missing or unreadable file is reported here, by name
+    if not looks_like_fbx(path):
+        raise FormatError(path, None, "not an FBX file: expected binary FBX ('Kaydara FBX Binary') or ASCII FBX")
+    with tempfile.TemporaryDirectory(prefix="fbx_") as tmp:
+        out = Path(tmp) / "scene.npz"
+        try:
+            run = subprocess.run([sys.executable, "-m", "engine.convert.fbx_reader", str(path), str(out), "--fps",
+                                  repr(float(fps))], capture_output=True, text=True, timeout=TIMEOUT,
+                                 preexec_fn=_limit_memory)
+        except subprocess.TimeoutExpired:
+            raise FormatError(path, None, f"the FBX reader took more than {TIMEOUT:.0f} s on this file") from None
+        if run.returncode == EXIT_REFUSED:
+            message = json.loads(run.stdout.strip().splitlines()[-1]).get("error", "unreadable")
+            raise FormatError(path, None, f"not a readable FBX file (ufbx: {message})")
+        if run.returncode != 0 or not out.exists():
+            how = f"signal {-run.returncode}" if run.returncode < 0 else f"exit {run.returncode}"
+            raise FormatError(path, None, f"the FBX reader crashed on this file ({how}); it may be corrupt")
+        with np.load(out) as data:
+            return _scene(path, {k: data[k] for k in data.files})
+
+
+def _limit_memory() -> None:
+    import resource
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
+def _scene(path: Path, a: dict[str, np.ndarray]) -> FbxScene:
+    info = json.loads(bytes(a["info"]))
+    meshes = []
+    for m in info["meshes"]:
+        k = m["index"]
+
+        def pair(key, k=k):
+            return (a[f"mesh{k}_{key}_values"], a[f"mesh{k}_{key}_indices"]) if f"mesh{k}_{key}_values" in a else None
+        clusters = [Cluster(c["bone"], a[f"mesh{k}_cluster{c['index']}_vertices"], a[f"mesh{k}_cluster{c['index']}_weights"],
+                            a[f"mesh{k}_cluster{c['index']}_geometry_to_bone"],
+                            a[f"mesh{k}_cluster{c['index']}_geometry_to_world"]) for c in m["clusters"]]
+        meshes.append(FbxMesh(m["name"], m["node"], a[f"mesh{k}_positions"], a[f"mesh{k}_corner_v"], a[f"mesh{k}_faces"],
+                              a[f"mesh{k}_face_material"], m["materials"], pair("uv"), pair("normal"),
+                              a[f"mesh{k}_geometry_to_world"], clusters, m["skinning_method"],
+                              a.get(f"mesh{k}_dq_vertices", np.zeros(0, np.int64)),
+                              a.get(f"mesh{k}_dq_weights", np.zeros(0))))
+    stacks = [FbxStack(s["name"], s["begin"], s["end"], a[f"stack{k}_world"]) for k, s in enumerate(info["stacks"])]
+    textures = {k: bytes(a[f"texture_{k}"]) for k in range(len(info["materials"])) if f"texture_{k}" in a}
+    return FbxScene(path, info["nodes"], a["node_parents"], a["node_is_bone"], a["node_rest_world"], a["conversion"],
+                    info["materials"], textures, meshes, stacks, info["fps"], info["unit_meters"])

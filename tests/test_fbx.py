@@ -1,0 +1,130 @@
+"""FBX straight in: each shared FBX converts, and ``pose`` at the reference's time matches the deformed mesh the
+authoring tool (Maya, Blender, 3ds Max) exported itself, to 1e-4 of the model's height."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from engine.cli import main
+from engine.formats.htr import read_htr
+from engine.formats.obj import read_obj
+from tests.conftest import ROOT, SHARED
+
+FBX = SHARED / "fbx"
+# the lab's HTR has one scale per joint and frame: a stack that scales a joint unevenly cannot be carried
+NON_UNIFORM = pytest.mark.xfail(strict=True, reason="non-uniform joint scale: HTR carries one scale per joint")
+# file, stack, reference OBJ, time (s), fps of the file
+REFERENCES = [
+    ("maya_kenney_character_7700_binary", "Take_001", "maya_kenney_character_4", 4 / 24, 24),
+    ("maya_kenney_character_7700_binary", "Take_001", "maya_kenney_character_9", 9 / 24, 24),
+    ("blender_279_sausage_7400_binary", "Skeleton_Base", "blender_279_sausage_base_0", 0.0, 24),
+    ("blender_279_sausage_7400_binary", "Skeleton_Spin", "blender_279_sausage_spin_15", 15 / 24, 24),
+    ("blender_279_sausage_7400_binary", "Skeleton_Wiggle", "blender_279_sausage_wiggle_20", 20 / 24, 24),
+    ("blender_279_sausage_6100_ascii", "Base", "blender_279_sausage_base_0", 0.0, 24),
+    ("blender_279_sausage_6100_ascii", "Wiggle", "blender_279_sausage_wiggle_20", 20 / 24, 24),
+    ("maya_game_sausage_7500_binary_combined", "wiggle", "maya_game_sausage_wiggle_10", 10 / 24, 24),
+    ("maya_game_sausage_7500_binary_combined", "wiggle", "maya_game_sausage_wiggle_18", 18 / 24, 24),
+    ("maya_game_sausage_7500_binary_combined", "spin", "maya_game_sausage_spin_7", 27 / 24, 24),
+    ("maya_game_sausage_7500_binary_combined", "spin", "maya_game_sausage_spin_15", 35 / 24, 24),
+    pytest.param("maya_game_sausage_7500_binary_combined", "deform", "maya_game_sausage_deform_8", 48 / 24, 24,
+                 marks=NON_UNIFORM),
+    pytest.param("maya_game_sausage_7500_binary_combined", "deform", "maya_game_sausage_deform_15", 55 / 24, 24,
+                 marks=NON_UNIFORM),
+    ("max_transformed_skin_7500_binary", "Take_001", "max_transformed_skin_5", 5 / 30, 30),
+    ("max_transformed_skin_7500_binary", "Take_001", "max_transformed_skin_15", 15 / 30, 30),
+    ("blender_293_half_skinned_7400_binary", "rest", "blender_293_half_skinned", 0.0, 24),
+]
+
+
+@pytest.fixture(scope="module")
+def fbx_dir():
+    if not (FBX / "README.md").exists():
+        pytest.skip(f"no FBX test files at {FBX} (third-party files; set SKINNING_SHARED)")
+    return FBX
+
+
+@pytest.fixture(scope="module")
+def converted(fbx_dir, tmp_path_factory):
+    """Each FBX converted once, with the stacks' start times and the file-to-engine space conversion."""
+    from engine.convert.converted import write_character
+    from engine.convert.fbx import convert_fbx
+    from engine.convert.fbx_scene import load_fbx
+    out = {}
+    for stem, fps in {((r.values if hasattr(r, "values") else r)[0], (r.values if hasattr(r, "values") else r)[4])
+                      for r in REFERENCES}:
+        folder = tmp_path_factory.mktemp(stem)
+        character = convert_fbx(fbx_dir / f"{stem}.fbx", fps=fps)
+        write_character(character, folder / "out", f"{stem}.fbx")
+        scene = load_fbx(fbx_dir / f"{stem}.fbx", fps)
+        starts = {re.sub(r"\W+", "_", s.name).strip("_"): s.begin for s in scene.stacks}
+        out[stem] = (folder / "out", starts, scene.conversion, character.notes)
+    return out
+
+
+def reference_in_engine_space(path, conversion) -> tuple[np.ndarray, bool, float]:
+    """The reference's vertices in the engine's space (cm, Y up), whether they follow the FBX's control-point
+    order, and the tolerance the reference asks for (in its own units) if any."""
+    text = path.read_text(errors="replace")
+    positions = read_obj(path, load_materials=False).positions
+    p = (positions @ conversion[:3, :3].T + conversion[:3, 3]) * 100.0
+    tolerance = re.search(r"ufbx:tolerance=([0-9.e-]+)", text)
+    return p, "ufbx:bad_order" not in text, float(tolerance.group(1)) if tolerance else 0.0
+
+
+def _id(r) -> str:
+    values = r.values if hasattr(r, "values") else r
+    return f"{values[2]}-{values[0].rsplit('_', 2)[-2]}"
+
+
+@pytest.mark.parametrize("stem, clip, reference, time, fps", REFERENCES, ids=[_id(r) for r in REFERENCES])
+def test_pose_matches_the_authoring_tools_own_deformed_mesh(converted, fbx_dir, tmp_path, stem, clip, reference,
+                                                            time, fps):
+    folder, starts, conversion, notes = converted[stem]
+    htr = folder / f"{stem}_{clip}.htr"
+    if htr.exists():
+        frame = int(round((time - starts.get(clip, 0.0)) * fps))
+        frames = int(read_htr(htr).num_frames)
+        frame = min(frame, frames - 1)  # past a stack's last key the FBX holds it (Blender's wiggle_20 is there)
+        posed = tmp_path / "posed.obj"
+        assert main(["pose", "--obj", str(folder / f"{stem}.obj"), "--weights", str(folder / f"{stem}_weights.xml"),
+                     "--htr", str(htr), "--frame", str(frame), "--out", str(posed)]) == 0
+        mine = read_obj(posed, load_materials=False).positions
+    else:  # a stack that holds the bind pose is dropped, with a note: the reference is then the mesh as bound
+        assert any("holds the bind pose" in note and f"_{clip}_" in re.sub(r"\W+", "_", note) for note in notes), notes
+        mine = read_obj(folder / f"{stem}.obj", load_materials=False).positions
+    expected, ordered, tolerance = reference_in_engine_space(fbx_dir / f"{reference}.obj", conversion)
+    height = float(np.ptp(expected, axis=0).max())
+    if ordered:
+        assert mine.shape == expected.shape
+        error = float(np.abs(mine - expected).max())
+    else:  # the tool wrote its vertices in another order: match by position, both ways
+        from scipy.spatial import cKDTree
+        error = max(float(cKDTree(expected).query(mine)[0].max()), float(cKDTree(mine).query(expected)[0].max()))
+    assert error <= 1e-4 * height, (error, height)
+
+
+def test_the_half_skinned_plane_keeps_its_unweighted_vertices(converted):
+    folder, _, _, _ = converted["blender_293_half_skinned_7400_binary"]
+    from engine.formats.weights import read_weights
+    weights = read_weights(folder / "blender_293_half_skinned_7400_binary_weights.xml")
+    assert len(weights.points) == 4 and len(np.unique(np.concatenate([j.indices for j in weights.joints]))) == 2
+
+
+def test_every_fuzzed_fbx_is_one_line_naming_it(fbx_dir):
+    files = sorted((fbx_dir / "fuzz").glob("*.fbx"))
+    assert len(files) > 50
+    script = ("import sys\nfrom engine.cli import main\nfor f in sys.argv[1:]:\n"
+              "    print(f, main(['info', f]), flush=True)\n")
+    run = subprocess.run([sys.executable, "-c", script, *map(str, files)], capture_output=True, text=True, cwd=ROOT,
+                         timeout=900)
+    assert run.returncode == 0, run.stderr[-2000:]
+    codes = [line.rsplit(" ", 1)[1] for line in run.stdout.splitlines()]
+    errors = [line for line in run.stderr.splitlines() if line.startswith("error:")]
+    assert codes == ["1"] * len(files)
+    assert len(errors) == len(files) and all(f.name in e for f, e in zip(files, errors, strict=True))
+    assert "Traceback" not in run.stderr
