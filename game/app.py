@@ -12,7 +12,8 @@ from game.options import SCENE_ONLY, VIEWER_ONLY, parser
 def wants_viewer(args, argv: list[str]) -> bool:
     """``view`` first, or any model file: the viewer; otherwise the playable scene. Options of the other mode
     are refused in one line rather than ignored."""
-    viewer = bool(argv[:1] == ["view"]) or any(x is not None for x in (args.obj, args.weights, args.htr, args.gltf))
+    viewer = bool(argv[:1] == ["view"]) or any(x is not None for x in (args.obj, args.weights, args.htr, args.gltf,
+                                                                       args.fbx, args.anim))
     mode, other = ("viewer", SCENE_ONLY) if viewer else ("playable scene", VIEWER_ONLY)
     given = [name for name in other if getattr(args, name) not in (None, False)]
     if given:

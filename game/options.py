@@ -40,6 +40,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--htr", type=Path, action="append", help="an HTR clip; repeat for several clips")
     p.add_argument("--texture", type=Path, help="texture image (default: the MTL's map_Kd)")
     p.add_argument("--gltf", type=Path, help="load a rigged glTF/GLB directly")
+    p.add_argument("--fbx", type=Path, help="load a rigged FBX directly (Mixamo, Maya, Blender, 3ds Max)")
+    p.add_argument("--anim", type=Path, action="append", help="more clips from an animation-only FBX (or a glTF); "
+                   "repeat for several; joints are matched by name, namespaces stripped")
     p.add_argument("--clip", help="start with this clip (name or index)")
     p.add_argument("--headless", action="store_true", help="render offscreen (EGL), no window")
     p.add_argument("--frames", type=positive_int, default=1, help="headless: frames to render")

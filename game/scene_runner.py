@@ -15,7 +15,7 @@ from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
 from engine.gameplay.sample_scene import attach_view, build, frame_record
 from game.headless import save_gif, save_image
-from game.viewer_setup import texture_for
+from game.viewer_setup import texture_for, texture_missing
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
 Shift  run     J / left click  jab     E  wave
@@ -41,6 +41,13 @@ def make_game(args):
     return game
 
 
+def untextured(view, args) -> None:
+    """--no-texture: every character in its materials' colours."""
+    if args.no_texture or texture_missing(args):
+        for _, renderer in view.characters:
+            renderer.use_texture = False
+
+
 def run_scene(args) -> int:
     if args.headless:
         return run_scene_headless(args)
@@ -54,6 +61,7 @@ def run_scene_headless(args) -> int:
     window = headless_context()
     game = make_game(args)
     view = attach_view(game, texture_for(game.player, args))
+    untextured(view, args)
     target = Offscreen(*args.size)
     game.camera.aspect = args.size[0] / args.size[1]
     images, log, last, draw_ms = [], [], None, []
@@ -100,6 +108,7 @@ def run_scene_window(args) -> int:
         raise EngineError(f"cannot open a window ({exc})") from None
     game = make_game(args)
     view = attach_view(game, texture_for(game.player, args))
+    untextured(view, args)
     keys = key.KeyStateHandler()
     names = {getattr(key, name): name for name in KEY_ACTIONS if name != "SHIFT"}
     names.update({key.LSHIFT: "SHIFT", key.RSHIFT: "SHIFT"})

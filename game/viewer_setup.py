@@ -12,15 +12,27 @@ from engine.skinning.sample import SAMPLE
 def load_character(args):
     from engine.skinning import SkinnedGameObject
 
-    if args.gltf is not None:
-        if any(x is not None for x in (args.obj, args.weights, args.htr)):
-            raise EngineError("--gltf is a whole character: give it alone, without --obj, --weights or --htr")
-        from engine.convert.gltf import load_gltf_character
-        return load_gltf_character(args.gltf)
+    if args.gltf is not None or args.fbx is not None:
+        if args.gltf is not None and args.fbx is not None:
+            raise EngineError("--gltf and --fbx are each a whole character: give one of them")
+        flag = "--gltf" if args.gltf is not None else "--fbx"
+        if args.obj is not None or args.weights is not None:
+            raise EngineError(f"{flag} is a whole character: give it without --obj or --weights (--htr and --anim "
+                              "add clips to it)")
+        if args.gltf is not None:
+            from engine.convert.gltf import load_gltf_character
+            character = load_gltf_character(args.gltf)
+        else:
+            from engine.convert.fbx import load_fbx_character
+            character = load_fbx_character(args.fbx)
+        add_clips(character, extra_clips(args, character.skeleton.names))
+        return character
+    if args.anim:
+        raise EngineError("--anim adds clips to a character given with --gltf or --fbx")
     if args.obj is not None and args.weights is None and args.htr is None:
         from engine.formats import read_obj
         return SkinnedGameObject.from_static_mesh(read_obj(args.obj), args.obj.stem)  # e.g. a posed OBJ
-    if args.htr is not None and args.obj is None and args.weights is None:  # a clip before any skin
+    if args.htr is not None and args.obj is None and args.weights is None and not args.anim:  # a clip before any skin
         from engine.animation.clip import AnimationClip
         skeleton, first = AnimationClip.load(args.htr[0])
         clips = [first] + [AnimationClip.load(p)[1] for p in args.htr[1:]]
@@ -34,23 +46,60 @@ def load_character(args):
     return SkinnedGameObject.load(obj, weights, htr)
 
 
+def extra_clips(args, joint_names: list[str]) -> list[tuple[str, object]]:
+    """(source, AnimationClip) for every --htr and --anim given beside a whole character: an FBX's clips are taken
+    for the character's joints (by name, namespaces stripped)."""
+    from engine.animation.clip import AnimationClip
+    out = [(str(p), AnimationClip.load(p)[1]) for p in args.htr or []]
+    for path in args.anim or []:
+        if Path(path).suffix.lower() in (".glb", ".gltf"):
+            from engine.convert.gltf import convert as convert_clips
+            converted = convert_clips(path)
+        else:
+            from engine.convert.fbx import convert_fbx
+            converted = convert_fbx(path, strip_namespace=True, joint_names=joint_names)
+        stem = Path(path).stem
+        out += [(f"{path} ({name})", AnimationClip.from_htr(htr, f"{stem}_{name}")) for name, htr in converted.clips.items()]
+    return out
+
+
+def add_clips(character, clips: list[tuple[str, object]]) -> None:
+    """Append clips whose joints are the character's (matched by name, namespaces stripped), or say which are not."""
+    from engine.convert.fbx import strip
+    from engine.errors import MismatchError
+    from engine.skinning.validation import listed
+    names = character.skeleton.names
+    for source, clip in clips:
+        clip.joint_names = [strip(n) for n in clip.joint_names]
+        missing = [n for n in names if n not in clip.joint_names]
+        if missing:
+            unknown = [n for n in clip.joint_names if n not in names]
+            raise MismatchError(f"{source}: the clip has no track for {len(missing)} of the character's joints "
+                                f"({listed(missing)})" + (f"; its own joints not in the character: {listed(unknown)}"
+                                                          if unknown else ""))
+        character.clips.append(clip.reordered(names))
+
+
 def texture_for(character, args) -> Path | None:
-    if args.no_texture and args.texture is None:
+    """The image given with --texture (laid over every material), or None: each material draws its own."""
+    if args.texture is None:
         return None
-    path = args.texture or character.bind_mesh.texture_path
-    if path is None:
+    if not Path(args.texture).exists():
+        warnings.warn(f"texture {args.texture} not found; drawing untextured", stacklevel=2)
         return None
-    if not Path(path).exists():
-        warnings.warn(f"texture {path} not found; drawing untextured", stacklevel=2)
-        return None
-    return Path(path)
+    return Path(args.texture)
+
+
+def texture_missing(args) -> bool:
+    """A --texture that is not there: the character is drawn untextured (after a warning)."""
+    return args.texture is not None and not Path(args.texture).exists()
 
 
 def configure(view, character, args) -> None:
     o = view.options
-    o.texture = o.texture and not args.no_texture
+    o.texture = o.texture and not args.no_texture and not texture_missing(args)
     o.bones, o.xray, o.mesh = args.bones, args.xray, not args.no_mesh
-    if args.htr is not None and args.obj is None:  # a skeleton alone: its joints are what there is to see
+    if args.htr is not None and args.obj is None and args.gltf is None and args.fbx is None:  # a skeleton alone
         o.bones, o.texture = True, False
     view.camera.yaw = 25.0 if args.camera_yaw is None else args.camera_yaw
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch

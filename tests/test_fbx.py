@@ -127,4 +127,120 @@ def test_every_fuzzed_fbx_is_one_line_naming_it(fbx_dir):
     errors = [line for line in run.stderr.splitlines() if line.startswith("error:")]
     assert codes == ["1"] * len(files)
     assert len(errors) == len(files) and all(f.name in e for f, e in zip(files, errors, strict=True))
+    assert all("FBX" in e for e in errors)  # answered by the FBX reader, not misread as another format
     assert "Traceback" not in run.stderr
+
+
+def test_info_summarises_fbx_and_gltf(fbx_dir, capsys):
+    import json
+    assert main(["info", "--json", str(fbx_dir / "maya_kenney_character_7700_binary.fbx")]) == 0
+    fbx = json.loads(capsys.readouterr().out)
+    assert (fbx["kind"], fbx["vertices"], fbx["skins"], fbx["joints"]) == ("FBX", 804, 1, 45)
+    assert fbx["stacks"] == {"Take 001": pytest.approx(20 / 24, abs=1e-3)}
+    assert main(["info", "--json", str(fbx_dir / "blender_279_sausage_6100_ascii.fbx")]) == 0
+    assert set(json.loads(capsys.readouterr().out)["stacks"]) == {"Default Take", "Base", "Spin", "Wiggle"}
+
+
+def test_the_demo_plays_an_fbx_and_refuses_clips_of_another_skeleton(fbx_dir, tmp_path):
+    shot = tmp_path / "kenney.png"
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
+                          str(fbx_dir / "maya_kenney_character_7700_binary.fbx"), "--frames", "8", "--size", "200x200",
+                          "--screenshot", str(shot)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    from PIL import Image
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert (np.abs(image - 128).sum(axis=2) > 40).mean() > 0.03
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
+                          str(fbx_dir / "maya_kenney_character_7700_binary.fbx"), "--anim",
+                          str(fbx_dir / "blender_279_sausage_7400_binary.fbx")], capture_output=True, text=True,
+                         cwd=ROOT, timeout=300)
+    assert run.returncode == 1
+    line = run.stderr.strip().splitlines()[-1]
+    assert "blender_279_sausage_7400_binary.fbx" in line and "has no joint named" in line
+    assert "(45 of the character's 45 joints)" in line
+
+
+def test_an_animation_only_file_converts_to_its_clips_and_plays_on_its_character(fbx_dir, tmp_path):
+    """The sausage's own clips, taken from it as if from an animation-only download, play on it again."""
+    out = tmp_path / "anim"
+    assert main(["convert", str(fbx_dir / "maya_game_sausage_7500_binary_combined.fbx"), "--out", str(out),
+                 "--clip", "spin", "--fps", "24"]) == 0
+    assert (out / "maya_game_sausage_7500_binary_combined_spin.htr").exists()
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
+                          str(fbx_dir / "maya_game_sausage_7500_binary_combined.fbx"), "--anim",
+                          str(fbx_dir / "maya_game_sausage_7500_binary_combined.fbx"), "--clip", "spin", "--frames", "2"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+
+
+@pytest.fixture
+def edited(fbx_dir, tmp_path):
+    """Two FBX files edited from the shared ASCII sausage: two skinned meshes in two materials, and its
+    animation alone (see tests/fbx_edit.py)."""
+    from tests.fbx_edit import animation_only, two_skins_two_materials
+    source = (fbx_dir / "blender_279_sausage_6100_ascii.fbx").read_text()
+    two, anim = tmp_path / "two.fbx", tmp_path / "anim.fbx"
+    two.write_text(two_skins_two_materials(source))
+    anim.write_text(animation_only(source))
+    return two, anim
+
+
+def test_two_skinned_meshes_merge_into_one_obj_with_a_group_per_material(edited, tmp_path):
+    two, _ = edited
+    out = tmp_path / "out"
+    assert main(["convert", str(two), "--out", str(out), "--fps", "24"]) == 0
+    mesh = read_obj(out / "two.obj")
+    assert mesh.vertex_count == 2 * 290 and [n for n, _ in mesh.material_ranges] == ["two_unnamed", "two_red"]
+    assert mesh.materials["two_red"].diffuse == pytest.approx((0.9, 0.1, 0.1))
+    # both pieces skin as the FBX's own clusters say: sum of w · W_bone(t) · geometry_to_bone · v (normalised)
+    from engine.convert.fbx_scene import load_fbx
+    scene = load_fbx(two, 24)
+    for clip in ("Spin", "Wiggle"):
+        posed = tmp_path / f"{clip}.obj"
+        assert main(["pose", "--obj", str(out / "two.obj"), "--weights", str(out / "two_weights.xml"), "--htr",
+                     str(out / f"two_{clip}.htr"), "--frame", "10", "--out", str(posed)]) == 0
+        mine = read_obj(posed, load_materials=False).positions
+        world = next(st for st in scene.stacks if st.name == clip).world[10]
+        expected = []
+        for piece in scene.meshes:
+            total, weight = np.zeros((len(piece.positions), 3)), np.zeros(len(piece.positions))
+            for c in piece.clusters:
+                m = world[c.bone] @ c.geometry_to_bone
+                total[c.vertices] += c.weights[:, None] * (piece.positions[c.vertices] @ m[:3, :3].T + m[:3, 3])
+                weight[c.vertices] += c.weights
+            expected.append(total / weight[:, None] * 100.0)
+        expected = np.vstack(expected)
+        assert np.abs(mine - expected).max() < 1e-4 * np.ptp(expected, axis=0).max()
+    shot = tmp_path / "two.png"
+    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx", str(two), "--size", "240x240",
+                          "--screenshot", str(shot)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    from PIL import Image
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    red = (image[..., 0] > 2 * image[..., 1] + 20) & (image[..., 0] > 2 * image[..., 2] + 20)
+    # the first copy, in its own grey (Kd 0.64, shaded): neutral and darker than the background (128) and its grid (107)
+    grey = (np.abs(image[..., 0] - image[..., 2]) < 8) & (image[..., 0] < 100)
+    assert red.mean() > 0.01 and grey.mean() > 0.01
+
+
+def test_an_animation_only_file_gives_its_clips_to_a_character_by_joint_name(edited, tmp_path):
+    two, anim = edited
+    out = tmp_path / "anim"
+    assert main(["convert", str(anim), "--out", str(out), "--fps", "24"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["anim_Default_Take.htr", "anim_Spin.htr", "anim_Wiggle.htr"]
+    import argparse
+
+    from engine.convert.fbx import load_fbx_character
+    from game.viewer_setup import add_clips, extra_clips
+    character = load_fbx_character(two)
+    own = len(character.clips)
+    add_clips(character, extra_clips(argparse.Namespace(htr=None, anim=[anim]), character.skeleton.names))
+    names = [c.name for c in character.clips]
+    assert "anim_Spin" in names and len(names) == own + 3
+    worlds = []
+    for name in ("Spin", "anim_Spin"):  # the same clip, from the character's file and from the animation alone
+        character.set_clip(names.index(name))
+        character.playback.seek_frame(12)
+        character.apply_pose()
+        worlds.append(character.joint_world_matrices().copy())
+    assert np.abs(worlds[0] - worlds[1]).max() < 1e-6

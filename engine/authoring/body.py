@@ -73,7 +73,7 @@ def build_mesh(name: str, around: int = 24) -> tuple[OBJMesh, dict[str, np.ndarr
     unique, inverse = np.unique(triples, axis=0, return_inverse=True)
     mesh = OBJMesh(positions, np.vstack(uvs), normals, unique, inverse.reshape(-1, 3), pieces=pieces,
                    material_ranges=[(f"{name}_skin", 0)],
-                   materials={f"{name}_skin": Material(f"{name}_skin", (1, 1, 1), Path(f"{name}.png"))})
+                   materials={f"{name}_skin": Material(f"{name}_skin", (0.62, 0.62, 0.64), Path(f"{name}.png"))})
     return mesh, {n: np.concatenate(w) for n, w in weights.items()}
 
 

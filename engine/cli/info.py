@@ -13,20 +13,27 @@ from engine.formats import read_htr, read_obj, read_weights
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("info", help="summarise an OBJ, HTR or weights XML file")
+    p = sub.add_parser("info", help="summarise an OBJ, HTR, weights XML, FBX or glTF file")
     p.add_argument("file", type=Path)
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(run=run)
 
 
 def kind_of(path: Path) -> str:
+    """obj, htr, xml, fbx or gltf: by the name's suffix, else by the first bytes."""
     suffix = path.suffix.lower()
-    if suffix in (".obj", ".htr", ".xml"):
+    if suffix in (".obj", ".htr", ".xml", ".fbx"):
         return suffix[1:]
+    if suffix in (".glb", ".gltf"):
+        return "gltf"
     try:
         head = path.read_bytes()[:512].lstrip()
     except OSError as exc:
         raise FormatError(path, None, f"cannot read the file ({exc.strerror})") from None
+    if head.startswith(b"Kaydara FBX Binary") or head.startswith(b"; FBX"):
+        return "fbx"
+    if head.startswith(b"glTF") or (head.startswith(b"{") and b'"asset"' in head):
+        return "gltf"
     if head.startswith(b"<"):
         return "xml"
     if b"[Header]" in head:
@@ -36,6 +43,10 @@ def kind_of(path: Path) -> str:
 
 def summarise(path: Path) -> dict:
     kind = kind_of(path)
+    if kind == "fbx":
+        return summarise_fbx(path)
+    if kind == "gltf":
+        return summarise_gltf(path)
     if kind == "obj":
         m = read_obj(path)
         lo, hi = m.bounding_box()
@@ -57,6 +68,33 @@ def summarise(path: Path) -> dict:
             "sum_min": float(np.round(weighted.min(), 6)) if len(weighted) else None,
             "sum_max": float(np.round(weighted.max(), 6)) if len(weighted) else None,
             "unweighted_vertices": w.vertex_count() - len(weighted)}
+
+
+def summarise_fbx(path: Path) -> dict:
+    from engine.convert.fbx_scene import load_fbx
+    scene = load_fbx(path)
+    bones = {c.bone for m in scene.meshes for c in m.clusters} or {k for k, b in enumerate(scene.node_is_bone) if b}
+    return {"kind": "FBX", "meshes": [m.name for m in scene.meshes],
+            "vertices": int(sum(len(m.positions) for m in scene.meshes)),
+            "faces": int(sum(len(m.faces) for m in scene.meshes)),
+            "skins": sum(1 for m in scene.meshes if m.clusters), "joints": len(bones),
+            "materials": [m["name"] for m in scene.materials],
+            "stacks": {s.name: round(s.end - s.begin, 4) for s in scene.stacks},
+            "unit_meters": scene.unit_meters}
+
+
+def summarise_gltf(path: Path) -> dict:
+    from engine.convert import gltf_reader as gr
+    gltf = gr.load(path)
+    vertices = sum(gltf.accessors[p.attributes.POSITION].count for m in gltf.meshes for p in m.primitives
+                   if p.attributes.POSITION is not None)
+    durations = {}
+    for k, animation in enumerate(gltf.animations):
+        keys = [gr.accessor(gltf, s.input)[:, 0] for s in animation.samplers]
+        durations[animation.name or f"clip{k}"] = round(float(max(x.max() for x in keys) - min(x.min() for x in keys)), 4)
+    return {"kind": "glTF", "meshes": [m.name or f"mesh{k}" for k, m in enumerate(gltf.meshes)], "vertices": int(vertices),
+            "skins": len(gltf.skins), "joints": len({j for s in gltf.skins for j in s.joints}),
+            "materials": [m.name or f"material{k}" for k, m in enumerate(gltf.materials)], "animations": durations}
 
 
 def run(args) -> int:

@@ -35,8 +35,12 @@ def strip(name: str) -> str:
 
 
 def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 30.0,
-                strip_namespace: bool = False) -> ConvertedCharacter:
-    """Convert an FBX file in memory (no mesh: an animation-only file, clips alone)."""
+                strip_namespace: bool = False, joint_names: list[str] | None = None) -> ConvertedCharacter:
+    """Convert an FBX file in memory (no mesh: an animation-only file, clips alone).
+
+    ``joint_names``: take the clips for these joints only (a character's, for an animation-only file), the
+    nodes between them folded in as for any rig; a name the file does not have is an error.
+    """
     path = Path(path)
     if not 0 < fps <= 1000:
         raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
@@ -49,7 +53,11 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
     skinned = [m for m in meshes if m.clusters]
     if meshes and not skinned:
         notes.append("the file has no skin: converted as a static mesh bound to one joint")
-    joints, ibm = _joints(scene, skinned, notes) if skinned or meshes else _animation_joints(scene)
+    if joint_names is not None:
+        joints, ibm = _named_joints(scene, node_names, joint_names, path)
+        meshes = skinned = []
+    else:
+        joints, ibm = _joints(scene, skinned, notes) if meshes else _animation_joints(scene)
     rig = rig_from_joints(joints, ibm, scene.node_parents, node_names)
     mesh = weights_file = None
     textures: dict[str, bytes] = {}
@@ -83,6 +91,19 @@ def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[
             ibm[c.bone] = m
             joints.append(c.bone)
     return joints, ibm
+
+
+def _named_joints(scene: FbxScene, node_names: list[str], wanted: list[str], path) -> tuple[list[int], dict]:
+    """The nodes named ``wanted`` (their rest pose as bind), or a MismatchError listing those not in the file."""
+    from engine.errors import MismatchError
+    from engine.skinning.validation import listed
+    index = {n: k for k, n in reversed(list(enumerate(node_names)))}
+    missing = [n for n in wanted if n not in index]
+    if missing:
+        raise MismatchError(f"{path}: the file has no joint named {listed(missing)} ({len(missing)} of the character's "
+                            f"{len(wanted)} joints)")
+    nodes = [index[n] for n in wanted]
+    return nodes, {k: invert_affine(scene.node_rest_world[k]) for k in nodes}
 
 
 def _animation_joints(scene: FbxScene) -> tuple[list[int], dict[int, np.ndarray]]:

@@ -43,6 +43,7 @@ class CharacterView(Component):
     """A component on the character's root: it receives the skinned mesh once per frame and draws it."""
 
     def __init__(self, character: SkinnedGameObject, texture: Path | None = None, gpu: bool = False):
+        """``texture``: one image laid over every material (default: each material's own map_Kd)."""
         self.character = character
         self.options = ViewOptions()
         self.camera = OrbitCamera()
@@ -52,8 +53,8 @@ class CharacterView(Component):
             self.mesh = GpuMeshRenderer(character, texture)
             character.skinning_path = "gpu"
         else:
-            self.mesh = MeshRenderer(character.vertices, character.data.indices, texture)
-        self.options.texture = self.mesh.texture is not None
+            self.mesh = MeshRenderer(character.vertices, character.data.indices, texture, materials=character.bind_mesh)
+        self.options.texture = self.mesh.use_texture
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)
         self.bones = LineRenderer(2 * n_joints + n_joints + 1)

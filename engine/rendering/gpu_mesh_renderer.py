@@ -19,7 +19,8 @@ INFLUENCES = 4  # per vertex on the GPU path: the heaviest, renormalised
 class GpuMeshRenderer(MeshRenderer):
     """Draws the character skinned in the vertex shader from its pose's palette (one upload per frame)."""
 
-    def __init__(self, character: SkinnedGameObject, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64)):
+    def __init__(self, character: SkinnedGameObject, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64),
+                 textures: dict | None = None):
         if len(character.joints) + 1 > MAX_JOINTS:
             raise MismatchError(f"the GPU path holds {MAX_JOINTS - 1} joints; this character has "
                                 f"{len(character.joints)} (use the CPU paths)")
@@ -29,7 +30,7 @@ class GpuMeshRenderer(MeshRenderer):
         vertices = np.hstack([data.vertices, joints, weights]).astype(np.float32)  # the bind pose, uploaded once
         # same lighting as the CPU path
         self._setup(load_program("mesh_gpu", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES), data.indices,
-                    texture, base_colour, gl.GL_STATIC_DRAW)
+                    texture, base_colour, gl.GL_STATIC_DRAW, character.bind_mesh, textures)
         self.palette_location = gl.glGetUniformLocation(self.program.id, b"palette")
         self.normal_location = gl.glGetUniformLocation(self.program.id, b"normal_palette")
 

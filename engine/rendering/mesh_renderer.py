@@ -1,9 +1,14 @@
-"""Draws a skinned ``OBJMesh``: a vertex buffer allocated once, rewritten in place once per frame."""
+"""Draws a skinned ``OBJMesh``: a vertex buffer allocated once, rewritten in place once per frame.
+
+Each material's triangles are drawn with its own colour and texture (one draw call per ``usemtl`` range,
+still one upload per frame); a texture given explicitly (``--texture``) is laid over every material.
+"""
 
 from __future__ import annotations
 
 import ctypes
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,15 +20,31 @@ from engine.rendering.gl_utils import attribute, buffer, check_gl, load_program,
 LAYOUT = (3, 3, 2)  # position, normal, uv floats per vertex
 
 
+@dataclass
+class Part:
+    """The triangles of one material: indices ``first`` to ``first + count``, drawn in ``colour``/``texture``."""
+
+    first: int
+    count: int
+    colour: tuple[float, float, float]
+    texture: int | None
+    opacity: float = 1.0
+
+
 class MeshRenderer:
-    """Receives the interleaved vertex array the root hands over (``upload``) and draws it lit and textured."""
+    """Receives the interleaved vertex array the root hands over (``upload``) and draws it lit and textured.
+
+    ``materials``: the mesh whose ``usemtl`` ranges and MTL materials give each part its colour and texture;
+    ``textures``: a cache (path → GL texture) shared by renderers drawing the same files.
+    """
 
     def __init__(self, vertices: np.ndarray, indices: np.ndarray, texture: Path | None = None,
-                 base_colour=(0.62, 0.62, 0.64)):
-        self._setup(load_program("mesh"), vertices, LAYOUT, indices, texture, base_colour, gl.GL_DYNAMIC_DRAW)
+                 base_colour=(0.62, 0.62, 0.64), materials=None, textures: dict | None = None):
+        self._setup(load_program("mesh"), vertices, LAYOUT, indices, texture, base_colour, gl.GL_DYNAMIC_DRAW,
+                    materials, textures)
 
     def _setup(self, program, vertices: np.ndarray, layout: tuple[int, ...], indices: np.ndarray,
-               texture: Path | None, base_colour, usage: int) -> None:
+               texture: Path | None, base_colour, usage: int, materials=None, textures: dict | None = None) -> None:
         """Vertex array, buffers (``vertices`` interleaved by ``layout``), index buffer and texture, once."""
         self.program = program
         self.count = len(indices)
@@ -38,9 +59,40 @@ class MeshRenderer:
         gl.glBindVertexArray(0)
         self.uploads = 0
         self.base_colour = base_colour
-        self.texture = self._load_texture(texture) if texture is not None else None
-        self.use_texture = self.texture is not None
+        self._textures = textures if textures is not None else {}
+        self.texture = self._texture(texture) if texture is not None else None
+        self.parts = self._parts(materials, base_colour)
+        self.use_texture = any(part.texture is not None for part in self.parts)
         check_gl(f"{type(self).__name__} init")
+
+    def _texture(self, path: Path) -> int | None:
+        """The GL texture of an image file, loaded once per cache (None, with a warning, if unreadable)."""
+        key = str(Path(path).resolve())
+        if key not in self._textures:
+            self._textures[key] = self._load_texture(Path(path))
+        return self._textures[key]
+
+    def _parts(self, mesh, colour) -> list[Part]:
+        """One part per ``usemtl`` range of ``mesh`` (the whole mesh in ``colour`` without materials)."""
+        ranges = [(name, first) for name, first in (mesh.material_ranges if mesh is not None else [])
+                  if name in mesh.materials]
+        if not ranges:
+            return [Part(0, self.count, tuple(colour), self.texture)]
+        parts = []
+        ends = [first for _, first in ranges[1:]] + [self.count // 3]
+        for (name, first), end in zip(ranges, ends, strict=True):
+            material = mesh.materials[name]
+            texture = self.texture
+            if texture is None and material.texture is not None:
+                if Path(material.texture).is_file():
+                    texture = self._texture(material.texture)
+                else:
+                    warnings.warn(f"texture {material.texture} not found; drawing material {name!r} in its colour",
+                                  stacklevel=4)
+            if end > first:
+                parts.append(Part(3 * first, 3 * (end - first), tuple(material.diffuse), texture, material.opacity))
+        parts.sort(key=lambda part: part.opacity < 1.0)  # see-through parts last, over the opaque ones
+        return parts
 
     @staticmethod
     def _load_texture(path: Path) -> int | None:
@@ -78,15 +130,24 @@ class MeshRenderer:
         upload_matrix(p, "view_projection", view_projection)
         p["eye"] = tuple(float(x) for x in eye)
         p["light_direction"] = tuple(light)
-        p["base_colour"] = self.base_colour
-        textured = self.use_texture and self.texture is not None
-        p["use_texture"] = 1 if textured else 0
-        if textured:
-            gl.glActiveTexture(gl.GL_TEXTURE0)
-            gl.glBindTexture(gl.GL_TEXTURE_2D, self.texture)
-            p["diffuse_map"] = 0
+        p["diffuse_map"] = 0
+        gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)
-        gl.glDrawElements(gl.GL_TRIANGLES, self.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(0))
+        for part in self.parts:
+            textured = self.use_texture and part.texture is not None
+            p["base_colour"] = part.colour
+            p["use_texture"] = 1 if textured else 0
+            see_through = part.opacity < 1.0 and opacity >= 1.0
+            if see_through:
+                p["opacity"] = float(part.opacity)
+                gl.glEnable(gl.GL_BLEND)
+                gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+            if textured:
+                gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
+            gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
+            if see_through:
+                gl.glDisable(gl.GL_BLEND)
+                p["opacity"] = float(opacity)
         gl.glBindVertexArray(0)
         p.stop()
         if opacity < 1.0:

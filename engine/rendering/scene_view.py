@@ -69,22 +69,18 @@ class SceneView:
         self.grid.set(*grid(half=1500.0, step=100.0, colour=(0.36, 0.42, 0.36)))
         self.shadows = ShadowRenderer(capacity)
         self.shadow_radius = 28.0
-        self._texture: int | None = None
+        self._textures: dict = {}  # every character's textures, loaded once
         self.timing = {"draw_ms": 0.0}
 
     def add_character(self, character, texture: Path | None = None) -> MeshRenderer:
         """Draw ``character``: on the CPU paths its mesh listener uploads its vertices into a buffer of its own; on
         the gpu path its renderer uploads its joint palette."""
-        own_texture = texture if self._texture is None else None
         if character.skinning_path == "gpu":
             from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
-            renderer: MeshRenderer = GpuMeshRenderer(character, own_texture)
+            renderer: MeshRenderer = GpuMeshRenderer(character, texture, textures=self._textures)
         else:
-            renderer = MeshRenderer(character.vertices, character.data.indices, own_texture)
-        if self._texture is None:
-            self._texture = renderer.texture
-        else:
-            renderer.texture, renderer.use_texture = self._texture, self._texture is not None
+            renderer = MeshRenderer(character.vertices, character.data.indices, texture, materials=character.bind_mesh,
+                                    textures=self._textures)
         character.mesh_listeners.append(renderer.upload)
         self.characters.append((character, renderer))
         return renderer
