@@ -135,6 +135,7 @@ def test_info_summarises_fbx_and_gltf(fbx_dir, capsys):
     import json
     assert main(["info", "--json", str(fbx_dir / "maya_kenney_character_7700_binary.fbx")]) == 0
     fbx = json.loads(capsys.readouterr().out)
+    assert fbx["materials"] == ["skin"]
     assert (fbx["kind"], fbx["vertices"], fbx["skins"], fbx["joints"]) == ("FBX", 804, 1, 45)
     assert fbx["stacks"] == {"Take 001": pytest.approx(20 / 24, abs=1e-3)}
     assert main(["info", "--json", str(fbx_dir / "blender_279_sausage_6100_ascii.fbx")]) == 0
@@ -142,14 +143,17 @@ def test_info_summarises_fbx_and_gltf(fbx_dir, capsys):
 
 
 def test_the_demo_plays_an_fbx_and_refuses_clips_of_another_skeleton(fbx_dir, tmp_path):
-    shot = tmp_path / "kenney.png"
-    run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
-                          str(fbx_dir / "maya_kenney_character_7700_binary.fbx"), "--frames", "8", "--size", "200x200",
-                          "--screenshot", str(shot)], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert run.returncode == 0, run.stderr
     from PIL import Image
-    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    assert (np.abs(image - 128).sum(axis=2) > 40).mean() > 0.03
+    images = []
+    for extra in ([], ["--no-mesh"]):  # the character, and the same view without its mesh
+        shot = tmp_path / f"kenney{len(images)}.png"
+        run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
+                              str(fbx_dir / "maya_kenney_character_7700_binary.fbx"), "--frames", "8", "--size",
+                              "200x200", "--screenshot", str(shot), *extra], capture_output=True, text=True, cwd=ROOT,
+                             timeout=300)
+        assert run.returncode == 0, run.stderr
+        images.append(np.asarray(Image.open(shot).convert("RGB")).astype(int))
+    assert (np.abs(images[0] - images[1]).sum(axis=2) > 30).mean() > 0.05  # the mesh is drawn, opaque
     run = subprocess.run([sys.executable, "-m", "game", "--headless", "--fbx",
                           str(fbx_dir / "maya_kenney_character_7700_binary.fbx"), "--anim",
                           str(fbx_dir / "blender_279_sausage_7400_binary.fbx")], capture_output=True, text=True,
@@ -192,6 +196,7 @@ def test_two_skinned_meshes_merge_into_one_obj_with_a_group_per_material(edited,
     mesh = read_obj(out / "two.obj")
     assert mesh.vertex_count == 2 * 290 and [n for n, _ in mesh.material_ranges] == ["two_unnamed", "two_red"]
     assert mesh.materials["two_red"].diffuse == pytest.approx((0.9, 0.1, 0.1))
+    assert all(m.opacity == 1.0 for m in mesh.materials.values())  # FBX transparency conventions: opaque
     # both pieces skin as the FBX's own clusters say: sum of w · W_bone(t) · geometry_to_bone · v (normalised)
     from engine.convert.fbx_scene import load_fbx
     scene = load_fbx(two, 24)

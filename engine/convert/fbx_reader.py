@@ -89,11 +89,14 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
             file_name = texture.absolute_filename or texture.filename or None
             data = keep(texture.content)
             content = bytes(data) if data is not None and len(data) else None
-        transparency_map, factor_map = keep(fbx.transparency_factor), keep(fbx.diffuse_factor)
-        transparency = keep(transparency_map.value_vec4).x if transparency_map.has_value else 0.0
+        factor_map = keep(fbx.diffuse_factor)
         factor = keep(factor_map.value_vec4).x if factor_map.has_value else 1.0
+        # ufbx's PBR view resolves the exporters' transparency conventions (Maya writes factor 1 with a black
+        # transparent colour, which means opaque)
+        opacity_map = keep(keep(material.pbr).opacity)
+        opacity = keep(opacity_map.value_vec4).x if opacity_map.has_value else 1.0
         materials.append({"name": material.name, "id": material.typed_id, "diffuse": [c * factor for c in colour(diffuse)],
-                          "texture": file_name, "opacity": 1.0 - float(transparency)})
+                          "texture": file_name, "opacity": float(opacity)})
         if content is not None:
             arrays[f"texture_{len(materials) - 1}"] = np.frombuffer(content, np.uint8)
     meshes = []
