@@ -59,6 +59,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--distance", type=positive_float, help="camera distance (default: frame the character)")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
     p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
+    p.add_argument("--skinning", choices=["linear", "dq", "blend"],
+                   help="skinning method: the lab's linear blend, dual quaternion, or blended per vertex "
+                        "(default: the weights file's, linear unless it has blendWeights)")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
     p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
     scene = p.add_argument_group("the playable scene")

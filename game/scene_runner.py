@@ -34,6 +34,9 @@ def script_of(args):
 def make_game(args):
     game = build(npcs=8 if args.npcs is None else args.npcs, script=script_of(args),
                  path="gpu" if args.gpu else ("tree" if args.lab_playback else "palette"))
+    if args.skinning is not None:
+        for character in [game.player, *game.npcs]:
+            character.skinning_method = args.skinning
     if args.camera_yaw is not None:
         game.camera.yaw = args.camera_yaw
     if args.camera_pitch is not None:

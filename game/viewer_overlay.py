@@ -20,6 +20,7 @@ HELP = """Space  play / pause
 N P  next / previous clip
 T  texture    B  joints    X  x-ray    M  mesh
 Tab  next joint    F  frame the whole clip
+K  linear / dual-quaternion skinning
 mouse: left orbit, right/middle pan, wheel zoom
 W A S D Q E  move the camera
 Shift + arrows  move the character

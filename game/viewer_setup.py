@@ -105,6 +105,8 @@ def configure(view, character, args) -> None:
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
     view.camera.aspect = args.size[0] / args.size[1]
     character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
+    if args.skinning is not None:
+        character.skinning_method = args.skinning
     if args.lab_playback:
         character.playback.mode = "lab"
     if args.clip is not None:

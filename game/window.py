@@ -47,7 +47,7 @@ def run_window(character, args) -> int:
         pb, clip = character.playback, character.clip
         return (f"{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
                 f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
-                f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path})  vertices "
+                f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path}, {character.skinning_method})  vertices "
                 f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")
 
     @window.event
@@ -67,7 +67,9 @@ def run_window(character, args) -> int:
                    key.H: lambda: setattr(overlay, "show_help", not overlay.show_help),
                    key.N: lambda: character.set_clip(character.clip_index + 1, fade=0.3),
                    key.P: lambda: character.set_clip(character.clip_index - 1, fade=0.3),
-                   key.F: view.frame_clip}
+                   key.F: view.frame_clip,
+                   key.K: lambda: setattr(character, "skinning_method",
+                                          "linear" if character.skinning_method != "linear" else "dq")}
         if symbol in actions:
             actions[symbol]()
         elif symbol in (key.PLUS, key.EQUAL, key.NUM_ADD, key.MINUS, key.NUM_SUBTRACT):

@@ -269,8 +269,9 @@ def bench(*args):
 @pytest.mark.render
 def test_bench_peer_json_has_every_path_and_raylib(guy_glb):
     result = json.loads(bench("--peer", "raylib", str(guy_glb), "--clip", "1", "--frames", "20", "--json"))
-    assert set(result) == {"model", "vertices", "joints", "raylib_ms", "ms"}
-    assert set(result["ms"]) == {"tree", "palette", "gpu"} and all(v > 0 for v in result["ms"].values())
+    assert set(result) == {"model", "vertices", "joints", "raylib_ms", "ms", "ms_dq"}
+    for table in ("ms", "ms_dq"):  # the lab's linear blend, and dual quaternions, on every path
+        assert set(result[table]) == {"tree", "palette", "gpu"} and all(v > 0 for v in result[table].values())
     assert result["vertices"] == 5211 and result["joints"] == 28
     try:
         import pyray  # noqa: F401

@@ -33,6 +33,8 @@ class Pose:
         self.world = np.zeros((n, 4, 4))
         self.skin = np.zeros((n + 1, 12), np.float32)
         self.normal = np.zeros((n + 1, 9), np.float32)
+        self.dq = np.zeros((n + 1, 8), np.float32)        # per joint: unit dual quaternion, then
+        self.dq_scale = np.zeros((n + 1, 9), np.float32)  # its scale/shear (dual-quaternion skinning)
         self.dirty = True
         self._pointers = None
 
@@ -41,7 +43,7 @@ class Pose:
         """A second pose of the same skeleton (a scratch pose for blending), starting as a copy of ``other``."""
         pose = cls.__new__(cls)
         pose.parents, pose.inverse_bind = other.parents, other.inverse_bind
-        for name in ("trs", "local", "world", "skin", "normal"):
+        for name in ("trs", "local", "world", "skin", "normal", "dq", "dq_scale"):
             setattr(pose, name, getattr(other, name).copy())
         pose._views()
         pose.dirty, pose._pointers = True, None
@@ -68,11 +70,12 @@ class Pose:
         pose_matrices(self.trs, self.parents, root, self.inverse_bind, self.local, self.world, self.skin, self.normal)
         self.dirty = False
 
-    def pointers(self) -> tuple[ctypes.c_void_p, ctypes.c_void_p]:
-        """C pointers to the float32 palette arrays (made once: the arrays never move), for GL uploads."""
+    def pointers(self) -> tuple:
+        """C pointers to the float32 palette arrays (skin, normal, dual quaternion, scale; made once: the
+        arrays never move), for GL uploads."""
         if self._pointers is None:
-            self._pointers = (self.skin.ctypes.data_as(ctypes.POINTER(ctypes.c_float)),
-                              self.normal.ctypes.data_as(ctypes.POINTER(ctypes.c_float)))
+            self._pointers = tuple(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
+                                   for a in (self.skin, self.normal, self.dq, self.dq_scale))
         return self._pointers
 
     def palette(self) -> np.ndarray:

@@ -48,19 +48,23 @@ def run_peer(args) -> None:
         raise EngineError(f"{model}: --clip {args.clip} is outside 0..{len(first.clips) - 1}")
     window = headless_context()
     ms = path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip)
+    ms_dq = path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip, "dq")
     window.close()
     peer, note = raylib_ms(model, args.clip, args.frames)
     vertices, joints = first.data.drawn, len(first.joints)
     if args.json:
-        print(json.dumps({"model": str(model), "vertices": vertices, "joints": joints, "raylib_ms": peer, "ms": ms}))
+        print(json.dumps({"model": str(model), "vertices": vertices, "joints": joints, "raylib_ms": peer, "ms": ms,
+                          "ms_dq": ms_dq}))
         return
     print(f"{model.name}: {vertices:,} vertices, {joints} joints, clip {first.clips[args.clip].name!r}; median of "
           f"{args.frames} frames of update(1/60) + skinning + upload ({note})")
-    print(f"{'path':<8} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6}")
-    print("-" * 42)
-    for path in SKINNING_PATHS:
-        ratio = f"{ms[path] / peer:>5.2f}x" if peer else "     -"
-        print(f"{path:<8} | {ms[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio}")
+    print(f"{'path':<11} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6} | {'vs linear':>9}")
+    print("-" * 56)
+    for label, table in (("", ms), (" dq", ms_dq)):  # the dual-quaternion rows: the same path, the other method
+        for path in SKINNING_PATHS:
+            ratio = f"{table[path] / peer:>5.2f}x" if peer else "     -"
+            versus = f"{table[path] / ms[path]:>8.2f}x"
+            print(f"{path + label:<11} | {table[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio} | {versus}")
     print()
 
 

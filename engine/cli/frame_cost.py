@@ -57,11 +57,12 @@ def median_frame_ms(uploaders: list[Uploader], frames: int) -> float:
     return float(np.median(times) * 1000)
 
 
-def path_costs(make_character, frames: int, clip: int = 0) -> dict[str, float]:
-    """Median ms per frame for each path, each on a fresh character from ``make_character()``."""
+def path_costs(make_character, frames: int, clip: int = 0, method: str = "linear") -> dict[str, float]:
+    """Median ms per frame for each path (``method``: linear or dq), each on a fresh character."""
     out = {}
     for path in SKINNING_PATHS:
         character = make_character()
         character.set_clip(clip)
+        character.skinning_method = method
         out[path] = median_frame_ms([Uploader(character, path)], frames)
     return out

@@ -18,11 +18,15 @@ def add_parser(sub) -> None:
     when.add_argument("--frame", type=int, help="frame index, 0 for the first frame in the file")
     when.add_argument("--time", type=float, help="seconds from the first frame (interpolated)")
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--method", choices=["linear", "dq", "blend"],
+                   help="skinning method (default: the weights file's: blend if it has blendWeights, else linear)")
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
     character = SkinnedGameObject.load(args.obj, args.weights, args.htr)
+    if args.method is not None:
+        character.skinning_method = args.method
     clip = character.clip
     # one rule for both: the time must lie within the clip's frames (no wrapping past the end)
     if args.frame is not None and not 0 <= args.frame < clip.num_frames:

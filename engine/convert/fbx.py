@@ -25,6 +25,7 @@ from engine.formats.htr import HTRFile
 from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
 
+LINEAR, RIGID, DUAL_QUATERNION, BLENDED = 0, 1, 2, 3  # ufbx's skinning methods
 STILL = 1e-7  # metres: a stack whose joints move less than this is still; one that also holds the bind pose
 # (Mixamo's "Take 001" beside the real clip) says nothing and is dropped
 
@@ -62,14 +63,14 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
     mesh = weights_file = None
     textures: dict[str, bytes] = {}
     if meshes:
-        mesh, joints_of, weights_of = _merged_mesh(scene, rig, meshes, ibm, name, notes)
+        mesh, joints_of, weights_of, blend = _merged_mesh(scene, rig, meshes, ibm, name, notes)
         textures = _materials(scene, mesh, name, notes)
         weights_file = skin_weights(joints_of, weights_of, rig.names, mesh.positions, name, path,
                                     notes if skinned else [])
-        methods = {m.skinning_method for m in skinned} - {0, None}
-        if methods:
-            notes.append("the skin is set to dual-quaternion skinning in the file; the weights are the lab's "
-                         "linear blend weights (the game can skin it with dual quaternions: --dq)")
+        if blend.any():  # the skin's dual-quaternion mode travels as Maya's blendWeights
+            weights_file.blend = blend
+            notes.append("the skin uses dual-quaternion skinning: its per-vertex blend is in the weights file "
+                         "(blendWeights); pose and the demo use it unless told --method/--skinning linear")
     htr_clips = _clips(scene, rig, clips, fps, notes)
     return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes)
 
@@ -119,6 +120,7 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
     """One mesh of every piece (cm, bind pose), its corners and triangles grouped by material, and per-vertex
     influences (rig joint indices and weights)."""
     positions, uvs, normals, corner_rows, tris, tri_material, joints, weights = [], [], [], [], [], [], [], []
+    blends = []
     v_offset = uv_offset = n_offset = corner_offset = 0
     for mesh in meshes:
         to_world = _to_bind_world(scene, rig, mesh, ibm)
@@ -128,6 +130,7 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
         j, w = _influences(rig, mesh, count)
         joints.append(j)
         weights.append(w)
+        blends.append(_dq_blend(mesh, count))
         corners = len(mesh.corner_v)
         uv_index = -np.ones(corners, np.int64)
         if mesh.uv is not None:
@@ -169,7 +172,18 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
     width = max(x.shape[1] for x in joints)
     joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
     weights = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in weights])
-    return mesh, joints, weights
+    return mesh, joints, weights, np.concatenate(blends)
+
+
+def _dq_blend(mesh: FbxMesh, count: int) -> np.ndarray:
+    """Per vertex 0 (linear) to 1 (dual quaternion): the skin's mode, or its per-vertex blend weights."""
+    blend = np.zeros(count)
+    if mesh.skinning_method == DUAL_QUATERNION:
+        blend[:] = 1.0
+    elif mesh.skinning_method == BLENDED and len(mesh.dq_vertices):
+        keep = mesh.dq_vertices < count
+        blend[mesh.dq_vertices[keep]] = np.clip(mesh.dq_weights[keep], 0.0, 1.0)
+    return blend
 
 
 def _to_bind_world(scene: FbxScene, rig: Rig, mesh: FbxMesh, ibm: dict[int, np.ndarray]) -> np.ndarray:

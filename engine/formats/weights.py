@@ -17,6 +17,8 @@ from engine.errors import FormatError
 from engine.formats.files import atomic_write_bytes, read_bytes
 from engine.formats.limits import MAX_COORDINATE, MAX_INDEX
 
+BLEND_WEIGHTS = "blendWeights"  # the extra weights element: Maya's skinCluster attribute of that name
+
 
 def influence_table(vertex: np.ndarray, joint: np.ndarray, weight: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """(n,K) joint indices (-1 padding) and weights (0 padding) per vertex, heaviest first, from (vertex,
@@ -50,6 +52,8 @@ class SkinWeights:
 
     joints: list[JointWeights]
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    # per vertex, 0 linear blend to 1 dual quaternion (Maya's skinCluster.blendWeights), or None
+    blend: np.ndarray | None = None
     shape_name: str = "shape"
     world_matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
     file_name: str = ""
@@ -212,6 +216,14 @@ def parse_weights(data: bytes, path: str | PathLike | None = None) -> SkinWeight
         points = el.findall("point")
         idx = _indices(path, points, owner, limit=len(result.points) - 1 if shape is not None else MAX_INDEX)
         w = _values(path, points, owner, 1)
+        if name == BLEND_WEIGHTS:  # not a joint: the per-vertex linear / dual-quaternion blend
+            if ((w < 0) | (w > 1)).any():
+                bad = points[int(np.argmax((w < 0) | (w > 1)))]
+                raise FormatError(path, f"line {bad.sourceline} <point> in {owner}",
+                                  f"a blend weight is from 0 (linear) to 1 (dual quaternion), got {bad.get('value')!r}")
+            result.blend = np.zeros(max(len(result.points), int(idx.max()) + 1 if len(idx) else 0))
+            result.blend[idx] = w
+            continue
         if (w < 0).any():
             bad = points[int(np.argmax(w < 0))]
             raise FormatError(path, f"line {bad.sourceline} <point> in {owner}",
@@ -244,4 +256,11 @@ def write_weights(weights: SkinWeights, path: str | PathLike, decimals: int = 3)
                               max=str(int(j.indices.max()) if len(j.indices) else 0))
         for i, w in zip(j.indices, j.weights, strict=True):
             etree.SubElement(el, "point", index=str(int(i)), value=f"{w:.{decimals}f}")
+    if weights.blend is not None:
+        blended = np.flatnonzero(weights.blend > 0)
+        el = etree.SubElement(root, "weights", deformer="skinCluster1", source=BLEND_WEIGHTS, shape=weights.shape_name,
+                              layer=str(len(weights.joints)), defaultValue="0.000", size=str(len(blended)),
+                              max=str(int(blended.max()) if len(blended) else 0))
+        for i in blended:
+            etree.SubElement(el, "point", index=str(int(i)), value=f"{weights.blend[i]:.{decimals}f}")
     atomic_write_bytes(path, etree.tostring(root, xml_declaration=True, encoding="ASCII", pretty_print=True))

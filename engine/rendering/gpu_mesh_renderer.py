@@ -14,6 +14,7 @@ from engine.skinning import SkinnedGameObject
 
 MAX_JOINTS = 256  # as in shaders/mesh_gpu.vert, the root's slot included
 INFLUENCES = 4  # per vertex on the GPU path: the heaviest, renormalised
+METHODS = {"linear": 0, "dq": 1, "blend": 2}  # the shader's ``method``
 
 
 class GpuMeshRenderer(MeshRenderer):
@@ -27,12 +28,15 @@ class GpuMeshRenderer(MeshRenderer):
         self.character = character
         data = character.data
         joints, weights = data.top_influences(INFLUENCES)
-        vertices = np.hstack([data.vertices, joints, weights]).astype(np.float32)  # the bind pose, uploaded once
+        vertices = np.hstack([data.vertices, joints, weights, data.blend[:, None]]).astype(np.float32)  # bind, once
         # same lighting as the CPU path
-        self._setup(load_program("mesh_gpu", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES), data.indices,
+        self._setup(load_program("mesh_gpu", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES, 1), data.indices,
                     texture, base_colour, gl.GL_STATIC_DRAW, character.bind_mesh, textures)
         self.palette_location = gl.glGetUniformLocation(self.program.id, b"palette")
         self.normal_location = gl.glGetUniformLocation(self.program.id, b"normal_palette")
+        self.method_location = gl.glGetUniformLocation(self.program.id, b"method")
+        self.dq_location = gl.glGetUniformLocation(self.program.id, b"dq_palette")
+        self.scale_location = gl.glGetUniformLocation(self.program.id, b"scale_palette")
 
     def upload(self, vertices) -> None:  # the CPU-skinned arrays are not used on this path
         return
@@ -41,10 +45,16 @@ class GpuMeshRenderer(MeshRenderer):
         """The pose's (J+1) 3x4 skinning matrices (three vec4 rows each) and 3x3 normal rotations, as they are
         (the shader applies the normal rows from the left, so they need no transpose). ``character``: another
         instance on the same bind data (a crowd drawn with one renderer)."""
-        pose = (character or self.character).computed_pose()
-        skin, normal = pose.pointers()
+        character = character or self.character
+        pose = character.computed_pose()
+        skin, normal, dq, scale = pose.pointers()
         gl.glUniform4fv(self.palette_location, 3 * len(pose.skin), skin)
         gl.glUniformMatrix3fv(self.normal_location, len(pose.normal), gl.GL_FALSE, normal)
+        method = METHODS[character.skinning_method]
+        gl.glUniform1i(self.method_location, method)
+        if method:  # the dual quaternions (computed by the character's draw) and the scale rows (transposed in)
+            gl.glUniform4fv(self.dq_location, 2 * len(pose.dq), dq)
+            gl.glUniformMatrix3fv(self.scale_location, len(pose.dq_scale), gl.GL_TRUE, scale)
         self.uploads += 1
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:

@@ -35,6 +35,8 @@ class TreeLayout:
     rows: list[np.ndarray]
     total: sparse.csr_matrix
     pairs: int
+    reference: list[np.ndarray]  # per joint, each row's vertex's heaviest joint (dual quaternion's hemisphere)
+    weights: list[np.ndarray]    # per joint, each row's weight w_ji (contiguous)
 
 
 @dataclass
@@ -50,6 +52,7 @@ class SkinData:
     joints: np.ndarray
     weights: np.ndarray
     tree: TreeLayout
+    blend: np.ndarray  # (G,) float32: 0 linear blend .. 1 dual quaternion, per GPU vertex (the weights file's)
 
     @classmethod
     def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, clips: list[AnimationClip]) -> SkinData:
@@ -72,9 +75,14 @@ class SkinData:
         with_rest = sparse.hstack([per_corner, rest_column]).tocsr()
         coo = with_rest.tocoo()
         joints, w = influence_table(coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data, len(corner_v))
+        blend = np.zeros(len(corner_v), np.float32)
+        if weights.blend is not None:
+            per_v = np.zeros(mesh.vertex_count)
+            per_v[: min(len(weights.blend), mesh.vertex_count)] = weights.blend[: mesh.vertex_count]
+            blend[:] = per_v[corner_v]
         return cls(mesh, skeleton, [c.reordered(skeleton.names) for c in clips], binding, corner_v, drawn, vertices,
                    mesh.triangles.astype(np.uint32).ravel(), np.where(joints < 0, 0, joints).astype(np.int32),
-                   w.astype(np.float32), _tree_layout(with_rest, vertices))
+                   w.astype(np.float32), _tree_layout(with_rest, vertices, joints), blend)
 
     @property
     def vertex_count(self) -> int:
@@ -95,15 +103,18 @@ class SkinData:
         return self.vertices[:, :6]
 
 
-def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray) -> TreeLayout:
+def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray, joints: np.ndarray) -> TreeLayout:
     csc = weights.tocsc()
     csc.sort_indices()
     slices = [slice(int(a), int(b)) for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
-    rows = []
+    rows, reference, weight_rows = [], [], []
+    heaviest = np.where(joints[:, 0] < 0, weights.shape[1] - 1, joints[:, 0])
     for s in slices:
         g, w = csc.indices[s], csc.data[s].astype(np.float32)[:, None]
         rows.append(np.hstack([vertices[g, :3] * w, w, vertices[g, 3:6] * w]).astype(np.float32))
+        reference.append(heaviest[g])
+        weight_rows.append(np.ascontiguousarray(w[:, 0]))
     pairs = len(csc.indices)
     total = sparse.csr_matrix((np.ones(pairs, np.float32), (csc.indices, np.arange(pairs))),
                               shape=(weights.shape[0], pairs))
-    return TreeLayout(slices, rows, total, pairs)
+    return TreeLayout(slices, rows, total, pairs, reference, weight_rows)

@@ -31,12 +31,15 @@ from engine.animation.pose import Pose
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
+from engine.skinning import dual_quaternion
 from engine.skinning.equation import joint_term, normalize_rows
-from engine.skinning.kernels import linear_blend
+from engine.skinning.kernels import dual_quaternion_blend, dual_quaternion_palette, linear_blend
 from engine.skinning.skin_data import SkinData
 
 MeshListener = Callable[[np.ndarray], None]
 SKINNING_PATHS = ("tree", "palette", "gpu")
+# linear: the lab's equation; dq: dual quaternions; blend: per vertex between them by the weights' blendWeights
+SKINNING_METHODS = ("linear", "dq", "blend")
 
 
 def _pose_property(field: str, base: property) -> property:
@@ -118,6 +121,8 @@ class SkinnedGameObject(GameObject):
         self.vertices = data.vertices.copy()
         self.terms = np.zeros((data.tree.pairs, 6), np.float32)
         self.skinning_path = "tree"
+        self.skinning_method = "blend" if data.blend.any() else "linear"  # a dual-quaternion skin says so
+        self.dq_terms: np.ndarray | None = None
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
         self._root_moved = True
@@ -311,13 +316,19 @@ class SkinnedGameObject(GameObject):
         start = time.perf_counter()
         self.stats["joint_visits"] = 0
         self.computed_pose()
+        if self.skinning_method not in SKINNING_METHODS:
+            raise ValueError(f"unknown skinning method {self.skinning_method!r}; expected one of {SKINNING_METHODS}")
+        if self.skinning_method != "linear":
+            pose = self.pose
+            if self.skinning_path != "palette":  # (the palette path computes it itself)
+                dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)  # each joint's rigid part and scale
+            if self.dq_terms is None:
+                self.dq_terms = np.zeros((self.data.tree.pairs, 17), np.float32)
         if self.skinning_path == "tree":
             self.add_skinning_terms()  # the root's own term: the vertices no joint moves
             for child in self.children:
                 child.draw()
-            total = self.data.tree.total @ self.terms  # v'_i = sum_j of the joints' terms
-            self.vertices[:, :3] = total[:, :3]
-            normalize_rows(total[:, 3:], out=self.vertices[:, 3:6])
+            self.finish_tree()
         else:  # no tree walk: only what is not a joint is drawn
             if self.skinning_path == "palette":
                 self.skin_palette()
@@ -331,6 +342,24 @@ class SkinnedGameObject(GameObject):
         self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
         self.draw_components()
 
+    def finish_tree(self) -> None:
+        """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array."""
+        tree, method = self.data.tree, self.skinning_method
+        if method != "dq":
+            total = tree.total @ self.terms  # v'_i = sum_j of the joints' terms
+            self.vertices[:, :3] = total[:, :3]
+            normalize_rows(total[:, 3:], out=self.vertices[:, 3:6])
+        if method != "linear":
+            dq_skinned = np.empty((len(self.vertices), 6), np.float32)
+            dual_quaternion.finish(tree.total @ self.dq_terms, self.data.bind_rows, dq_skinned)
+            if method == "dq":
+                self.vertices[:, :6] = dq_skinned
+            else:
+                beta = self.data.blend[:, None]
+                mixed = (1 - beta) * self.vertices[:, :6] + beta * dq_skinned
+                self.vertices[:, :3] = mixed[:, :3]
+                normalize_rows(mixed[:, 3:6], out=self.vertices[:, 3:6])
+
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""
         character = self.character
@@ -342,13 +371,22 @@ class SkinnedGameObject(GameObject):
         if not len(rows):
             return
         pose = character.pose
-        # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
-        joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows, character.terms[tree.slices[j]])
+        if character.skinning_method != "dq":
+            # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
+            joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows, character.terms[tree.slices[j]])
+        if character.skinning_method != "linear":  # w_ji · q̂_j, in the hemisphere of the vertex's heaviest joint
+            dual_quaternion.joint_term(pose.dq, pose.dq_scale, j, tree.reference[j], tree.weights[j],
+                                       character.dq_terms[tree.slices[j]])
 
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
-        pose, data = self.computed_pose(), self.data
-        linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, self.vertices)
+        pose, data, method = self.computed_pose(), self.data, self.skinning_method
+        if method != "dq":
+            linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, self.vertices)
+        if method != "linear":
+            dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
+            dual_quaternion_blend(pose.dq, pose.dq_scale, data.joints, data.weights, data.bind_rows, data.blend,
+                                  method == "blend", self.vertices)
 
     # -- the skinned mesh as an OBJMesh ----------------------------------------------------------
     @property
