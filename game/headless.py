@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import io
+import sys
 
 import numpy as np
 from PIL import Image
 
+from engine.course.settings import HANDOUT
 from engine.formats.files import atomic_write_bytes
 
 
@@ -33,7 +35,7 @@ def make_view(character, args):
     from game.viewer_setup import configure, texture_for
 
     gl_utils.DEBUG = args.debug_gl
-    view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
+    view = CharacterView(character, texture_for(character, args), gpu=args.gpu and not HANDOUT)
     configure(view, character, args)
     return window, view
 
@@ -48,6 +50,9 @@ def run_headless(character, args) -> int:
         last = image
         if args.record is not None:
             images.append(image)
+    if character.stats.get("not_implemented"):
+        print(f"warning: skinning not implemented yet, drawn in the bind pose: {character.stats['not_implemented']}",
+              file=sys.stderr)
     if args.screenshot is not None:
         save_image(args.screenshot, Image.fromarray(last), format="PNG")
         print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, frame {character.playback.frame} "

@@ -10,6 +10,7 @@ import time
 import numpy as np
 from PIL import Image
 
+from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
@@ -33,7 +34,7 @@ def script_of(args):
 
 def make_game(args):
     game = build(npcs=8 if args.npcs is None else args.npcs, script=script_of(args),
-                 path="gpu" if args.gpu else ("tree" if args.lab_playback else "palette"))
+                 path="tree" if HANDOUT else ("gpu" if args.gpu else "palette"))
     if args.skinning is not None:
         for character in [game.player, *game.npcs]:
             character.skinning_method = args.skinning
@@ -81,6 +82,9 @@ def run_scene_headless(args) -> int:
             draw_ms.append((time.perf_counter() - start) * 1000)
             if args.record is not None:
                 images.append(last)
+    if game.player.stats.get("not_implemented"):
+        print(f"warning: skinning not implemented yet, drawn in the bind pose: {game.player.stats['not_implemented']}",
+              file=sys.stderr)
     if args.log is not None:
         atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
         print(f"wrote {args.log} ({len(log)} frames)")

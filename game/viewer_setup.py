@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
+from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 from engine.skinning.sample import SAMPLE
 
@@ -105,6 +106,11 @@ def configure(view, character, args) -> None:
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
     view.camera.aspect = args.size[0] / args.size[1]
     character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
+    if HANDOUT:  # a student's copy draws with the student's code: the tree path, one call per joint
+        if args.gpu or args.palette:
+            warnings.warn("this handout draws with your code only: the tree path (--palette and --gpu are off)",
+                          stacklevel=2)
+        character.skinning_path = "tree"
     if args.skinning is not None:
         character.skinning_method = args.skinning
     if args.lab_playback:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
+from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 
 SPEEDS = (0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 8.0)
@@ -37,7 +38,7 @@ def run_window(character, args) -> int:
         window = pyglet.window.Window(*args.size, caption="skinning engine", resizable=True, config=config)
     except Exception as exc:  # pyglet raises several kinds when no display or GL context exists
         raise EngineError(f"cannot open a window ({exc})") from None
-    view = CharacterView(character, texture_for(character, args), gpu=args.gpu)
+    view = CharacterView(character, texture_for(character, args), gpu=args.gpu and not HANDOUT)
     configure(view, character, args)
     keys = key.KeyStateHandler()  # pushed after the window's own handlers below, on a frame of its own
     overlay = ViewerOverlay(character, view.options)
@@ -45,7 +46,9 @@ def run_window(character, args) -> int:
 
     def hud_text() -> str:
         pb, clip = character.playback, character.clip
-        return (f"{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
+        missing = character.stats.get("not_implemented")
+        banner = f"skinning not implemented yet: {missing.split(':')[0]}\n" if missing else ""
+        return (f"{banner}{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
                 f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
                 f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path}, {character.skinning_method})  vertices "
                 f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")

@@ -28,11 +28,12 @@ from engine.animation.blend import Crossfade
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
 from engine.animation.pose import Pose
+from engine.course.settings import HANDOUT
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
 from engine.skinning import dual_quaternion
-from engine.skinning.equation import joint_term, normalize_rows
+from engine.skinning.equation import joint_term, normal_matrix, normalize_rows, skinning_matrix
 from engine.skinning.kernels import dual_quaternion_blend, dual_quaternion_palette, linear_blend
 from engine.skinning.skin_data import SkinData
 
@@ -123,6 +124,7 @@ class SkinnedGameObject(GameObject):
         self.skinning_path = "tree"
         self.skinning_method = "blend" if data.blend.any() else "linear"  # a dual-quaternion skin says so
         self.dq_terms: np.ndarray | None = None
+        self.lab_functions = HANDOUT  # the tree path calls the lab's functions per joint (always in a handout)
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
         self._root_moved = True
@@ -325,10 +327,17 @@ class SkinnedGameObject(GameObject):
             if self.dq_terms is None:
                 self.dq_terms = np.zeros((self.data.tree.pairs, 17), np.float32)
         if self.skinning_path == "tree":
-            self.add_skinning_terms()  # the root's own term: the vertices no joint moves
-            for child in self.children:
-                child.draw()
-            self.finish_tree()
+            try:
+                self.add_skinning_terms()  # the root's own term: the vertices no joint moves
+                for child in self.children:
+                    child.draw()
+                self.finish_tree()
+                self.stats["not_implemented"] = ""
+            except NotImplementedError as exc:  # a handout whose stubs are not filled in: the bind pose, and why
+                if not self.lab_functions:
+                    raise
+                self.vertices[:] = self.data.vertices
+                self.stats["not_implemented"] = str(exc)
         else:  # no tree walk: only what is not a joint is drawn
             if self.skinning_path == "palette":
                 self.skin_palette()
@@ -372,8 +381,14 @@ class SkinnedGameObject(GameObject):
             return
         pose = character.pose
         if character.skinning_method != "dq":
-            # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
-            joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows, character.terms[tree.slices[j]])
+            if character.lab_functions:  # the lab's functions, one joint at a time (a handout's student code)
+                world = pose.world[j] if self.joint_index >= 0 else character.world_matrix
+                bind = character.skeleton.bind_world[j] if self.joint_index >= 0 else np.eye(4)
+                skin = skinning_matrix(world, bind)
+                joint_term(skin[:3], normal_matrix(skin), rows, character.terms[tree.slices[j]])
+            else:  # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
+                joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows,
+                           character.terms[tree.slices[j]])
         if character.skinning_method != "linear":  # w_ji · q̂_j, in the hemisphere of the vertex's heaviest joint
             dual_quaternion.joint_term(pose.dq, pose.dq_scale, j, tree.reference[j], tree.weights[j],
                                        character.dq_terms[tree.slices[j]])

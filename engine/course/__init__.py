@@ -1,0 +1,1 @@
+"""The course kit: the labs' handouts generated from the project's own source, and their grader."""

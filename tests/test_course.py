@@ -1,0 +1,162 @@
+"""The course kit: the skinning lab's handout is built from the project, installs, runs with its stubs, and its
+grader names the usual mistakes; the project's own solution gets full marks."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.cli import main
+from engine.course import skinning_grader
+from engine.course.handout import stubbed
+from engine.course.labs import SKINNING
+from engine.skinning import equation
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def handout(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("handout") / "lab"
+    assert main(["handout", "skinning", "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(handout) -> dict:
+    return skinning_grader.load_reference(handout / "tests" / "lab_reference.npz")
+
+
+def in_handout(handout: Path, *command: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(handout)}
+    return subprocess.run([sys.executable, *command], cwd=handout, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_the_handout_has_the_files_the_stubs_and_the_project_keeps_its_solution(handout):
+    for name in ("pyproject.toml", "README.md", "tests/test_lab_skinning.py", "tests/lab_reference.npz",
+                 "engine/skinning/equation.py", "game/app.py", "shaders/mesh.vert", "assets/guy.obj"):
+        assert (handout / name).exists(), name
+    student = (handout / "engine/skinning/equation.py").read_text()
+    assert student.count("raise NotImplementedError(") == len(SKINNING.pieces) and "# lab-solution: begin" not in student
+    assert "v'_i = sum_j  w_ji · T_j^W · (T_j^Bind)^-1 · v_i" in (handout / "README.md").read_text()
+    assert "HANDOUT = True" in (handout / "engine/course/settings.py").read_text()
+    assert "HANDOUT = False" in (ROOT / "engine/course/settings.py").read_text()
+    assert not (handout / "tests" / "test_gltf.py").exists()  # the project's own tests stay home
+
+
+def test_a_region_without_its_end_is_refused():
+    from engine.errors import EngineError
+    with pytest.raises(EngineError, match="has no '# lab-solution: end'"):
+        stubbed("def f():\n    # lab-solution: begin skinning/joint_term\n    return 1\n", SKINNING, "x.py")
+
+
+def test_the_handout_installs_in_a_fresh_venv(handout, tmp_path):
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    python = venv / "bin" / "python"
+    run = subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "-e", str(handout)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    run = subprocess.run([str(python), "-c", "import engine.course.settings as s, engine; print(s.HANDOUT, engine.__file__)"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert run.returncode == 0, run.stderr
+    flag, where = run.stdout.split()
+    assert flag == "True" and Path(where).is_relative_to(handout)
+
+
+def test_the_grader_fails_every_stub_with_not_implemented(handout, capsys):
+    assert main(["grade", str(handout)]) == 1
+    out = capsys.readouterr().out
+    for piece in SKINNING.pieces:
+        assert f"not implemented yet: skinning lab, engine/skinning/equation.py {piece}:" in out
+    assert "score: 0/" in out and "add a comment at the top with your name and student number" in out
+
+
+def solution(**wrong) -> types.SimpleNamespace:
+    """The project's functions, with some replaced by the given wrong ones."""
+    functions = {name: getattr(equation, name) for name in SKINNING.pieces}
+    functions.update(wrong)
+    return types.SimpleNamespace(**functions)
+
+
+def _normals_without_scale_removed(skin):
+    a = np.asarray(skin)[:3, :3]
+    return np.linalg.inv(a).T * np.linalg.det(a)
+
+
+def _joint_term(positions, normals):
+    """A wrong joint_term from two formulas ``(M, N, rows) -> (n,3)``."""
+    def term(skin, normal_rotation, rows, out):
+        out[:, :3] = positions(skin, normal_rotation, rows)
+        out[:, 3:] = normals(skin, normal_rotation, rows)
+    return term
+
+
+def good_positions(m, n, r):
+    return r[:, :4] @ m.T
+
+
+def good_normals(m, n, r):
+    return r[:, 4:] @ n.T
+
+
+MISTAKES = {
+    "the bind matrix is not inverted": dict(skinning_matrix=lambda w, b: w @ b),
+    "the multiplication is in the wrong order": dict(skinning_matrix=lambda w, b: np.linalg.inv(b) @ w),
+    "weights ignored": dict(joint_term=_joint_term(lambda m, n, r: (r[:, :3] / r[:, 3:4]) @ m[:, :3].T + m[:, 3],
+                                                   lambda m, n, r: (r[:, 4:] / r[:, 3:4]) @ n.T)),
+    "weights applied twice": dict(joint_term=_joint_term(lambda m, n, r: r[:, 3:4] * (r[:, :4] @ m.T),
+                                                         lambda m, n, r: r[:, 3:4] * (r[:, 4:] @ n.T))),
+    "the translation is not weighted": dict(joint_term=_joint_term(lambda m, n, r: r[:, :3] @ m[:, :3].T + m[:, 3],
+                                                                   good_normals)),
+    "translation applied to normals": dict(joint_term=_joint_term(good_positions,
+                                                                  lambda m, n, r: r[:, 4:] @ n.T + r[:, 3:4] * m[:, 3])),
+    "scale left in normals: use the normal rotation N": dict(joint_term=_joint_term(good_positions,
+                                                                                    lambda m, n, r: r[:, 4:] @ m[:, :3].T)),
+    "scale left in normals: the 3x3 part as it is": dict(normal_matrix=lambda s: np.asarray(s)[..., :3, :3]),
+    "scale left in normals: the inverse-transpose still scales them": dict(normal_matrix=_normals_without_scale_removed),
+    "translation applied to normals: return the 3x3 rotation only": dict(normal_matrix=lambda s: np.asarray(s)),
+    "normals not renormalised": dict(normalize_rows=lambda v, out=None: v),
+}
+
+
+@pytest.mark.parametrize("expected", list(MISTAKES))
+def test_each_usual_mistake_gets_the_message_that_names_it(reference, expected):
+    student = solution(**MISTAKES[expected])
+    checks = [skinning_grader.check_skinning_matrix(student, reference), skinning_grader.check_normal_matrix(student, reference),
+              skinning_grader.check_joint_term(student, reference), skinning_grader.check_normalize_rows(student, reference)]
+    failed = [c for c in checks if not c.passed]
+    assert len(failed) == 1 and expected in failed[0].message, [(c.piece, c.message) for c in failed]
+
+
+def test_the_projects_own_solution_gets_full_marks_and_the_demo_runs_before_and_after(handout, tmp_path):
+    before = in_handout(handout, "-m", "game", "view", "--headless", "--frames", "2", "--size", "160x160",
+                        "--screenshot", str(tmp_path / "before.png"), "--gpu")
+    assert before.returncode == 0, before.stderr
+    assert "skinning not implemented yet, drawn in the bind pose" in before.stderr
+    assert "the tree path (--palette and --gpu are off)" in before.stderr
+    student = handout / "engine/skinning/equation.py"
+    original = student.read_text()
+    try:
+        signed = "# Name: Ada Student\n# Student number: 1234567\n"
+        student.write_text(signed + (ROOT / "engine/skinning/equation.py").read_text())
+        grade = subprocess.run([sys.executable, "-m", "engine", "grade", str(handout)], capture_output=True, text=True,
+                               cwd=ROOT, timeout=600)
+        assert grade.returncode == 0, grade.stdout + grade.stderr
+        assert "score: 14/14 checks" in grade.stdout and "submission rules, engine/skinning/equation.py: ok" in grade.stdout
+        pytest_run = in_handout(handout, "-m", "pytest", "-q", "tests/test_lab_skinning.py")
+        assert pytest_run.returncode == 0 and "14 passed" in pytest_run.stdout, pytest_run.stdout
+        after = in_handout(handout, "-m", "game", "view", "--headless", "--frames", "10", "--clip", "wave", "--size",
+                           "160x160", "--screenshot", str(tmp_path / "after.png"))
+        assert after.returncode == 0 and "not implemented" not in after.stderr, after.stderr
+        from PIL import Image
+        a, b = (np.asarray(Image.open(tmp_path / f).convert("RGB")).astype(int) for f in ("before.png", "after.png"))
+        assert (np.abs(a - b).sum(axis=2) > 60).mean() > 0.005  # posed now, not the bind pose
+    finally:
+        student.write_text(original)
