@@ -26,6 +26,19 @@ def save_gif(path, images: list[np.ndarray], fps: float) -> None:
                loop=0)
 
 
+def write_outputs(args, character, last: np.ndarray, images: list[np.ndarray], described: str) -> None:
+    """What the options ask for after a headless run: the screenshot, the GIF, and a handout's missing code."""
+    if character.stats.get("not_implemented"):
+        print(f"warning: skinning not implemented yet, drawn in the bind pose: {character.stats['not_implemented']}",
+              file=sys.stderr)
+    if args.screenshot is not None:
+        save_image(args.screenshot, Image.fromarray(last), format="PNG")
+        print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, {described})")
+    if args.record is not None:
+        save_gif(args.record, images, args.fps)
+        print(f"wrote {args.record} ({len(images)} frames)")
+
+
 def make_view(character, args):
     from engine.rendering import gl_utils
     from engine.rendering.context import headless_context
@@ -50,16 +63,7 @@ def run_headless(character, args) -> int:
         last = image
         if args.record is not None:
             images.append(image)
-    if character.stats.get("not_implemented"):
-        print(f"warning: skinning not implemented yet, drawn in the bind pose: {character.stats['not_implemented']}",
-              file=sys.stderr)
-    if args.screenshot is not None:
-        save_image(args.screenshot, Image.fromarray(last), format="PNG")
-        print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, frame {character.playback.frame} "
-              f"of {character.clip.name})")
-    if args.record is not None:
-        save_gif(args.record, images, args.fps)
-        print(f"wrote {args.record} ({len(images)} frames)")
+    write_outputs(args, character, last, images, f"frame {character.playback.frame} of {character.clip.name}")
     t = np.array([[x["skin_ms"], x["upload_ms"], x["draw_ms"], x["total_ms"]] for x in timings[1:] or timings])
     print("ms per frame  skin {:.2f}  upload {:.2f}  draw {:.2f}  total {:.2f}  ({:.0f} fps)".format(
         *t.mean(0), 1000 / t[:, 3].mean()))

@@ -8,14 +8,13 @@ import sys
 import time
 
 import numpy as np
-from PIL import Image
 
 from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
 from engine.gameplay.sample_scene import attach_view, build, frame_record
-from game.headless import save_gif, save_image
+from game.headless import write_outputs
 from game.viewer_setup import texture_for, texture_missing
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
@@ -82,19 +81,10 @@ def run_scene_headless(args) -> int:
             draw_ms.append((time.perf_counter() - start) * 1000)
             if args.record is not None:
                 images.append(last)
-    if game.player.stats.get("not_implemented"):
-        print(f"warning: skinning not implemented yet, drawn in the bind pose: {game.player.stats['not_implemented']}",
-              file=sys.stderr)
     if args.log is not None:
         atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
         print(f"wrote {args.log} ({len(log)} frames)")
-    if args.screenshot is not None:
-        save_image(args.screenshot, Image.fromarray(last), format="PNG")
-        print(f"wrote {args.screenshot} ({args.size[0]}x{args.size[1]}, t {game.scene.time:.2f} s, "
-              f"{1 + len(game.npcs)} characters)")
-    if args.record is not None:
-        save_gif(args.record, images, args.fps)
-        print(f"wrote {args.record} ({len(images)} frames)")
+    write_outputs(args, game.player, last, images, f"t {game.scene.time:.2f} s, {1 + len(game.npcs)} characters")
     print(f"ms per drawn frame {np.mean(draw_ms):.2f} (skinning, upload and render of {1 + len(game.npcs)} "
           "characters)")
     window.close()

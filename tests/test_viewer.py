@@ -15,6 +15,7 @@ from engine.skinning import SkinnedGameObject
 from game.viewer_overlay import overlaps, panel_lines, tree_order
 from game.window import next_speed
 from tests.conftest import ASSETS, LAB, ROOT
+from tests.test_render import render
 
 
 def walker_43() -> SkinnedGameObject:
@@ -104,16 +105,6 @@ def test_overlays_never_overlap_and_stay_inside_the_window(size, tmp_path):
         assert "panel" in overlay.rects() and "arm_joint_R_5" in overlay.panel.text  # the selection is in view
     finally:
         window.close()
-
-
-def render(tmp_path, name, *args):
-    out = tmp_path / f"{name}.png"
-    run = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--screenshot", str(out), *args],
-                         capture_output=True, text=True, cwd=ROOT, timeout=300)
-    if run.returncode != 0 and "cannot create a headless OpenGL context" in run.stderr:
-        pytest.skip(run.stderr.strip())
-    assert run.returncode == 0, run.stderr
-    return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
 
 GREY = np.array([128, 128, 128])
