@@ -161,3 +161,19 @@ def test_a_right_drag_pans_the_scene_with_the_cursor():
     camera.pan(-40, -25, 600)  # the cursor moved 40 px right and 25 px up (pyglet's y is up)
     after = pixel(point)
     assert after[0] - before[0] == pytest.approx(40, abs=0.5) and before[1] - after[1] == pytest.approx(25, abs=0.5)
+
+
+def test_long_name_lists_say_how_many_more_and_no_empty_weight_warning(tmp_path):
+    import warnings
+
+    from engine.skinning.binding import SkinBinding
+    from engine.skinning.validation import listed
+    from tests.conftest import two_joint_rig
+    assert listed([f"j{k}" for k in range(11)]) == "j0, j1, j2, j3, j4, j5, j6, j7, … (3 more)"
+    assert listed(["a", "b"]) == "a, b"
+    mesh, weights, htr = two_joint_rig()
+    from engine.animation.clip import Skeleton
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        SkinBinding.build(mesh, weights, Skeleton.from_htr(htr))
+    assert not caught  # weights that sum to 1 everywhere: nothing to say, not "0 vertices have ..."
