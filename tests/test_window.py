@@ -24,16 +24,17 @@ SIZE = (320, 240)
 
 @pytest.fixture
 def display():
-    number = 90 + os.getpid() % 500
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    name = f":{number}"
-    for _ in range(100):
-        if subprocess.run(["xdotool", "getmouselocation"], env={**os.environ, "DISPLAY": name},
-                          capture_output=True).returncode == 0:
-            break
-        time.sleep(0.05)
-    yield name
+    """A fresh Xvfb server on a display number it picks itself (``-displayfd``), so none is shared."""
+    read, write = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, pass_fds=(write,))
+    os.close(write)
+    with os.fdopen(read) as pipe:
+        number = pipe.readline().strip()
+    if not number:
+        server.kill()
+        pytest.skip("Xvfb did not start")
+    yield f":{number}"
     server.terminate()
     server.wait()
 
