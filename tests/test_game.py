@@ -263,3 +263,17 @@ def test_the_follow_camera_eases_towards_the_player():
     game.follow.zoom(2)
     game.follow.orbit(30, 0)
     assert game.camera.distance < 520 and game.camera.yaw == pytest.approx(210.0)
+
+
+def test_a_script_file_drives_the_player_and_a_missing_one_is_one_line(tmp_path):
+    from engine.gameplay.input import read_script
+    (tmp_path / "walk.txt").write_text("# walk, then jab\nhold W 1.0\ntap J\n")
+    commands = read_script(tmp_path / "walk.txt")
+    assert [c.verb for c in commands] == ["hold", "tap"]
+    with pytest.raises(EngineError, match="nope.txt: cannot read the script"):
+        read_script(tmp_path / "nope.txt")
+    game = build(npcs=0, script=commands)
+    for _ in range(70):
+        game.scene.advance(STEP)
+    assert np.linalg.norm(game.player.position) > 0.5 * game.walk_speed * 1.0
+    assert game.player.get_component(Animator).layer("upper").playing  # the tap started the jab
