@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from engine.cli.arguments import frame_rate
+from engine.errors import EngineError
 
 
 def add_parser(sub) -> None:
@@ -19,14 +20,13 @@ def add_parser(sub) -> None:
 
 def is_fbx(path: Path) -> bool:
     """An FBX by its name or, whatever the name, by its first bytes."""
+    from engine.convert.fbx_scene import fbx_header, file_head
     if path.suffix.lower() == ".fbx":
         return True
     try:
-        with open(path, "rb") as handle:
-            head = handle.read(64)
-    except OSError:
-        return False
-    return head.startswith(b"Kaydara FBX Binary") or head.lstrip().startswith(b"; FBX")
+        return fbx_header(file_head(path))
+    except EngineError:
+        return False  # an unreadable file: the glTF reader names it
 
 
 def run(args) -> int:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.errors import FormatError
+from engine.convert.fbx_scene import fbx_header, file_head
 from engine.formats import read_htr, read_obj, read_weights
 
 
@@ -26,11 +26,8 @@ def kind_of(path: Path) -> str:
         return suffix[1:]
     if suffix in (".glb", ".gltf"):
         return "gltf"
-    try:
-        head = path.read_bytes()[:512].lstrip()
-    except OSError as exc:
-        raise FormatError(path, None, f"cannot read the file ({exc.strerror})") from None
-    if head.startswith(b"Kaydara FBX Binary") or head.startswith(b"; FBX"):
+    head = file_head(path, 512).lstrip()
+    if fbx_header(head):
         return "fbx"
     if head.startswith(b"glTF") or (head.startswith(b"{") and b'"asset"' in head):
         return "gltf"

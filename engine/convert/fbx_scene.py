@@ -17,7 +17,6 @@ import numpy as np
 
 from engine.convert.fbx_reader import EXIT_REFUSED
 from engine.errors import FormatError
-from engine.formats.files import read_bytes
 
 TIMEOUT = 300.0
 MEMORY_LIMIT = 4 << 30  # address space of the child
@@ -74,17 +73,25 @@ class FbxScene:
     unit_meters: float
 
 
-def looks_like_fbx(path: Path) -> bool:
-    head = read_bytes(path)[:64]
-    return head.startswith(b"Kaydara FBX Binary") or b"FBXHeaderExtension" in read_bytes(path)[:4096] or \
-        head.lstrip().startswith(b"; FBX")
+def fbx_header(head: bytes) -> bool:
+    """Whether a file's first bytes are FBX's: binary ("Kaydara FBX Binary") or ASCII ("; FBX", or its header
+    block further down)."""
+    return head.startswith(b"Kaydara FBX Binary") or head.lstrip().startswith(b"; FBX") or b"FBXHeaderExtension" in head
+
+
+def file_head(path: Path, size: int = 4096) -> bytes:
+    """The first ``size`` bytes of a file, or a FormatError naming it."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(size)
+    except OSError as exc:
+        raise FormatError(path, None, f"cannot read the file ({exc.strerror or exc})") from None
 
 
 def load_fbx(path: str | Path, fps: float = 30.0) -> FbxScene:
     """Read ``path`` in a child process (ufbx) and return its scene, or raise FormatError naming the file."""
     path = Path(path)
-    read_bytes(path)  # a missing or unreadable file is reported here, by name
-    if not looks_like_fbx(path):
+    if not fbx_header(file_head(path)):  # a missing or unreadable file is reported here too, by name
         raise FormatError(path, None, "not an FBX file: expected binary FBX ('Kaydara FBX Binary') or ASCII FBX")
     with tempfile.TemporaryDirectory(prefix="fbx_") as tmp:
         out = Path(tmp) / "scene.npz"
