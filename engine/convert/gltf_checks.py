@@ -73,8 +73,8 @@ class Checker:
                 if not isinstance(channel.target, g.AnimationChannelTarget):
                     self.fail(f"animations[{a}].channels[{c}]", "expected a target object")
 
-    def check(self) -> None:
-        self.objects()
+    def references(self) -> None:
+        """Everything past :meth:`objects`: indices, bounds against ``blobs``, the hierarchy, kinds, ranges."""
         for k, view in enumerate(self.gltf.bufferViews or []):
             self.buffer_view(k, view)
         for k, acc in enumerate(self.gltf.accessors or []):
@@ -245,8 +245,3 @@ class Checker:
                 self.index(f"{where}.channels[{c}] sampler", channel.sampler, "sampler", animation.samplers)
                 if channel.target.node is not None:
                     self.index(f"{where}.channels[{c}] target", channel.target.node, "node", self.gltf.nodes)
-
-
-def check_document(gltf: pygltflib.GLTF2, blobs: list[bytes], path) -> None:
-    """Raise :class:`FormatError` at the first thing in ``gltf`` that a reader could not safely follow."""
-    Checker(gltf, blobs, path).check()

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pygltflib
 
-from engine.convert.gltf_checks import Checker, check_document
+from engine.convert.gltf_checks import Checker
 from engine.errors import FormatError
 from engine.formats.limits import MAX_COORDINATE
 from engine.maths import compose, slerp
@@ -41,7 +41,8 @@ def load(path: str | Path) -> pygltflib.GLTF2:
         if ext in UNSUPPORTED:
             raise FormatError(path, f"extensionsRequired {ext}", f"{UNSUPPORTED[ext]} is not supported; "
                               "re-export without it (e.g. gltf-transform decompress/dequantize)")
-    Checker(gltf, [], path).objects()
+    checker = Checker(gltf, [], path)
+    checker.objects()  # before the buffers are read: they are elements too
     blobs = []
     for k, b in enumerate(gltf.buffers or []):
         if b.uri and b.uri.startswith("data:"):
@@ -55,7 +56,8 @@ def load(path: str | Path) -> pygltflib.GLTF2:
             blobs.append((gltf.binary_blob() or b"") if k == 0 else b"")
     gltf._blobs = blobs  # type: ignore[attr-defined]
     gltf._path = path  # type: ignore[attr-defined]
-    check_document(gltf, gltf._blobs, path)  # type: ignore[attr-defined]
+    checker.blobs = blobs
+    checker.references()
     return gltf
 
 
@@ -80,7 +82,7 @@ def buffer_view_bytes(gltf: pygltflib.GLTF2, index: int) -> bytes:
 def accessor(gltf: pygltflib.GLTF2, index: int, what: str = "") -> np.ndarray:
     """The data of accessor ``index`` as float64 (normalised integers scaled) or int64, shape (count, width).
 
-    Bounds were checked by :func:`check_document`; float values must be finite and within
+    Bounds were checked at load (:class:`~engine.convert.gltf_checks.Checker`); float values must be finite and within
     ``MAX_COORDINATE / 100`` (metres), or a FormatError names the accessor and ``what`` it is.
     """
     acc = gltf.accessors[index]
