@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -29,11 +30,15 @@ def run_handout(args) -> int:
 
 
 def run_grade(args) -> int:
+    from engine.course.labs import LABS
     folder = args.folder
-    if not (folder / "tests" / "lab_reference.npz").exists():
-        raise EngineError(f"{folder}: not a lab handout (no tests/lab_reference.npz)")
+    settings = folder / "engine" / "course" / "settings.py"
+    named = re.search(r"^LAB: str \| None = '(\w+)'", settings.read_text(), re.M) if settings.exists() else None
+    if named is None or named.group(1) not in LABS or not (folder / "tests" / "lab_reference.npz").exists():
+        raise EngineError(f"{folder}: not a lab handout (its engine/course/settings.py names no lab, or "
+                          "tests/lab_reference.npz is missing)")
     env = {**os.environ, "PYTHONPATH": str(folder.resolve())}  # the student's engine, not this one
-    run = subprocess.run([sys.executable, "-m", "engine.course.skinning_grader", "--json", str(folder.resolve())],
+    run = subprocess.run([sys.executable, "-m", LABS[named.group(1)].grader, "--json", str(folder.resolve())],
                          cwd=folder, env=env, capture_output=True, text=True, timeout=600)
     try:
         report = json.loads(run.stdout.strip().splitlines()[-1])

@@ -8,6 +8,7 @@ reference results the grader compares with.
 
 from __future__ import annotations
 
+import importlib
 import re
 import shutil
 from pathlib import Path
@@ -71,30 +72,30 @@ def make_handout(lab_name: str, out: Path) -> list[Path]:
         missing = set(lab.pieces) - set(found)
         if missing:
             raise EngineError(f"lab {lab.name!r}: no marked region for {', '.join(sorted(missing))}")
-        atomic_write_text(stage / "engine" / "course" / "settings.py",
-                          (ROOT / "engine" / "course" / "settings.py").read_text().replace("HANDOUT = False",
-                                                                                          "HANDOUT = True"))
+        settings = (ROOT / "engine" / "course" / "settings.py").read_text()
+        settings = settings.replace("HANDOUT = False", "HANDOUT = True").replace("LAB: str | None = None",
+                                                                                 f"LAB: str | None = {lab.name!r}")
+        atomic_write_text(stage / "engine" / "course" / "settings.py", settings)
         (stage / "tests").mkdir()
-        from engine.course import skinning_grader
-        skinning_grader.make_reference(stage / "tests" / "lab_reference.npz")
-        atomic_write_text(stage / "tests" / "test_lab_skinning.py", TEST_FILE)
+        importlib.import_module(lab.grader).make_reference(stage / "tests" / "lab_reference.npz")
+        atomic_write_text(stage / "tests" / f"test_lab_{lab.name}.py", TEST_FILE.format(lab=lab.name, grader=lab.grader))
         atomic_write_text(stage / "README.md", readme(lab))
         staged.asked.extend(p.name for p in stage.iterdir())
     return sorted(p for p in out.rglob("*") if p.is_file())
 
 
-TEST_FILE = '''"""The skinning lab's checks: run them with  python -m pytest -q  (or  python -m engine grade .)."""
+TEST_FILE = '''"""The {lab} lab's checks: run them with  python -m pytest -q  (or  python -m engine grade .)."""
 
 from pathlib import Path
 
 import pytest
 
-from engine.course.skinning_grader import load_reference, run_checks
+from {grader} import load_reference, run_checks
 
 CHECKS = run_checks(load_reference(Path(__file__).with_name("lab_reference.npz")))
 
 
-@pytest.mark.parametrize("check", CHECKS, ids=[f"{c.piece}: {c.case}" for c in CHECKS])
+@pytest.mark.parametrize("check", CHECKS, ids=[f"{{c.piece}}: {{c.case}}" for c in CHECKS])
 def test_lab(check):
     assert check.passed, check.message
 '''
