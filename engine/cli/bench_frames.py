@@ -15,13 +15,15 @@ from engine.errors import EngineError
 from engine.skinning import SKINNING_PATHS, SkinnedGameObject
 
 FRAME_BUDGET_MS = 1000.0 / 60.0
+PEER_ROUNDS = 5  # beside raylib: each path (and raylib) is timed this many times, the best median kept
 
 
 def raylib_ms(model: Path, clip: int, frames: int) -> tuple[float | None, str]:
     """raylib's median ``UpdateModelAnimation`` time on ``model`` in a child process, or None and why not."""
     if importlib.util.find_spec("pyray") is None:
         return None, "raylib is not installed (pip install -e '.[bench]'): its column is left empty"
-    command = [sys.executable, "-m", "engine.cli.raylib_peer", str(model), "--clip", str(clip), "--frames", str(frames)]
+    command = [sys.executable, "-m", "engine.cli.raylib_peer", str(model), "--clip", str(clip), "--frames", str(frames),
+               "--rounds", str(PEER_ROUNDS)]
     if not os.environ.get("DISPLAY"):
         if shutil.which("xvfb-run") is None:
             return None, "no display and no xvfb-run (apt-get install xvfb) for raylib's window: its column is left empty"
@@ -47,8 +49,8 @@ def run_peer(args) -> None:
     if not 0 <= args.clip < len(first.clips):
         raise EngineError(f"{model}: --clip {args.clip} is outside 0..{len(first.clips) - 1}")
     window = headless_context()
-    ms = path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip)
-    ms_dq = path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip, "dq")
+    ms, ms_dq = (path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip, method,
+                            PEER_ROUNDS) for method in ("linear", "dq"))
     window.close()
     peer, note = raylib_ms(model, args.clip, args.frames)
     vertices, joints = first.data.drawn, len(first.joints)
@@ -56,8 +58,8 @@ def run_peer(args) -> None:
         print(json.dumps({"model": str(model), "vertices": vertices, "joints": joints, "raylib_ms": peer, "ms": ms,
                           "ms_dq": ms_dq}))
         return
-    print(f"{model.name}: {vertices:,} vertices, {joints} joints, clip {first.clips[args.clip].name!r}; median of "
-          f"{args.frames} frames of update(1/60) + skinning + upload ({note})")
+    print(f"{model.name}: {vertices:,} vertices, {joints} joints, clip {first.clips[args.clip].name!r}; best of "
+          f"{PEER_ROUNDS} medians of {args.frames} frames of update(1/60) + skinning + upload ({note})")
     print(f"{'path':<11} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6} | {'vs linear':>9}")
     print("-" * 56)
     for label, table in (("", ms), (" dq", ms_dq)):  # the dual-quaternion rows: the same path, the other method

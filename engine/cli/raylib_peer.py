@@ -19,7 +19,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m engine.cli.raylib_peer")
     p.add_argument("model")
     p.add_argument("--clip", type=int, default=0, help="animation index")
-    p.add_argument("--frames", type=int, default=300, help="timed calls")
+    p.add_argument("--frames", type=int, default=300, help="timed calls per round")
+    p.add_argument("--rounds", type=int, default=1, help="rounds of --frames calls; the best median is reported")
     p.add_argument("--dump", nargs=2, metavar=("FRAME", "OUT"))
     args = p.parse_args(argv)
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
@@ -38,13 +39,19 @@ def main(argv: list[str] | None = None) -> int:
     anim = anims[args.clip]
     frames = anim.keyframeCount
     vertices = sum(model.meshes[i].vertexCount for i in range(model.meshCount))
-    times = []
-    for f in range(args.frames):
-        start = time.perf_counter()
+    for f in range(min(args.frames, 100)):  # warm up, as the engine's rows are (caches, clock)
         rl.update_model_animation(model, anim, f % frames)
-        times.append(time.perf_counter() - start)
+    medians, best = [], float("inf")
+    for _ in range(max(1, args.rounds)):
+        times = []
+        for f in range(args.frames):
+            start = time.perf_counter()
+            rl.update_model_animation(model, anim, f % frames)
+            times.append(time.perf_counter() - start)
+        medians.append(float(np.median(times)))
+        best = min(best, min(times))
     result = {"model": args.model, "vertices": vertices, "bones": model.skeleton.boneCount, "keyframes": frames,
-              "median_ms": float(np.median(times) * 1000), "best_ms": float(min(times) * 1000)}
+              "median_ms": min(medians) * 1000, "best_ms": best * 1000}
     if args.dump:
         rl.update_model_animation(model, anim, int(args.dump[0]))
         mesh = model.meshes[0]
