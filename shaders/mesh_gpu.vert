@@ -1,11 +1,12 @@
 #version 330 core
 // GPU skinning: the same equation, v' = sum_k w_k · M_{j_k} · v, with M_j = T_j^W · (T_j^Bind)^-1
-// uploaded once per frame as a palette of 3x4 matrices, three rows each (the last entry is the character
-// root, for vertices no joint moves); normals get each joint's rotation (normal matrix) only, which
-// arrives row by row, so it is applied from the left: n * N^T = N · n.
+// uploaded once per frame in one array: for each of the `joint_rows` joints (the last is the character
+// root, for vertices no joint moves) its 3x4 matrix as three vec4 rows, then, from `joint_rows` * 3 on,
+// each joint's normal rotation (rotation only) as three rows (xyz).
 // Dual-quaternion skinning (method 1, or 2 blended per vertex by `blend`): each joint's unit dual
-// quaternion (two vec4: real x y z w, dual) and scale/shear matrix; the scale is blended linearly and
-// applied first, the dual quaternions are blended in the heaviest joint's hemisphere, normalised, applied.
+// quaternion (two vec4: real x y z w, dual), then from `joint_rows` * 2 on its scale/shear matrix (three
+// rows); the scale is blended linearly and applied first, the dual quaternions are blended in the
+// heaviest joint's hemisphere, normalised, applied.
 const int MAX_JOINTS = 256;
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
@@ -14,11 +15,10 @@ layout(location = 3) in vec4 joints;
 layout(location = 4) in vec4 weights;
 layout(location = 5) in float blend;
 uniform mat4 view_projection;
-uniform vec4 palette[3 * MAX_JOINTS];
-uniform mat3 normal_palette[MAX_JOINTS];
+uniform int joint_rows;
+uniform vec4 palette[6 * MAX_JOINTS];
 uniform int method;  // 0 linear, 1 dual quaternion, 2 blended per vertex
-uniform vec4 dq_palette[2 * MAX_JOINTS];
-uniform mat3 scale_palette[MAX_JOINTS];
+uniform vec4 dq_palette[5 * MAX_JOINTS];
 out vec3 v_normal;
 out vec3 v_world;
 out vec2 v_uv;
@@ -30,22 +30,30 @@ vec3 rotate(vec4 q, vec3 v) {
 void main() {
     vec3 p = vec3(0.0);
     vec3 n = vec3(0.0);
+    vec4 v = vec4(position, 1.0);
+    vec4 v_n = vec4(normal, 0.0);
+    int normals = 3 * joint_rows;
     for (int k = 0; k < 4; ++k) {
-        int j = int(joints[k]);
-        vec4 v = vec4(position, 1.0);
-        p += weights[k] * vec3(dot(palette[3 * j], v), dot(palette[3 * j + 1], v), dot(palette[3 * j + 2], v));
-        n += weights[k] * (normal * normal_palette[j]);
+        int j = 3 * int(joints[k]);
+        p += weights[k] * vec3(dot(palette[j], v), dot(palette[j + 1], v), dot(palette[j + 2], v));
+        n += weights[k] * vec3(dot(palette[normals + j], v_n), dot(palette[normals + j + 1], v_n),
+                               dot(palette[normals + j + 2], v_n));
     }
     float beta = method == 1 ? 1.0 : (method == 2 ? blend : 0.0);
     if (beta > 0.0) {
         vec4 reference = dq_palette[2 * int(joints[0])];
         vec4 real = vec4(0.0);
         vec4 dual = vec4(0.0);
-        mat3 s = mat3(0.0);
+        vec4 s0 = vec4(0.0);
+        vec4 s1 = vec4(0.0);
+        vec4 s2 = vec4(0.0);
+        int scales = 2 * joint_rows;
         for (int k = 0; k < 4; ++k) {
             int j = int(joints[k]);
             float w = weights[k];
-            s += w * scale_palette[j];
+            s0 += w * dq_palette[scales + 3 * j];
+            s1 += w * dq_palette[scales + 3 * j + 1];
+            s2 += w * dq_palette[scales + 3 * j + 2];
             if (dot(dq_palette[2 * j], reference) < 0.0) w = -w;
             real += w * dq_palette[2 * j];
             dual += w * dq_palette[2 * j + 1];
@@ -54,7 +62,7 @@ void main() {
         real /= length_;
         dual /= length_;
         vec3 t = 2.0 * (real.w * dual.xyz - dual.w * real.xyz + cross(real.xyz, dual.xyz));
-        vec3 dq_position = rotate(real, s * position) + t;
+        vec3 dq_position = rotate(real, vec3(dot(s0, v), dot(s1, v), dot(s2, v))) + t;
         vec3 dq_normal = rotate(real, normal);
         p = mix(p, dq_position, beta);
         n = mix(n, dq_normal, beta);

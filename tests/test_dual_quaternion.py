@@ -62,6 +62,24 @@ def test_rigid_cases_are_the_same_for_both_methods():
         assert np.abs(posed(character, "dq", path) - posed(character, "linear", path)).max() < 1e-4
 
 
+def test_a_scaled_joint_goes_through_phase_one_on_the_tree_and_palette_paths():
+    character, _ = tube([0, 60, 40])
+    rows = character.data.bind_rows.astype(np.float64)
+    for path in ("tree", "palette"):
+        character.skinning_method, character.skinning_path = "dq", path
+        character.apply_pose()
+        character.joints[1].scale = (1.0, 1.6, 0.7)  # non-uniform: the scale/shear matrices are not the identity
+        character.draw()
+        assert not character.pose.dq_rigid
+        reference = dq.skin(rows[:, :3], rows[:, 3:6], character.data.joints, character.data.weights.astype(np.float64),
+                            character.computed_pose().palette())
+        assert np.abs(character.vertices[:, :3] - reference[0]).max() < 1e-4, path
+        assert np.abs(character.vertices[:, 3:6] - reference[1]).max() < 1e-4, path
+    character.joints[1].scale = (1.0, 1.0, 1.0)
+    character.draw()
+    assert character.pose.dq_rigid  # no joint scales: the kernels skip phase 1
+
+
 def test_the_tree_and_palette_paths_agree_for_dual_quaternions_and_the_blend():
     from engine.skinning.sample import load_sample
     for method in ("dq", "blend"):

@@ -56,7 +56,7 @@ def test_the_pose_kernel_equals_the_numpy_reference():
     np.testing.assert_allclose(pose.local, local, atol=1e-12)
     np.testing.assert_allclose(pose.world, world, atol=1e-10)
     np.testing.assert_allclose(pose.skin[:n].reshape(-1, 3, 4), skin[:, :3], rtol=1e-5, atol=1e-4)
-    np.testing.assert_allclose(pose.normal[:n].reshape(-1, 3, 3), normal_matrix(skin), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(pose.normal[:n].reshape(-1, 3, 4)[..., :3], normal_matrix(skin), rtol=1e-5, atol=1e-5)
     np.testing.assert_allclose(pose.skin[n].reshape(3, 4), root[:3], atol=1e-6)  # the root's slot
 
 

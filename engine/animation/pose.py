@@ -20,8 +20,16 @@ from engine.maths import decompose
 class Pose:
     """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3), which are views of
     one packed (J,10) array ``trs`` (what the kernels take); the results ``local``/``world`` (J,4,4), and the
-    palette ``skin`` (J+1,12) / ``normal`` (J+1,9) float32 whose last row is the character root's own matrix
-    (for vertices no joint moves)."""
+    float32 palette whose last row is the character root's own matrix (for vertices no joint moves):
+
+    - ``skin`` (J+1,12): each joint's ``T_j^W · (T_j^Bind)^-1`` as three rows of four;
+    - ``normal`` (J+1,12): its normal rotation, three rows of four whose last entry is 0;
+    - ``dq`` (J+1,8) and ``dq_scale`` (J+1,12): for dual-quaternion skinning, its unit dual quaternion and
+      scale/shear matrix (three rows of four, last entry 0).
+
+    ``skin`` and ``normal`` are the two halves of one array ``palette_rows`` (and ``dq``/``dq_scale`` of
+    ``dq_rows``), so that the GPU path uploads each in one call. ``dq_rigid``: whoever computes the dual
+    quaternions says whether every scale matrix is the identity (then dual-quaternion skinning has no phase 1)."""
 
     def __init__(self, skeleton: Skeleton):
         n = len(skeleton)
@@ -31,10 +39,10 @@ class Pose:
         self._views()
         self.local = np.zeros((n, 4, 4))
         self.world = np.zeros((n, 4, 4))
-        self.skin = np.zeros((n + 1, 12), np.float32)
-        self.normal = np.zeros((n + 1, 9), np.float32)
-        self.dq = np.zeros((n + 1, 8), np.float32)        # per joint: unit dual quaternion, then
-        self.dq_scale = np.zeros((n + 1, 9), np.float32)  # its scale/shear (dual-quaternion skinning)
+        self.palette_rows = np.zeros((2 * (n + 1), 12), np.float32)
+        self.dq_rows = np.zeros(20 * (n + 1), np.float32)
+        self._palette_views()
+        self.dq_rigid = False
         self.dirty = True
         self._pointers = None
 
@@ -43,14 +51,20 @@ class Pose:
         """A second pose of the same skeleton (a scratch pose for blending), starting as a copy of ``other``."""
         pose = cls.__new__(cls)
         pose.parents, pose.inverse_bind = other.parents, other.inverse_bind
-        for name in ("trs", "local", "world", "skin", "normal", "dq", "dq_scale"):
+        for name in ("trs", "local", "world", "palette_rows", "dq_rows"):
             setattr(pose, name, getattr(other, name).copy())
         pose._views()
-        pose.dirty, pose._pointers = True, None
+        pose._palette_views()
+        pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
         return pose
 
     def _views(self) -> None:
         self.translations, self.rotations, self.scales = self.trs[:, 0:3], self.trs[:, 3:7], self.trs[:, 7:10]
+
+    def _palette_views(self) -> None:
+        rows = len(self.palette_rows) // 2
+        self.skin, self.normal = self.palette_rows[:rows], self.palette_rows[rows:]
+        self.dq, self.dq_scale = self.dq_rows[: 8 * rows].reshape(rows, 8), self.dq_rows[8 * rows:].reshape(rows, 12)
 
     def __len__(self) -> int:
         return len(self.parents)
@@ -71,11 +85,10 @@ class Pose:
         self.dirty = False
 
     def pointers(self) -> tuple:
-        """C pointers to the float32 palette arrays (skin, normal, dual quaternion, scale; made once: the
-        arrays never move), for GL uploads."""
+        """C pointers to ``palette_rows`` and ``dq_rows`` (made once: the arrays never move), for GL uploads."""
         if self._pointers is None:
             self._pointers = tuple(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
-                                   for a in (self.skin, self.normal, self.dq, self.dq_scale))
+                                   for a in (self.palette_rows, self.dq_rows))
         return self._pointers
 
     def palette(self) -> np.ndarray:

@@ -62,7 +62,7 @@ def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
 def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):  # pragma: no cover
     """Local ``T·R·S`` of packed TRS rows, world ``parent · local`` (parents come before children, -1 hangs
     from ``root``), the skinning matrices ``T_j^W · (T_j^Bind)^-1`` as (3x4 rows, float32) and their normal
-    rotations.
+    rotations (three rows of four, as :class:`~engine.animation.pose.Pose` lays them out).
 
     ``skin``, ``normal`` and ``inverse_bind`` have one more row than there are joints: the root's own
     matrix (its inverse bind is the identity), which carries the vertices no joint moves.
@@ -96,7 +96,8 @@ def _affine_product(a, b, out):  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=True, inline="always")
 def _skin_rows(world, inverse_bind, skin_row, normal_row):  # pragma: no cover - compiled
-    """``M = world · inverse_bind`` as 12 floats, and its normal rotation (cofactors / det^(2/3)) as 9."""
+    """``M = world · inverse_bind`` as 12 floats, and its normal rotation (cofactors / det^(2/3)) as three rows of
+    four (the fourth entries stay 0)."""
     for r in range(3):
         for c in range(4):
             v = world[r, 0] * inverse_bind[0, c] + world[r, 1] * inverse_bind[1, c] + world[r, 2] * inverse_bind[2, c]
@@ -107,6 +108,6 @@ def _skin_rows(world, inverse_bind, skin_row, normal_row):  # pragma: no cover -
     c20, c21, c22 = a[1] * a[6] - a[2] * a[5], a[2] * a[4] - a[0] * a[6], a[0] * a[5] - a[1] * a[4]
     det = a[0] * c00 + a[1] * c01 + a[2] * c02
     k = 1.0 / np.cbrt(det) ** 2
-    normal_row[0], normal_row[1], normal_row[2] = c00 * k, c01 * k, c02 * k
-    normal_row[3], normal_row[4], normal_row[5] = c10 * k, c11 * k, c12 * k
-    normal_row[6], normal_row[7], normal_row[8] = c20 * k, c21 * k, c22 * k
+    normal_row[0], normal_row[1], normal_row[2] = c00 * k, c01 * k, c02 * k  # three rows of four (the GPU's vec4s)
+    normal_row[4], normal_row[5], normal_row[6] = c10 * k, c11 * k, c12 * k
+    normal_row[8], normal_row[9], normal_row[10] = c20 * k, c21 * k, c22 * k

@@ -22,7 +22,7 @@ class Uploader:
     def __init__(self, character: SkinnedGameObject, path: str, gpu_renderer=None):
         from pyglet import gl
 
-        from engine.rendering.gl_utils import buffer, update_buffer
+        from engine.rendering.gl_utils import BufferUpload, buffer
 
         self.character, self.path = character, path
         character.skinning_path = path
@@ -31,8 +31,7 @@ class Uploader:
             from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
             self.renderer = gpu_renderer or GpuMeshRenderer(character)
         else:
-            vbo = buffer(gl.GL_ARRAY_BUFFER, character.vertices)
-            character.mesh_listeners.append(lambda vertices: update_buffer(gl.GL_ARRAY_BUFFER, vbo, vertices))
+            character.mesh_listeners.append(BufferUpload(gl.GL_ARRAY_BUFFER, buffer(gl.GL_ARRAY_BUFFER, character.vertices)))
 
     def frame(self) -> None:
         character = self.character
@@ -57,12 +56,18 @@ def median_frame_ms(uploaders: list[Uploader], frames: int) -> float:
     return float(np.median(times) * 1000)
 
 
-def path_costs(make_character, frames: int, clip: int = 0, method: str = "linear") -> dict[str, float]:
-    """Median ms per frame for each path (``method``: linear or dq), each on a fresh character."""
-    out = {}
+def path_costs(make_character, frames: int, clip: int = 0, method: str = "linear", rounds: int = 1) -> dict[str, float]:
+    """Median ms per frame for each path (``method``: linear or dq), each on a fresh character. With ``rounds``, the
+    paths take turns that many times and each keeps its best median (a slower spell of the machine then does not
+    land on one path only)."""
+    uploaders = {}
     for path in SKINNING_PATHS:
         character = make_character()
         character.set_clip(clip)
         character.skinning_method = method
-        out[path] = median_frame_ms([Uploader(character, path)], frames)
-    return out
+        uploaders[path] = Uploader(character, path)
+    best = dict.fromkeys(SKINNING_PATHS, float("inf"))
+    for _ in range(rounds):
+        for path, uploader in uploaders.items():
+            best[path] = min(best[path], median_frame_ms([uploader], frames))
+    return best

@@ -46,6 +46,23 @@ def update_buffer(target: int, name: int, data: np.ndarray) -> None:
     gl.glBufferSubData(target, 0, data.nbytes, data.ctypes.data_as(ctypes.c_void_p))
 
 
+class BufferUpload:
+    """Writes an array over the start of a buffer, once per frame. A character's vertex array never moves, so its
+    pointer and size are read once, while the same array keeps coming (this is most of an upload's cost)."""
+
+    def __init__(self, target: int, name: int):
+        self.target, self.name = target, name
+        self._data: np.ndarray | None = None
+        self._arguments: tuple = ()
+
+    def __call__(self, data: np.ndarray) -> None:
+        if data is not self._data:
+            self._data = np.ascontiguousarray(data)
+            self._arguments = (self.target, 0, self._data.nbytes, ctypes.c_void_p(self._data.ctypes.data))
+        gl.glBindBuffer(self.target, self.name)
+        gl.glBufferSubData(*self._arguments)
+
+
 def vertex_array() -> int:
     name = gl.GLuint()
     gl.glGenVertexArrays(1, ctypes.byref(name))

@@ -33,28 +33,30 @@ class GpuMeshRenderer(MeshRenderer):
         self._setup(load_program("mesh_gpu", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES, 1), data.indices,
                     texture, base_colour, gl.GL_STATIC_DRAW, character.bind_mesh, textures)
         self.palette_location = gl.glGetUniformLocation(self.program.id, b"palette")
-        self.normal_location = gl.glGetUniformLocation(self.program.id, b"normal_palette")
         self.method_location = gl.glGetUniformLocation(self.program.id, b"method")
         self.dq_location = gl.glGetUniformLocation(self.program.id, b"dq_palette")
-        self.scale_location = gl.glGetUniformLocation(self.program.id, b"scale_palette")
+        self.joint_rows = len(character.pose.skin)
+        self.program.use()
+        gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"joint_rows"), self.joint_rows)
+        self._method = -1  # the shader's ``method`` as last set (a uniform keeps its value between frames)
 
     def upload(self, vertices) -> None:  # the CPU-skinned arrays are not used on this path
         return
 
     def upload_palette(self, character: SkinnedGameObject | None = None) -> None:
-        """The pose's (J+1) 3x4 skinning matrices (three vec4 rows each) and 3x3 normal rotations, as they are
-        (the shader applies the normal rows from the left, so they need no transpose). ``character``: another
-        instance on the same bind data (a crowd drawn with one renderer)."""
+        """The pose's palette in one call: (J+1) 3x4 skinning matrices, then their normal rotations, each three vec4
+        rows (the shader applies them as dot products with the vertex). ``character``: another instance on the
+        same bind data (a crowd drawn with one renderer)."""
         character = character or self.character
         pose = character.computed_pose()
-        skin, normal, dq, scale = pose.pointers()
-        gl.glUniform4fv(self.palette_location, 3 * len(pose.skin), skin)
-        gl.glUniformMatrix3fv(self.normal_location, len(pose.normal), gl.GL_FALSE, normal)
+        palette, dq = pose.pointers()
+        gl.glUniform4fv(self.palette_location, 6 * self.joint_rows, palette)
         method = METHODS[character.skinning_method]
-        gl.glUniform1i(self.method_location, method)
-        if method:  # the dual quaternions (computed by the character's draw) and the scale rows (transposed in)
-            gl.glUniform4fv(self.dq_location, 2 * len(pose.dq), dq)
-            gl.glUniformMatrix3fv(self.scale_location, len(pose.dq_scale), gl.GL_TRUE, scale)
+        if method != self._method:
+            gl.glUniform1i(self.method_location, method)
+            self._method = method
+        if method:  # the dual quaternions and their scale rows (computed by the character's draw), in one call
+            gl.glUniform4fv(self.dq_location, 5 * self.joint_rows, dq)
         self.uploads += 1
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:

@@ -15,7 +15,7 @@ import numpy as np
 from PIL import Image
 from pyglet import gl
 
-from engine.rendering.gl_utils import attribute, buffer, check_gl, load_program, update_buffer, upload_matrix, vertex_array
+from engine.rendering.gl_utils import BufferUpload, attribute, buffer, check_gl, load_program, upload_matrix, vertex_array
 
 LAYOUT = (3, 3, 2)  # position, normal, uv floats per vertex
 
@@ -51,6 +51,7 @@ class MeshRenderer:
         self.vao = vertex_array()
         gl.glBindVertexArray(self.vao)
         self.vbo = buffer(gl.GL_ARRAY_BUFFER, vertices, usage)
+        self._upload = BufferUpload(gl.GL_ARRAY_BUFFER, self.vbo)
         self.ibo = buffer(gl.GL_ELEMENT_ARRAY_BUFFER, indices.astype(np.uint32), gl.GL_STATIC_DRAW)
         stride, offset = sum(layout) * 4, 0
         for location, size in enumerate(layout):
@@ -114,7 +115,7 @@ class MeshRenderer:
 
     def upload(self, vertices: np.ndarray) -> None:
         """Once per frame: overwrite the vertex buffer with the newly skinned (G,8) float32 vertices."""
-        update_buffer(gl.GL_ARRAY_BUFFER, self.vbo, vertices)
+        self._upload(vertices)
         self.uploads += 1
         check_gl("MeshRenderer upload")
 

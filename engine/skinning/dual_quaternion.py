@@ -11,7 +11,9 @@ The lab's equation blends matrices, ``v' = Σ_j w_j M_j v``; a joint twisted 180
 Normals get the blended rotation and are renormalised. ``blend`` (per vertex, 0 to 1) mixes the linear
 and dual-quaternion results, as Maya's "weight blended" skinning does. Supported scale: any scale or shear
 per joint on the CPU paths (phase 1); the GPU path the same (the scale matrices are uploaded beside the
-dual quaternions). The compiled per-vertex form is :func:`engine.skinning.kernels.dual_quaternion_blend`.
+dual quaternions). The compiled per-vertex forms are :func:`engine.skinning.dq_kernels.dual_quaternion_blend` (the
+palette path) and :func:`~engine.skinning.dq_kernels.apply_dual_quaternions` (the tree path's root, after the joints'
+terms of :func:`joint_term`).
 """
 
 from __future__ import annotations
@@ -75,37 +77,22 @@ def skin(positions: np.ndarray, normals: np.ndarray, joints: np.ndarray, weights
     return apply(b, scaled), n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
-def joint_term(dq: np.ndarray, scale: np.ndarray, j: int, reference: np.ndarray, weights: np.ndarray,
-               out: np.ndarray) -> None:
-    """Joint ``j``'s dual-quaternion term for all its vertices (the tree path): ``w s q̂_j`` (8), ``w S_j`` (9).
+def hemisphere_signs(dq: np.ndarray) -> np.ndarray:
+    """(J,J) float32 ``s[j, r]``: -1 where joint ``j``'s rotation is on the other side of the 4D sphere from joint
+    ``r``'s (``q_j · q_r < 0``), else 1. ``s[j, r] q̂_j``, the same motion, is what a vertex whose heaviest joint is
+    ``r`` blends."""
+    real = dq[:, :4]
+    return np.where(real @ real.T < 0, np.float32(-1.0), np.float32(1.0))
 
-    ``dq``/``scale`` are the pose's (J+1,8)/(J+1,9) tables, ``reference`` each vertex's heaviest joint,
-    ``weights`` its weight for ``j``: ``s`` = ±1 puts ``q_j`` in the reference's hemisphere.
+
+def joint_term(real_dual: np.ndarray, scale: np.ndarray, weights: np.ndarray, signed_weights: np.ndarray,
+               out: np.ndarray, out_scale: np.ndarray, rigid: bool) -> None:
+    """Joint ``j``'s dual-quaternion term for all its vertices (the tree path): ``w s q̂_j`` into ``out`` (R,8) and,
+    unless ``rigid`` (no joint scales), ``w S_j`` into ``out_scale`` (R,12).
+
+    ``real_dual`` (1,8) and ``scale`` (1,12) are the joint's rows of the pose; ``weights`` (R,1) its vertices'
+    weights, ``signed_weights`` (R,1) the same times :func:`hemisphere_signs` for each vertex's heaviest joint.
     """
-    flip = (dq[:, :4] @ dq[j, :4]) < 0  # for each possible reference joint, is q_j on the other side?
-    signed = np.where(flip[reference], -weights, weights)
-    np.multiply(signed[:, None], dq[j], out=out[:, :8])
-    np.multiply(weights[:, None], scale[j], out=out[:, 8:])
-
-
-def finish(accumulated: np.ndarray, bind: np.ndarray, out: np.ndarray) -> None:
-    """The root's step of the tree path: each vertex's summed terms (G,17) normalised and applied to its bind
-    position and normal (G,6), into ``out`` (G,6). Column by column (float32), the formulas of :func:`apply`."""
-    a = np.ascontiguousarray(accumulated.T)  # (17,G): a[0:4] the real part, a[4:8] the dual, a[8:17] the scale
-    length = np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3])
-    rx, ry, rz, rw, dx, dy, dz, dw = (a[k] / length for k in range(8))
-    px, py, pz = bind[:, 0], bind[:, 1], bind[:, 2]
-    scaled = (a[8] * px + a[9] * py + a[10] * pz, a[11] * px + a[12] * py + a[13] * pz,
-              a[14] * px + a[15] * py + a[16] * pz)  # phase 1: the blended scale/shear
-    t = (2 * (rw * dx - dw * rx + ry * dz - rz * dy), 2 * (rw * dy - dw * ry + rz * dx - rx * dz),
-         2 * (rw * dz - dw * rz + rx * dy - ry * dx))
-    for first, (x, y, z) in ((0, scaled), (3, (bind[:, 3], bind[:, 4], bind[:, 5]))):  # rotate points, normals
-        cx, cy, cz = ry * z - rz * y + rw * x, rz * x - rx * z + rw * y, rx * y - ry * x + rw * z
-        out[:, first] = x + 2 * (ry * cz - rz * cy)
-        out[:, first + 1] = y + 2 * (rz * cx - rx * cz)
-        out[:, first + 2] = z + 2 * (rx * cy - ry * cx)
-    out[:, 0] += t[0]
-    out[:, 1] += t[1]
-    out[:, 2] += t[2]
-    n = out[:, 3:6]
-    n /= np.maximum(np.sqrt(np.sum(n * n, axis=1)), 1e-12)[:, None]
+    np.dot(signed_weights, real_dual, out=out)
+    if not rigid:
+        np.dot(weights, scale, out=out_scale)

@@ -64,10 +64,22 @@ def joint_term(skin: np.ndarray, normal_rotation: np.ndarray, weighted_rows: np.
     # lab-solution: end
 
 
+def term_matrices(skin: np.ndarray, normal_rotation: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Every joint's matrix of :func:`joint_term` at once, ``[[M^T, 0], [0, N^T]]`` (J,7,6), from the (J,3,4)
+    skinning matrices and (J,3,3) normal rotations: a weighted row ``(w v, w, w n)`` times it is the joint's term
+    ``(w M v, w N n)``. The tree path makes them once per frame, then each joint's term is one product."""
+    out[:, :4, :3] = skin.swapaxes(-1, -2)
+    out[:, 4:, 3:] = normal_rotation.swapaxes(-1, -2)
+    return out
+
+
 def normalize_rows(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Unit rows of an (N,3) array (zero rows stay zero), into ``out`` if given."""
     # lab-solution: begin skinning/normalize_rows
-    length = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1] + v[:, 2] * v[:, 2])  # faster than a sum over 3 columns
-    length[length == 0] = 1.0
-    return np.divide(v, length[:, None], out=out)
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]  # column by column: faster than sums and broadcasts over rows of 3
+    inverse = 1.0 / np.maximum(np.sqrt(x * x + y * y + z * z), np.finfo(v.dtype).tiny)  # zero rows stay zero
+    out = np.empty_like(v) if out is None else out
+    for column in range(3):
+        np.multiply(v[:, column], inverse, out=out[:, column])
+    return out
     # lab-solution: end

@@ -10,6 +10,7 @@ draws it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import sparse
@@ -28,15 +29,15 @@ class TreeLayout:
 
     Joint ``j`` (the last slot is the root, for vertices no joint moves) writes its terms into
     ``slices[j]`` from ``rows[j]``, its weighted bind data ``(w v, w, w n)`` (R,7); ``total`` (G, pairs)
-    sums each GPU vertex's rows: the ``sum_j`` of the equation.
+    sums each GPU vertex's rows: the ``sum_j`` of the equation. ``heaviest`` (pairs,) is each row's vertex's
+    heaviest joint (dual quaternions are blended in its hemisphere).
     """
 
     slices: list[slice]
     rows: list[np.ndarray]
     total: sparse.csr_matrix
     pairs: int
-    reference: list[np.ndarray]  # per joint, each row's vertex's heaviest joint (dual quaternion's hemisphere)
-    weights: list[np.ndarray]    # per joint, each row's weight w_ji (contiguous)
+    heaviest: np.ndarray
 
 
 @dataclass
@@ -102,19 +103,22 @@ class SkinData:
         """(G,6) float32 bind position and normal per GPU vertex (a view of the vertex template)."""
         return self.vertices[:, :6]
 
+    @cached_property
+    def bind_columns(self) -> np.ndarray:
+        """(6,G) float32: the same by component (what the vectorised dual-quaternion pass reads)."""
+        return np.ascontiguousarray(self.bind_rows.T)
+
 
 def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray, joints: np.ndarray) -> TreeLayout:
     csc = weights.tocsc()
     csc.sort_indices()
     slices = [slice(int(a), int(b)) for a, b in zip(csc.indptr[:-1], csc.indptr[1:], strict=True)]
-    rows, reference, weight_rows = [], [], []
-    heaviest = np.where(joints[:, 0] < 0, weights.shape[1] - 1, joints[:, 0])
+    rows = []
     for s in slices:
         g, w = csc.indices[s], csc.data[s].astype(np.float32)[:, None]
         rows.append(np.hstack([vertices[g, :3] * w, w, vertices[g, 3:6] * w]).astype(np.float32))
-        reference.append(heaviest[g])
-        weight_rows.append(np.ascontiguousarray(w[:, 0]))
     pairs = len(csc.indices)
     total = sparse.csr_matrix((np.ones(pairs, np.float32), (csc.indices, np.arange(pairs))),
                               shape=(weights.shape[0], pairs))
-    return TreeLayout(slices, rows, total, pairs, reference, weight_rows)
+    heaviest = np.where(joints[:, 0] < 0, weights.shape[1] - 1, joints[:, 0])
+    return TreeLayout(slices, rows, total, pairs, heaviest[csc.indices])

@@ -32,10 +32,11 @@ from engine.course.settings import HANDOUT
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
-from engine.skinning import dual_quaternion
-from engine.skinning.equation import joint_term, normal_matrix, normalize_rows, skinning_matrix
-from engine.skinning.kernels import dual_quaternion_blend, dual_quaternion_palette, linear_blend
+from engine.skinning.dq_kernels import WORK_ROWS, dual_quaternion_blend, dual_quaternion_palette
+from engine.skinning.equation import normal_matrix, skinning_matrix
+from engine.skinning.kernels import linear_blend
 from engine.skinning.skin_data import SkinData
+from engine.skinning.tree_accumulator import TreeAccumulator
 
 MeshListener = Callable[[np.ndarray], None]
 SKINNING_PATHS = ("tree", "palette", "gpu")
@@ -71,6 +72,7 @@ class SkinnedGameObject(GameObject):
         super().__init__(name)
         self.character = character if character is not None else self
         self.joint_index = joint_index
+        self.slot = joint_index  # the joint's slot in the accumulator (the root's is the last, set at load)
 
     @property
     def is_root(self) -> bool:
@@ -120,10 +122,11 @@ class SkinnedGameObject(GameObject):
         self.pose = Pose(data.skeleton)
         # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
         self.vertices = data.vertices.copy()
-        self.terms = np.zeros((data.tree.pairs, 6), np.float32)
+        self.accumulator = TreeAccumulator(data, self.pose)
+        self._dq_work: np.ndarray | None = None
+        self.slot = len(data.skeleton.names)  # the root's slot in it: the vertices no joint moves
         self.skinning_path = "tree"
         self.skinning_method = "blend" if data.blend.any() else "linear"  # a dual-quaternion skin says so
-        self.dq_terms: np.ndarray | None = None
         self.lab_functions = HANDOUT  # the tree path calls the lab's functions per joint (always in a handout)
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
@@ -134,6 +137,7 @@ class SkinnedGameObject(GameObject):
         self.joints: list[SkinnedGameObject] = []
         for j, joint_name in enumerate(data.skeleton.names):
             joint = SkinnedGameObject(joint_name, self, j)
+            joint.slot = j
             parent = self if data.skeleton.parents[j] < 0 else self.joints[data.skeleton.parents[j]]
             GameObject.add_child(parent, joint)
             self.joints.append(joint)
@@ -320,14 +324,12 @@ class SkinnedGameObject(GameObject):
         self.computed_pose()
         if self.skinning_method not in SKINNING_METHODS:
             raise ValueError(f"unknown skinning method {self.skinning_method!r}; expected one of {SKINNING_METHODS}")
-        if self.skinning_method != "linear":
+        if self.skinning_method != "linear" and self.skinning_path != "palette":  # (the palette path does it itself)
             pose = self.pose
-            if self.skinning_path != "palette":  # (the palette path computes it itself)
-                dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)  # each joint's rigid part and scale
-            if self.dq_terms is None:
-                self.dq_terms = np.zeros((self.data.tree.pairs, 17), np.float32)
+            pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)  # each joint's rigid part, scale
         if self.skinning_path == "tree":
             try:
+                self.accumulator.prepare(self.skinning_method)
                 self.add_skinning_terms()  # the root's own term: the vertices no joint moves
                 for child in self.children:
                     child.draw()
@@ -353,45 +355,32 @@ class SkinnedGameObject(GameObject):
 
     def finish_tree(self) -> None:
         """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array."""
-        tree, method = self.data.tree, self.skinning_method
-        if method != "dq":
-            total = tree.total @ self.terms  # v'_i = sum_j of the joints' terms
-            self.vertices[:, :3] = total[:, :3]
-            normalize_rows(total[:, 3:], out=self.vertices[:, 3:6])
-        if method != "linear":
-            dq_skinned = np.empty((len(self.vertices), 6), np.float32)
-            dual_quaternion.finish(tree.total @ self.dq_terms, self.data.bind_rows, dq_skinned)
-            if method == "dq":
-                self.vertices[:, :6] = dq_skinned
-            else:
-                beta = self.data.blend[:, None]
-                mixed = (1 - beta) * self.vertices[:, :6] + beta * dq_skinned
-                self.vertices[:, :3] = mixed[:, :3]
-                normalize_rows(mixed[:, 3:6], out=self.vertices[:, 3:6])
+        self.accumulator.finish(self.skinning_method, self.vertices,
+                                self.dq_work if self.skinning_method != "linear" else None)
 
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""
         character = self.character
-        j = self.joint_index if self.joint_index >= 0 else len(character.joints)  # the root: the last slot
         if self.joint_index >= 0:
             character.stats["joint_visits"] += 1
-        tree = character.data.tree
-        rows = tree.rows[j]
-        if not len(rows):
+        method = character.skinning_method
+        if not character.lab_functions:  # the joint's term matrix, made for all joints at once by the root
+            character.accumulator.add(self.slot, method)
             return
-        pose = character.pose
-        if character.skinning_method != "dq":
-            if character.lab_functions:  # the lab's functions, one joint at a time (a handout's student code)
-                world = pose.world[j] if self.joint_index >= 0 else character.world_matrix
-                bind = character.skeleton.bind_world[j] if self.joint_index >= 0 else np.eye(4)
-                skin = skinning_matrix(world, bind)
-                joint_term(skin[:3], normal_matrix(skin), rows, character.terms[tree.slices[j]])
-            else:  # T_j^W · (T_j^Bind)^-1 and its normal rotation, computed once for this joint by the pose
-                joint_term(pose.skin[j].reshape(3, 4), pose.normal[j].reshape(3, 3), rows,
-                           character.terms[tree.slices[j]])
-        if character.skinning_method != "linear":  # w_ji · q̂_j, in the hemisphere of the vertex's heaviest joint
-            dual_quaternion.joint_term(pose.dq, pose.dq_scale, j, tree.reference[j], tree.weights[j],
-                                       character.dq_terms[tree.slices[j]])
+        if method != "dq":  # the lab's functions, one joint at a time (a handout's student code)
+            world = character.pose.world[self.joint_index] if self.joint_index >= 0 else character.world_matrix
+            bind = character.skeleton.bind_world[self.joint_index] if self.joint_index >= 0 else np.eye(4)
+            skin = skinning_matrix(world, bind)
+            character.accumulator.add_lab(self.slot, skin[:3], normal_matrix(skin))
+        if method != "linear":
+            character.accumulator.add(self.slot, "dq")
+
+    @property
+    def dq_work(self) -> np.ndarray:
+        """Scratch rows for the dual-quaternion kernels (made when first used)."""
+        if self._dq_work is None:
+            self._dq_work = np.zeros((WORK_ROWS, self.data.vertex_count), np.float32)
+        return self._dq_work
 
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
@@ -399,9 +388,9 @@ class SkinnedGameObject(GameObject):
         if method != "dq":
             linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, self.vertices)
         if method != "linear":
-            dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
-            dual_quaternion_blend(pose.dq, pose.dq_scale, data.joints, data.weights, data.bind_rows, data.blend,
-                                  method == "blend", self.vertices)
+            pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
+            dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, data.bind_columns,
+                                  data.blend, method == "blend", self.dq_work, self.vertices)
 
     # -- the skinned mesh as an OBJMesh ----------------------------------------------------------
     @property

@@ -1,0 +1,98 @@
+"""The lab's intermediate mesh for one character: the joints' terms of the skinning equation, then the root's sum.
+
+Once per frame the root makes every joint's term matrix at once (:func:`~engine.skinning.equation.term_matrices`,
+and the dual-quaternion rows); then, as the lab's recursion visits each joint, :meth:`TreeAccumulator.add` writes
+that joint's ``w_ji · T_j^W · (T_j^Bind)^-1 · v_i`` for all of its vertices into its slice (one product), and
+:meth:`TreeAccumulator.finish` sums each vertex's terms (``sum_j``), renormalises the normals and writes the
+interleaved vertex array. The linear blend here is plain numpy, the reference the compiled palette path is tested
+against; the dual quaternions' per-vertex normalisation is compiled (numpy costs 4-5x the linear blend there).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.animation.pose import Pose
+from engine.skinning import dual_quaternion
+from engine.skinning.dq_kernels import apply_dual_quaternions
+from engine.skinning.equation import joint_term, normalize_rows, term_matrices
+from engine.skinning.skin_data import SkinData
+
+
+class TreeAccumulator:
+    """One character's accumulator (instances on shared :class:`SkinData` each have their own), over its pose."""
+
+    def __init__(self, data: SkinData, pose: Pose):
+        tree = self.tree = data.tree
+        self.data, self.pose = data, pose
+        slots = len(tree.rows)  # the joints, then the root's slot (for vertices no joint moves)
+        self.terms = np.zeros((tree.pairs, 6), np.float32)
+        self.matrices = np.zeros((slots, 7, 6), np.float32)
+        # per slot: (its weighted bind rows, its term matrix, its slice of the accumulator), views made once
+        self.linear = [(rows, self.matrices[j], self.terms[s]) if len(rows) else None
+                       for j, (rows, s) in enumerate(zip(tree.rows, tree.slices, strict=True))]
+        self.dual: list | None = None  # the same for dual quaternions, made when first used
+        self.rigid = True
+
+    def _dual_views(self) -> list:
+        """Per slot: its dual quaternion and scale rows (views of the pose), its weights and signed weights, and its
+        slices of the two accumulators."""
+        tree, pose = self.tree, self.pose
+        slots = len(tree.rows)
+        self.dq_terms = np.zeros((tree.pairs, 8), np.float32)
+        self.scale_terms = np.zeros((tree.pairs, 12), np.float32)
+        self.weights = np.concatenate([rows[:, 3] for rows in tree.rows])[:, None]  # w_ji, pair by pair
+        self.signed_weights = np.zeros_like(self.weights)
+        slot_of_pair = np.repeat(np.arange(slots), [len(rows) for rows in tree.rows])
+        self.sign_index = slot_of_pair * slots + tree.heaviest  # where each pair's sign is in hemisphere_signs
+        self.signs = np.zeros(tree.pairs, np.float32)
+        return [(pose.dq[j:j + 1], pose.dq_scale[j:j + 1], self.weights[s], self.signed_weights[s], self.dq_terms[s],
+                 self.scale_terms[s]) if len(rows) else None for j, (rows, s) in enumerate(zip(tree.rows, tree.slices,
+                                                                                               strict=True))]
+
+    def prepare(self, method: str) -> None:
+        """Once per frame, before the joints add their terms: every joint's term matrix (linear), or every pair's
+        weight signed for the hemisphere of its vertex's heaviest joint (dual quaternions, computed by the pose)."""
+        pose = self.pose
+        if method != "dq":
+            term_matrices(pose.skin.reshape(-1, 3, 4), pose.normal.reshape(-1, 3, 4)[..., :3], self.matrices)
+        if method != "linear":
+            if self.dual is None:
+                self.dual = self._dual_views()
+            np.take(dual_quaternion.hemisphere_signs(pose.dq).ravel(), self.sign_index, out=self.signs)
+            np.multiply(self.weights[:, 0], self.signs, out=self.signed_weights[:, 0])
+            self.rigid = pose.dq_rigid
+
+    def add(self, slot: int, method: str) -> None:
+        """Joint ``slot``'s terms for all of its vertices: ``w_ji · M_j · v_i`` and ``w_ji · N_j · n_i`` as one
+        product of its weighted rows ``(w v, w, w n)`` and its term matrix; with dual quaternions ``w_ji · q̂_j``."""
+        if method != "dq":
+            views = self.linear[slot]
+            if views is not None:
+                np.dot(views[0], views[1], out=views[2])
+        if method != "linear":
+            views = self.dual[slot]
+            if views is not None:
+                dual_quaternion.joint_term(*views, self.rigid)
+
+    def add_lab(self, slot: int, skin: np.ndarray, normal_rotation: np.ndarray) -> None:
+        """The same linear term through the lab's own :func:`~engine.skinning.equation.joint_term` (a handout's
+        student code, one joint at a time)."""
+        views = self.linear[slot]
+        if views is not None:
+            joint_term(skin, normal_rotation, views[0], views[2])
+
+    def finish(self, method: str, vertices: np.ndarray, work: np.ndarray | None = None) -> None:
+        """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array's first six columns.
+        Dual quaternions (``work``: the kernels' scratch rows) are then normalised and applied per vertex by the
+        compiled step the palette path shares, which also blends them with the linear result by the weights'
+        blendWeights."""
+        total = self.tree.total
+        if method != "dq":
+            linear = total @ self.terms  # v'_i = sum_j of the joints' terms (positions, then normals)
+            normalize_rows(linear[:, 3:], out=linear[:, 3:])
+            vertices[:, :6] = linear
+        if method != "linear":
+            scale = self.scale_terms[:1] if self.rigid else total @ self.scale_terms  # (no scale: not summed)
+            apply_dual_quaternions(total @ self.dq_terms, scale, self.rigid, self.data.bind_columns, self.data.blend,
+                                   method == "blend", work, vertices)
