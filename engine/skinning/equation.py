@@ -74,12 +74,21 @@ def term_matrices(skin: np.ndarray, normal_rotation: np.ndarray, out: np.ndarray
 
 
 def normalize_rows(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """Unit rows of an (N,3) array (zero rows stay zero), into ``out`` if given."""
+    """Unit rows of an (N,3) array (zero rows stay zero), into ``out`` if given (which may be ``v`` itself)."""
     # lab-solution: begin skinning/normalize_rows
-    x, y, z = v[:, 0], v[:, 1], v[:, 2]  # column by column: faster than sums and broadcasts over rows of 3
-    inverse = 1.0 / np.maximum(np.sqrt(x * x + y * y + z * z), np.finfo(v.dtype).tiny)  # zero rows stay zero
-    out = np.empty_like(v) if out is None else out
-    for column in range(3):
-        np.multiply(v[:, column], inverse, out=out[:, column])
+    if out is None:
+        out = v.copy()
+    elif out is not v:
+        out[...] = v
+    x, y, z = out[:, 0], out[:, 1], out[:, 2]  # column by column, in place: faster than sums over rows of 3
+    inverse = x * x
+    inverse += y * y
+    inverse += z * z
+    np.sqrt(inverse, out=inverse)
+    np.maximum(inverse, 1e-30, out=inverse)  # zero rows stay zero
+    np.divide(1.0, inverse, out=inverse)
+    x *= inverse
+    y *= inverse
+    z *= inverse
     return out
     # lab-solution: end

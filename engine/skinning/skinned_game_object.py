@@ -279,9 +279,11 @@ class SkinnedGameObject(GameObject):
 
     def apply_pose(self) -> None:
         """Sample the clip at the playback position into the pose (crossfading from the old clip)."""
-        if self.clip is None:
+        clip = self.clip
+        if clip is None:
             return
-        self.pose.sample(self.clip, self.playback.frame_position, self.playback.loop)
+        playback = self.playback
+        self.pose.sample(clip, playback.frame_position, playback.loop)
         fade = self._fade
         if fade is not None:
             fade.pose.sample(fade.clip, fade.playback.frame_position, fade.playback.loop)
@@ -294,10 +296,11 @@ class SkinnedGameObject(GameObject):
         if not self.is_root:
             super().update(dt)
             return
-        if self.clip is not None and self.playback_enabled:
-            self.playback.advance(dt)
+        playback = self.playback  # None when there are no clips
+        if playback is not None and self.playback_enabled:
+            playback.advance(dt)
             if self._fade is not None:
-                self._fade.advance(dt * self.playback.speed if self.playback.playing else 0.0)
+                self._fade.advance(dt * playback.speed if playback.playing else 0.0)
                 if self._fade.done:
                     self._fade = None
             self.apply_pose()
@@ -320,38 +323,38 @@ class SkinnedGameObject(GameObject):
                 child.draw()
             return
         start = time.perf_counter()
-        self.stats["joint_visits"] = 0
-        self.computed_pose()
-        if self.skinning_method not in SKINNING_METHODS:
-            raise ValueError(f"unknown skinning method {self.skinning_method!r}; expected one of {SKINNING_METHODS}")
-        if self.skinning_method != "linear" and self.skinning_path != "palette":  # (the palette path does it itself)
-            pose = self.pose
+        stats, method, path = self.stats, self.skinning_method, self.skinning_path
+        stats["joint_visits"] = 0
+        pose = self.computed_pose()
+        if method not in SKINNING_METHODS:
+            raise ValueError(f"unknown skinning method {method!r}; expected one of {SKINNING_METHODS}")
+        if method != "linear" and path != "palette":  # (the palette path does it itself)
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)  # each joint's rigid part, scale
-        if self.skinning_path == "tree":
+        if path == "tree":
             try:
-                self.accumulator.prepare(self.skinning_method)
+                self.accumulator.prepare(method)
                 self.add_skinning_terms()  # the root's own term: the vertices no joint moves
                 for child in self.children:
                     child.draw()
                 self.finish_tree()
-                self.stats["not_implemented"] = ""
+                stats["not_implemented"] = ""
             except NotImplementedError as exc:  # a handout whose stubs are not filled in: the bind pose, and why
                 if not self.lab_functions:
                     raise
                 self.vertices[:] = self.data.vertices
-                self.stats["not_implemented"] = str(exc)
+                stats["not_implemented"] = str(exc)
         else:  # no tree walk: only what is not a joint is drawn
-            if self.skinning_path == "palette":
+            if path == "palette":
                 self.skin_palette()
-            for child in self.children:
-                if not isinstance(child, SkinnedGameObject):
-                    child.draw()
-        if self.skinning_path != "gpu":  # the shader skins the bind mesh itself: nothing to hand over
-            self.stats["mesh_handoffs"] += 1
+            for child in self._extras_list():
+                child.draw()
+        if path != "gpu":  # the shader skins the bind mesh itself: nothing to hand over
+            stats["mesh_handoffs"] += 1
             for listener in self.mesh_listeners:
                 listener(self.vertices)
-        self.stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
-        self.draw_components()
+        stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
+        if self.components:
+            self.draw_components()
 
     def finish_tree(self) -> None:
         """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array."""

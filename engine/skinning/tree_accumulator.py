@@ -90,7 +90,8 @@ class TreeAccumulator:
         total = self.tree.total
         if method != "dq":
             linear = total @ self.terms  # v'_i = sum_j of the joints' terms (positions, then normals)
-            normalize_rows(linear[:, 3:], out=linear[:, 3:])
+            normals = linear[:, 3:]
+            normalize_rows(normals, out=normals)
             vertices[:, :6] = linear
         if method != "linear":
             scale = self.scale_terms[:1] if self.rigid else total @ self.scale_terms  # (no scale: not summed)
