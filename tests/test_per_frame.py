@@ -215,6 +215,18 @@ def test_export_round_trips_through_the_converter(guy, guy_glb):
             assert np.abs(posed - guy.vertices[: guy.data.drawn, :3]).max() < 1e-4 * height
 
 
+def test_export_writes_the_benchmark_grid_and_refuses_a_bad_size(tmp_path, capsys):
+    from engine.cli import main
+    from engine.convert.gltf import load_gltf_character
+    assert main(["export", "grid:1000", "--gltf", str(tmp_path / "grid.glb")]) == 0
+    grid = load_gltf_character(tmp_path / "grid.glb")
+    assert grid.data.drawn == 1000 and grid.data.joints.shape[1] == 4
+    for bad in ("grid:ten", "grid:3"):
+        assert main(["export", bad, "--gltf", str(tmp_path / "x.glb")]) == 1
+        assert "expected grid:N" in capsys.readouterr().err
+    assert not (tmp_path / "x.glb").exists()
+
+
 def test_export_of_lab_files_by_their_obj(tmp_path):
     from engine.cli import main
     from engine.formats import write_htr, write_obj, write_weights

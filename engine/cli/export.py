@@ -6,12 +6,15 @@ from pathlib import Path
 
 from engine.errors import EngineError
 
+GRID_VERTICES = (16, 2_000_000)  # the synthetic grid's size range for 'grid:N'
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("export", help="write a lab character (OBJ + weights + HTR clips) as a rigged, animated GLB")
     p.add_argument("character", type=Path,
                    help="the character's OBJ; its weights and clips are <stem>_weights.xml and <stem>_*.htr beside it "
-                        "unless --weights/--htr say otherwise ('sample' for the project's sample character)")
+                        "unless --weights/--htr say otherwise ('sample' for the project's sample character, "
+                        "'grid:N' for the benchmark's synthetic grid of N vertices, 4 influences each)")
     p.add_argument("--weights", type=Path)
     p.add_argument("--htr", type=Path, action="append", help="a clip (repeat for several)")
     p.add_argument("--gltf", type=Path, required=True, help="the .glb file to write")
@@ -36,12 +39,21 @@ def run(args) -> int:
     from engine.skinning import SkinnedGameObject
     from engine.skinning.sample import SAMPLE
 
-    if str(args.character) == "sample":
-        obj, weights, clips = SAMPLE["obj"], SAMPLE["weights"], SAMPLE["htr"]
+    name = str(args.character)
+    if name.startswith("grid:"):
+        from engine.cli.bench import synthetic_character
+        vertices = name[5:]
+        if not vertices.isdigit() or not GRID_VERTICES[0] <= int(vertices) <= GRID_VERTICES[1]:
+            raise EngineError(f"{name}: expected grid:N with N a whole number of vertices from {GRID_VERTICES[0]:,} "
+                              f"to {GRID_VERTICES[1]:,}")
+        character, stem = synthetic_character(int(vertices)), "grid"
     else:
-        obj, weights, clips = character_files(args.character, args.weights, args.htr)
-    character = SkinnedGameObject.load(obj, weights, clips)
-    path = export_glb(character.data, args.gltf, obj.stem)
+        if name == "sample":
+            obj, weights, clips = SAMPLE["obj"], SAMPLE["weights"], SAMPLE["htr"]
+        else:
+            obj, weights, clips = character_files(args.character, args.weights, args.htr)
+        character, stem = SkinnedGameObject.load(obj, weights, clips), obj.stem
+    path = export_glb(character.data, args.gltf, stem)
     print(f"wrote {path} ({character.data.drawn:,} vertices, {len(character.joints)} joints, "
           f"{len(character.clips)} clips: {', '.join(c.name for c in character.clips)})")
     return 0
