@@ -64,15 +64,6 @@ def joint_term(skin: np.ndarray, normal_rotation: np.ndarray, weighted_rows: np.
     # lab-solution: end
 
 
-def term_matrices(skin: np.ndarray, normal_rotation: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Every joint's matrix of :func:`joint_term` at once, ``[[M^T, 0], [0, N^T]]`` (J,7,6), from the (J,3,4)
-    skinning matrices and (J,3,3) normal rotations: a weighted row ``(w v, w, w n)`` times it is the joint's term
-    ``(w M v, w N n)``. The tree path makes them once per frame, then each joint's term is one product."""
-    out[:, :4, :3] = skin.swapaxes(-1, -2)
-    out[:, 4:, 3:] = normal_rotation.swapaxes(-1, -2)
-    return out
-
-
 def normalize_rows(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Unit rows of an (N,3) array (zero rows stay zero), into ``out`` if given (which may be ``v`` itself)."""
     # lab-solution: begin skinning/normalize_rows

@@ -6,10 +6,10 @@ their ``local_matrix``/``world_matrix`` from it. ``draw()`` on the root then ski
 
 - ``"tree"``, the lab's recursion: each joint adds its term of the skinning equation
   (:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves into its slice of the
-  accumulator; the root sums them per vertex, renormalises the normals and writes the result into the
-  interleaved float32 vertex array;
-- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.linear_blend`)
-  writing the same array;
+  character's :class:`~engine.skinning.tree_accumulator.TreeAccumulator`; the root sums them per vertex,
+  renormalises the normals and writes the result into the interleaved float32 vertex array;
+- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.linear_blend`, or
+  :mod:`~engine.skinning.dq_kernels` for dual quaternions) writing the same array;
 - ``"gpu"``: nothing is skinned on the CPU; the renderer uploads the joint palette and the shader skins.
 
 The vertex array is handed to ``mesh_listeners`` once per frame (one upload); several characters made

@@ -1,11 +1,12 @@
 """The lab's intermediate mesh for one character: the joints' terms of the skinning equation, then the root's sum.
 
-Once per frame the root makes every joint's term matrix at once (:func:`~engine.skinning.equation.term_matrices`,
-and the dual-quaternion rows); then, as the lab's recursion visits each joint, :meth:`TreeAccumulator.add` writes
-that joint's ``w_ji · T_j^W · (T_j^Bind)^-1 · v_i`` for all of its vertices into its slice (one product), and
-:meth:`TreeAccumulator.finish` sums each vertex's terms (``sum_j``), renormalises the normals and writes the
-interleaved vertex array. The linear blend here is plain numpy, the reference the compiled palette path is tested
-against; the dual quaternions' per-vertex normalisation is compiled (numpy costs 4-5x the linear blend there).
+Once per frame the root makes every joint's term matrix at once (:func:`term_matrices`; with dual quaternions,
+every (vertex, joint) pair's weight signed for the hemisphere of the vertex's heaviest joint). Then, as the lab's
+recursion visits each joint, :meth:`TreeAccumulator.add` writes that joint's ``w_ji · T_j^W · (T_j^Bind)^-1 · v_i``
+for all of its vertices into its slice (one product), and :meth:`TreeAccumulator.finish` sums each vertex's terms
+(``sum_j``), renormalises the normals and writes the interleaved vertex array. The linear blend here is plain
+numpy, the reference the compiled palette path is tested against; the dual quaternions' per-vertex normalisation
+is compiled (numpy costs 4-5x the linear blend there).
 """
 
 from __future__ import annotations
@@ -15,8 +16,17 @@ import numpy as np
 from engine.animation.pose import Pose
 from engine.skinning import dual_quaternion
 from engine.skinning.dq_kernels import apply_dual_quaternions
-from engine.skinning.equation import joint_term, normalize_rows, term_matrices
+from engine.skinning.equation import joint_term, normalize_rows
 from engine.skinning.skin_data import SkinData
+
+
+def term_matrices(skin: np.ndarray, normal_rotation: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Every joint's matrix of :func:`~engine.skinning.equation.joint_term` at once, ``[[M^T, 0], [0, N^T]]`` (J,7,6),
+    from the (J,3,4) skinning matrices and (J,3,3) normal rotations: a weighted row ``(w v, w, w n)`` times it is
+    the joint's term ``(w M v, w N n)``."""
+    out[:, :4, :3] = skin.swapaxes(-1, -2)
+    out[:, 4:, 3:] = normal_rotation.swapaxes(-1, -2)
+    return out
 
 
 class TreeAccumulator:
