@@ -15,11 +15,12 @@ from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
 from engine.gameplay.sample_scene import attach_view, build, frame_record
 from game.headless import write_outputs
-from game.viewer_setup import texture_for, texture_missing
+from game.viewer_setup import texture_for, texture_missing, toggle_dual_quaternions
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
 Shift  run     J / left click  jab     E  wave
 mouse drag  orbit     wheel  zoom
+K  linear blend / dual quaternions
 H  hide this help     Esc  quit"""
 
 
@@ -127,7 +128,8 @@ def run_scene_window(args) -> int:
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
         hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
         hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
-                    f"fps {state['fps']:.0f}   characters {1 + len(game.npcs)}   H: help")
+                    f"fps {state['fps']:.0f}   characters {1 + len(game.npcs)}   skinning {game.player.skinning_path}, "
+                    f"{game.player.skinning_method}   H: help")
         hud.draw()
         if state["help"] and window.width >= 440 and window.height >= 200:
             help_label.x, help_label.y = 8, window.height - 8
@@ -141,6 +143,8 @@ def run_scene_window(args) -> int:
             game.input.press("jab")
         elif symbol == key.E:
             game.input.press("wave")
+        elif symbol == key.K:
+            toggle_dual_quaternions([game.player, *game.npcs])
 
     @window.event
     def on_mouse_press(x, y, button, modifiers):

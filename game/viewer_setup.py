@@ -126,3 +126,12 @@ def configure(view, character, args) -> None:
     view.frame_clip()  # the whole clip in view
     if args.distance:
         view.camera.distance = args.distance
+
+
+def toggle_dual_quaternions(characters: list) -> str:
+    """The K key: every character between the lab's linear blend and dual quaternions (a weight-blended skin goes to
+    linear first); returns the method now shown."""
+    method = "linear" if characters[0].skinning_method != "linear" else "dq"
+    for character in characters:
+        character.skinning_method = method
+    return method

@@ -30,7 +30,7 @@ def run_window(character, args) -> int:
     from engine.rendering.camera import ground_axes
     from engine.rendering.character_view import CharacterView
     from game.viewer_overlay import ViewerOverlay
-    from game.viewer_setup import configure, texture_for
+    from game.viewer_setup import configure, texture_for, toggle_dual_quaternions
 
     gl_utils.DEBUG = args.debug_gl
     try:
@@ -71,8 +71,7 @@ def run_window(character, args) -> int:
                    key.N: lambda: character.set_clip(character.clip_index + 1, fade=0.3),
                    key.P: lambda: character.set_clip(character.clip_index - 1, fade=0.3),
                    key.F: view.frame_clip,
-                   key.K: lambda: setattr(character, "skinning_method",
-                                          "linear" if character.skinning_method != "linear" else "dq")}
+                   key.K: lambda: toggle_dual_quaternions([character])}
         if symbol in actions:
             actions[symbol]()
         elif symbol in (key.PLUS, key.EQUAL, key.NUM_ADD, key.MINUS, key.NUM_SUBTRACT):

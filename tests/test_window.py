@@ -113,3 +113,20 @@ def test_the_game_walks_the_player_on_w(display):
         assert (np.abs(moved - start).sum(axis=2) > 40).mean() > 0.01
     finally:
         window.close()
+
+
+def test_k_switches_the_viewer_to_dual_quaternions(display):
+    window = Window(display, "view", "--no-texture", "--clip", "jab")
+    try:
+        window.key("space")  # paused in the jab: only K changes the picture now
+        linear = window.pixels()
+        window.key("k")
+        dq = window.pixels()
+        body = (slice(0, SIZE[1] - 40), slice(0, SIZE[0]))  # above the HUD, whose fps figure moves on its own
+        changed = (np.abs(dq[body] - linear[body]).sum(axis=2) > 30).sum()
+        assert 20 < changed < 0.1 * silhouette(linear) * SIZE[0] * SIZE[1], changed  # near the joints, not the whole body
+        window.key("k")
+        again = window.pixels()
+        assert (np.abs(again[body] - linear[body]).sum(axis=2) > 30).sum() < 5  # and back to the linear blend
+    finally:
+        window.close()
