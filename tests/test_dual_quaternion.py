@@ -95,6 +95,19 @@ def test_the_tree_and_palette_paths_agree_for_dual_quaternions_and_the_blend():
             assert np.abs(results[1][:, :3] - reference).max() < 1e-3
 
 
+def test_the_lab_functions_pose_the_tree_as_the_engine_does_for_every_method():
+    from engine.skinning.sample import load_sample
+    for method in ("linear", "dq", "blend"):
+        results = []
+        for lab in (False, True):  # True: a handout's tree walk, the lab's functions one joint at a time
+            guy = load_sample()
+            guy.data.blend[:] = np.linspace(0, 1, len(guy.data.blend))
+            guy.set_clip(3)
+            guy.lab_functions = lab
+            results.append(posed_frame(guy, method, "tree"))
+        assert np.abs(results[0] - results[1]).max() < 1e-3, method
+
+
 def posed_frame(guy, method, path, frame=12):
     guy.skinning_method, guy.skinning_path = method, path
     guy.playback.seek_frame(frame)
