@@ -95,6 +95,27 @@ def test_the_tree_and_palette_paths_agree_for_dual_quaternions_and_the_blend():
             assert np.abs(results[1][:, :3] - reference).max() < 1e-3
 
 
+def test_a_v_line_no_face_uses_is_skinned_without_nan_on_every_path():
+    from engine.animation.clip import AnimationClip, Skeleton
+    from tests.conftest import two_joint_rig
+    frames = np.zeros((2, 2, 7))
+    frames[..., 6] = 1
+    frames[1, 1, 5] = 70.0  # Upper bent about z
+    mesh, weights, htr = two_joint_rig(frames)
+    mesh.positions = np.vstack([mesh.positions, [[1.0, 15.0, 0.0]]])  # an extra v line: no face, no normal
+    weights.points = mesh.positions.copy()
+    weights.joints[1].indices = np.append(weights.joints[1].indices, len(mesh.positions) - 1)
+    weights.joints[1].weights = np.append(weights.joints[1].weights, 1.0)
+    for method in ("linear", "dq", "blend"):
+        for path in ("tree", "palette"):
+            root = SkinnedGameObject.from_data(mesh.copy(), weights, Skeleton.from_htr(htr),
+                                               [AnimationClip.from_htr(htr, "t")])
+            root.skinning_method, root.skinning_path = method, path
+            posed = root.pose_mesh(frame=1)
+            assert np.isfinite(root.vertices).all(), (method, path)
+            assert np.isfinite(posed.positions).all() and not np.allclose(posed.positions[-1], [1.0, 15.0, 0.0])
+
+
 def test_the_lab_functions_pose_the_tree_as_the_engine_does_for_every_method():
     from engine.skinning.sample import load_sample
     for method in ("linear", "dq", "blend"):

@@ -93,7 +93,7 @@ def _apply_and_write(work, rigid, bind, blend, mix, out):  # pragma: no cover - 
 
     Normalising by ``|r|`` is folded into one division by ``|r|²``: the rotation matrix ``|r|² R`` and the
     translation ``|r|² t = 2 d r*`` are quadratic in ``(r, d)``, so no square root comes before they are applied."""
-    one, two = np.float32(1.0), np.float32(2.0)  # float32 constants keep the arithmetic in float32
+    one, two, tiny = np.float32(1.0), np.float32(2.0), np.float32(1e-30)  # float32 constants: float32 arithmetic
     b0, b1, b2, b3, b4, b5, b6, b7 = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
     s0, s1, s2, s3, s4, s5, s6, s7, s8 = work[8], work[9], work[10], work[11], work[12], work[13], work[14], \
         work[15], work[16]
@@ -125,7 +125,7 @@ def _apply_and_write(work, rigid, bind, blend, mix, out):  # pragma: no cover - 
         o2[g] = (m6 * px + m7 * py + m8 * pz + tz) * inv
         qx, qy, qz = n0[g], n1[g], n2[g]
         nx, ny, nz = m0 * qx + m1 * qy + m2 * qz, m3 * qx + m4 * qy + m5 * qz, m6 * qx + m7 * qy + m8 * qz
-        length = one / np.sqrt(nx * nx + ny * ny + nz * nz)
+        length = one / np.sqrt(max(nx * nx + ny * ny + nz * nz, tiny))  # a zero normal (an unused v) stays zero
         o3[g], o4[g], o5[g] = nx * length, ny * length, nz * length
     for g in prange(bind.shape[1]):  # pass 3
         beta = blend[g] if mix else one
