@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.animation.pose_kernels import frame_pair
 from engine.errors import MismatchError
 from engine.formats.htr import HTRFile, read_htr
 from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp
@@ -120,18 +121,9 @@ class AnimationClip:
         return self.translations[frame], self.rotations[frame], self.scales[frame]
 
     def frame_pair(self, frame_position: float, loop: bool = True) -> tuple[int, int, float]:
-        """The two whole frames around a fractional one, and how far (0..1) it is from the first."""
-        n = self.num_frames
-        if loop:
-            frame_position = frame_position % n
-        else:
-            frame_position = min(max(frame_position, 0.0), n - 1)
-        f0 = min(int(np.floor(frame_position)), n - 1)
-        alpha = frame_position - f0
-        f1 = (f0 + 1) % n if loop else min(f0 + 1, n - 1)
-        if alpha < 1e-12 or f0 == f1:
-            return f0, f0, 0.0
-        return f0, f1, alpha
+        """The two whole frames around a fractional one, and how far (0..1) it is from the first (the same
+        function the compiled sampling uses)."""
+        return frame_pair(self.num_frames, float(frame_position), bool(loop))
 
     def sample(self, frame_position: float, loop: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Local pose at a fractional frame: lerp translation and scale, slerp rotation (the numpy reference

@@ -41,20 +41,27 @@ def interpolate_trs(a, b, alpha, out):  # pragma: no cover - compiled
             out[j, c] /= norm
 
 
+@njit(cache=True)
+def frame_pair(frames, position, loop):  # pragma: no cover - compiled
+    """The two whole frames of a clip of ``frames`` around a fractional ``position`` (wrapped when ``loop``, else
+    clamped), and how far (0..1) it is from the first: ``(f0, f1, alpha)``, with ``f1 == f0`` on a whole frame."""
+    if loop:
+        position = position % frames
+    else:
+        position = min(max(position, 0.0), frames - 1.0)
+    f0 = min(int(np.floor(position)), frames - 1)
+    alpha = position - f0
+    f1 = (f0 + 1) % frames if loop else min(f0 + 1, frames - 1)
+    if alpha < 1e-12 or f0 == f1:
+        return f0, f0, 0.0
+    return f0, f1, alpha
+
+
 @njit(cache=True, fastmath=True)
 def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
     """A clip's packed TRS tracks (F,J,10) at a fractional frame ``position`` (wrapped when ``loop``, else
-    clamped), into ``out`` (J,10): the frame pair of :meth:`AnimationClip.frame_pair`, then the blend."""
-    n = tracks.shape[0]
-    if loop:
-        position = position % n
-    else:
-        position = min(max(position, 0.0), n - 1.0)
-    f0 = min(int(np.floor(position)), n - 1)
-    alpha = position - f0
-    f1 = (f0 + 1) % n if loop else min(f0 + 1, n - 1)
-    if alpha < 1e-12 or f0 == f1:
-        f1, alpha = f0, 0.0
+    clamped), into ``out`` (J,10): the :func:`frame_pair`, then the blend."""
+    f0, f1, alpha = frame_pair(tracks.shape[0], position, loop)
     interpolate_trs(tracks[f0], tracks[f1], alpha, out)
 
 
