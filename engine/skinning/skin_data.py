@@ -19,6 +19,7 @@ from engine.animation.clip import AnimationClip, Skeleton
 from engine.formats.obj import OBJMesh
 from engine.formats.weights import SkinWeights, influence_table
 from engine.skinning.binding import SkinBinding
+from engine.skinning.dq_kernels import WORK_ROWS
 
 VERTEX_FLOATS = 8  # position, normal, uv
 
@@ -102,6 +103,12 @@ class SkinData:
     def bind_rows(self) -> np.ndarray:
         """(G,6) float32 bind position and normal per GPU vertex (a view of the vertex template)."""
         return self.vertices[:, :6]
+
+    @cached_property
+    def dq_work(self) -> np.ndarray:
+        """Scratch rows for the dual-quaternion kernels, made when first used. Every call fills what it reads, so
+        the instances on this data share one (a crowd does not hold one each)."""
+        return np.zeros((WORK_ROWS, self.vertex_count), np.float32)
 
     @cached_property
     def bind_columns(self) -> np.ndarray:

@@ -32,7 +32,7 @@ from engine.course.settings import HANDOUT
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
-from engine.skinning.dq_kernels import WORK_ROWS, dual_quaternion_blend, dual_quaternion_palette
+from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
 from engine.skinning.kernels import linear_blend
 from engine.skinning.skin_data import SkinData
@@ -123,7 +123,6 @@ class SkinnedGameObject(GameObject):
         # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
         self.vertices = data.vertices.copy()
         self.accumulator = TreeAccumulator(data, self.pose)
-        self._dq_work: np.ndarray | None = None
         self.slot = len(data.skeleton.names)  # the root's slot in it: the vertices no joint moves
         self.skinning_path = "tree"
         self.skinning_method = "blend" if data.blend.any() else "linear"  # a dual-quaternion skin says so
@@ -359,7 +358,7 @@ class SkinnedGameObject(GameObject):
     def finish_tree(self) -> None:
         """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array."""
         self.accumulator.finish(self.skinning_method, self.vertices,
-                                self.dq_work if self.skinning_method != "linear" else None)
+                                self.data.dq_work if self.skinning_method != "linear" else None)
 
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""
@@ -378,13 +377,6 @@ class SkinnedGameObject(GameObject):
         if method != "linear":
             character.accumulator.add(self.slot, "dq")
 
-    @property
-    def dq_work(self) -> np.ndarray:
-        """Scratch rows for the dual-quaternion kernels (made when first used)."""
-        if self._dq_work is None:
-            self._dq_work = np.zeros((WORK_ROWS, self.data.vertex_count), np.float32)
-        return self._dq_work
-
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method = self.computed_pose(), self.data, self.skinning_method
@@ -393,7 +385,7 @@ class SkinnedGameObject(GameObject):
         if method != "linear":
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
             dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, data.bind_columns,
-                                  data.blend, method == "blend", self.dq_work, self.vertices)
+                                  data.blend, method == "blend", data.dq_work, self.vertices)
 
     # -- the skinned mesh as an OBJMesh ----------------------------------------------------------
     @property
