@@ -22,3 +22,9 @@ class FormatError(EngineError):
 
 class MismatchError(EngineError):
     """Files that are each valid but do not fit together (mesh, weights and skeleton)."""
+
+
+def listed(names: list[str], limit: int = 8) -> str:
+    """The first ``limit`` names, with "…" (and how many more) when there are more: for one-line messages."""
+    more = len(names) - limit
+    return ", ".join(names[:limit]) + (f", … ({more} more)" if more > 0 else "")

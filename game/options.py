@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from engine.cli.arguments import image_path, positive_float, positive_int, size
+from engine.cli.pose import add_bind_options
 from engine.cli.report import OneLineParser
 
 
@@ -27,7 +28,7 @@ def log_path(text: str) -> Path:
     return path
 
 
-VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance")
+VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose")
 SCENE_ONLY = ("npcs", "script", "input", "log")
 
 
@@ -39,6 +40,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
     p.add_argument("--htr", type=Path, action="append", help="an HTR clip; repeat for several clips")
     p.add_argument("--texture", type=Path, help="texture image (default: the MTL's map_Kd)")
+    add_bind_options(p)
     p.add_argument("--gltf", type=Path, help="load a rigged glTF/GLB directly")
     p.add_argument("--fbx", type=Path, help="load a rigged FBX directly (Mixamo, Maya, Blender, 3ds Max)")
     p.add_argument("--anim", type=Path, action="append", help="more clips from an animation-only FBX (or a glTF); "

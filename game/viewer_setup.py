@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 from engine.course.settings import HANDOUT
@@ -44,7 +45,8 @@ def load_character(args):
                           "the skeleton; none at all plays the sample character)")
     obj, weights, htr = (args.obj, args.weights, args.htr) if args.obj else (SAMPLE["obj"], SAMPLE["weights"],
                                                                             SAMPLE["htr"])
-    return SkinnedGameObject.load(obj, weights, htr)
+    from engine.cli.pose import bind_pose_of
+    return SkinnedGameObject.load(obj, weights, htr, bind=args.bind, bind_pose=bind_pose_of(args))
 
 
 def extra_clips(args, joint_names: list[str]) -> list[tuple[str, object]]:
@@ -59,16 +61,15 @@ def extra_clips(args, joint_names: list[str]) -> list[tuple[str, object]]:
         else:
             from engine.convert.fbx import convert_fbx
             converted = convert_fbx(path, strip_namespace=True, joint_names=joint_names)
-        stem = Path(path).stem
-        out += [(f"{path} ({name})", AnimationClip.from_htr(htr, f"{stem}_{name}")) for name, htr in converted.clips.items()]
+        stem = Path(path).stem  # the exact clips: every joint's scale as the file has it
+        out += [(f"{path} ({name})", replace(clip, name=f"{stem}_{name}")) for name, clip in converted.exact.items()]
     return out
 
 
 def add_clips(character, clips: list[tuple[str, object]]) -> None:
     """Append clips whose joints are the character's (matched by name, namespaces stripped), or say which are not."""
     from engine.convert.fbx import strip
-    from engine.errors import MismatchError
-    from engine.skinning.validation import listed
+    from engine.errors import MismatchError, listed
     names = character.skeleton.names
     for source, clip in clips:
         clip.joint_names = [strip(n) for n in clip.joint_names]

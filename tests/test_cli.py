@@ -53,11 +53,13 @@ def test_info_on_a_bad_file_prints_the_message_and_exits_1(tmp_path, name, text,
     assert run.stderr.strip() == "error: " + message.format(path=bad)
 
 
-def test_validate_warns_on_the_lab_base_pose(lab, capsys):
+def test_validate_refuses_the_lab_base_pose_as_the_bind_pose(lab, capsys):
+    # jab.HTR's base pose is the jab's first frame; the weights' points are the T-pose (FORMATS.md)
     code = main(["validate", "--weights-points", "--weights", str(lab / "guy_weights.xml"), "--htr", str(lab / "jab.HTR")])
     out = capsys.readouterr().out
-    assert code == 0
-    assert "base pose does not fit" in out and "PASS with warnings" in out
+    assert code == 1
+    assert "base pose does not fit" in out and "bound in another pose" in out and "--bind-pose FILE" in out
+    assert "FAIL: 1 errors" in out
 
 
 def test_validate_passes_clean_on_a_consistent_rig(tmp_path, capsys):

@@ -48,6 +48,6 @@ def blend_masked(pose, other, weights: np.ndarray) -> None:
     """Move ``pose`` towards ``other`` joint by joint: ``weights`` (J,) 0 keeps ``pose``, 1 takes ``other``."""
     w = np.asarray(weights, dtype=np.float64)
     pose.translations += (other.translations - pose.translations) * w[:, None]
-    pose.scales += (other.scales - pose.scales) * w[:, None]
+    pose.stretch += (other.stretch - pose.stretch) * w[:, None]
     pose.rotations[:] = slerp(pose.rotations, other.rotations, w)
     pose.dirty = True

@@ -82,7 +82,12 @@ class Skeleton:
 
 @dataclass
 class AnimationClip:
-    """Local joint tracks: ``translations`` (F,J,3) cm, ``rotations`` (F,J,4) quaternions, ``scales`` (F,J)."""
+    """Local joint tracks: ``translations`` (F,J,3) cm, ``rotations`` (F,J,4) quaternions, ``scales`` (F,J).
+
+    ``stretch`` (F,J,6), when a clip has it, replaces the uniform ``scales`` by a symmetric scale/shear matrix per
+    joint and frame (packed ``xx yy zz xy xz yz``, :func:`engine.maths.polar`): what a clip read straight from
+    an FBX or glTF needs where joints scale unevenly or inherit scale in their own way (the lab's HTR holds one
+    scale per joint); ``scales`` is then its mean diagonal."""
 
     name: str
     fps: float
@@ -90,6 +95,7 @@ class AnimationClip:
     rotations: np.ndarray
     scales: np.ndarray
     joint_names: list[str]
+    stretch: np.ndarray | None = None
 
     @property
     def num_frames(self) -> int:
@@ -138,9 +144,12 @@ class AnimationClip:
 
     @cached_property
     def packed_tracks(self) -> np.ndarray:
-        """(F,J,10) contiguous translation, rotation and per-axis scale of every frame, as the kernels take them."""
-        scales = np.repeat(self.scales[..., None], 3, axis=-1)
-        return np.ascontiguousarray(np.concatenate([self.translations, self.rotations, scales], axis=-1),
+        """(F,J,13) contiguous translation, rotation and stretch of every frame, as the kernels take them."""
+        stretch = self.stretch
+        if stretch is None:
+            stretch = np.concatenate([np.repeat(self.scales[..., None], 3, axis=-1),
+                                      np.zeros(self.scales.shape + (3,))], axis=-1)
+        return np.ascontiguousarray(np.concatenate([self.translations, self.rotations, stretch], axis=-1),
                                     dtype=np.float64)
 
     def local_matrices(self, frame_position: float, loop: bool = True) -> np.ndarray:
@@ -155,4 +164,4 @@ class AnimationClip:
                                 f"({len(missing)} joints missing): is it from another skeleton?")
         idx = [self.joint_names.index(n) for n in names]
         return AnimationClip(self.name, self.fps, self.translations[:, idx], self.rotations[:, idx],
-                             self.scales[:, idx], list(names))
+                             self.scales[:, idx], list(names), None if self.stretch is None else self.stretch[:, idx])

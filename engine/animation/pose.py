@@ -14,12 +14,15 @@ import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.pose_kernels import interpolate_trs, pose_matrices, sample_clip
-from engine.maths import decompose
+from engine.maths import polar
 
 
 class Pose:
-    """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3), which are views of
-    one packed (J,10) array ``trs`` (what the kernels take); the results ``local``/``world`` (J,4,4), and the
+    """Local ``translations`` (J,3) cm, ``rotations`` (J,4) quaternions, ``scales`` (J,3) and ``shears`` (J,3),
+    which are views of one packed (J,13) array ``trs`` (what the kernels take); a joint's local matrix is
+    ``T · R · S`` with ``S`` the symmetric stretch of diagonal ``scales`` and off-diagonal ``shears`` (xy, xz, yz:
+    zero but where a file's scale inheritance shears, see :func:`engine.maths.polar`), ``stretch`` the six together;
+    the results ``local``/``world`` (J,4,4), and the
     float32 palette whose last row is the character root's own matrix (for vertices no joint moves):
 
     - ``skin`` (J+1,12): each joint's ``T_j^W · (T_j^Bind)^-1`` as three rows of four;
@@ -35,7 +38,7 @@ class Pose:
         n = len(skeleton)
         self.parents = np.ascontiguousarray(skeleton.parents, dtype=np.int64)
         self.inverse_bind = np.ascontiguousarray(np.concatenate([skeleton.inverse_bind, np.eye(4)[None]]))
-        self.trs = np.ascontiguousarray(np.concatenate(decompose(skeleton.bind_local), axis=1))
+        self.trs = np.ascontiguousarray(np.concatenate(polar(skeleton.bind_local), axis=1))
         self._views()
         self.local = np.zeros((n, 4, 4))
         self.world = np.zeros((n, 4, 4))
@@ -60,6 +63,7 @@ class Pose:
 
     def _views(self) -> None:
         self.translations, self.rotations, self.scales = self.trs[:, 0:3], self.trs[:, 3:7], self.trs[:, 7:10]
+        self.shears, self.stretch = self.trs[:, 10:13], self.trs[:, 7:13]
 
     def _palette_views(self) -> None:
         rows = len(self.palette_rows) // 2
@@ -70,7 +74,7 @@ class Pose:
         return len(self.parents)
 
     def sample(self, clip: AnimationClip, frame_position: float, loop: bool = True) -> None:
-        """The clip's local pose at a fractional frame (lerp translation and scale, slerp rotation)."""
+        """The clip's local pose at a fractional frame (lerp translation and stretch, slerp rotation)."""
         sample_clip(clip.packed_tracks, float(frame_position), bool(loop), self.trs)
         self.dirty = True
 

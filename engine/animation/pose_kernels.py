@@ -14,10 +14,10 @@ from numba import njit
 
 @njit(cache=True, fastmath=True)
 def interpolate_trs(a, b, alpha, out):  # pragma: no cover - compiled
-    """Per joint of packed TRS rows (J,10): lerp translation and scale, slerp rotation (shortest arc), from
+    """Per joint of packed TRS rows (J,13): lerp translation and stretch, slerp rotation (shortest arc), from
     ``a`` to ``b`` by ``alpha``. Sampling a clip between two frames and crossfading two clips are both this step."""
     for j in range(a.shape[0]):
-        for c in (0, 1, 2, 7, 8, 9):
+        for c in (0, 1, 2, 7, 8, 9, 10, 11, 12):
             out[j, c] = (1.0 - alpha) * a[j, c] + alpha * b[j, c]
         dot = a[j, 3] * b[j, 3] + a[j, 4] * b[j, 4] + a[j, 5] * b[j, 5] + a[j, 6] * b[j, 6]
         sign = 1.0
@@ -59,7 +59,7 @@ def frame_pair(frames, position, loop):  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=True)
 def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
-    """A clip's packed TRS tracks (F,J,10) at a fractional frame ``position`` (wrapped when ``loop``, else
+    """A clip's packed TRS tracks (F,J,13) at a fractional frame ``position`` (wrapped when ``loop``, else
     clamped), into ``out`` (J,10): the :func:`frame_pair`, then the blend."""
     f0, f1, alpha = frame_pair(tracks.shape[0], position, loop)
     interpolate_trs(tracks[f0], tracks[f1], alpha, out)
@@ -67,7 +67,8 @@ def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=True)
 def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):  # pragma: no cover
-    """Local ``T·R·S`` of packed TRS rows, world ``parent · local`` (parents come before children, -1 hangs
+    """Local ``T·R·S`` of packed TRS rows (``S`` symmetric: per-axis scale, and shear where a file has it), world
+    ``parent · local`` (parents come before children, -1 hangs
     from ``root``), the skinning matrices ``T_j^W · (T_j^Bind)^-1`` as (3x4 rows, float32) and their normal
     rotations (three rows of four, as :class:`~engine.animation.pose.Pose` lays them out).
 
@@ -79,11 +80,20 @@ def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):
         x, y, z, w = trs[j, 3], trs[j, 4], trs[j, 5], trs[j, 6]
         inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
         x, y, z, w = x * inv, y * inv, z * inv, w * inv
-        sx, sy, sz = trs[j, 7], trs[j, 8], trs[j, 9]
+        r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        r10, r11, r12 = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        r20, r21, r22 = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        sx, sy, sz, sxy, sxz, syz = trs[j, 7], trs[j, 8], trs[j, 9], trs[j, 10], trs[j, 11], trs[j, 12]
         m = local[j]
-        m[0, 0], m[0, 1], m[0, 2] = (1 - 2 * (y * y + z * z)) * sx, 2 * (x * y - z * w) * sy, 2 * (x * z + y * w) * sz
-        m[1, 0], m[1, 1], m[1, 2] = 2 * (x * y + z * w) * sx, (1 - 2 * (x * x + z * z)) * sy, 2 * (y * z - x * w) * sz
-        m[2, 0], m[2, 1], m[2, 2] = 2 * (x * z - y * w) * sx, 2 * (y * z + x * w) * sy, (1 - 2 * (x * x + y * y)) * sz
+        m[0, 0] = r00 * sx + r01 * sxy + r02 * sxz
+        m[0, 1] = r00 * sxy + r01 * sy + r02 * syz
+        m[0, 2] = r00 * sxz + r01 * syz + r02 * sz
+        m[1, 0] = r10 * sx + r11 * sxy + r12 * sxz
+        m[1, 1] = r10 * sxy + r11 * sy + r12 * syz
+        m[1, 2] = r10 * sxz + r11 * syz + r12 * sz
+        m[2, 0] = r20 * sx + r21 * sxy + r22 * sxz
+        m[2, 1] = r20 * sxy + r21 * sy + r22 * syz
+        m[2, 2] = r20 * sxz + r21 * syz + r22 * sz
         m[0, 3], m[1, 3], m[2, 3] = trs[j, 0], trs[j, 1], trs[j, 2]
         m[3, 0], m[3, 1], m[3, 2], m[3, 3] = 0.0, 0.0, 0.0, 1.0
         parent = root if parents[j] < 0 else world[parents[j]]

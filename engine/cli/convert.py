@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from engine.cli.arguments import frame_rate
-from engine.errors import EngineError
+from engine.convert.bind_skeleton import is_fbx
 
 
 def add_parser(sub) -> None:
@@ -16,17 +16,6 @@ def add_parser(sub) -> None:
     p.add_argument("--fps", type=frame_rate, default=30.0, help="sampling rate of the clips (at most 1000)")
     p.add_argument("--strip-namespace", action="store_true", help="FBX: mixamorig:Hips becomes Hips")
     p.set_defaults(run=run)
-
-
-def is_fbx(path: Path) -> bool:
-    """An FBX by its name or, whatever the name, by its first bytes."""
-    from engine.convert.fbx_scene import fbx_header, file_head
-    if path.suffix.lower() == ".fbx":
-        return True
-    try:
-        return fbx_header(file_head(path))
-    except EngineError:
-        return False  # an unreadable file: the glTF reader names it
 
 
 def run(args) -> int:

@@ -1,10 +1,12 @@
-"""``python -m engine validate``: do the mesh, weights and skeleton fit together?"""
+"""``python -m engine validate``: do the mesh, weights and skeleton fit together? Exit 1 when they cannot."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from engine.animation.clip import Skeleton
+from engine.animation.rebind import rebind
+from engine.cli.pose import add_bind_options, bind_pose_of
 from engine.formats import read_htr, read_obj, read_weights
 from engine.skinning.validation import validate
 
@@ -16,6 +18,7 @@ def add_parser(sub) -> None:
     mesh.add_argument("--weights-points", action="store_true", help="use the weights file's own shape points")
     p.add_argument("--weights", type=Path, required=True)
     p.add_argument("--htr", type=Path, required=True, action="append", help="one or more clips")
+    add_bind_options(p)
     p.set_defaults(run=run)
 
 
@@ -25,10 +28,16 @@ def run(args) -> int:
         positions, name = read_obj(args.obj).positions, str(args.obj)
     else:
         positions, name = weights.points, f"{args.weights} <shape> points"
+    bind_pose = bind_pose_of(args)
+    if isinstance(bind_pose, Path):
+        bind_pose = Skeleton.from_htr(read_htr(bind_pose))
     failed = False
     for htr_path in args.htr:
-        report = validate(positions, weights, Skeleton.from_htr(read_htr(htr_path)), name)
-        print(f"== {htr_path}")
+        skeleton = Skeleton.from_htr(read_htr(htr_path))
+        if bind_pose is not None:
+            skeleton = rebind(skeleton, bind_pose, str(args.bind_pose))
+        report = validate(positions, weights, skeleton, name, args.bind)
+        print(f"== {htr_path}" + (f" (bind pose from {args.bind_pose})" if bind_pose is not None else ""))
         print(report.text())
         failed |= not report.ok
     return 1 if failed else 0

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from scipy import sparse
 
+from engine.animation.clip import AnimationClip, Skeleton
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_bytes, staged_folder
 from engine.formats.htr import HTRFile, write_htr
@@ -24,7 +25,11 @@ from engine.formats.weights import JointWeights, SkinWeights, write_weights
 @dataclass
 class ConvertedCharacter:
     """The lab's three files, in memory: no mesh and weights for an animation-only file; ``textures`` are
-    file name → bytes, written beside the OBJ that the materials name them from."""
+    file name → bytes, written beside the OBJ that the materials name them from.
+
+    ``skeleton`` and ``exact`` (clip name → :class:`AnimationClip`, the same names as ``clips``) are the rig and
+    its clips as the file has them, every joint's scale and shear kept: what ``--fbx``/``--gltf`` play, and what
+    ``convert`` measures its HTR files against."""
 
     name: str
     mesh: OBJMesh | None
@@ -32,6 +37,8 @@ class ConvertedCharacter:
     clips: dict[str, HTRFile]
     textures: dict[str, bytes] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    skeleton: Skeleton | None = None
+    exact: dict[str, AnimationClip] = field(default_factory=dict)
 
 
 def skin_weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str,
@@ -57,9 +64,12 @@ def skin_weights(joints: np.ndarray, weights: np.ndarray, names: list[str], posi
     return SkinWeights(result, points=positions.copy(), shape_name=f"{name}Shape", file_name=f"{name}_weights.xml")
 
 
-def write_character(character: ConvertedCharacter, out: str | Path, source: str) -> list[Path]:
+def write_character(character: ConvertedCharacter, out: str | Path, source: str, direct: str | None = None) -> list[Path]:
     """Write ``<name>.obj/.mtl`` (+ textures), ``<name>_weights.xml`` and ``<name>_<clip>.htr`` into ``out``,
-    all or nothing; the notes are printed. Returns the files written."""
+    all or nothing; the notes are printed. The written files are read back and posed against the exact clips at
+    every frame (:mod:`engine.convert.approximation`), and the error is printed (``direct``: the option that
+    plays the source exactly, named when the error is large). Returns the files written."""
+    from engine.convert.approximation import measure
     for note in character.notes:
         print(f"note: {note}")
     with staged_folder(out) as stage:  # every file is written, then all move into ``out`` together
@@ -71,12 +81,15 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str)
             write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
         for clip, htr in character.clips.items():
             write_htr(htr, stage / f"{character.name}_{clip}.htr")
+        approximation = measure(character, stage.path)
+        if approximation is not None:
+            line = approximation.line(direct or f"the engine's direct path for {source}")
+            print(line if line.startswith("warning:") else f"note: {line}")
     return stage.written
 
 
 def playable(character: ConvertedCharacter, path):
     """A playable SkinnedGameObject of a converted character (its textures in a temporary folder)."""
-    from engine.animation.clip import AnimationClip, Skeleton
     from engine.skinning import SkinnedGameObject
 
     for note in character.notes:
@@ -90,7 +103,9 @@ def playable(character: ConvertedCharacter, path):
         for material in character.mesh.materials.values():
             if material.texture is not None:
                 material.texture = folder / Path(material.texture).name
-    first = next(iter(character.clips.values()))
-    clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
-    return SkinnedGameObject.from_data(character.mesh, character.weights, Skeleton.from_htr(first), clips,
-                                       character.name)
+    if character.skeleton is not None and character.exact:
+        skeleton, clips = character.skeleton, list(character.exact.values())
+    else:
+        skeleton = Skeleton.from_htr(next(iter(character.clips.values())))
+        clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
+    return SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name)

@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from engine.animation.clip import AnimationClip
 from engine.convert.converted import ConvertedCharacter, playable, skin_weights, write_character
 from engine.convert.fbx_scene import FbxMesh, FbxScene, load_fbx
-from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, rig_from_joints, safe_name, to_cm
+from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, exact_clip, rig_from_joints, rig_skeleton, safe_name, to_cm
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
 from engine.formats.obj import Material, OBJMesh, vertex_normals
@@ -71,8 +72,8 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
             weights_file.blend = blend
             notes.append("the skin uses dual-quaternion skinning: its per-vertex blend is in the weights file "
                          "(blendWeights); pose and the demo use it unless told --method/--skinning linear")
-    htr_clips = _clips(scene, rig, clips, fps, notes)
-    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes)
+    htr_clips, exact = _clips(scene, rig, clips, fps, notes)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact)
 
 
 def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[list[int], dict[int, np.ndarray]]:
@@ -96,8 +97,7 @@ def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[
 
 def _named_joints(scene: FbxScene, node_names: list[str], wanted: list[str], path) -> tuple[list[int], dict]:
     """The nodes named ``wanted`` (their rest pose as bind), or a MismatchError listing those not in the file."""
-    from engine.errors import MismatchError
-    from engine.skinning.validation import listed
+    from engine.errors import MismatchError, listed
     index = {n: k for k, n in reversed(list(enumerate(node_names)))}
     missing = [n for n in wanted if n not in index]
     if missing:
@@ -270,8 +270,10 @@ def _texture_png(scene: FbxScene, index: int, source: dict, notes: list[str]) ->
     return out.getvalue()
 
 
-def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes: list[str]) -> dict[str, HTRFile]:
-    """One HTR per animation stack (still or empty stacks dropped with a note); none: the rest pose."""
+def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float,
+           notes: list[str]) -> tuple[dict[str, HTRFile], dict[str, AnimationClip]]:
+    """One HTR and one exact clip per animation stack (still or empty stacks dropped with a note); none: the rest
+    pose."""
     stacks = scene.stacks
     if clips:
         known = [s.name for s in stacks]
@@ -281,6 +283,7 @@ def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes
                               f"{', '.join(known) or 'none'}")
         stacks = [s for s in stacks if s.name in clips]
     out: dict[str, HTRFile] = {}
+    exact: dict[str, AnimationClip] = {}
     used: set[str] = set()
     rest = np.stack([scene.node_rest_world[n] if n >= 0 else np.eye(4) for n in rig.nodes])
     for stack in stacks:
@@ -292,15 +295,17 @@ def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes
             continue
         clip_name = safe_name(re.sub(r"\W+", "_", stack.name).strip("_") or "clip", used)
         out[clip_name] = clip_htr(rig, joint_world, fps, clip_name, scene.path)
+        exact[clip_name] = exact_clip(rig, joint_world, fps, clip_name, scene.path)
     if not out:
         out["rest"] = clip_htr(rig, rest[None], fps, "rest", scene.path)
-    return out
+        exact["rest"] = exact_clip(rig, rest[None], fps, "rest", scene.path)
+    return out, exact
 
 
 def convert_fbx_file(path: str | Path, out: str | Path, clips: list[str] | None = None, fps: float = 30.0,
                      strip_namespace: bool = False) -> list[Path]:
     """Convert and write the lab's files into ``out`` (an animation-only file: its HTR files alone)."""
-    return write_character(convert_fbx(path, clips, fps, strip_namespace), out, Path(path).name)
+    return write_character(convert_fbx(path, clips, fps, strip_namespace), out, Path(path).name, f"--fbx {path}")
 
 
 def load_fbx_character(path: str | Path, fps: float = 30.0, strip_namespace: bool = True):

@@ -15,9 +15,10 @@ import numpy as np
 import pygltflib
 from PIL import Image
 
+from engine.animation.clip import AnimationClip
 from engine.convert import gltf_reader as gr
 from engine.convert.converted import ConvertedCharacter, playable, skin_weights, write_character
-from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, safe_name, to_cm
+from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, exact_clip, rig_skeleton, safe_name, to_cm
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
 from engine.formats.limits import MAX_FRAMES
@@ -102,6 +103,7 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     textures = _materials(gltf, ranges, mesh, name)
     weights_file = skin_weights(joints, weights, rig.names, mesh.positions, name, path, notes if skinned else [])
     htr_clips: dict[str, HTRFile] = {}
+    exact: dict[str, AnimationClip] = {}
     used: set[str] = set()
     for index, animation in _animations(gltf, clips, path) if skinned else [(None, None)]:
         if animation is None:
@@ -118,7 +120,8 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
         joint_world = np.stack([world[:, n] if n >= 0 else np.tile(np.eye(4), (len(times), 1, 1)) for n in rig.nodes],
                                axis=1)
         htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name, path)
-    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes)
+        exact[clip_name] = exact_clip(rig, joint_world, fps, clip_name, path)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact)
 
 
 def _animations(gltf, clips: list[str] | None, path) -> list[tuple[int, pygltflib.Animation]]:
@@ -251,7 +254,7 @@ def _time_range(gltf, animation) -> tuple[float, float]:
 
 def convert_file(path: str | Path, out: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> list[Path]:
     """Convert and write ``<name>.obj/.mtl/.png``, ``<name>_weights.xml`` and ``<name>_<clip>.htr`` into ``out``."""
-    return write_character(convert(path, clips, fps), out, Path(path).name)
+    return write_character(convert(path, clips, fps), out, Path(path).name, f"--gltf {path}")
 
 
 def load_gltf_character(path: str | Path, fps: float = 30.0):

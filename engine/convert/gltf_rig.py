@@ -1,10 +1,15 @@
 """The skeleton of a glTF, as the lab's HTR sees it: joints, their HTR parents, bind pose and clip tracks.
 
 Joint j's bind world transform is ``A_j = inverse(IBM_j)``. HTR base poses carry no scale, so ``A_j`` is
-split into a rigid ``B_j`` and a uniform scale ``s_j``; at time t the HTR world transform is
-``W_j = G_j · s_j^-1`` (``G_j`` the glTF joint's world transform), which makes the lab's equation
-``W_j · B_j^-1 · v`` equal the glTF's ``G_j · IBM_j · v``. Each joint's HTR parent is its nearest joint
-ancestor; nodes in between, and above the skeleton, are folded into the local transforms.
+split (polar decomposition) into a rigid ``B_j`` and a symmetric stretch ``K_j``, ``A_j = B_j · K_j``; at time t
+the joint's world transform is ``W_j = G_j · K_j^-1`` (``G_j`` the file's joint world transform), which makes the
+lab's equation ``W_j · B_j^-1 · v`` equal the file's ``G_j · IBM_j · v``. Each joint's HTR parent is its nearest
+joint ancestor; nodes in between, and above the skeleton, are folded into the local transforms
+``W_parent^-1 · W_j``.
+
+Those local transforms are exact as :class:`~engine.animation.clip.AnimationClip` tracks with a stretch
+(:func:`exact_clip`: what ``--fbx``/``--gltf`` play). An HTR holds one scale per joint and frame, so
+:func:`clip_htr` keeps the mean of a non-uniform scale and drops shear; ``convert`` measures what that costs.
 """
 
 from __future__ import annotations
@@ -15,10 +20,20 @@ from dataclasses import dataclass, field
 import numpy as np
 import pygltflib
 
+from engine.animation.clip import AnimationClip, Skeleton
 from engine.convert import gltf_reader as gr
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
-from engine.maths import compose, decompose, invert_affine, matrix_to_euler, quat_multiply, quat_to_matrix
+from engine.maths import (
+    compose,
+    decompose,
+    invert_affine,
+    matrix_to_euler,
+    polar,
+    quat_multiply,
+    quat_to_matrix,
+    unpack_stretch,
+)
 
 M_TO_CM = 100.0
 ORDER = "ZYX"
@@ -55,7 +70,7 @@ class Rig:
     names: list[str]
     parents: np.ndarray
     bind: np.ndarray            # A_j, (J,4,4) cm
-    scale: np.ndarray           # s_j, uniform bind scale
+    stretch: np.ndarray         # K_j, (J,3,3) the bind's scale/shear (identity for most rigs)
     base_t: np.ndarray          # HTR [BasePosition] translation (cm) and rotation of each joint
     base_q: np.ndarray
     notes: list[str] = field(default_factory=list)
@@ -102,7 +117,8 @@ def rig_from_joints(nodes: list[int], ibm: dict[int, np.ndarray], parent_of: np.
     part and a uniform scale. No joints: one made-up root joint."""
     if not nodes:
         nodes, ibm = [-1], {-1: np.eye(4)}
-    rig = Rig(nodes, [], np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 4)))
+    rig = Rig(nodes, [], np.zeros(0, np.int64), np.zeros((0, 4, 4)), np.zeros((0, 3, 3)), np.zeros((0, 3)),
+              np.zeros((0, 4)))
     parents = np.array([rig.joint_ancestor(parent_of, n) for n in nodes])
     order = gr.topological(parents)  # parents before children, as the HTR lists them
     remap = {old: new for new, old in enumerate(order)}
@@ -111,35 +127,49 @@ def rig_from_joints(nodes: list[int], ibm: dict[int, np.ndarray], parent_of: np.
     used: set[str] = set()
     rig.names = [safe_name(node_names[n], used) if n >= 0 else "Root" for n in rig.nodes]
     rig.bind = np.array([invert_affine(to_cm(ibm[n])) for n in rig.nodes])
-    t, q, s = decompose(rig.bind)
-    if (np.abs(s - s.mean(axis=1, keepdims=True)) > 1e-4 * np.abs(s).max()).any():
-        rig.notes.append("some bind matrices have non-uniform scale; HTR carries uniform scale only (approximated)")
-    rig.scale = s.mean(axis=1)
+    t, q, stretch = polar(rig.bind)
+    rig.stretch = unpack_stretch(stretch)
     rigid = compose(t, q, 1.0)  # B_j
     base = np.array([rigid[j] if p < 0 else invert_affine(rigid[p]) @ rigid[j] for j, p in enumerate(rig.parents)])
     rig.base_t, rig.base_q, _ = decompose(base)
     return rig
 
 
-def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None) -> HTRFile:
-    """An HTR of the rig for glTF joint world transforms ``joint_world`` (F,J,4,4, metres) sampled at ``fps``."""
+def rig_locals(rig: Rig, joint_world: np.ndarray, name: str, path=None) -> np.ndarray:
+    """(F,J,4,4) local transforms ``W_parent^-1 · W_j`` (cm) of joint world transforms (F,J,4,4, metres)."""
     g = to_cm(joint_world)
     flat = np.abs(np.linalg.det(g[..., :3, :3])) < 1e-12
     if flat.any():
         frame, joint = (int(x[0]) for x in np.nonzero(flat))
         raise FormatError(path, f"animation {name!r}", f"joint {rig.names[joint]!r} is scaled to nothing at frame "
-                          f"{frame}; an HTR joint needs a scale above 0")
-    unscale = np.concatenate([np.repeat(1.0 / rig.scale[:, None], 3, 1), np.ones((len(rig.scale), 1))], axis=1)
-    w = g * unscale[None, :, None, :]  # W_j = G_j · s_j^-1
+                          f"{frame}; a joint needs a scale above 0")
+    unbind = np.tile(np.eye(4), (len(rig.nodes), 1, 1))
+    unbind[:, :3, :3] = np.linalg.inv(rig.stretch)
+    w = g @ unbind[None]  # W_j = G_j · K_j^-1
     local = w.copy()
     for j, p in enumerate(rig.parents):
         if p >= 0:
             local[:, j] = invert_affine(w[:, p]) @ w[:, j]
-    lt, lq, ls = decompose(local)
-    if (np.abs(ls - ls.mean(axis=2, keepdims=True)) > 1e-4 * max(np.abs(ls).max(), 1e-12)).any():
-        rig.notes.append(f"clip {name}: non-uniform joint scale approximated by its mean (HTR has one scale)")
+    return local
+
+
+def rig_skeleton(rig: Rig) -> Skeleton:
+    """The rig's skeleton with its exact bind pose (what an HTR of it holds, before rounding to text)."""
+    return Skeleton(list(rig.names), rig.parents.copy(), compose(rig.base_t, rig.base_q, 1.0))
+
+
+def exact_clip(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None) -> AnimationClip:
+    """The clip of joint world transforms (F,J,4,4, metres) with every joint's local scale and shear kept."""
+    t, q, stretch = polar(rig_locals(rig, joint_world, name, path))
+    return AnimationClip(name, fps, t, q, stretch[..., :3].mean(axis=-1), list(rig.names), stretch)
+
+
+def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None) -> HTRFile:
+    """An HTR of the rig for joint world transforms ``joint_world`` (F,J,4,4, metres) sampled at ``fps``: one
+    scale per joint and frame (the mean of a non-uniform one)."""
+    lt, lq, ls = decompose(rig_locals(rig, joint_world, name, path))
     frame_q = quat_multiply(rig.base_q[None] * np.array([-1, -1, -1, 1]), lq)  # R(base)^-1 · R(local)
-    frames = np.zeros((len(rig.nodes), len(g), 7))
+    frames = np.zeros((len(rig.nodes), len(joint_world), 7))
     frames[..., :3] = np.swapaxes(lt - rig.base_t[None], 0, 1) * 10.0  # mm
     frames[..., 3:6] = np.swapaxes(matrix_to_euler(quat_to_matrix(frame_q), ORDER), 0, 1)
     frames[..., 6] = np.swapaxes(ls.mean(axis=2), 0, 1)
@@ -148,4 +178,4 @@ def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None
     base[:, 3:6] = matrix_to_euler(quat_to_matrix(rig.base_q), ORDER)
     base[:, 6] = np.linalg.norm(rig.base_t, axis=1) * 10.0
     return HTRFile(list(rig.names), [rig.names[p] if p >= 0 else None for p in rig.parents], base, frames,
-                   np.arange(len(g)), dict(HEADER, DataFrameRate=f"{fps:g}"))
+                   np.arange(len(joint_world)), dict(HEADER, DataFrameRate=f"{fps:g}"))

@@ -10,9 +10,9 @@ from engine.maths.rotation import (
     quat_to_matrix,
     slerp,
 )
-from engine.maths.trs import compose, decompose, invert_affine
+from engine.maths.trs import compose, decompose, invert_affine, polar, unpack_stretch
 
 __all__ = [
     "ROTATION_ORDERS", "euler_to_matrix", "euler_to_quat", "matrix_to_euler", "matrix_to_quat",
-    "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_affine",
+    "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_affine", "polar", "unpack_stretch",
 ]

@@ -36,6 +36,32 @@ def decompose(m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return m[..., :3, 3].copy(), matrix_to_quat(rot), scale
 
 
+STRETCH = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))  # the six entries of a symmetric 3x3, as packed
+
+
+def polar(m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Translation (..., 3), unit quaternion (..., 4) and symmetric stretch (..., 6) of affine matrices: the
+    3x3 part is exactly ``R @ S`` (polar decomposition), ``S`` packed as ``xx yy zz xy xz yz``. Unlike
+    :func:`decompose`, any non-uniform scale and shear is kept (a mirror is a negative ``S``)."""
+    m = np.asarray(m, dtype=np.float64)
+    u, sigma, vt = np.linalg.svd(m[..., :3, :3])
+    r = u @ vt
+    stretch = np.swapaxes(vt, -1, -2) @ (sigma[..., :, None] * vt)
+    flip = np.linalg.det(r) < 0  # R must be a rotation: R S = (-R)(-S)
+    r[flip], stretch[flip] = -r[flip], -stretch[flip]
+    packed = np.stack([stretch[..., a, b] for a, b in STRETCH], axis=-1)
+    return m[..., :3, 3].copy(), matrix_to_quat(r), packed
+
+
+def unpack_stretch(packed) -> np.ndarray:
+    """The symmetric (..., 3, 3) matrices of packed stretches (..., 6)."""
+    packed = np.asarray(packed, dtype=np.float64)
+    out = np.zeros(packed.shape[:-1] + (3, 3))
+    for k, (a, b) in enumerate(STRETCH):
+        out[..., a, b] = out[..., b, a] = packed[..., k]
+    return out
+
+
 def invert_affine(m) -> np.ndarray:
     """Inverse of 4x4 affine transforms (any invertible 3x3 part, bottom row 0 0 0 1)."""
     m = np.asarray(m, dtype=np.float64)

@@ -57,9 +57,11 @@ class SkinData:
     blend: np.ndarray  # (G,) float32: 0 linear blend .. 1 dual quaternion, per GPU vertex (the weights file's)
 
     @classmethod
-    def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, clips: list[AnimationClip]) -> SkinData:
+    def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, clips: list[AnimationClip],
+              bind: str = "auto") -> SkinData:
+        """The shared data; ``bind`` says how the weights meet the ``v`` lines (``auto``, ``index``, ``position``)."""
         mesh.ensure_normals()
-        binding = SkinBinding.build(mesh, weights, skeleton)
+        binding = SkinBinding.build(mesh, weights, skeleton, bind=bind)
         drawn = len(mesh.corners)
         unused = np.setdiff1d(np.arange(mesh.vertex_count), mesh.corner_v)
         corner_v = np.concatenate([mesh.corner_v, unused]).astype(np.int64)
@@ -78,10 +80,11 @@ class SkinData:
         coo = with_rest.tocoo()
         joints, w = influence_table(coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data, len(corner_v))
         blend = np.zeros(len(corner_v), np.float32)
-        if weights.blend is not None:
-            per_v = np.zeros(mesh.vertex_count)
-            per_v[: min(len(weights.blend), mesh.vertex_count)] = weights.blend[: mesh.vertex_count]
-            blend[:] = per_v[corner_v]
+        if weights.blend is not None:  # by the weights row each v line takes
+            source = binding.match.source if binding.match is not None else np.arange(mesh.vertex_count)
+            per_row = np.zeros(max(len(weights.blend), int(source.max(initial=-1)) + 1))
+            per_row[: len(weights.blend)] = weights.blend
+            blend[:] = np.where(source >= 0, per_row[np.maximum(source, 0)], 0.0)[corner_v]
         return cls(mesh, skeleton, [c.reordered(skeleton.names) for c in clips], binding, corner_v, drawn, vertices,
                    mesh.triangles.astype(np.uint32).ravel(), np.where(joints < 0, 0, joints).astype(np.int32),
                    w.astype(np.float32), _tree_layout(with_rest, vertices, joints), blend)

@@ -28,10 +28,12 @@ from engine.animation.blend import Crossfade
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.playback import Playback
 from engine.animation.pose import Pose
+from engine.animation.rebind import rebind
 from engine.course.settings import HANDOUT
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
+from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
 from engine.skinning.kernels import linear_blend
@@ -81,17 +83,31 @@ class SkinnedGameObject(GameObject):
     # -- building the character ------------------------------------------------------------------
     @classmethod
     def load(cls, obj: str | Path, weights: str | Path, htr: str | Path | Sequence[str | Path],
-             name: str | None = None) -> SkinnedGameObject:
-        """Load the lab's three files (several HTR files give several clips of one skeleton)."""
+             name: str | None = None, bind: str = "auto", bind_pose: str | Path | Skeleton | None = None
+             ) -> SkinnedGameObject:
+        """Load the lab's three files (several HTR files give several clips of one skeleton).
+
+        ``bind``: how the weights meet the OBJ's ``v`` lines (``auto``, ``index``, ``position``; see
+        :func:`~engine.skinning.vertex_match.match_vertices`). ``bind_pose``: the bind skeleton from another file of
+        the same rig (an HTR path, or a :class:`Skeleton` read from an FBX or glTF), for an HTR whose base pose is
+        no bind pose. A base pose that cannot be the mesh's bind pose is refused (a :class:`MismatchError`)."""
         paths = [htr] if isinstance(htr, (str, Path)) else list(htr)
         skeleton, first = AnimationClip.load(paths[0])
         clips = [first] + [AnimationClip.load(p)[1] for p in paths[1:]]
-        return cls.from_data(read_obj(obj), read_weights(weights), skeleton, clips, name or Path(obj).stem)
+        source = str(paths[0])
+        if bind_pose is not None:
+            source = str(bind_pose) if not isinstance(bind_pose, Skeleton) else "the bind pose given"
+            bind_skeleton = AnimationClip.load(bind_pose)[0] if not isinstance(bind_pose, Skeleton) else bind_pose
+            skeleton = rebind(skeleton, bind_skeleton, source)
+        data = SkinData.build(read_obj(obj), read_weights(weights), skeleton, clips, bind)
+        require_fit(data.mesh.positions, data.binding.matrix, skeleton, source, str(obj))
+        return cls.instance(data, name or Path(obj).stem)
 
     @classmethod
     def from_data(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton,
-                  clips: Sequence[AnimationClip], name: str = "character") -> SkinnedGameObject:
-        return cls.instance(SkinData.build(mesh, weights, skeleton, list(clips)), name)
+                  clips: Sequence[AnimationClip], name: str = "character", bind: str = "auto") -> SkinnedGameObject:
+        """A character of data in memory (no bind-pose check: the caller made it consistent)."""
+        return cls.instance(SkinData.build(mesh, weights, skeleton, list(clips), bind), name)
 
     @classmethod
     def instance(cls, data: SkinData, name: str = "character") -> SkinnedGameObject:

@@ -1,0 +1,27 @@
+"""A skeleton's bind pose taken from another file of the same rig (``--bind-pose FILE``).
+
+Some exporters write a base pose that is no bind pose (every ``[BasePosition]`` translation 0, the offsets in
+the frames). The clip's frames are whole local poses (base + frame), so they play on any skeleton with the
+same joints: only ``T_j^Bind`` has to come from elsewhere. :func:`rebind` keeps the skeleton's joints and
+hierarchy and gives each joint the bind world transform that the other file has for the joint of that name.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.animation.clip import Skeleton
+from engine.errors import MismatchError, listed
+from engine.maths import invert_affine
+
+
+def rebind(skeleton: Skeleton, bind: Skeleton, source: str = "the bind-pose file") -> Skeleton:
+    """``skeleton`` with the bind pose of ``bind`` (joints matched by name; every joint must be there)."""
+    missing = [n for n in skeleton.names if n not in bind]
+    if missing:
+        raise MismatchError(f"{source}: the bind-pose file has no joint {listed(missing)} ({len(missing)} of the "
+                            f"skeleton's {len(skeleton)} joints): is it the same rig?")
+    world = bind.bind_world[[bind.index(n) for n in skeleton.names]]
+    local = np.array([world[j] if p < 0 else invert_affine(world[p]) @ world[j]
+                      for j, p in enumerate(skeleton.parents)])
+    return Skeleton(list(skeleton.names), skeleton.parents.copy(), local)
