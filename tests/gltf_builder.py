@@ -25,11 +25,12 @@ def trs_matrix(t=(0, 0, 0), r=(0, 0, 0, 1), s=(1, 1, 1)):
     return m
 
 
-def bar_rig(path, skinned=True, with_normals=True):
+def bar_rig(path, skinned=True, with_normals=True, uneven=False):
     """A 2 m bar split into two primitives, under a non-joint parent with its own transform.
 
     Joints: Root > Mid > Tip, Mid > SideA, Mid > SideB (SideB is never animated). Clips: ``steps``
-    (STEP rotations), ``cubic`` (CUBICSPLINE translation and rotation, LINEAR non-unit scale).
+    (STEP rotations), ``cubic`` (CUBICSPLINE translation and rotation, LINEAR non-unit scale; ``uneven``: Mid
+    scales unevenly, so its rotated children shear, which the lab's HTR cannot hold).
     """
     b = Builder()
     rings = np.linspace(0, 2.0, 11)
@@ -119,7 +120,8 @@ def bar_rig(path, skinned=True, with_normals=True):
                        [0, 0, 0], [0, 0.2, -0.1], [0, 0, 0]], float)  # (in, value, out) per key
         qs = np.array([[0, 0, 0, 0], quat([0, 1, 0], 30), [0, 0, 0, 0], [0.1, 0, 0, 0], quat([1, 1, 0], 50),
                        [0, 0.1, 0, 0], [0, 0, 0, 0], quat([0, 1, 0], -20), [0, 0, 0, 0]], float)
-        sc = np.array([[1, 1, 1], [1.5, 1.5, 1.5], [0.8, 0.8, 0.8]], float)
+        sc = np.array([[1, 1, 1], [1.5, 0.7, 1.2], [0.8, 1.3, 1.0]] if uneven else
+                      [[1, 1, 1], [1.5, 1.5, 1.5], [0.8, 0.8, 0.8]], float)
         b.gltf.animations.append(g.Animation(name="cubic", samplers=[
             g.AnimationSampler(input=c_in, output=b.accessor(tr), interpolation="CUBICSPLINE"),
             g.AnimationSampler(input=c_in, output=b.accessor(qs), interpolation="CUBICSPLINE"),

@@ -19,6 +19,7 @@ from PIL import Image
 
 from engine.animation.clip import AnimationClip
 from engine.convert.converted import ConvertedCharacter, playable, skin_weights, write_character
+from engine.convert.fbx_instances import expand_instances
 from engine.convert.fbx_scene import FbxMesh, FbxScene, load_fbx
 from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, exact_clip, rig_from_joints, rig_skeleton, safe_name, to_cm
 from engine.errors import FormatError
@@ -48,18 +49,25 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
         raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
     scene = load_fbx(path, fps)
     name = re.sub(r"\W+", "_", path.stem).strip("_") or "model"
+    notes: list[str] = []
+    meshes = expand_instances(scene, [m for m in scene.meshes if len(m.faces)])  # (may add nodes: before the names)
+    skinned = [m for m in meshes if m.clusters]
     node_names = [strip(n) if strip_namespace else n for n in scene.node_names]
     node_names = [n or f"node{k}" for k, n in enumerate(node_names)]
-    notes: list[str] = []
-    meshes = [m for m in scene.meshes if len(m.faces)]
-    skinned = [m for m in meshes if m.clusters]
-    if meshes and not skinned:
-        notes.append("the file has no skin: converted as a static mesh bound to one joint")
     if joint_names is not None:
         joints, ibm = _named_joints(scene, node_names, joint_names, path)
         meshes = skinned = []
     else:
         joints, ibm = _joints(scene, skinned, notes) if meshes else _animation_joints(scene)
+        carried = _moving_rigid_nodes(scene, [m for m in meshes if not m.clusters], joints)
+        for node in carried:
+            joints.append(node)
+            ibm[node] = invert_affine(scene.node_rest_world[node])
+        if carried:
+            notes.append(f"{len(carried)} unskinned meshes move with their own nodes: each such node became a joint "
+                         "that carries its mesh")
+        elif meshes and not skinned:
+            notes.append("the file has no skin and its meshes do not move: converted as a static mesh bound to one joint")
     rig = rig_from_joints(joints, ibm, scene.node_parents, node_names)
     mesh = weights_file = None
     textures: dict[str, bytes] = {}
@@ -95,6 +103,28 @@ def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[
     return joints, ibm
 
 
+def _moving_rigid_nodes(scene: FbxScene, rigid: list[FbxMesh], joints: list[int]) -> list[int]:
+    """The nodes of unskinned meshes that move, in some animation stack, against their nearest joint ancestor (the
+    world, when they have none): each becomes a joint that carries its mesh rigidly, as a 3ds Max file of animated
+    parts needs. A piece that only rides along with a joint stays that joint's."""
+    moving: list[int] = []
+    for node in dict.fromkeys(m.node for m in rigid):
+        if node in joints:
+            continue
+        above = scene.node_parents[node]
+        while above >= 0 and above not in joints:
+            above = scene.node_parents[above]
+        for stack in scene.stacks:
+            world = stack.world[:, node]
+            relative = world if above < 0 else invert_affine(stack.world[:, above]) @ world
+            rest = scene.node_rest_world[node] if above < 0 else \
+                invert_affine(scene.node_rest_world[above]) @ scene.node_rest_world[node]
+            if np.abs(relative - rest[None]).max() > STILL * max(1.0, float(np.abs(rest[:3, 3]).max())):
+                moving.append(node)
+                break
+    return moving
+
+
 def _named_joints(scene: FbxScene, node_names: list[str], wanted: list[str], path) -> tuple[list[int], dict]:
     """The nodes named ``wanted`` (their rest pose as bind), or a MismatchError listing those not in the file."""
     from engine.errors import MismatchError, listed
@@ -127,7 +157,7 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
         p = mesh.positions @ to_world[:3, :3].T + to_world[:3, 3]
         positions.append(p * M_TO_CM)
         count = len(p)
-        j, w = _influences(rig, mesh, count)
+        j, w = _influences(scene, rig, mesh, count)
         joints.append(j)
         weights.append(w)
         blends.append(_dq_blend(mesh, count))
@@ -188,7 +218,7 @@ def _dq_blend(mesh: FbxMesh, count: int) -> np.ndarray:
 
 def _to_bind_world(scene: FbxScene, rig: Rig, mesh: FbxMesh, ibm: dict[int, np.ndarray]) -> np.ndarray:
     """The matrix taking this mesh's geometry into the bind pose the rig's joints were given."""
-    if mesh.clusters:
+    if mesh.clusters or mesh.node in rig.nodes:  # skinned, or carried by its own node's joint
         return mesh.geometry_to_world
     k = max(rig.joint_ancestor(scene.node_parents, mesh.node), 0)  # a rigid piece: follows its nearest joint
     jn = rig.nodes[k]
@@ -196,10 +226,11 @@ def _to_bind_world(scene: FbxScene, rig: Rig, mesh: FbxMesh, ibm: dict[int, np.n
     return invert_affine(ibm[jn]) @ rel if jn >= 0 else rel
 
 
-def _influences(rig: Rig, mesh: FbxMesh, count: int) -> tuple[np.ndarray, np.ndarray]:
+def _influences(scene: FbxScene, rig: Rig, mesh: FbxMesh, count: int) -> tuple[np.ndarray, np.ndarray]:
     """(V,K) rig joint indices and weights of a piece, from its clusters (a rigid piece: its joint)."""
-    if not mesh.clusters:
-        return np.zeros((count, 1), np.int64), np.ones((count, 1))
+    if not mesh.clusters:  # its own node's joint, else the nearest joint above it (or the made-up root)
+        j = rig.index(mesh.node) if mesh.node in rig.nodes else max(rig.joint_ancestor(scene.node_parents, mesh.node), 0)
+        return np.full((count, 1), j, np.int64), np.ones((count, 1))
     vertex = np.concatenate([c.vertices for c in mesh.clusters])
     joint = np.concatenate([np.full(len(c.vertices), rig.index(c.bone)) for c in mesh.clusters])
     weight = np.concatenate([c.weights for c in mesh.clusters])

@@ -115,6 +115,7 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
                 arrays[f"mesh{k}_{key}_values"] = (vec2_array if key == "uv" else vec3_array)(keep(attr.values))
                 arrays[f"mesh{k}_{key}_indices"] = uint_array(keep(attr.indices))
         arrays[f"mesh{k}_geometry_to_world"] = np.array(matrix(keep(node.geometry_to_world)))
+        arrays[f"mesh{k}_instance_geometry_to_world"] = np.array([matrix(keep(i.geometry_to_world)) for i in instances])
         mesh_materials = [m.typed_id for m in items(mesh, "materials")]
         clusters = []
         skins = items(mesh, "skin_deformers")
@@ -135,7 +136,8 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
             method = int(skin.skinning_method)
             arrays[f"mesh{k}_dq_vertices"] = uint_array(keep(skin.dq_vertices))
             arrays[f"mesh{k}_dq_weights"] = np.array(items(skin, "dq_weights"), np.float64)
-        meshes.append({"index": k, "name": mesh.name or node.name, "node": node.typed_id, "materials": mesh_materials,
+        meshes.append({"index": k, "name": mesh.name or node.name, "node": node.typed_id,
+                       "instances": [i.typed_id for i in instances], "materials": mesh_materials,
                        "clusters": clusters, "skinning_method": method})
     stacks = []
     anim_stacks = [(st.name, float(st.time_begin), float(st.time_end), keep(st.anim)) for st in items(scene, "anim_stacks")]

@@ -10,7 +10,7 @@ import json
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +47,8 @@ class FbxMesh:
     skinning_method: int | None  # ufbx: 0 linear, 1 rigid, 2 dual quaternion, 3 blended; None: no skin
     dq_vertices: np.ndarray
     dq_weights: np.ndarray
+    instances: list[int] = field(default_factory=list)  # every node the mesh hangs from (``node`` is the first)
+    instance_geometry_to_world: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
 
 
 @dataclass
@@ -131,7 +133,8 @@ def _scene(path: Path, a: dict[str, np.ndarray]) -> FbxScene:
                               a[f"mesh{k}_face_material"], m["materials"], pair("uv"), pair("normal"),
                               a[f"mesh{k}_geometry_to_world"], clusters, m["skinning_method"],
                               a.get(f"mesh{k}_dq_vertices", np.zeros(0, np.int64)),
-                              a.get(f"mesh{k}_dq_weights", np.zeros(0))))
+                              a.get(f"mesh{k}_dq_weights", np.zeros(0)), m.get("instances", [m["node"]]),
+                              a.get(f"mesh{k}_instance_geometry_to_world", a[f"mesh{k}_geometry_to_world"][None])))
     stacks = [FbxStack(s["name"], s["begin"], s["end"], a[f"stack{k}_world"]) for k, s in enumerate(info["stacks"])]
     textures = {k: bytes(a[f"texture_{k}"]) for k in range(len(info["materials"])) if f"texture_{k}" in a}
     return FbxScene(path, info["nodes"], a["node_parents"], a["node_is_bone"], a["node_rest_world"], a["conversion"],
