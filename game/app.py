@@ -26,12 +26,18 @@ def wants_viewer(args, argv: list[str]) -> bool:
 def main(argv: list[str] | None = None) -> int:
     import sys
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser().parse_args(argv[1:] if argv[:1] == ["view"] else argv)
+    view = argv[:1] == ["view"]
+    args = parser(viewer=view).parse_args(argv[1:] if view else argv)
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
 
     def run() -> int:
         import pyglet
+
+        from engine.formats.files import check_writable
+        for output in (args.screenshot, args.record, args.log):  # all of them before any is written
+            if output is not None:
+                check_writable(output)
         if args.headless:
             pyglet.options["headless"] = True
         if not wants_viewer(args, argv):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from engine.cli.arguments import image_path, positive_float, positive_int, size
+from engine.cli.arguments import bounded_float, image_path, positive_float, positive_int, size
 from engine.cli.pose import add_bind_options
 from engine.cli.report import OneLineParser
 
@@ -32,9 +32,14 @@ VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "
 SCENE_ONLY = ("npcs", "script", "input", "log")
 
 
-def parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="python -m game", description="The playable scene (no model files), or the viewer: "
-                      "python -m game view [--obj ... --weights ... --htr ... | --gltf ...].")
+def parser(viewer: bool = False) -> argparse.ArgumentParser:
+    """The demo's options; ``viewer``: those of ``python -m game view`` alone (no scene options)."""
+    if viewer:
+        p = OneLineParser(prog="python -m game view", description="The viewer: the sample character's clips, or your "
+                          "own files (--obj --weights --htr, --gltf, --fbx), one clip at a time.")
+    else:
+        p = OneLineParser(prog="python -m game", description="The playable scene (no model files), or the viewer: "
+                          "python -m game view [--obj ... --weights ... --htr ... | --gltf ...].")
     p.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     p.add_argument("--obj", type=Path, help="bind-pose mesh (default: the sample character); alone: a static mesh")
     p.add_argument("--weights", type=Path, help="Maya deformerWeights XML")
@@ -56,8 +61,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--bones", action="store_true", help="draw the joints as lines")
     p.add_argument("--xray", action="store_true", help="draw the joints over the mesh")
     p.add_argument("--no-mesh", action="store_true")
-    p.add_argument("--camera-yaw", type=float, help="degrees (viewer default 25, scene: behind the player)")
-    p.add_argument("--camera-pitch", type=float, help="degrees above the horizon (viewer default 10)")
+    p.add_argument("--camera-yaw", type=bounded_float(-360.0, 360.0),
+                   help="degrees (viewer default 25, scene: behind the player)")
+    p.add_argument("--camera-pitch", type=bounded_float(-89.0, 89.0), help="degrees above the horizon (viewer default 10)")
     p.add_argument("--distance", type=positive_float, help="camera distance (default: frame the character)")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
     p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
@@ -66,11 +72,15 @@ def parser() -> argparse.ArgumentParser:
                         "(default: the weights file's, linear unless it has blendWeights)")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
     p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
-    scene = p.add_argument_group("the playable scene")
-    scene.add_argument("--npcs", type=count, help="NPC characters around the player (default 8)")
+    # the scene's own options: in the viewer's parser too, unlisted, so that giving one there is answered in one line
+    # naming where it belongs (python -m game), not as an unknown word
+    hidden = argparse.SUPPRESS if viewer else None
+    scene = p.add_argument_group(None if viewer else "the playable scene")
+    scene.add_argument("--npcs", type=count, help=hidden or "NPC characters around the player (default 8)")
     scripted = scene.add_mutually_exclusive_group()
-    scripted.add_argument("--script", type=Path, help="input script file: hold KEYS SECONDS / tap KEYS / wait SECONDS")
-    scripted.add_argument("--input", help='input script inline, e.g. "hold W 2.0; tap J; hold W+Shift 1.5"')
-    scene.add_argument("--log", type=log_path, help="write one JSON object per frame (player position, speed, "
-                       "blend weights, feet)")
+    scripted.add_argument("--script", type=Path,
+                          help=hidden or "input script file: hold KEYS SECONDS / tap KEYS / wait SECONDS")
+    scripted.add_argument("--input", help=hidden or 'input script inline, e.g. "hold W 2.0; tap J; hold W+Shift 1.5"')
+    scene.add_argument("--log", type=log_path, help=hidden or "write one JSON object per frame (player position, "
+                       "speed, blend weights, feet)")
     return p

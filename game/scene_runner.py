@@ -68,10 +68,12 @@ def run_scene_headless(args) -> int:
     untextured(view, args)
     target = Offscreen(*args.size)
     game.camera.aspect = args.size[0] / args.size[1]
-    images, log, last, draw_ms = [], [], None, []
+    images, log, last, draw_ms, update_ms = [], [], None, [], []
     for i in range(args.frames):
         if i:
+            start = time.perf_counter()
             game.scene.advance(1.0 / args.fps)
+            update_ms.append((time.perf_counter() - start) * 1000)
         log.append(frame_record(game))
         if args.record is not None or i == args.frames - 1:
             start = time.perf_counter()
@@ -86,10 +88,20 @@ def run_scene_headless(args) -> int:
         atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
         print(f"wrote {args.log} ({len(log)} frames)")
     write_outputs(args, game.player, last, images, f"t {game.scene.time:.2f} s, {1 + len(game.npcs)} characters")
-    print(f"ms per drawn frame {np.mean(draw_ms):.2f} (skinning, upload and render of {1 + len(game.npcs)} "
-          "characters)")
+    print(frame_costs(update_ms, draw_ms, 1 + len(game.npcs)))
     window.close()
     return 0
+
+
+def frame_costs(update_ms: list[float], draw_ms: list[float], characters: int) -> str:
+    """What a headless run cost per frame: the simulation steps, and the drawn frames apart from the first (which
+    compiles the shaders and uploads the textures), or that first one alone, said so."""
+    update = f"{len(update_ms) + 1} frames, update {np.mean(update_ms):.2f} ms each" if update_ms else "1 frame"
+    if len(draw_ms) > 1:
+        drawn = f"{len(draw_ms)} drawn, {np.mean(draw_ms[1:]):.2f} ms each after the first ({draw_ms[0]:.1f} ms)"
+    else:
+        drawn = f"1 drawn, in {draw_ms[0]:.1f} ms (the first draw: shaders compiled, textures uploaded)"
+    return f"{update}; {drawn}; {characters} characters skinned, uploaded and rendered per drawn frame"
 
 
 def run_scene_window(args) -> int:

@@ -101,7 +101,8 @@ def configure(view, character, args) -> None:
     o = view.options
     o.texture = o.texture and not args.no_texture and not texture_missing(args)
     o.bones, o.xray, o.mesh = args.bones, args.xray, not args.no_mesh
-    if args.htr is not None and args.obj is None and args.gltf is None and args.fbx is None:  # a skeleton alone
+    view.skeleton_only = args.htr is not None and args.obj is None and args.gltf is None and args.fbx is None
+    if view.skeleton_only:  # a skeleton alone: its markers stand for the mesh
         o.bones, o.texture = True, False
     view.camera.yaw = 25.0 if args.camera_yaw is None else args.camera_yaw
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
@@ -136,3 +137,27 @@ def toggle_dual_quaternions(characters: list) -> str:
     for character in characters:
         character.skinning_method = method
     return method
+
+
+def toggle_texture(view) -> str | None:
+    """The T key: the texture on or off; a line for the HUD when there is none to show."""
+    if not view.mesh_has_texture:
+        view.options.texture = False
+        return "no texture (use --texture FILE)"
+    view.options.texture = not view.options.texture
+    return None
+
+
+def toggle_joints(view) -> None:
+    """The B key: the joints as lines on or off. With a skeleton alone, its markers stay: the view is never empty."""
+    o = view.options
+    o.bones = not o.bones
+    if getattr(view, "skeleton_only", False):
+        o.mesh = True
+
+
+def change_clip(view, character, step: int) -> None:
+    """N / P: the next or previous clip, crossfading; a skeleton alone is framed again (a clip may walk away)."""
+    character.set_clip(character.clip_index + step, fade=0.3)
+    if getattr(view, "skeleton_only", False):
+        view.frame_clip()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 
 from engine.course.settings import HANDOUT
 from engine.errors import EngineError
@@ -30,7 +31,14 @@ def run_window(character, args) -> int:
     from engine.rendering.camera import ground_axes
     from engine.rendering.character_view import CharacterView
     from game.viewer_overlay import ViewerOverlay
-    from game.viewer_setup import configure, texture_for, toggle_dual_quaternions
+    from game.viewer_setup import (
+        change_clip,
+        configure,
+        texture_for,
+        toggle_dual_quaternions,
+        toggle_joints,
+        toggle_texture,
+    )
 
     gl_utils.DEBUG = args.debug_gl
     try:
@@ -42,12 +50,18 @@ def run_window(character, args) -> int:
     configure(view, character, args)
     keys = key.KeyStateHandler()  # pushed after the window's own handlers below, on a frame of its own
     overlay = ViewerOverlay(character, view.options)
-    state = {"fps": 0.0}
+    state = {"fps": 0.0, "notice": "", "notice_until": 0.0}
+
+    def notify(text: str | None) -> None:
+        if text:
+            state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
 
     def hud_text() -> str:
         pb, clip = character.playback, character.clip
         missing = character.stats.get("not_implemented")
         banner = f"skinning not implemented yet: {missing.split(':')[0]}\n" if missing else ""
+        if time.perf_counter() < state["notice_until"]:
+            banner += state["notice"] + "\n"
         return (f"{banner}{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
                 f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
                 f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path}, {character.skinning_method})  vertices "
@@ -64,12 +78,12 @@ def run_window(character, args) -> int:
     @window.event
     def on_key_press(symbol, modifiers):
         o, pb = view.options, character.playback
-        actions = {key.SPACE: pb.toggle, key.T: lambda: setattr(o, "texture", not o.texture),
-                   key.B: lambda: setattr(o, "bones", not o.bones), key.X: lambda: setattr(o, "xray", not o.xray),
+        actions = {key.SPACE: pb.toggle, key.T: lambda: notify(toggle_texture(view)),
+                   key.B: lambda: toggle_joints(view), key.X: lambda: setattr(o, "xray", not o.xray),
                    key.M: lambda: setattr(o, "mesh", not o.mesh),
                    key.H: lambda: setattr(overlay, "show_help", not overlay.show_help),
-                   key.N: lambda: character.set_clip(character.clip_index + 1, fade=0.3),
-                   key.P: lambda: character.set_clip(character.clip_index - 1, fade=0.3),
+                   key.N: lambda: change_clip(view, character, 1),
+                   key.P: lambda: change_clip(view, character, -1),
                    key.F: view.frame_clip,
                    key.K: lambda: toggle_dual_quaternions([character])}
         if symbol in actions:

@@ -31,6 +31,11 @@ def pytest_report_header(config) -> str:
             "holding lab/, gltf/ and fbx/)")
 
 
+def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
+    """The same line at the end, where ``-q`` (which hides the header) still shows it: it explains the skips."""
+    terminalreporter.write_line(pytest_report_header(config))
+
+
 @pytest.fixture
 def lab() -> Path:
     if not (LAB / "jab.HTR").exists():

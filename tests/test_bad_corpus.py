@@ -57,7 +57,7 @@ def test_a_bad_file_is_one_line_naming_it(results, index):
     case = CASES[index]
     run, left = results[index]
     lines = [line for line in run.stderr.strip().splitlines() if not line.startswith("warning:")]
-    assert run.returncode == (2 if case["names"].startswith("--") else 1), run.stderr
+    assert run.returncode == 1, run.stderr  # an argument or a file: the user's mistake either way
     assert len(lines) == 1, run.stderr
     assert case["names"] in lines[0] and case["phrase"] in lines[0], lines[0]
     assert "internal error" not in lines[0]

@@ -40,7 +40,7 @@ def test_an_unexpected_exception_is_an_internal_error_exit_2_with_the_traceback_
 def test_argument_errors_are_one_line(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["pose", "--obj", "x.obj"])
-    assert exit_info.value.code == 2
+    assert exit_info.value.code == 1  # a user's mistake: 2 is kept for internal errors
     assert "see python -m engine pose --help" in one_line(capsys.readouterr().err)
 
 
@@ -54,11 +54,15 @@ def test_argument_errors_are_one_line(capsys):
     (["--screenshot", "no/such/folder/shot.png"], "is in a folder that does not exist"),
     (["--screenshot", "."], "--screenshot: expected a .png file name"),
     (["--distance", "-50"], "--distance: must be a finite number above 0"),
+    (["--size", "0x0"], "--size: width and height must be 1 to 8192"),
+    (["--camera-pitch", "nan"], "--camera-pitch: must be a finite number from -89 to 89"),
+    (["--camera-pitch", "95"], "--camera-pitch: must be a finite number from -89 to 89"),
+    (["--camera-yaw", "inf"], "--camera-yaw: must be a finite number from -360 to 360"),
 ])
 def test_the_game_refuses_bad_argument_values_in_one_line(args, expected):
     run = subprocess.run([sys.executable, "-m", "game", "--headless", *args], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
-    assert run.returncode == 2
+    assert run.returncode == 1
     assert expected in one_line(run.stderr)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from engine.formats.limits import MAX_FPS, MIN_FPS
+
 
 def size(text: str) -> tuple[int, int]:
     try:
@@ -42,11 +44,11 @@ def positive_float(text: str, high: float = float("inf")) -> float:
 
 
 def frame_rate(text: str) -> float:
-    """A sampling rate in frames per second: above 0, at most 1000."""
-    return positive_float(text, MAX_FPS)
-
-
-MAX_FPS = 1000.0
+    """A sampling rate in frames per second, from 0.001 to 1000 (what an HTR file may hold)."""
+    value = positive_float(text, MAX_FPS)
+    if value < MIN_FPS:
+        raise argparse.ArgumentTypeError(f"must be at least {MIN_FPS:g} frames per second, got {text!r}")
+    return value
 
 
 def image_path(suffix: str):
@@ -58,4 +60,17 @@ def image_path(suffix: str):
         if path.is_dir() or not path.parent.is_dir():
             raise argparse.ArgumentTypeError(f"{text!r} is a folder or is in a folder that does not exist")
         return path
+    return check
+
+
+def bounded_float(low: float, high: float):
+    """A finite number from ``low`` to ``high`` (NaN and infinities refused)."""
+    def check(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not low <= value <= high:  # also False for NaN
+            raise argparse.ArgumentTypeError(f"must be a finite number from {low:g} to {high:g}, got {text!r}")
+        return value
     return check

@@ -6,7 +6,9 @@ from pathlib import Path
 
 from engine.errors import EngineError
 
-GRID_VERTICES = (16, 2_000_000)  # the synthetic grid's size range for 'grid:N'
+# the synthetic grid's size range for 'grid:N': 500,000 vertices peak at 0.8 GB while the GLB is built (2,000,000
+# took 2.4 GB); the bench's largest scaling row is 200,000
+GRID_VERTICES = (16, 500_000)
 
 
 def add_parser(sub) -> None:
@@ -43,7 +45,7 @@ def run(args) -> int:
     if name.startswith("grid:"):
         from engine.cli.bench import synthetic_character
         vertices = name[5:]
-        if not vertices.isdigit() or not GRID_VERTICES[0] <= int(vertices) <= GRID_VERTICES[1]:
+        if not (vertices.isascii() and vertices.isdigit()) or not GRID_VERTICES[0] <= int(vertices) <= GRID_VERTICES[1]:
             raise EngineError(f"{name}: expected grid:N with N a whole number of vertices from {GRID_VERTICES[0]:,} "
                               f"to {GRID_VERTICES[1]:,}")
         character, stem = synthetic_character(int(vertices)), "grid"

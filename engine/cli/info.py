@@ -1,4 +1,4 @@
-"""``python -m engine info FILE [--json]``: what an OBJ, HTR or weights file holds."""
+"""``python -m engine info FILE [--json]``: what an OBJ, HTR, weights, FBX, glTF, MTL or image file holds."""
 
 from __future__ import annotations
 
@@ -13,20 +13,31 @@ from engine.formats import read_htr, read_obj, read_weights
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("info", help="summarise an OBJ, HTR, weights XML, FBX or glTF file")
+    p = sub.add_parser("info", help="summarise an OBJ, HTR, weights XML, FBX, glTF, MTL or image file")
     p.add_argument("file", type=Path)
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(run=run)
 
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tga", ".gif", ".tif", ".tiff", ".webp")
+IMAGE_MAGIC = (b"\x89PNG", b"\xff\xd8\xff", b"BM", b"GIF8", b"II*\x00", b"MM\x00*", b"RIFF")
+
+
 def kind_of(path: Path) -> str:
-    """obj, htr, xml, fbx or gltf: by the name's suffix, else by the first bytes."""
+    """obj, htr, xml, fbx, gltf, mtl or image: by the name's suffix, else by the first bytes."""
     suffix = path.suffix.lower()
-    if suffix in (".obj", ".htr", ".xml", ".fbx"):
+    if suffix in (".obj", ".htr", ".xml", ".fbx", ".mtl"):
         return suffix[1:]
     if suffix in (".glb", ".gltf"):
         return "gltf"
-    head = file_head(path, 512).lstrip()
+    if suffix in IMAGE_SUFFIXES:
+        return "image"
+    head = file_head(path, 512)
+    if head.startswith(IMAGE_MAGIC):
+        return "image"
+    head = head.lstrip()
+    if head.startswith(b"newmtl") or b"\nnewmtl" in head:
+        return "mtl"
     if fbx_header(head):
         return "fbx"
     if head.startswith(b"glTF") or (head.startswith(b"{") and b'"asset"' in head):
@@ -44,6 +55,14 @@ def summarise(path: Path) -> dict:
         return summarise_fbx(path)
     if kind == "gltf":
         return summarise_gltf(path)
+    if kind == "image":
+        return summarise_image(path)
+    if kind == "mtl":
+        from engine.formats.obj import read_mtl
+        materials = read_mtl(path)
+        return {"kind": "MTL", "materials": {m.name: {"diffuse": [round(c, 4) for c in m.diffuse], "opacity": m.opacity,
+                                                      "texture": str(m.texture) if m.texture is not None else None}
+                                             for m in materials.values()}}
     if kind == "obj":
         m = read_obj(path)
         lo, hi = m.bounding_box()
@@ -80,8 +99,33 @@ def summarise_fbx(path: Path) -> dict:
             "unit_meters": scene.unit_meters}
 
 
+def summarise_image(path: Path) -> dict:
+    """An image: its format, size and mode (a texture for --texture, or an MTL's map_Kd)."""
+    from PIL import Image, UnidentifiedImageError
+
+    from engine.errors import FormatError
+    try:
+        with Image.open(path) as image:
+            return {"kind": "image", "format": image.format, "size": list(image.size), "mode": image.mode,
+                    "use": "a texture: give it to the demo with --texture, or name it in an MTL file (map_Kd)"}
+    except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
+        raise FormatError(path, None, f"not a readable image ({exc})") from None
+
+
 def summarise_gltf(path: Path) -> dict:
     from engine.convert import gltf_reader as gr
+    document = gr.document(path)
+    missing = gr.unsupported(document)
+    if missing:  # what the document says, without reading the compressed buffers
+        return {"kind": "glTF", "meshes": [m.name or f"mesh{k}" for k, m in enumerate(document.meshes)],
+                "vertices": int(sum(document.accessors[p.attributes.POSITION].count for m in document.meshes
+                                    for p in m.primitives if p.attributes.POSITION is not None)),
+                "skins": len(document.skins), "joints": len({j for s in document.skins for j in s.joints}),
+                "materials": [m.name or f"material{k}" for k, m in enumerate(document.materials)],
+                "animations": [a.name or f"clip{k}" for k, a in enumerate(document.animations)],
+                "unsupported": [f"{gr.UNSUPPORTED[e]} ({e}): not supported, so the engine cannot convert or show "
+                                "this file; re-export without it (e.g. gltf-transform decompress/dequantize)"
+                                for e in missing]}
     gltf = gr.load(path)
     vertices = sum(gltf.accessors[p.attributes.POSITION].count for m in gltf.meshes for p in m.primitives
                    if p.attributes.POSITION is not None)

@@ -2,12 +2,13 @@
 
 Bad input (the project's :class:`~engine.errors.EngineError`), a file the system refuses (``OSError``)
 and running out of memory exit 1; anything else is a bug of ours: one "internal error" line, exit 2, and
-the traceback only with ``--debug``. Argument errors are one line too (exit 2), not the usage block.
+the traceback only with ``--debug``. Argument errors are the user's too: one line, exit 1, not the usage block.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import traceback
 from collections.abc import Callable
@@ -19,7 +20,7 @@ class OneLineParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose errors are one line naming the option and pointing at ``--help``."""
 
     def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(1, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def one_line(exc: BaseException) -> str:
@@ -32,6 +33,8 @@ def one_line(exc: BaseException) -> str:
 
 def run_reporting(run: Callable[[], int | None], debug: bool = False) -> int:
     """Run ``run`` and turn whatever it raises into one line on stderr and an exit code."""
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit (a full quota) is then an error on write, not a killed process
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:
         return int(run() or 0)
     except (EngineError, OSError, MemoryError) as exc:

@@ -6,8 +6,10 @@ all at once, :func:`playable` makes a character of it for the demo.
 
 from __future__ import annotations
 
+import shutil
 import tempfile
 import warnings
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,8 +72,8 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
     every frame (:mod:`engine.convert.approximation`), and the error is printed (``direct``: the option that
     plays the source exactly, named when the error is large). Returns the files written."""
     from engine.convert.approximation import measure
-    for note in character.notes:
-        print(f"note: {note}")
+    for note in character.notes:  # a note that is a warning says so itself
+        print(note if note.startswith("warning: ") else f"note: {note}")
     with staged_folder(out) as stage:  # every file is written, then all move into ``out`` together
         for file_name, data in character.textures.items():
             atomic_write_bytes(stage / file_name, data)
@@ -81,6 +83,7 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
             write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
         for clip, htr in character.clips.items():
             write_htr(htr, stage / f"{character.name}_{clip}.htr")
+        _read_back(stage.path, stage.asked)
         approximation = measure(character, stage.path)
         if approximation is not None:
             line = approximation.line(direct or f"the engine's direct path for {source}")
@@ -93,10 +96,10 @@ def playable(character: ConvertedCharacter, path):
     from engine.skinning import SkinnedGameObject
 
     for note in character.notes:
-        warnings.warn(f"{path}: {note}", stacklevel=3)
+        warnings.warn(f"{path}: {note.removeprefix('warning: ')}", stacklevel=3)
     if character.mesh is None:
         raise FormatError(path, None, "the file holds animation only (no mesh); give it to a character with --anim")
-    if character.textures:
+    if character.textures:  # the renderer reads them once; the folder goes when the character does (or at exit)
         folder = Path(tempfile.mkdtemp(prefix="converted_textures_"))
         for file_name, data in character.textures.items():
             (folder / file_name).write_bytes(data)
@@ -108,4 +111,27 @@ def playable(character: ConvertedCharacter, path):
     else:
         skeleton = Skeleton.from_htr(next(iter(character.clips.values())))
         clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
-    return SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name)
+    playing = SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name)
+    if character.textures:
+        weakref.finalize(playing, shutil.rmtree, folder, True)
+    return playing
+
+
+def _read_back(folder: Path, names: list[str]) -> None:
+    """Every OBJ, weights and HTR file just written, read by the engine's own readers: a file they refuse is the
+    converter's mistake, said here before anything reaches the user's folder."""
+    from engine.formats.htr import read_htr
+    from engine.formats.obj import read_obj
+    from engine.formats.weights import read_weights
+    readers = {".obj": read_obj, ".xml": read_weights, ".htr": read_htr}
+    for name in names:
+        reader = readers.get(Path(name).suffix.lower())
+        if reader is None:
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                reader(folder / name)
+        except FormatError as exc:
+            raise FormatError(name, None, f"convert wrote a file its own reader refuses ({exc.expected}); nothing was "
+                              "written: please report it") from None

@@ -24,6 +24,7 @@ from engine.convert.fbx_scene import FbxMesh, FbxScene, load_fbx
 from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, exact_clip, rig_from_joints, rig_skeleton, safe_name, to_cm
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
+from engine.formats.limits import MAX_FPS, MIN_FPS
 from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
 
@@ -45,12 +46,21 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
     nodes between them folded in as for any rig; a name the file does not have is an error.
     """
     path = Path(path)
-    if not 0 < fps <= 1000:
-        raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise FormatError(path, None, f"the sampling rate must be from {MIN_FPS:g} to {MAX_FPS:g} fps, got {fps}")
     scene = load_fbx(path, fps)
     name = re.sub(r"\W+", "_", path.stem).strip("_") or "model"
     notes: list[str] = []
-    meshes = expand_instances(scene, [m for m in scene.meshes if len(m.faces)])  # (may add nodes: before the names)
+    for orphan in scene.orphans:
+        label = f"mesh {orphan['name']!r}" if orphan["name"] else "a mesh"
+        notes.append(f"warning: {label} ({orphan['vertices']} control points{', skinned' if orphan['skinned'] else ''}) "
+                     "hangs from no node (its object was deleted, its geometry kept): it is not converted")
+    polygons = [m for m in scene.meshes if len(m.faces) and (m.faces[:, 1] >= 3).any()]
+    if not polygons and any(len(m.faces) for m in scene.meshes):
+        empty = next(m for m in scene.meshes if len(m.faces))
+        raise FormatError(path, f"mesh {empty.name!r} PolygonVertexIndex", f"{len(empty.faces)} faces, none with 3 or "
+                          "more corners (every index a terminator?): there is no surface to convert")
+    meshes = expand_instances(scene, polygons)  # (may add nodes: before the names)
     skinned = [m for m in meshes if m.clusters]
     node_names = [strip(n) if strip_namespace else n for n in scene.node_names]
     node_names = [n or f"node{k}" for k, n in enumerate(node_names)]
@@ -235,7 +245,10 @@ def _influences(scene: FbxScene, rig: Rig, mesh: FbxMesh, count: int) -> tuple[n
     joint = np.concatenate([np.full(len(c.vertices), rig.index(c.bone)) for c in mesh.clusters])
     weight = np.concatenate([c.weights for c in mesh.clusters])
     if len(vertex) and not 0 <= vertex.min() <= vertex.max() < count:
-        raise FormatError(None, f"mesh {mesh.name!r}", "a skin cluster names a vertex the mesh does not have")
+        c = next(c for c in mesh.clusters if len(c.vertices) and not 0 <= c.vertices.min() <= c.vertices.max() < count)
+        bad = int(c.vertices.max() if c.vertices.max() >= count else c.vertices.min())
+        raise FormatError(scene.path, f"mesh {mesh.name!r} skin cluster of bone {scene.node_names[c.bone]!r}",
+                          f"names vertex {bad}, but the mesh has {count} control points (0..{count - 1})")
     slots = np.bincount(vertex, minlength=count)
     width = max(int(slots.max()) if len(slots) else 1, 1)
     order = np.argsort(vertex, kind="stable")

@@ -100,9 +100,12 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
         if content is not None:
             arrays[f"texture_{len(materials) - 1}"] = np.frombuffer(content, np.uint8)
     meshes = []
+    orphans = []  # geometry that hangs from no node: its object was deleted, its connections kept
     for k, mesh in enumerate(items(scene, "meshes")):
         instances = items(mesh, "instances")
         if not instances:
+            orphans.append({"name": mesh.name, "vertices": int(mesh.num_vertices),
+                            "skinned": bool(items(mesh, "skin_deformers"))})
             continue
         node = instances[0]
         faces = items(mesh, "faces")
@@ -153,7 +156,7 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
         arrays[f"stack{s}_world"] = worlds
         stacks.append({"name": name, "begin": begin, "end": end})
     settings = keep(scene.settings)
-    info = {"nodes": names, "materials": materials, "meshes": meshes, "stacks": stacks,
+    info = {"nodes": names, "orphans": orphans, "materials": materials, "meshes": meshes, "stacks": stacks,
             "unit_meters": float(settings.unit_meters), "frames_per_second": float(settings.frames_per_second),
             "fps": fps}
     return arrays, info

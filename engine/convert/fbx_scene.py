@@ -17,6 +17,7 @@ import numpy as np
 
 from engine.convert.fbx_reader import EXIT_REFUSED
 from engine.errors import FormatError
+from engine.formats.limits import MAX_COORDINATE
 
 TIMEOUT = 300.0
 MEMORY_LIMIT = 4 << 30  # address space of the child
@@ -73,6 +74,7 @@ class FbxScene:
     stacks: list[FbxStack]
     fps: float
     unit_meters: float
+    orphans: list[dict] = field(default_factory=list)  # geometry on no node: {name, vertices, skinned}
 
 
 def fbx_header(head: bytes) -> bool:
@@ -137,5 +139,45 @@ def _scene(path: Path, a: dict[str, np.ndarray]) -> FbxScene:
                               a.get(f"mesh{k}_instance_geometry_to_world", a[f"mesh{k}_geometry_to_world"][None])))
     stacks = [FbxStack(s["name"], s["begin"], s["end"], a[f"stack{k}_world"]) for k, s in enumerate(info["stacks"])]
     textures = {k: bytes(a[f"texture_{k}"]) for k in range(len(info["materials"])) if f"texture_{k}" in a}
-    return FbxScene(path, info["nodes"], a["node_parents"], a["node_is_bone"], a["node_rest_world"], a["conversion"],
-                    info["materials"], textures, meshes, stacks, info["fps"], info["unit_meters"])
+    scene = FbxScene(path, info["nodes"], a["node_parents"], a["node_is_bone"], a["node_rest_world"], a["conversion"],
+                     info["materials"], textures, meshes, stacks, info["fps"], info["unit_meters"])
+    scene.orphans = info.get("orphans", [])
+    check_numbers(scene)
+    return scene
+
+
+LIMIT_M = MAX_COORDINATE / 100.0  # metres: the OBJ and HTR written from them are in cm and mm
+
+
+def _sane(path: Path, where: str, values: np.ndarray, what: str = "values") -> None:
+    """A FormatError naming ``where`` unless every value is finite and of sane magnitude."""
+    values = np.asarray(values, dtype=np.float64)
+    bad = ~(np.abs(values) <= LIMIT_M)  # NaN too
+    if bad.any():
+        first = values.ravel()[int(np.argmax(bad.ravel()))]
+        raise FormatError(path, where, f"{what} must be finite numbers of magnitude at most {LIMIT_M:g}, got {float(first):g} "
+                          f"({int(bad.sum())} such)")
+
+
+def check_numbers(scene: FbxScene) -> None:
+    """Every number the converter uses is finite and sane: control points, normals, uvs, skin weights, the nodes'
+    rest and animated transforms, and the clusters' bind matrices (the boundary: nothing past it computes NaN)."""
+    path = scene.path
+    _sane(path, "nodes", scene.node_rest_world, "node transforms")
+    for mesh in scene.meshes:
+        where = f"mesh {mesh.name!r}"
+        _sane(path, f"{where} control points", mesh.positions, "vertex positions")
+        _sane(path, f"{where} placement", mesh.geometry_to_world, "the mesh's transform")
+        for key, pair in (("normals", mesh.normal), ("uvs", mesh.uv)):
+            if pair is not None:
+                _sane(path, f"{where} {key}", pair[0])
+        for c in mesh.clusters:
+            bone = scene.node_names[c.bone] if 0 <= c.bone < len(scene.node_names) else c.bone
+            _sane(path, f"{where} skin cluster of bone {bone!r}", c.weights, "weights")
+            _sane(path, f"{where} skin cluster of bone {bone!r}", c.geometry_to_bone, "the bind matrix")
+    for stack in scene.stacks:
+        if stack.world.size and not (np.abs(stack.world) <= LIMIT_M).all():
+            frame, node = (int(x[0]) for x in np.nonzero(~(np.abs(stack.world) <= LIMIT_M).any(axis=(2, 3))))
+            raise FormatError(path, f"animation stack {stack.name!r}", f"node {scene.node_names[node]!r} at frame "
+                              f"{frame} is not a finite transform of sane magnitude (its animation curves hold NaN, "
+                              f"infinity or numbers beyond {LIMIT_M:g})")

@@ -21,7 +21,7 @@ from engine.convert.converted import ConvertedCharacter, playable, skin_weights,
 from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, exact_clip, rig_skeleton, safe_name, to_cm
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
-from engine.formats.limits import MAX_FRAMES
+from engine.formats.limits import MAX_FPS, MAX_FRAMES, MIN_FPS
 from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
 
@@ -83,8 +83,8 @@ def _primitives(gltf, mesh_nodes, path):
 def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> ConvertedCharacter:
     """Convert a glTF/GLB file in memory."""
     path = Path(path)
-    if not 0 < fps <= 1000:
-        raise FormatError(path, None, f"the sampling rate must be above 0 and at most 1000 fps, got {fps}")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise FormatError(path, None, f"the sampling rate must be from {MIN_FPS:g} to {MAX_FPS:g} fps, got {fps}")
     gltf = gr.load(path)
     if not gltf.meshes:
         raise FormatError(path, None, "the file has no mesh to convert")

@@ -22,8 +22,8 @@ UNSUPPORTED = {"KHR_draco_mesh_compression": "Draco mesh compression",
                "KHR_mesh_quantization": "quantized vertex attributes"}
 
 
-def load(path: str | Path) -> pygltflib.GLTF2:
-    """Load a .gltf or .glb file, with every buffer's bytes available through :func:`accessor`."""
+def document(path: str | Path) -> pygltflib.GLTF2:
+    """The glTF document (JSON) of a .gltf or .glb file, its buffers not yet read or checked."""
     path = Path(path)
     try:
         head = path.read_bytes()[:4]
@@ -37,6 +37,18 @@ def load(path: str | Path) -> pygltflib.GLTF2:
         raise FormatError(path, None, f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})") from None
     if gltf is None:
         raise FormatError(path, None, "not a readable glTF 2.0 file")
+    return gltf
+
+
+def unsupported(gltf: pygltflib.GLTF2) -> list[str]:
+    """The extensions the file requires that the engine cannot read."""
+    return [ext for ext in gltf.extensionsRequired or [] if ext in UNSUPPORTED]
+
+
+def load(path: str | Path) -> pygltflib.GLTF2:
+    """Load a .gltf or .glb file, with every buffer's bytes available through :func:`accessor`."""
+    path = Path(path)
+    gltf = document(path)
     for ext in gltf.extensionsRequired or []:
         if ext in UNSUPPORTED:
             raise FormatError(path, f"extensionsRequired {ext}", f"{UNSUPPORTED[ext]} is not supported; "

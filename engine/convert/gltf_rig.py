@@ -22,7 +22,7 @@ import pygltflib
 
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.convert import gltf_reader as gr
-from engine.errors import FormatError
+from engine.errors import FormatError, listed
 from engine.formats.htr import HTRFile
 from engine.maths import (
     compose,
@@ -49,16 +49,20 @@ def to_cm(m: np.ndarray) -> np.ndarray:
     return m
 
 
+RESERVED = {"global", "header", "segmentnames&hierarchy", "baseposition", "endoffile"}  # HTR's own words
+
+
 def safe_name(name: str, used: set[str]) -> str:
-    """An HTR-safe, unique name: no white space, not GLOBAL."""
-    base = re.sub(r"\s+", "_", name.strip()) or "joint"
-    if base.upper() == "GLOBAL":
+    """An HTR-safe name, unique whatever the case (HTR sections are found by name, case aside): no white space or
+    brackets, not starting with ``#``, not one of the format's own words (GLOBAL, the section names)."""
+    base = re.sub(r"[\s\[\]]+", "_", name.strip()).lstrip("#") or "joint"
+    if base.lower() in RESERVED:
         base = base + "_"
     out, k = base, 1
-    while out in used:
+    while out.lower() in used:
         k += 1
         out = f"{base}_{k}"
-    used.add(out)
+    used.add(out.lower())
     return out
 
 
@@ -126,6 +130,11 @@ def rig_from_joints(nodes: list[int], ibm: dict[int, np.ndarray], parent_of: np.
     rig.parents = np.array([remap[parents[k]] if parents[k] >= 0 else -1 for k in order])
     used: set[str] = set()
     rig.names = [safe_name(node_names[n], used) if n >= 0 else "Root" for n in rig.nodes]
+    renamed = [f"{node_names[n]!r} → {new!r}" for n, new in zip(rig.nodes, rig.names, strict=True)
+               if n >= 0 and node_names[n] != new]
+    if renamed:
+        rig.notes.append(f"{len(renamed)} joint names an HTR cannot hold (white space, brackets, its own words, or "
+                         f"the same name twice) were renamed: {listed(renamed, 6)}")
     rig.bind = np.array([invert_affine(to_cm(ibm[n])) for n in rig.nodes])
     t, q, stretch = polar(rig.bind)
     rig.stretch = unpack_stretch(stretch)

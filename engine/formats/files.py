@@ -33,27 +33,61 @@ def without_bom(data: bytes) -> bytes:
 
 def atomic_write_bytes(path: str | PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` whole or not at all: a temporary file in the same folder, renamed when complete."""
+    atomic_write_files({path: data})
+
+
+def atomic_write_files(files: dict) -> None:
+    """Write several files (path → bytes) whole or not at all: every one to a temporary name beside it first (a full
+    disk or a refused folder then leaves nothing behind), then all renamed into place."""
+    temps: list[tuple[str, Path]] = []
+    try:
+        for path, data in files.items():
+            path = Path(path)
+            if path.is_dir():
+                raise FormatError(path, None, "cannot write the file: it is a folder")
+            if not path.parent.is_dir():
+                raise FormatError(path, None, f"cannot write the file: the folder {path.parent} does not exist")
+            try:
+                fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+            except OSError as exc:  # the folder refuses new files: say so of the user's path, not of a temporary name
+                raise FormatError(path, None, f"cannot write the file ({exc.strerror or exc})") from None
+            temps.append((temp, path))
+            try:
+                os.chmod(temp, 0o666 & ~_UMASK)  # as an ordinary new file would be, not mkstemp's 0600
+                with os.fdopen(fd, "wb") as out:
+                    out.write(data)
+            except OSError as exc:
+                raise FormatError(path, None, f"cannot write the file ({exc.strerror or exc})") from None
+        for temp, path in temps:
+            try:
+                os.replace(temp, path)
+            except OSError as exc:
+                raise FormatError(path, None, f"cannot write the file ({exc.strerror or exc})") from None
+    finally:
+        for temp, _ in temps:
+            Path(temp).unlink(missing_ok=True)
+
+
+def atomic_write_text(path: str | PathLike, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def check_writable(path: str | PathLike) -> None:
+    """Refuse now, before any work, an output path that cannot be written: a folder, a missing or read-only folder,
+    a file the user may not replace (a real probe: a temporary file made and removed beside it)."""
     path = Path(path)
     if path.is_dir():
         raise FormatError(path, None, "cannot write the file: it is a folder")
     if not path.parent.is_dir():
         raise FormatError(path, None, f"cannot write the file: the folder {path.parent} does not exist")
-    fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise FormatError(path, None, "cannot write the file (Permission denied)")
     try:
-        os.chmod(temp, 0o666 & ~_UMASK)  # as an ordinary new file would be, not mkstemp's 0600
-        with os.fdopen(fd, "wb") as out:
-            out.write(data)
-        os.replace(temp, path)
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=path.parent)
     except OSError as exc:
-        Path(temp).unlink(missing_ok=True)
         raise FormatError(path, None, f"cannot write the file ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
-
-
-def atomic_write_text(path: str | PathLike, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+    os.close(fd)
+    os.unlink(probe)
 
 
 class StagedFolder:
@@ -79,17 +113,26 @@ def staged_folder(target: str | PathLike) -> Iterator[StagedFolder]:
     target = Path(target)
     if target.exists() and not target.is_dir():
         raise FormatError(target, None, "expected a folder to write into; this is a file")
-    anchor = next(p for p in [target.parent, *target.parent.parents] if p.is_dir())
+    # the stage on the target's own file system (inside it when it exists, e.g. a mount point), so that the files
+    # move in by renaming
+    anchor = target if target.is_dir() else next(p for p in [target.parent, *target.parent.parents] if p.is_dir())
     try:
         stage = StagedFolder(Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".part", dir=anchor)))
     except OSError as exc:
         raise FormatError(target, None, f"cannot write into this folder ({exc.strerror or exc})") from None
     try:
         yield stage
-        target.mkdir(parents=True, exist_ok=True)
         order = {name: i for i, name in reversed(list(enumerate(stage.asked)))}
-        for staged in sorted(stage.path.iterdir(), key=lambda p: (order.get(p.name, len(order)), p.name)):
-            os.replace(staged, target / staged.name)
-            stage.written.append(target / staged.name)
+        staged_files = sorted(stage.path.iterdir(), key=lambda p: (order.get(p.name, len(order)), p.name))
+        for staged in staged_files:  # every place checked before anything moves
+            if (target / staged.name).is_dir():
+                raise FormatError(target / staged.name, None, "cannot write the file: it is a folder")
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+            for staged in staged_files:
+                os.replace(staged, target / staged.name)
+                stage.written.append(target / staged.name)
+        except OSError as exc:
+            raise FormatError(target, None, f"cannot write into this folder ({exc.strerror or exc})") from None
     finally:
         shutil.rmtree(stage.path, ignore_errors=True)

@@ -16,7 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_text, read_bytes, without_bom
-from engine.formats.limits import MAX_COORDINATE
+from engine.formats.limits import MAX_COORDINATE, MIN_FPS, MIN_SCALE
 from engine.maths import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
@@ -79,7 +79,7 @@ class HTRFile:
 
 
 # Sane header values: a frame rate or scale outside these ranges is a broken file, and would overflow the pose.
-HEADER_RANGES = {"DataFrameRate": (1e-3, 1e5), "ScaleFactor": (1e-6, 1e6), "NumSegments": (1, 1e5),
+HEADER_RANGES = {"DataFrameRate": (MIN_FPS, 1e5), "ScaleFactor": (1e-6, 1e6), "NumSegments": (1, 1e5),
                  "NumFrames": (1, 1e8)}
 
 
@@ -126,8 +126,9 @@ def parse_htr(text: str, path: str | PathLike | None = None) -> HTRFile:
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
-        if ended:
-            raise FormatError(path, f"line {line_no}", "nothing may follow [EndOfFile]")
+        if ended:  # a student's exporter appended an OBJ, say: the HTR ends at its marker
+            warnings.warn(f"{path}: text after [EndOfFile] (from line {line_no} on) is not HTR; ignored", stacklevel=3)
+            break
         if line.startswith("["):
             if not line.endswith("]") or len(line) < 3:
                 raise FormatError(path, f"line {line_no}", f"a section name in brackets, got {line!r}")
@@ -173,6 +174,9 @@ def parse_htr(text: str, path: str | PathLike | None = None) -> HTRFile:
             values = _row(path, line_no, parts, _FRAME_COLS, f"[{section}]")
             if values[0] != int(values[0]):
                 raise FormatError(path, f"line {line_no}", f"frame number must be an integer, got {parts[0]!r}")
+            if not abs(values[7]) >= MIN_SCALE:
+                raise FormatError(path, f"line {line_no}", f"BoneScaleFactor must be at least {MIN_SCALE:g} in "
+                                  f"magnitude (a joint scaled to nothing cannot be posed), got {parts[7]!r}")
             tracks[section].append((int(values[0]), values[1:], line_no))
     return _assemble(path, header, hierarchy, base, tracks, seen_sections, ended, section_line)
 
@@ -244,6 +248,11 @@ def _assemble(path, header, hierarchy, base, tracks, seen_sections, ended, last_
     if missing and (num_frames or 0) > 0:
         raise FormatError(path, None, f"missing the frame section [{missing[0]}]")
     counts = {s: len(tracks.get(s, [])) for s in segments}
+    held = set(counts.values())
+    if num_frames is not None and len(held) == 1 and num_frames not in held and min(held) > 0:
+        warnings.warn(f"{path}: [Header] NumFrames says {num_frames}, but every segment holds {min(held)} frames: "
+                      f"reading {min(held)}", stacklevel=3)
+        num_frames = min(held)
     if num_frames is None:
         num_frames = max(counts.values())
     if num_frames == 0:

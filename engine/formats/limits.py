@@ -8,3 +8,5 @@ duration or frame rate that is wrong, not a long clip.
 MAX_COORDINATE = 1e9
 MAX_INDEX = 2**31 - 1
 MAX_FRAMES = 100_000
+MIN_SCALE = 1e-6      # a joint scaled below this (or to 0) cannot be inverted or posed
+MIN_FPS, MAX_FPS = 1e-3, 1000.0  # frame rates a clip may be sampled or stored at (the HTR reader's own range)

@@ -16,7 +16,7 @@ import numpy as np
 
 from engine.errors import FormatError
 from engine.formats import obj_lines
-from engine.formats.files import atomic_write_text, read_bytes, without_bom
+from engine.formats.files import atomic_write_files, atomic_write_text, read_bytes, without_bom
 from engine.formats.limits import MAX_COORDINATE
 from engine.formats.obj_lines import LineIndex
 
@@ -388,9 +388,8 @@ def write_obj(mesh: OBJMesh, path: str | PathLike, header: str | None = None, wr
             marker_i += 1
         out.extend(faces[lo:hi])
     mtl = mtl_text(mesh.materials, path.with_suffix(".mtl")) if write_mtl and mesh.materials else None
-    if mtl is not None:  # the library first, so that a written OBJ never names a missing one
-        atomic_write_text(path.with_suffix(".mtl"), mtl)
-    atomic_write_text(path, "".join(out))
+    files = {path.with_suffix(".mtl"): mtl.encode("utf-8")} if mtl is not None else {}  # the library first, so that a
+    atomic_write_files({**files, path: "".join(out).encode("utf-8")})  # written OBJ never names a missing one
 
 
 _CORNER_FORMS = {(True, True): ("%d/%d/%d", [0, 1, 2]), (False, True): ("%d//%d", [0, 2]),

@@ -83,9 +83,15 @@ def parse_script(text: str, source: str = "--input") -> list[Command]:
 
 def read_script(path: str | Path) -> list[Command]:
     try:
-        text = Path(path).read_text()
+        data = Path(path).read_bytes()
     except OSError as exc:
         raise EngineError(f"{path}: cannot read the script ({exc.strerror or exc})") from None
+    try:
+        text = data.removeprefix(b"\xef\xbb\xbf").decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise EngineError(f"{path}:line {line}: an input script is UTF-8 text (hold KEYS S / tap KEYS / wait S); "
+                          f"byte {exc.start} ({data[exc.start]:#04x}) is not") from None
     return parse_script(text, str(path))
 
 

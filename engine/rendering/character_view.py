@@ -54,6 +54,7 @@ class CharacterView(Component):
             character.skinning_path = "gpu"
         else:
             self.mesh = MeshRenderer(character.vertices, character.data.indices, texture, materials=character.bind_mesh)
+        self.mesh_has_texture = self.mesh.use_texture  # whether any material (or --texture) has an image
         self.options.texture = self.mesh.use_texture
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)

@@ -30,6 +30,7 @@ from engine.animation.playback import Playback
 from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
 from engine.course.settings import HANDOUT
+from engine.errors import MismatchError, listed
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.game_object import GameObject
@@ -94,12 +95,22 @@ class SkinnedGameObject(GameObject):
         paths = [htr] if isinstance(htr, (str, Path)) else list(htr)
         skeleton, first = AnimationClip.load(paths[0])
         clips = [first] + [AnimationClip.load(p)[1] for p in paths[1:]]
+        skin = read_weights(weights)
+        for path, clip in zip(paths, clips, strict=True):  # each clip against the character (its weights), so the
+            lacking = [n for n in skin.joint_names if n not in clip.joint_names]  # file named is the odd one out
+            if lacking:
+                raise MismatchError(f"{path}: this clip's skeleton lacks {len(lacking)} of the {len(skin.joint_names)} "
+                                    f"joints {Path(weights).name} names ({listed(lacking, 5)}): is it for another rig?")
+            others = [n for n in skeleton.names if n not in clip.joint_names]
+            if others:
+                raise MismatchError(f"{path}: this clip has no track for {len(others)} joints of {Path(paths[0]).name}'s "
+                                    f"skeleton ({listed(others, 5)}): is it for another rig?")
         source = str(paths[0])
         if bind_pose is not None:
             source = str(bind_pose) if not isinstance(bind_pose, Skeleton) else "the bind pose given"
             bind_skeleton = AnimationClip.load(bind_pose)[0] if not isinstance(bind_pose, Skeleton) else bind_pose
             skeleton = rebind(skeleton, bind_skeleton, source)
-        data = SkinData.build(read_obj(obj), read_weights(weights), skeleton, clips, bind)
+        data = SkinData.build(read_obj(obj), skin, skeleton, clips, bind)
         require_fit(data.mesh.positions, data.binding.matrix, skeleton, source, str(obj))
         return cls.instance(data, name or Path(obj).stem)
 
