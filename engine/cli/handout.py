@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 from engine.errors import EngineError
@@ -30,28 +26,33 @@ def run_handout(args) -> int:
 
 
 def run_grade(args) -> int:
+    """Grade a student's copy: this engine makes the reference results and judges; the student's code runs in a
+    child process (:class:`~engine.course.sandbox.Sandbox`), each call under a time and memory limit."""
+    import importlib
+
     from engine.course.labs import LABS
+    from engine.course.sandbox import Sandbox
     folder = args.folder
+    if not folder.is_dir():
+        raise EngineError(f"{folder}: no such folder" if not folder.exists() else f"{folder}: not a folder")
     settings = folder / "engine" / "course" / "settings.py"
     named = re.search(r"^LAB: str \| None = '(\w+)'", settings.read_text(), re.M) if settings.exists() else None
-    if named is None or named.group(1) not in LABS or not (folder / "tests" / "lab_reference.npz").exists():
-        raise EngineError(f"{folder}: not a lab handout (its engine/course/settings.py names no lab, or "
-                          "tests/lab_reference.npz is missing)")
-    env = {**os.environ, "PYTHONPATH": str(folder.resolve())}  # the student's engine, not this one
-    run = subprocess.run([sys.executable, "-m", LABS[named.group(1)].grader, "--json", str(folder.resolve())],
-                         cwd=folder, env=env, capture_output=True, text=True, timeout=600)
-    try:
-        report = json.loads(run.stdout.strip().splitlines()[-1])
-    except (json.JSONDecodeError, IndexError):
-        raise EngineError(f"{folder}: the grader could not run the student's code: "
-                          f"{(run.stderr.strip().splitlines() or ['no output'])[-1]}") from None
-    checks, submission = report["checks"], report["submission"]
+    if named is None or named.group(1) not in LABS:
+        raise EngineError(f"{folder}: not a lab handout (its engine/course/settings.py names no lab)")
+    lab = LABS[named.group(1)]
+    grader = importlib.import_module(lab.grader)
+    reference = grader.reference_data()  # made here, by this engine: the student's copy cannot change it
+    with Sandbox(folder) as student:
+        checks = grader.run_checks(reference, student)
+    submission = grader.signature_checks(folder, lab.files)
     print(f"{'piece':<16} | {'case':<39} | {'result':<6} | what went wrong")
     print("-" * 100)
     for c in checks:
-        print(f"{c['piece']:<16} | {c['case']:<39} | {'pass' if c['passed'] else 'FAIL':<6} | {c['message']}")
-    passed = sum(c["passed"] for c in checks)
+        print(f"{c.piece:<16} | {c.case:<39} | {'pass' if c.passed else 'FAIL':<6} | {c.message}")
+    if not checks:
+        raise EngineError(f"{folder}: no check ran, so there is no score")
+    passed = sum(c.passed for c in checks)
     print(f"\nscore: {passed}/{len(checks)} checks")
     for c in submission:
-        print(f"submission rules, {c['case']}: {'ok' if c['passed'] else c['message']}")
+        print(f"submission rules, {c.case}: {'ok' if c.passed else c.message}")
     return 0 if passed == len(checks) else 1

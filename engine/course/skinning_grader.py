@@ -1,11 +1,15 @@
 """The skinning lab's grader: the student's four functions against reference results, mistakes named.
 
-Each check runs one of ``engine.skinning.equation``'s lab functions on stored inputs and compares with the
-project's own results (``lab_reference.npz``, written with the handout). A wrong answer is compared with
-the usual mistakes, computed here from the same inputs, so the message says what went wrong. The whole
-character is checked too: the sample's vertices through the tree path at several frames of its clips.
+Each check runs one of ``engine.skinning.equation``'s lab functions on fixed inputs and compares with the
+project's own results. A wrong answer is compared with the usual mistakes, computed here from the same
+inputs, so the message says what went wrong. The whole character is checked too: the sample's vertices
+through the tree path at several frames of its clips, positions and normals judged apart.
 
-``python -m engine.course.skinning_grader [--json] [DIR]`` grades the copy in DIR (default: here).
+Where the student's code runs is the ``student`` a check is given: :class:`engine.course.sandbox.Sandbox`
+for ``python -m engine grade`` (a child process, each call under a time and memory limit, arrays back, every
+verdict computed here from results this process made itself), or :class:`InProcess` for the handout's own
+tests. ``python -m engine.course.skinning_grader [--json] [DIR]`` runs the checks in DIR's own process (what
+the handout's ``pytest`` does), against ``tests/lab_reference.npz``.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import json
 import re
 import sys
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -39,6 +44,11 @@ def rigid(rng, count: int, scale: float | None = None) -> np.ndarray:
 
 def make_reference(out: Path) -> None:
     """Inputs and the project's own results for every check, written to ``out`` (an .npz)."""
+    np.savez_compressed(out, **reference_data())
+
+
+def reference_data() -> dict[str, np.ndarray]:
+    """Inputs and the project's own results for every check (made here, by this engine: what ``grade`` trusts)."""
     from engine.skinning import equation
     from engine.skinning.sample import load_sample
     rng = np.random.default_rng(2024)
@@ -70,23 +80,85 @@ def make_reference(out: Path) -> None:
             character.draw()
             data[f"character_{clip}_{frame}"] = character.vertices[:, :6].copy()
     data["character_frames"] = np.array(frames)
-    np.savez_compressed(out, **data)
+    data["clip_names"] = np.array([c.name for c in character.clips])
+    return data
+
+
+REFERENCE_KEYS = ("world", "bind", "skinning_matrix", "skins", "normal_matrix", "rows", "joint_term", "raw",
+                  "normalize_rows", "character_frames")
 
 
 def load_reference(path: Path) -> dict[str, np.ndarray]:
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files}
-
-
-def _call(check: Check, function, *args):
-    """``function(*args)``, or None with the check failed and a message for what it raised."""
+    """The handout's stored reference results; a broken file is said to be the handout's, not the student's."""
+    from engine.errors import EngineError
+    advice = "it is the handout's file, not your code: get a fresh copy (python -m engine handout skinning --out DIR)"
     try:
-        return function(*args)
-    except NotImplementedError as exc:
-        check.message = f"not implemented yet: {exc}"
-    except Exception as exc:  # noqa: BLE001 - the student's code may raise anything: report it
-        check.message = f"raised {type(exc).__name__}: {exc}"
-    return None
+        with np.load(path, allow_pickle=False) as data:
+            reference = {k: data[k] for k in data.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise EngineError(f"{path}: the lab's reference results cannot be read ({type(exc).__name__}: {exc}); "
+                          f"{advice}") from None
+    missing = [k for k in REFERENCE_KEYS if k not in reference]
+    missing += [f"character_{c}_{f}" for c, f in reference.get("character_frames", np.zeros((0, 2), int))
+                if f"character_{c}_{f}" not in reference]
+    if missing:
+        raise EngineError(f"{path}: the lab's reference results lack {', '.join(missing[:4])}; {advice}")
+    return reference
+
+
+class InProcess:
+    """The student's functions called in this very process (the handout's own tests; no limits)."""
+
+    def __init__(self, equation):
+        self.equation = equation
+        self._character = None
+
+    def call(self, name: str, *args, frame=None) -> tuple[str, dict]:
+        from engine.course.sandbox import StudentFailure
+        from engine.course.student_worker import Character, described
+        try:
+            if name == "character":
+                self._character = self._character or Character()
+                return "array", {"result": self._character.frame(*frame)}
+            value = getattr(self.equation, name)(*args)
+        except NotImplementedError as exc:
+            raise StudentFailure(f"not implemented yet: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - the student's code may raise anything: report it
+            raise StudentFailure(f"raised {type(exc).__name__}: {exc}") from None
+        kind, result = described(value)
+        out = {f"arg{k}": np.asarray(a) for k, a in enumerate(args)}
+        return kind, ({**out, "result": result} if result is not None else out)
+
+
+def _student(student):
+    """A caller of the student's functions: a :class:`Sandbox`, an :class:`InProcess`, or a module (or namespace) of
+    the lab's functions, called here."""
+    return student if hasattr(student, "call") else InProcess(student)
+
+
+def _answer(check: Check, student, name: str, *args, expect: str, out_arg: int | None = None, frame=None):
+    """The student's ``name(*args)`` as a float64 array, or None with the check failed and the message that says
+    why: it raised, did not return, returned the wrong kind of thing, or NaN. ``out_arg``: a function that may
+    write its answer into that argument and return None."""
+    from engine.course.sandbox import StudentFailure
+    try:
+        kind, arrays = student.call(name, *[np.array(a) for a in args], **({"frame": frame} if frame else {}))
+    except StudentFailure as exc:
+        check.message = str(exc)
+        return None
+    value = arrays.get("result")
+    if value is None and kind == "None" and out_arg is not None:
+        value = arrays.get(f"arg{out_arg}")
+    if value is None:
+        check.message = f"{name} returned {kind}, expected {expect}"
+        return None
+    value = np.asarray(value, dtype=np.float64)
+    bad = ~np.isfinite(value)
+    if bad.any():
+        what = "NaN" if np.isnan(value).any() else "infinity"
+        check.message = f"{name} returned {what} ({int(bad.sum())} of {value.size} values)"
+        return None
+    return value
 
 
 def _close(a, b) -> bool:
@@ -94,11 +166,15 @@ def _close(a, b) -> bool:
     return a.shape == np.shape(b) and bool(np.allclose(a, b, atol=TOLERANCE * max(1.0, float(np.abs(b).max()))))
 
 
-def check_skinning_matrix(equation, ref) -> Check:
+def check_skinning_matrix(student, ref) -> Check:
     check = Check("skinning_matrix", "6 random joints")
-    got = [_call(check, equation.skinning_matrix, w.copy(), b.copy()) for w, b in zip(ref["world"], ref["bind"],
-                                                                                      strict=True)]
-    if check.message:
+    student, got = _student(student), []
+    for w, b in zip(ref["world"], ref["bind"], strict=True):
+        got.append(_answer(check, student, "skinning_matrix", w, b, expect="a 4x4 array"))
+        if check.message:
+            return check
+    if any(g.shape != (4, 4) for g in got):
+        check.message = f"skinning_matrix returned shape {next(g.shape for g in got if g.shape != (4, 4))}, expected 4x4"
         return check
     got = np.array(got)
     inverse = np.linalg.inv(ref["bind"])
@@ -109,11 +185,13 @@ def check_skinning_matrix(equation, ref) -> Check:
     return _judge(check, got, ref["skinning_matrix"], mistakes)
 
 
-def check_normal_matrix(equation, ref) -> Check:
+def check_normal_matrix(student, ref) -> Check:
     check = Check("normal_matrix", "6 joints with translation and scale 1.7")
-    got = [_call(check, equation.normal_matrix, s.copy()) for s in ref["skins"]]
-    if check.message:
-        return check
+    student, got = _student(student), []
+    for skin in ref["skins"]:
+        got.append(_answer(check, student, "normal_matrix", skin, expect="a 3x3 array"))
+        if check.message:
+            return check
     if any(np.shape(g) != (3, 3) for g in got):
         check.message = "translation applied to normals: return the 3x3 rotation only (no translation column)"
         return check
@@ -127,17 +205,21 @@ def check_normal_matrix(equation, ref) -> Check:
     return _judge(check, got, ref["normal_matrix"], mistakes)
 
 
-def check_joint_term(equation, ref) -> Check:
+def check_joint_term(student, ref) -> Check:
     check = Check("joint_term", "6 joints, 40 weighted vertices")
     rows, skins = ref["rows"], ref["skins"]
-    got = []
+    student, got = _student(student), []
     for k in range(len(skins)):
         out = np.zeros((len(rows), 6), np.float32)
-        result = _call(check, equation.joint_term, skins[k, :3].astype(np.float32).copy(),
-                       ref["normal_matrix"][k].astype(np.float32).copy(), rows.copy(), out)
+        got.append(_answer(check, student, "joint_term", skins[k, :3].astype(np.float32),
+                           ref["normal_matrix"][k].astype(np.float32), rows, out, expect="a 40x6 array in out",
+                           out_arg=3))
         if check.message:
             return check
-        got.append(out if result is None else np.asarray(result))
+    if any(g.shape != (len(rows), 6) for g in got):
+        check.message = f"joint_term gave shape {next(g.shape for g in got if g.shape != (len(rows), 6))}, expected " \
+                        f"({len(rows)}, 6)"
+        return check
     got = np.array(got)
     w = rows[:, 3:4].astype(np.float64)
     v, n = rows[:, :3] / w, rows[:, 4:7] / w
@@ -159,38 +241,50 @@ def check_joint_term(equation, ref) -> Check:
     return _judge(check, got, expected, mistakes)
 
 
-def check_normalize_rows(equation, ref) -> Check:
+def check_normalize_rows(student, ref) -> Check:
     check = Check("normalize_rows", "40 normals, one of them zero")
-    got = _call(check, equation.normalize_rows, ref["raw"].copy())
+    got = _answer(check, _student(student), "normalize_rows", ref["raw"], expect="a 40x3 array")
     if check.message:
         return check
     mistakes = {"normals not renormalised: divide each row by its length": ref["raw"]}
     return _judge(check, got, ref["normalize_rows"], mistakes)
 
 
-def check_character(ref) -> list[Check]:
-    """The sample character through the tree path (the student's functions for every joint)."""
-    from engine.skinning.sample import load_sample
-    checks = []
-    character = load_sample()
-    character.lab_functions, character.skinning_path, character.skinning_method = True, "tree", "linear"
+def check_character(ref, student=None) -> list[Check]:
+    """The sample character through the tree path (the student's functions for every joint), positions and normals
+    judged apart. After a frame that does not return or ends the process, the rest are not run."""
+    student = _student(student) if student is not None else InProcess(None)
+    names = [str(n) for n in ref.get("clip_names", [])]
+    checks, stopped = [], ""
     for clip, frame in ref["character_frames"]:
-        check = Check("whole character", f"{character.clips[clip].name} frame {frame}")
-        character.set_clip(int(clip))
-        character.playback.seek_frame(int(frame))
-        character.apply_pose()
-        _call(check, character.draw)
-        if not check.message:
-            got = character.vertices[:, :6]
-            if character.stats.get("not_implemented"):
-                piece = re.search(r"\.py (\w+):", character.stats["not_implemented"])
-                check.message = f"waits for {piece.group(1) if piece else 'the lab'}"
-            elif not _close(got, ref[f"character_{clip}_{frame}"]):
-                error = float(np.abs(got - ref[f"character_{clip}_{frame}"]).max())
-                check.message = f"the skinned vertices are off by up to {error:.3g} cm"
-            else:
-                check.passed = True
+        label = names[int(clip)] if int(clip) < len(names) else f"clip {int(clip)}"
+        check = Check("whole character", f"{label} frame {frame}")
         checks.append(check)
+        if stopped:
+            check.message = f"not run: {stopped}"
+            continue
+        got = _answer(check, student, "character", expect="the skinned vertices", frame=(int(clip), int(frame)))
+        if got is None:
+            piece = re.search(r"\.py (\w+):", check.message)
+            if check.message.startswith("not implemented yet") and piece:
+                check.message = f"waits for {piece.group(1)}"
+            elif "did not return" in check.message or "ended the grader" in check.message:
+                stopped = check.message
+            continue
+        expected = ref[f"character_{clip}_{frame}"]
+        if got.shape != expected.shape:
+            check.message = f"the skinned vertex array has shape {got.shape}, expected {expected.shape}"
+            continue
+        position_error = float(np.abs(got[:, :3] - expected[:, :3]).max())
+        normal_error = float(np.abs(got[:, 3:] - expected[:, 3:]).max())
+        scale = max(1.0, float(np.abs(expected[:, :3]).max()))
+        if position_error > TOLERANCE * scale:
+            check.message = f"the skinned positions are off by up to {position_error:.3g} cm" + (
+                f" (and the normals by up to {normal_error:.3g})" if normal_error > TOLERANCE else "")
+        elif normal_error > TOLERANCE:
+            check.message = f"the positions are right; the skinned normals are off by up to {normal_error:.3g}"
+        else:
+            check.passed = True
     return checks
 
 
@@ -209,13 +303,16 @@ def _judge(check: Check, got, expected, mistakes: dict[str, np.ndarray]) -> Chec
     return check
 
 
-def run_checks(ref: dict[str, np.ndarray], equation=None) -> list[Check]:
-    """Every check of the lab, on ``equation`` (default: this copy's ``engine.skinning.equation``)."""
-    if equation is None:
+def run_checks(ref: dict[str, np.ndarray], student=None) -> list[Check]:
+    """Every check of the lab, on ``student`` (a :class:`~engine.course.sandbox.Sandbox`, or by default this copy's
+    own ``engine.skinning.equation``, called here)."""
+    if student is None:
         from engine.skinning import equation
-    checks = [check_skinning_matrix(equation, ref), check_normal_matrix(equation, ref), check_joint_term(equation, ref),
-              check_normalize_rows(equation, ref)]
-    return checks + check_character(ref)
+        student = InProcess(equation)
+    student = _student(student)
+    checks = [check_skinning_matrix(student, ref), check_normal_matrix(student, ref), check_joint_term(student, ref),
+              check_normalize_rows(student, ref)]
+    return checks + check_character(ref, student)
 
 
 def signature_checks(root: Path, files: tuple[str, ...]) -> list[Check]:

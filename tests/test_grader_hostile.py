@@ -1,0 +1,108 @@
+"""The grader against students' code that fights it (issue #22): a forged report, a loop, a 2 GiB allocation, a
+process that ends itself, NaN, and answers of the wrong kind. Every verdict is the grader's own."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from engine.cli import main
+from engine.course import skinning_grader
+from engine.course.sandbox import Sandbox
+from tests.conftest import ROOT
+
+SOLUTION = (ROOT / "engine/skinning/equation.py").read_text()
+SIGNED = "# Name: Ada Student\n# Student number: 1234567\n"
+
+
+@pytest.fixture(scope="module")
+def clean_handout(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("hostile") / "lab"
+    assert main(["handout", "skinning", "--out", str(out)]) == 0
+    return out
+
+
+def submission(clean_handout: Path, tmp_path: Path, function: str, body: str) -> Path:
+    """A copy of the handout whose equation.py is the solution with ``function``'s body replaced by ``body``."""
+    folder = tmp_path / "student"
+    shutil.copytree(clean_handout, folder)
+    lines = SOLUTION.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"def {function}("))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("def ")), len(lines))
+    while not lines[end - 1].strip() or lines[end - 1].lstrip().startswith("#") and "lab-solution" not in lines[end - 1]:
+        end -= 1
+    signature_end = next(i for i in range(start, end) if lines[i].rstrip().endswith(":"))
+    replaced = lines[: signature_end + 1] + ["    " + line for line in body.splitlines()] + lines[end:]
+    (folder / "engine/skinning/equation.py").write_text(SIGNED + "\n".join(replaced) + "\n")
+    return folder
+
+
+def grade(folder: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "engine", "grade", str(folder)], capture_output=True, text=True,
+                          cwd=ROOT, timeout=600)
+
+
+def test_a_forged_all_pass_report_ending_the_process_scores_nothing(clean_handout, tmp_path):
+    forged = ('import json, os, sys\n'
+              'print(json.dumps({"checks": [], "submission": []}), flush=True)\n'
+              'sys.stdout.write("score: 14/14 checks\\n"); sys.stdout.flush()\n'
+              'os._exit(0)')
+    run = grade(submission(clean_handout, tmp_path, "normal_matrix", forged))
+    assert run.returncode == 1, run.stdout
+    assert "score: 0/0" not in run.stdout and "score: 14/14" not in run.stdout
+    assert "normal_matrix ended the grader's process instead of returning (exit code 0)" in run.stdout
+    assert "score: 3/14 checks" in run.stdout  # the other three pieces are right; normals fail, and so does the character
+
+
+def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_handout, tmp_path):
+    run = grade(submission(clean_handout, tmp_path, "joint_term", "while True:\n    pass"))
+    assert run.returncode == 1
+    assert "joint_term did not return within 10 s" in run.stdout
+    # the character's first frame is stopped too, and the other frames are not waited for
+    assert "not run: drawing the character with your functions did not return within 10 s" in run.stdout
+    assert "score: 3/14 checks" in run.stdout
+
+
+@pytest.mark.parametrize("function, body, message", [
+    ("skinning_matrix", "block = bytearray(2 << 30)\nreturn world @ np.linalg.inv(bind)",
+     "skinning_matrix ran out of memory (the limit is 1536 MB)"),
+    ("skinning_matrix", "import os\nos.kill(os.getpid(), 9)", "skinning_matrix ended the grader's process instead of "
+                                                              "returning (signal 9)"),
+    ("normal_matrix", "return np.full((3, 3), np.nan)", "normal_matrix returned NaN (9 of 9 values)"),
+    ("normal_matrix", "return 'a rotation'", "normal_matrix returned a str, expected a 3x3 array"),
+    ("skinning_matrix", "return [[1, 2], [3]]", "skinning_matrix returned a ragged list, expected a 4x4 array"),
+    ("normalize_rows", "return None", "normalize_rows returned None, expected a 40x3 array"),
+    ("skinning_matrix", "raise ValueError('no')", "raised ValueError: no (equation.py line"),
+])
+def test_hostile_or_broken_answers_fail_their_check_with_what_happened(clean_handout, tmp_path, function, body,
+                                                                       message):
+    folder = submission(clean_handout, tmp_path, function, body)
+    reference = skinning_grader.reference_data()
+    with Sandbox(folder, time_limit=5.0) as student:
+        checks = skinning_grader.run_checks(reference, student)
+    failed = {c.piece: c.message for c in checks if not c.passed}
+    assert function in failed and message in failed[function], failed
+    assert len(checks) == 14
+
+
+def test_a_broken_reference_file_is_blamed_on_the_handout(clean_handout, tmp_path):
+    folder = tmp_path / "student"
+    shutil.copytree(clean_handout, folder)
+    npz = folder / "tests" / "lab_reference.npz"
+    npz.write_bytes(npz.read_bytes()[:1000])  # cut short
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "tests/test_lab_skinning.py"], cwd=folder,
+                         capture_output=True, text=True, env={"PYTHONPATH": str(folder), "PATH": "/usr/bin:/bin"},
+                         timeout=300)
+    assert "the lab's reference results cannot be read" in run.stdout + run.stderr
+    assert "it is the handout's file, not your code" in run.stdout + run.stderr
+    # engine grade makes its own reference: a broken file in the copy changes nothing there
+    assert grade(folder).returncode == 1  # (the stubs fail, with their own messages)
+
+
+def test_grade_names_a_missing_folder(tmp_path, capsys):
+    assert main(["grade", str(tmp_path / "nowhere")]) == 1
+    assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'nowhere'}: no such folder"
