@@ -162,7 +162,7 @@ def gltf_cases() -> dict[str, tuple[bytes, list[str], str]]:
         d["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
         d["meshes"][0]["primitives"][0]["material"] = 0
     case("corrupt_embedded_png", corrupt_image, phrase="images[0]")
-    for fps in ("1e5", "inf", "0"):
+    for fps in ("1e5", "inf", "0", "1e-9"):
         case(f"fps_{fps}", lambda d, b: None, ["--fps", fps], "--fps")
     return cases
 
@@ -202,7 +202,18 @@ def lab_cases(obj: str, xml: str, htr: str) -> dict[str, tuple[str, str]]:
     parts = lines[row].split()
     parts[1] = "1e200"
     out["huge_translation.htr"] = ("".join(lines[:row]) + "\t".join(parts) + "\n" + "".join(lines[row + 1:]), "magnitude")
+    for name, value in (("bone_scale_0.htr", "0"), ("bone_scale_1e-308.htr", "1e-308")):
+        parts = lines[row].split()
+        parts[7] = value
+        out[name] = ("".join(lines[:row]) + "\t".join(parts) + "\n" + "".join(lines[row + 1:]), "BoneScaleFactor")
     return out
+
+
+SCRIPTS = {  # input scripts that are not UTF-8 text: name → bytes
+    "script_junk.txt": bytes(range(128, 256)) * 2,
+    "script_latin1.txt": "hold W 1.0\n# caf\u00e9 au lait\ntap J\n".encode("latin-1"),
+    "script_utf16.txt": "hold W 1.0\ntap J\n".encode("utf-16"),
+}
 
 
 def build() -> dict[str, bytes]:
@@ -235,6 +246,12 @@ def build() -> dict[str, bytes]:
     cases.append({"game": True, "args": ["--headless", "--frames", "1", "--obj", "{bad}/good.obj", "--weights",
                                          "{bad}/good_weights.xml", "--htr", "{bad}/num_frames_0.htr"],
                   "names": "num_frames_0.htr", "phrase": "NumFrames"})
+    for name, data in SCRIPTS.items():
+        files[name] = data
+        cases.append({"game": True, "args": ["--headless", "--frames", "1", "--script", f"{{bad}}/{name}"],
+                      "names": name, "phrase": "is UTF-8 text"})
+    for grid in ("grid:²", "grid:2000000", "grid:-5"):
+        cases.append({"args": ["export", grid, "--gltf", "{out}/g.glb"], "names": grid, "phrase": "whole number"})
     files["cases.json"] = (json.dumps(cases, indent=1) + "\n").encode()
     return files
 

@@ -1,6 +1,7 @@
 """A child process for the fuzz tests: reads one ``KIND PATH`` per stdin line, answers one JSON line each.
 
-KIND is obj, htr, weights or convert (a glTF into a fresh folder). The answer says whether the input was read,
+KIND is obj, htr, weights, convert (a glTF into a fresh folder) or convert_fbx (an FBX likewise). The answer says
+whether the input was read,
 refused with the project's error (which must leave no output behind), or broke with another exception.
 The parent runs this under an address-space limit: a crash or runaway allocation ends the process, which
 the parent sees as a missing answer.
@@ -28,6 +29,9 @@ def run(kind: str, path: str) -> dict:
             warnings.simplefilter("ignore")
             if kind == "convert":
                 convert_file(path, out)
+            elif kind == "convert_fbx":
+                from engine.convert.fbx import convert_fbx_file
+                convert_fbx_file(path, out)
             else:
                 readers[kind](path)
         return {"result": "read"}

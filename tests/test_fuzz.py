@@ -2,9 +2,11 @@
 and, with convert, in a child process whose crashes, hangs and runaway allocations fail the test."""
 
 import json
+import re
 import resource
 import select
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -20,7 +22,7 @@ from engine.formats.htr import parse_htr
 from engine.formats.obj import parse_obj
 from engine.formats.weights import parse_weights
 from tests.bad_corpus import glb, glb_parts
-from tests.conftest import ROOT
+from tests.conftest import ROOT, SHARED
 from tests.test_htr import SMALL as HTR
 from tests.test_obj import CUBE_PIECES as OBJ
 from tests.test_weights import SMALL as XML
@@ -187,3 +189,47 @@ def test_convert_in_a_child_process(worker, data):
                                                                                                     "weights"]))
 def test_lab_readers_in_a_child_process(worker, data, kind):
     read_or_refused(worker, kind, data, {"obj": ".obj", "htr": ".htr", "weights": ".xml"}[kind])
+
+
+FBX = SHARED / "fbx"
+FBX_SEEDS = ("maya_mixed_inherit_mode_7700_ascii.fbx", "blender_279_sausage_6100_ascii.fbx",
+             "maya_kenney_character_7700_binary.fbx", "blender_279_sausage_7400_binary.fbx")
+
+
+def fbx_mutations():
+    """A shared FBX (ASCII or binary) with numbers replaced by odd ones (ASCII) or 8 bytes overwritten by the bytes of
+    NaN, infinity, 1e308 or huge integers (binary): what the reader must refuse in one line, or read."""
+    seeds = [(FBX / name).read_bytes() for name in FBX_SEEDS]
+    odd = st.sampled_from([b"nan", b"inf", b"-inf", b"1e308", b"-1", b"0", b"99999", b"2147483648", b"", b",", b"-"])
+    doubles = st.sampled_from([struct.pack("<d", v) for v in (float("nan"), float("inf"), 1e308, -1e308, 0.0)]
+                              + [struct.pack("<q", v) for v in (-1, 2**40, 2**62)])
+
+    def ascii_edit(data: bytes, draw) -> bytes:
+        numbers = [m.span() for m in re.finditer(rb"-?[0-9][0-9.e+-]*", data)]
+        for _ in range(draw(st.integers(1, 4))):
+            a, b = numbers[draw(st.integers(0, len(numbers) - 1))]
+            data = data[:a] + draw(odd) + data[b:]
+            numbers = [m.span() for m in re.finditer(rb"-?[0-9][0-9.e+-]*", data)]
+        return data
+
+    @st.composite
+    def mutated(draw):
+        data = seeds[draw(st.integers(0, len(seeds) - 1))]
+        if data.startswith(b"Kaydara FBX Binary"):
+            for _ in range(draw(st.integers(1, 4))):
+                at = draw(st.integers(27, len(data) - 8))
+                data = data[:at] + draw(doubles) + data[at + 8:]
+            return data
+        return ascii_edit(data, draw)
+    return mutated()
+
+
+fbx_child = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                           HealthCheck.function_scoped_fixture])
+
+
+@pytest.mark.skipif(not (FBX / "README.md").exists(), reason="no shared FBX files (set SKINNING_SHARED)")
+@fbx_child
+@given(data=st.deferred(fbx_mutations))
+def test_convert_fbx_mutations_in_a_child_process(worker, data):
+    read_or_refused(worker, "convert_fbx", data, ".fbx")

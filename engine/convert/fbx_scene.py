@@ -116,8 +116,12 @@ def load_fbx(path: str | Path, fps: float = 30.0) -> FbxScene:
 
 
 def _limit_memory() -> None:
+    """The child's address space at most :data:`MEMORY_LIMIT`, or the tighter limit this process already has (a
+    limit cannot be raised past the hard one)."""
     import resource
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = MEMORY_LIMIT if hard == resource.RLIM_INFINITY else min(MEMORY_LIMIT, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
 
 
 def _scene(path: Path, a: dict[str, np.ndarray]) -> FbxScene:
@@ -176,8 +180,9 @@ def check_numbers(scene: FbxScene) -> None:
             _sane(path, f"{where} skin cluster of bone {bone!r}", c.weights, "weights")
             _sane(path, f"{where} skin cluster of bone {bone!r}", c.geometry_to_bone, "the bind matrix")
     for stack in scene.stacks:
-        if stack.world.size and not (np.abs(stack.world) <= LIMIT_M).all():
-            frame, node = (int(x[0]) for x in np.nonzero(~(np.abs(stack.world) <= LIMIT_M).any(axis=(2, 3))))
+        bad = ~(np.abs(stack.world) <= LIMIT_M)  # NaN too
+        if bad.any():
+            frame, node = (int(x[0]) for x in np.nonzero(bad.any(axis=(2, 3))))
             raise FormatError(path, f"animation stack {stack.name!r}", f"node {scene.node_names[node]!r} at frame "
                               f"{frame} is not a finite transform of sane magnitude (its animation curves hold NaN, "
                               f"infinity or numbers beyond {LIMIT_M:g})")

@@ -49,7 +49,9 @@ class Sandbox:
 
         def limits() -> None:
             import resource
-            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            _, hard = resource.getrlimit(resource.RLIMIT_AS)
+            cap = limit if hard == resource.RLIM_INFINITY else min(limit, hard)
+            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
             resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
 
         self.process = subprocess.Popen([sys.executable, student_worker.__file__, str(write)], stdin=subprocess.PIPE,

@@ -9,7 +9,8 @@ def clip_bounds(character, samples: int = 24) -> tuple[np.ndarray, np.ndarray]:
     """Lowest and highest corner over ``samples`` frames spread across the current clip (and the joints),
     leaving the character where it was."""
     clip, playback = character.clip, character.playback
-    saved, path = playback.time, character.skinning_path
+    saved, path, fade = playback.time, character.skinning_path, character._fade
+    character._fade = None  # the clip itself, not a crossfade from the one before
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for frame in np.unique(np.linspace(0, clip.num_frames - 1, min(samples, clip.num_frames)).round().astype(int)):
         playback.seek_frame(int(frame))
@@ -19,6 +20,7 @@ def clip_bounds(character, samples: int = 24) -> tuple[np.ndarray, np.ndarray]:
         points = np.vstack([character.vertices[: character.data.drawn, :3], character.joint_world_matrices()[:, :3, 3]])
         lo, hi = np.minimum(lo, points.min(axis=0)), np.maximum(hi, points.max(axis=0))
     playback.seek_time(saved)
+    character._fade = fade
     character.apply_pose()
     character.skinning_path = path
     return lo, hi
