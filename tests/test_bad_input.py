@@ -221,3 +221,17 @@ def test_t_without_a_texture_says_so_and_b_never_empties_a_skeleton_view(gl, tmp
     before = view.camera.target.copy()
     change_clip(view, alone, 1)
     assert np.linalg.norm(view.camera.target - before) > 100.0  # framed again on the clip that walked away
+
+
+def test_convert_into_a_read_only_file_system_says_so(tmp_path):
+    target = tmp_path / "ro"
+    target.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=1m", "tmpfs", str(target)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a read-only tmpfs here (needs root)")
+    try:
+        convert = run("engine", "convert", str(bar_rig(tmp_path / "bar.glb")), "--out", str(target))
+        assert convert.returncode == 1
+        assert convert.stderr.strip() == f"error: {target}: cannot write into this folder (Read-only file system)"
+    finally:
+        subprocess.run(["umount", str(target)], capture_output=True)
