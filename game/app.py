@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 
+from engine.cli import use_course_settings
 from engine.cli.report import run_reporting
 from engine.errors import EngineError
 from game.options import SCENE_ONLY, VIEWER_ONLY, parser
@@ -28,6 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     view = argv[:1] == ["view"]
     args = parser(viewer=view).parse_args(argv[1:] if view else argv)
+    use_course_settings()
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
 

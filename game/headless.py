@@ -63,7 +63,8 @@ def run_headless(character, args) -> int:
         last = image
         if args.record is not None:
             images.append(image)
-    write_outputs(args, character, last, images, f"frame {character.playback.frame} of {character.clip.name}")
+    animator = character.animator
+    write_outputs(args, character, last, images, f"frame {animator.playback.frame} of {animator.current.name}")
     t = np.array([[x["skin_ms"], x["upload_ms"], x["draw_ms"], x["total_ms"]] for x in timings[1:] or timings])
     print("ms per frame  skin {:.2f}  upload {:.2f}  draw {:.2f}  total {:.2f}  ({:.0f} fps)".format(
         *t.mean(0), 1000 / t[:, 3].mean()))

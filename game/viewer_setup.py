@@ -79,7 +79,7 @@ def add_clips(character, clips: list[tuple[str, object]]) -> None:
             raise MismatchError(f"{source}: the clip has no track for {len(missing)} of the character's joints "
                                 f"({listed(missing)})" + (f"; its own joints not in the character: {listed(unknown)}"
                                                           if unknown else ""))
-        character.clips.append(clip.reordered(names))
+        character.add_clip(clip)
 
 
 def texture_for(character, args) -> Path | None:
@@ -116,7 +116,7 @@ def configure(view, character, args) -> None:
     if args.skinning is not None:
         character.skinning_method = args.skinning
     if args.lab_playback:
-        character.playback.mode = "lab"
+        character.animator.playback.mode = "lab"
     if args.clip is not None:
         names = [c.name for c in character.clips]
         match = [i for i, n in enumerate(names) if n == args.clip or n.endswith("_" + args.clip)]
@@ -124,7 +124,7 @@ def configure(view, character, args) -> None:
             match = [int(args.clip)] if int(args.clip) < len(names) else []
         if not match:
             raise EngineError(f"no clip {args.clip!r}; the clips are {', '.join(names)}")
-        character.set_clip(match[0])
+        character.animator.set_clip(match[0])
     view.frame_clip()  # the whole clip in view
     if args.distance:
         view.camera.distance = args.distance
@@ -158,6 +158,6 @@ def toggle_joints(view) -> None:
 
 def change_clip(view, character, step: int) -> None:
     """N / P: the next or previous clip, crossfading; a skeleton alone is framed again (a clip may walk away)."""
-    character.set_clip(character.clip_index + step, fade=0.3)
+    character.animator.set_clip(character.animator.clip_index + step, fade=0.3)
     if getattr(view, "skeleton_only", False):
         view.frame_clip()

@@ -57,7 +57,7 @@ def run_window(character, args) -> int:
             state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
 
     def hud_text() -> str:
-        pb, clip = character.playback, character.clip
+        pb, clip = character.animator.playback, character.animator.current
         missing = character.stats.get("not_implemented")
         banner = f"skinning not implemented yet: {missing.split(':')[0]}\n" if missing else ""
         if time.perf_counter() < state["notice_until"]:
@@ -77,7 +77,7 @@ def run_window(character, args) -> int:
 
     @window.event
     def on_key_press(symbol, modifiers):
-        o, pb = view.options, character.playback
+        o, pb = view.options, character.animator.playback
         actions = {key.SPACE: pb.toggle, key.T: lambda: notify(toggle_texture(view)),
                    key.B: lambda: toggle_joints(view), key.X: lambda: setattr(o, "xray", not o.xray),
                    key.M: lambda: setattr(o, "mesh", not o.mesh),
@@ -100,7 +100,7 @@ def run_window(character, args) -> int:
             character.position = character.position + step
         elif symbol in (key.LEFT, key.RIGHT) and not pb.playing:
             pb.step(1 if symbol == key.RIGHT else -1)
-            character.apply_pose()
+            character.animator.apply_pose()
 
     @window.event
     def on_mouse_drag(x, y, dx, dy, buttons, modifiers):

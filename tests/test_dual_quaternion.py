@@ -67,7 +67,7 @@ def test_a_scaled_joint_goes_through_phase_one_on_the_tree_and_palette_paths():
     rows = character.data.bind_rows.astype(np.float64)
     for path in ("tree", "palette"):
         character.skinning_method, character.skinning_path = "dq", path
-        character.apply_pose()
+        character.animator.apply_pose()
         character.joints[1].scale = (1.0, 1.6, 0.7)  # non-uniform: the scale/shear matrices are not the identity
         character.draw()
         assert not character.pose.dq_rigid
@@ -87,7 +87,7 @@ def test_the_tree_and_palette_paths_agree_for_dual_quaternions_and_the_blend():
         for path in ("tree", "palette"):
             guy = load_sample()
             guy.data.blend[:] = np.linspace(0, 1, len(guy.data.blend))  # a blend that varies over the mesh
-            guy.set_clip(3)
+            guy.animator.set_clip(3)
             results.append(posed_frame(guy, method, path))
         assert np.abs(results[0] - results[1]).max() < 1e-3
         reference = dq_reference(guy, 12)
@@ -123,7 +123,7 @@ def test_the_lab_functions_pose_the_tree_as_the_engine_does_for_every_method():
         for lab in (False, True):  # True: a handout's tree walk, the lab's functions one joint at a time
             guy = load_sample()
             guy.data.blend[:] = np.linspace(0, 1, len(guy.data.blend))
-            guy.set_clip(3)
+            guy.animator.set_clip(3)
             guy.lab_functions = lab
             results.append(posed_frame(guy, method, "tree"))
         assert np.abs(results[0] - results[1]).max() < 1e-3, method
@@ -131,15 +131,13 @@ def test_the_lab_functions_pose_the_tree_as_the_engine_does_for_every_method():
 
 def posed_frame(guy, method, path, frame=12):
     guy.skinning_method, guy.skinning_path = method, path
-    guy.playback.seek_frame(frame)
-    guy.apply_pose()
+    guy.animator.seek(frame)
     guy.draw()
     return guy.vertices[:, :6].astype(np.float64).copy()
 
 
 def dq_reference(guy, frame) -> np.ndarray:
-    guy.playback.seek_frame(frame)
-    guy.apply_pose()
+    guy.animator.seek(frame)
     rows = guy.data.bind_rows.astype(np.float64)
     return dq.skin(rows[:, :3], rows[:, 3:6], guy.data.joints, guy.data.weights.astype(np.float64),
                    guy.computed_pose().palette())[0]

@@ -244,8 +244,7 @@ def test_an_animation_only_file_gives_its_clips_to_a_character_by_joint_name(edi
     assert "anim_Spin" in names and len(names) == own + 3
     worlds = []
     for name in ("Spin", "anim_Spin"):  # the same clip, from the character's file and from the animation alone
-        character.set_clip(names.index(name))
-        character.playback.seek_frame(12)
-        character.apply_pose()
+        character.animator.set_clip(names.index(name))
+        character.animator.seek(12)
         worlds.append(character.joint_world_matrices().copy())
     assert np.abs(worlds[0] - worlds[1]).max() < 1e-6

@@ -223,8 +223,9 @@ def test_every_npc_in_view_is_drawn_where_it_stands():
 def test_the_animator_crossfades_between_named_clips():
     from engine.skinning.sample import load_sample
     guy = load_sample()
-    animator = guy.add_component(Animator({c.name.split("_", 1)[-1]: c for c in guy.clips}))
-    assert not guy.playback_enabled  # the animator poses the character now
+    animator = guy.animator  # load() gave it one: the one player of its clips
+    animator.set_clips({c.name.split("_", 1)[-1]: c for c in guy.clips})
+    assert [type(c) for c in guy.components].count(Animator) == 1
     animator.play("idle", fade=0)
     guy.update(STEP)
     idle = guy.pose.rotations.copy()

@@ -31,7 +31,7 @@ def check_against_reference(model, out, every=1):
             warnings.simplefilter("error")
             character = SkinnedGameObject.load(obj, weights, htr)
         start = clip_start(model, clip_index)
-        for k in range(0, character.clip.num_frames, every):
+        for k in range(0, character.animator.current.num_frames, every):
             posed = out / "posed.obj"
             assert main(["pose", "--obj", str(obj), "--weights", str(weights), "--htr", str(htr), "--frame", str(k),
                          "--out", str(posed)]) == 0

@@ -90,7 +90,7 @@ def guy():
 def test_palette_kernel_equals_the_lab_tree_path_on_every_clip(guy):
     height = np.ptp(guy.bind_mesh.positions, axis=0).max()
     for index, clip in enumerate(guy.clips):
-        guy.set_clip(index)
+        guy.animator.set_clip(index)
         for frame in range(0, clip.num_frames, 7):
             guy.skinning_path = "tree"
             guy.pose_mesh(seconds=(frame + 0.4) / clip.fps)
@@ -103,7 +103,7 @@ def test_palette_kernel_equals_the_lab_tree_path_on_every_clip(guy):
 
 
 def test_the_compiled_blend_is_its_python_source_compiled(guy):
-    guy.set_clip(1)
+    guy.animator.set_clip(1)
     guy.pose_mesh(frame=5)
     pose, data = guy.computed_pose(), guy.data
     outs = [guy.vertices.copy() for _ in range(3)]
@@ -117,8 +117,8 @@ def test_instances_share_bind_data_and_keep_their_own_pose_and_vertices(guy):
     a, b = SkinnedGameObject.instance(guy.data, "a"), SkinnedGameObject.instance(guy.data, "b")
     assert a.data is b.data and a.bind_mesh is b.bind_mesh
     assert a.vertices is not b.vertices and a.pose is not b.pose
-    a.set_clip(1)
-    b.set_clip(2)
+    a.animator.set_clip(1)
+    b.animator.set_clip(2)
     b.position = (100.0, 0.0, 0.0)
     for path in ("tree", "palette"):
         a.skinning_path = b.skinning_path = path
@@ -128,7 +128,7 @@ def test_instances_share_bind_data_and_keep_their_own_pose_and_vertices(guy):
         b.draw()
         assert not np.allclose(a.vertices[:, :3], b.vertices[:, :3])
     a_alone = SkinnedGameObject.instance(guy.data)  # the same clip and time without b beside it
-    a_alone.set_clip(1)
+    a_alone.animator.set_clip(1)
     a_alone.skinning_path = "palette"
     a_alone.update(0.6)
     a_alone.draw()
@@ -167,7 +167,7 @@ def test_an_object_attached_to_a_joint_follows_the_pose_and_the_root():
 
 
 def test_float32_meets_the_agreement_of_a_float64_evaluation(guy):
-    guy.set_clip(3)
+    guy.animator.set_clip(3)
     guy.skinning_path = "palette"
     guy.pose_mesh(frame=30)
     world = guy.joint_world_matrices()
@@ -207,8 +207,8 @@ def test_export_round_trips_through_the_converter(guy, guy_glb):
     assert [c.name for c in back.clips] == [c.name for c in guy.clips]
     height = np.ptp(guy.bind_mesh.positions, axis=0).max()
     for index, clip in enumerate(guy.clips):
-        guy.set_clip(index)
-        back.set_clip(index)
+        guy.animator.set_clip(index)
+        back.animator.set_clip(index)
         for frame in range(0, clip.num_frames, 3):
             guy.pose_mesh(frame=frame)
             posed = back.pose_mesh(frame=frame).positions  # the GLB's vertices are the sample's GPU vertices
@@ -260,7 +260,7 @@ def test_raylib_loads_the_exported_file_and_plays_it_as_the_engine_does(guy, guy
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout.strip().splitlines()[-1])
     assert result["vertices"] == guy.data.drawn and result["bones"] == len(guy.joints) + 1
-    guy.set_clip(1)
+    guy.animator.set_clip(1)
     guy.pose_mesh(seconds=8 / 60)  # raylib samples glTF animations at 60 keyframes per second
     height = np.ptp(guy.bind_mesh.positions, axis=0).max()
     raylib_cm = np.load(dump) * 100.0

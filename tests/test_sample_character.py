@@ -76,17 +76,17 @@ def test_no_tearing_in_any_frame_of_any_clip(guy):
     heaviest = joints[:, 0]
     bind_dist = np.linalg.norm(bind - guy.skeleton.bind_world[heaviest, :3, 3], axis=1)
     for c in range(len(guy.clips)):
-        guy.set_clip(c)
-        for frame in range(guy.clip.num_frames):
+        guy.animator.set_clip(c)
+        for frame in range(guy.animator.current.num_frames):
             p = guy.pose_mesh(frame=frame).positions
             length = np.linalg.norm(p[edges[:, 0]] - p[edges[:, 1]], axis=1)
-            assert (length <= 3 * bind_len + 1e-9).all(), (guy.clip.name, frame, (length / bind_len).max())
+            assert (length <= 3 * bind_len + 1e-9).all(), (guy.animator.current.name, frame, (length / bind_len).max())
             joint_pos = guy.joint_world_matrices()[heaviest, :3, 3]
             dist = np.linalg.norm(p - joint_pos, axis=1)
             # 10% further at most; 6 mm of slack for the few vertices that sit within a centimetre of their joint
             # (the crotch, on the Hips joint, follows a thigh swung 60 degrees by a quarter)
-            assert (dist <= 1.1 * bind_dist + 0.6).all(), (guy.clip.name, frame)
-    guy.set_clip(0)
+            assert (dist <= 1.1 * bind_dist + 0.6).all(), (guy.animator.current.name, frame)
+    guy.animator.set_clip(0)
 
 
 def test_walk_loops(guy):

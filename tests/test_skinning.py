@@ -94,7 +94,7 @@ def test_interpolated_playback_halfway_is_the_slerp():
     root, _ = character(bent(rz=90, rx=40))
     root.pose_mesh(seconds=0.5 / 30)  # halfway between frame 0 and frame 1 at 30 fps
     upper = root.find("Upper")
-    clip = root.clip
+    clip = root.animator.current
     expected = slerp(clip.rotations[0, 1], clip.rotations[1, 1], 0.5)
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(expected), atol=1e-12)
 
@@ -217,7 +217,7 @@ def test_switching_clips_crossfades_smoothly():
     other.frames[1, :, 5] = 80  # every frame: Upper turned 80 degrees
     first, second = AnimationClip.from_htr(htr, "still"), AnimationClip.from_htr(other, "bent")
     root = SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [first, second])
-    root.set_clip(1, fade=0.5)
+    root.animator.set_clip(1, fade=0.5)
     upper = root.find("Upper")
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), np.eye(3), atol=1e-12)  # starts at the old pose
     root.update(0.25)
@@ -225,7 +225,7 @@ def test_switching_clips_crossfades_smoothly():
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(expected), atol=1e-12)
     root.update(0.25)
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), quat_to_matrix(second.rotations[0, 1]), atol=1e-12)
-    root.set_clip(0)  # without a fade the switch is immediate
+    root.animator.set_clip(0)  # without a fade the switch is immediate
     np.testing.assert_allclose(quat_to_matrix(upper.rotation), np.eye(3), atol=1e-12)
 
 

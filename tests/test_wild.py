@@ -61,7 +61,7 @@ def test_a_mesh_in_its_file_twice_poses_both_shells_alike_at_every_frame(tmp_pat
     said = [str(w.message) for w in caught]
     assert any(f"{n} unweighted vertices coincide with weighted ones and take their weights" in m for m in said), said
     assert any(f"v {n + 1}–{2 * n} repeat v 1–{n}: the mesh is in the file twice" in m for m in said), said
-    for frame in range(character.clip.num_frames):
+    for frame in range(character.animator.current.num_frames):
         p = character.pose_mesh(frame=frame).positions
         np.testing.assert_array_equal(p[:n], p[n:])
     moved = character.pose_mesh(frame=8).positions
@@ -211,7 +211,7 @@ def test_pose_straight_from_the_fbx_matches_the_authoring_tool(fbx_dir, tmp_path
 def test_the_viewer_plays_the_fbx_clips_exactly(fbx_dir):
     from engine.convert.fbx import load_fbx_character
     character = load_fbx_character(fbx_dir / "maya_mixed_inherit_mode_7700_ascii.fbx", 24)
-    assert character.clip.stretch is not None  # the viewer's --fbx: the exact clips, scale and shear kept
+    assert character.animator.current.stretch is not None  # the viewer's --fbx: the exact clips, scale and shear kept
     scene, (expected, _, _) = reference(fbx_dir, "maya_mixed_inherit_mode_7700_ascii", "maya_mixed_inherit_mode_5", 24)
     character.skinning_path = "palette"
     assert np.abs(character.pose_mesh(frame=5).positions - expected).max() <= 1e-4 * height(expected)

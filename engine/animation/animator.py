@@ -1,9 +1,11 @@
-"""``Animator``: the component on a character's root that decides its pose every update.
+"""``Animator``: the one player of clips of a character, a component on its root that decides its pose.
 
-Its base is either a named clip (switched with a crossfade) or a 1D blend space driven by the ``speed``
-parameter (idle ↔ walk ↔ run); masked layers (an upper body playing jab or wave) blend over it. Events of
-the layers' clips reach ``listeners`` and are kept in ``fired``. The character's own lab playback is
-switched off while an Animator is attached.
+As three.js's ``AnimationMixer`` is for a mesh, it owns everything that plays: the base is either a clip
+(switched with a crossfade; the viewer steps, seeks, pauses and speeds it through :attr:`playback`) or a 1D
+blend space driven by the ``speed`` parameter (idle ↔ walk ↔ run); masked layers (an upper body playing jab
+or wave) blend over it. Events of the layers' clips reach ``listeners`` and are kept in ``fired``.
+:meth:`SkinnedGameObject.load <engine.skinning.skinned_game_object.SkinnedGameObject.load>` gives every
+character one, playing its first clip; the character itself only holds its joints and pose.
 """
 
 from __future__ import annotations
@@ -20,11 +22,31 @@ from engine.errors import EngineError
 from engine.scene.component import Component
 
 
-class Animator(Component):
-    """Clips by name, a locomotion blend space, layers and events for one :class:`SkinnedGameObject`."""
+def unique_name(name: str, taken) -> str:
+    """``name``, or ``name_2``, ``name_3``… if it is taken: two files may share a stem."""
+    out, k = name, 1
+    while out in taken:
+        k += 1
+        out = f"{name}_{k}"
+    return out
 
-    def __init__(self, clips: dict[str, AnimationClip]):
-        self.clips = dict(clips)
+
+def unique_names(clips: list[AnimationClip]) -> dict[str, AnimationClip]:
+    """Clips by their names, a repeated name made unique."""
+    out: dict[str, AnimationClip] = {}
+    for clip in clips:
+        out[unique_name(clip.name, out)] = clip
+    return out
+
+
+class Animator(Component):
+    """Clips by name, a locomotion blend space, layers and events for one :class:`SkinnedGameObject`.
+
+    ``clips``: a dict of names to clips, or a list (named by their own names), in the order ``set_clip`` counts
+    them."""
+
+    def __init__(self, clips: dict[str, AnimationClip] | list[AnimationClip]):
+        self.clips = dict(clips) if isinstance(clips, dict) else unique_names(clips)
         self.parameters: dict[str, float] = {"speed": 0.0}
         self.locomotion: BlendSpace1D | None = None
         self.state: str | None = None  # the base clip's name, or None for the blend space
@@ -40,12 +62,29 @@ class Animator(Component):
             raise EngineError(f"no clip {name!r}; the animator has {', '.join(self.clips)}")
         return self.clips[name]
 
-    def on_attach(self, owner) -> None:
-        owner.playback_enabled = False
+    @property
+    def names(self) -> list[str]:
+        return list(self.clips)
 
-    def on_detach(self) -> None:
-        if self.owner is not None:
-            self.owner.playback_enabled = True
+    @property
+    def clip_index(self) -> int:
+        """The base clip's place in :attr:`clips` (0 while the blend space plays)."""
+        return self.names.index(self.state) if self.state in self.clips else 0
+
+    @property
+    def current(self) -> AnimationClip | None:
+        """The base clip playing (None while the blend space plays)."""
+        return self.clips.get(self.state) if self.state is not None else None
+
+    def add_clip(self, clip: AnimationClip) -> str:
+        """One more clip (a retargeted or edited one beside the character's own); returns the name it goes by."""
+        name = unique_name(clip.name, self.clips)
+        self.clips[name] = clip
+        return name
+
+    def set_clips(self, clips: dict[str, AnimationClip]) -> None:
+        """Another set of named clips (nothing plays until :meth:`play` or :meth:`set_locomotion`)."""
+        self.clips, self.state, self.playback, self.fade = dict(clips), None, None, None
 
     # -- configuration ---------------------------------------------------------------------------
     def set_locomotion(self, points: list[tuple[str, float]]) -> BlendSpace1D:
@@ -68,16 +107,39 @@ class Animator(Component):
 
     # -- control ---------------------------------------------------------------------------------
     def play(self, name: str | None, fade: float = 0.25) -> None:
-        """Play clip ``name`` looping as the base (None: back to the blend space), crossfading ``fade`` s."""
+        """Play clip ``name`` looping as the base (None: back to the blend space), crossfading ``fade`` s. The
+        playback's settings (speed, pause, loop, lab mode) carry over to the new clip."""
         if name == self.state and (name is not None or self.locomotion is not None):
             return
         if name is not None:
             clip = self.clip(name)
         old = self._base_sampler()
+        kept = self.playback
         self.state = name
-        self.playback = Playback(clip.num_frames, clip.fps) if name is not None else None
-        if fade > 0 and old is not None:
-            self.fade = Crossfade(*old, fade, Pose.like(self.owner.pose))
+        self.playback = None
+        if name is not None:
+            self.playback = Playback(clip.num_frames, clip.fps) if kept is None else \
+                Playback(clip.num_frames, clip.fps, speed=kept.speed, loop=kept.loop, playing=kept.playing,
+                         mode=kept.mode)
+        self.fade = Crossfade(*old, fade, Pose.like(self.owner.pose)) if fade > 0 and old is not None else None
+
+    def set_clip(self, index: int | str, fade: float = 0.0) -> None:
+        """Play the clip at ``index`` of :attr:`clips` (wrapping), or by name, from its start; with ``fade`` s, crossfade
+        from what plays now. Posed at once."""
+        name = index if isinstance(index, str) else self.names[index % len(self.clips)]
+        if name == self.state:  # from its start again
+            self.state = None if self.locomotion is None else self.state
+        self.play(name, fade)
+        self.apply_pose()
+
+    def seek(self, frame: int | None = None, seconds: float | None = None) -> None:
+        """The base clip at a whole frame (0 is the file's first) or a time, posed at once, without a crossfade."""
+        if frame is not None:
+            self.playback.seek_frame(frame)
+        elif seconds is not None:
+            self.playback.seek_time(seconds)
+        self.fade = None
+        self.apply_pose()
 
     def trigger(self, layer: str, clip: str) -> None:
         """Play ``clip`` once on ``layer`` (ignored while the layer is still playing)."""
@@ -102,23 +164,34 @@ class Animator(Component):
 
     # -- every update ----------------------------------------------------------------------------
     def update(self, dt: float) -> None:
+        """Advance everything that plays by ``dt`` seconds, then pose the character."""
         self.time += dt
-        pose = self.owner.pose
         speed = self.parameters["speed"]
         if self.state is not None:
             self.playback.advance(dt)
-            pose.sample(self.clips[self.state], self.playback.frame_position)
         elif self.locomotion is not None:
             self.locomotion.advance(dt, speed)
-            self.locomotion.sample(pose, speed)
         if self.fade is not None:
-            self.fade.advance(dt)
-            self.fade.pose.sample(self.fade.clip, self.fade.playback.frame_position)
-            pose.blend_from(self.fade.pose, self.fade.weight)
-            if self.fade.done:
-                self.fade = None
+            playing = self.playback is None or self.playback.playing
+            self.fade.advance(dt * (self.playback.speed if self.playback is not None else 1.0) if playing else 0.0)
         for layer in self.layers:
             layer.advance(dt, self.emit)
+        self.apply_pose()
+        if self.fade is not None and self.fade.done:
+            self.fade = None
+
+    def apply_pose(self) -> None:
+        """Pose the character where everything stands now (no time passes): the base, its crossfade, the layers."""
+        pose = self.owner.pose
+        if self.state is not None:
+            pose.sample(self.clips[self.state], self.playback.frame_position, self.playback.loop)
+        elif self.locomotion is not None:
+            self.locomotion.sample(pose, self.parameters["speed"])
+        if self.fade is not None:
+            loop = self.fade.playback.loop
+            self.fade.pose.sample(self.fade.clip, self.fade.playback.frame_position, loop)
+            pose.blend_from(self.fade.pose, self.fade.weight)
+        for layer in self.layers:
             layer.apply(pose)
         pose.dirty = True
         self.owner._invalidate_attachments()

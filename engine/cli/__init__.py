@@ -18,9 +18,17 @@ def build_parser() -> OneLineParser:
     return parser
 
 
+def use_course_settings() -> None:
+    """A handout's copy draws through the student's functions: the course setting, handed to the core from here."""
+    from engine.course.settings import HANDOUT
+    from engine.skinning.skinned_game_object import SkinnedGameObject
+    SkinnedGameObject.lab_functions_default = HANDOUT
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    use_course_settings()
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
     return run_reporting(lambda: args.run(args), args.debug)

@@ -87,8 +87,8 @@ def run_crowd(count: int, frames: int) -> None:
         shared = GpuMeshRenderer(crowd[0]) if path == "gpu" else None
         uploaders = []
         for i, character in enumerate(crowd):
-            character.set_clip(i)
-            character.playback.seek_time((0.37 * i) % character.clip.duration)
+            character.animator.set_clip(i)
+            character.animator.seek(seconds=(0.37 * i) % character.animator.current.duration)
             uploaders.append(Uploader(character, path, shared))
         ms = median_frame_ms(uploaders, frames)
         print(f"{path:<8} | {ms:>9.3f} | {ms / count:>8.3f} | {int(FRAME_BUDGET_MS / (ms / count)):>14,}")

@@ -19,7 +19,7 @@ def run_render(frames: int) -> None:
 
     for path in ("tree", "palette", "gpu"):
         character = load_sample()
-        character.set_clip(1)  # walk
+        character.animator.set_clip(1)  # walk
         view = CharacterView(character, character.bind_mesh.texture_path, gpu=path == "gpu")
         character.skinning_path = path
         rows = np.array([[t["skin_ms"], t["upload_ms"], t["draw_ms"], t["total_ms"]]

@@ -63,7 +63,7 @@ def path_costs(make_character, frames: int, clip: int = 0, method: str = "linear
     uploaders = {}
     for path in SKINNING_PATHS:
         character = make_character()
-        character.set_clip(clip)
+        character.animator.set_clip(clip)
         character.skinning_method = method
         uploaders[path] = Uploader(character, path)
     best = dict.fromkeys(SKINNING_PATHS, float("inf"))

@@ -74,7 +74,7 @@ def load(args) -> tuple[SkinnedGameObject, str]:
             wanted = [i for i, n in enumerate(names) if n in (args.anim, re.sub(r"\W+", "_", args.anim).strip("_"))]
             if not wanted:
                 raise EngineError(f"{direct[0]}: no animation {args.anim!r}; it has {', '.join(names)}")
-            character.set_clip(wanted[0])
+            character.animator.set_clip(wanted[0])
         return character, str(direct[0])
     if args.anim is not None:
         raise EngineError("--anim names a clip of --fbx or --gltf")
@@ -88,7 +88,7 @@ def run(args) -> int:
     character, source = load(args)
     if args.method is not None:
         character.skinning_method = args.method
-    clip = character.clip
+    clip = character.animator.current
     # one rule for both: the time must lie within the clip's frames (no wrapping past the end)
     if args.frame is not None and not 0 <= args.frame < clip.num_frames:
         raise EngineError(f"{source}: --frame {args.frame} is outside the clip's frames 0..{clip.num_frames - 1}")

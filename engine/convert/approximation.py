@@ -82,9 +82,8 @@ def measure(character: ConvertedCharacter, folder: Path) -> Approximation | None
 
 def _skinned(character, clip: int, frame: int) -> np.ndarray:
     """The character's skinned positions (per GPU vertex) at a whole frame of a clip, by the palette path."""
-    if character.clip_index != clip:
-        character.set_clip(clip)
-    character.playback.seek_frame(frame)
-    character.apply_pose()
+    if character.animator.clip_index != clip:
+        character.animator.set_clip(clip)
+    character.animator.seek(frame)
     character.skin_palette()
     return character.vertices[:, :3].astype(np.float64)

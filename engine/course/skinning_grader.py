@@ -72,11 +72,10 @@ def reference_data() -> dict[str, np.ndarray]:
     character = load_sample()
     character.lab_functions, character.skinning_path, character.skinning_method = True, "tree", "linear"
     for clip in range(len(character.clips)):
-        character.set_clip(clip)
-        for frame in (0, character.clip.num_frames // 3):
+        character.animator.set_clip(clip)
+        for frame in (0, character.animator.current.num_frames // 3):
             frames.append((clip, frame))
-            character.playback.seek_frame(frame)
-            character.apply_pose()
+            character.animator.seek(frame)
             character.draw()
             data[f"character_{clip}_{frame}"] = character.vertices[:, :6].copy()
     data["character_frames"] = np.array(frames)

@@ -64,9 +64,8 @@ class Character:
 
     def frame(self, clip: int, frame: int) -> np.ndarray:
         c = self.character
-        c.set_clip(clip)
-        c.playback.seek_frame(frame)
-        c.apply_pose()
+        c.animator.set_clip(clip)
+        c.animator.seek(frame)
         c.draw()
         missing = c.stats.get("not_implemented")
         if missing:

@@ -56,7 +56,10 @@ class Playable:
 def character_animator(character: SkinnedGameObject, walk: float, run: float) -> Animator:
     """Idle/walk/run by speed, an upper-body layer from Spine1 up (jab, wave), the jab's hit event."""
     clips = {c.name.split("_", 1)[-1]: c for c in character.clips}
-    animator = character.add_component(Animator(clips))
+    animator = character.animator
+    character.remove_component(animator)  # added again last: it poses after the controllers set its speed
+    animator.set_clips(clips)
+    character.add_component(animator)
     animator.set_locomotion([("idle", 0.0), ("walk", walk), ("run", run)])
     animator.add_layer("upper", "Spine1", ramp=1, fade=0.15)
     animator.add_event("upper", "jab", 0.4, "jab_hit")

@@ -8,19 +8,20 @@ import numpy as np
 def clip_bounds(character, samples: int = 24) -> tuple[np.ndarray, np.ndarray]:
     """Lowest and highest corner over ``samples`` frames spread across the current clip (and the joints),
     leaving the character where it was."""
-    clip, playback = character.clip, character.playback
-    saved, path, fade = playback.time, character.skinning_path, character._fade
-    character._fade = None  # the clip itself, not a crossfade from the one before
+    animator = character.animator
+    clip, playback = animator.current, animator.playback
+    saved, path, fade = playback.time, character.skinning_path, animator.fade
+    animator.fade = None  # the clip itself, not a crossfade from the one before
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for frame in np.unique(np.linspace(0, clip.num_frames - 1, min(samples, clip.num_frames)).round().astype(int)):
         playback.seek_frame(int(frame))
-        character.apply_pose()
+        animator.apply_pose()
         character.computed_pose()
         character.skin_palette()
         points = np.vstack([character.vertices[: character.data.drawn, :3], character.joint_world_matrices()[:, :3, 3]])
         lo, hi = np.minimum(lo, points.min(axis=0)), np.maximum(hi, points.max(axis=0))
     playback.seek_time(saved)
-    character._fade = fade
-    character.apply_pose()
+    animator.fade = fade
+    animator.apply_pose()
     character.skinning_path = path
     return lo, hi

@@ -1,8 +1,10 @@
-"""``SkinnedGameObject``: the lab's character. The root owns the mesh and playback; joints are its children.
+"""``SkinnedGameObject``: the lab's character. The root owns the mesh and the pose; joints are its children.
 
-Per frame, as in the lab: ``update(dt)`` samples the clip into the character's :class:`Pose` (every
-joint's local TRS at once) and computes every joint's matrices in one batch; the joint objects read
-their ``local_matrix``/``world_matrix`` from it. ``draw()`` on the root then skins the mesh:
+Per frame, as in the lab: ``update(dt)`` runs the root's components, among them its
+:class:`~engine.animation.animator.Animator` (the one player of clips), which samples the clips into the
+character's :class:`Pose` (every joint's local TRS at once); every joint's matrices are then computed in one
+batch, and the joint objects read their ``local_matrix``/``world_matrix`` from it. ``draw()`` on the root then
+skins the mesh:
 
 - ``"tree"``, the lab's recursion: each joint adds its term of the skinning equation
   (:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves into its slice of the
@@ -24,12 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.animation.blend import Crossfade
+from engine.animation.animator import Animator
 from engine.animation.clip import AnimationClip, Skeleton
-from engine.animation.playback import Playback
 from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
-from engine.course.settings import HANDOUT
 from engine.errors import MismatchError, listed
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
@@ -70,6 +70,10 @@ def _pose_property(field: str, base: property) -> property:
 
 class SkinnedGameObject(GameObject):
     """A joint of a skinned character, or, for the root made by :meth:`load`, the character itself."""
+
+    # whether the tree path calls the lab's functions joint by joint (a handout's student code). The course kit
+    # sets it from outside (``game``'s viewer, the grader): the core knows nothing of handouts
+    lab_functions_default = False
 
     def __init__(self, name: str, character: SkinnedGameObject | None = None, joint_index: int = -1):
         super().__init__(name)
@@ -122,9 +126,12 @@ class SkinnedGameObject(GameObject):
 
     @classmethod
     def instance(cls, data: SkinData, name: str = "character") -> SkinnedGameObject:
-        """A character on shared bind data: its own joints, pose, playback and vertex array."""
+        """A character on shared bind data: its own joints, pose and vertex array, and an :class:`Animator` of its
+        clips (one layer: the base), playing the first."""
         root = cls(name)
         root._init_character(data)
+        if data.clips:
+            root.add_component(Animator(data.clips)).set_clip(0)
         return root
 
     @classmethod
@@ -153,7 +160,7 @@ class SkinnedGameObject(GameObject):
         self.slot = len(data.skeleton.names)  # the root's slot in it: the vertices no joint moves
         self.skinning_path = "tree"
         self.skinning_method = "blend" if data.blend.any() else "linear"  # a dual-quaternion skin says so
-        self.lab_functions = HANDOUT  # the tree path calls the lab's functions per joint (always in a handout)
+        self.lab_functions = SkinnedGameObject.lab_functions_default
         self.mesh_listeners: list[MeshListener] = []
         self.stats = {"joint_visits": 0, "mesh_handoffs": 0, "skin_ms": 0.0}
         self._root_moved = True
@@ -167,11 +174,7 @@ class SkinnedGameObject(GameObject):
             parent = self if data.skeleton.parents[j] < 0 else self.joints[data.skeleton.parents[j]]
             GameObject.add_child(parent, joint)
             self.joints.append(joint)
-        self._fade: Crossfade | None = None
-        self.playback_enabled = True  # False when an Animator component poses the character instead
-        self.clip_index = 0
-        self.playback = Playback(self.clips[0].num_frames, self.clips[0].fps) if self.clips else None
-        self.set_clip(0)
+        self._animator: Animator | None = None
 
     # shared data, by its lab names
     @property
@@ -285,51 +288,27 @@ class SkinnedGameObject(GameObject):
         """(J+1,4,4) skinning matrices ``T_j^W · (T_j^Bind)^-1``, then the root's (for unweighted vertices)."""
         return self.computed_pose().palette()
 
-    # -- playback --------------------------------------------------------------------------------
+    # -- the animator ----------------------------------------------------------------------------
+    def add_clip(self, clip: AnimationClip) -> str:
+        """A clip of this skeleton's joints (in any order) for this character: kept with its data and handed to its
+        animator; returns its name there."""
+        clip = clip.reordered(self.skeleton.names)
+        self.data.clips.append(clip)
+        return self.animator.add_clip(clip) if self.animator is not None else clip.name
+
     @property
-    def clip(self) -> AnimationClip | None:
-        return self.clips[self.clip_index] if self.clips else None
-
-    def set_clip(self, index: int, fade: float = 0.0) -> None:
-        """Play clip ``index`` from its start; with ``fade`` seconds, crossfade from the current clip."""
-        if not self.clips:
-            return
-        old_clip, old = self.clip, self.playback
-        self.clip_index = index % len(self.clips)
-        clip = self.clip
-        self.playback = Playback(clip.num_frames, clip.fps, speed=old.speed, loop=old.loop,
-                                 playing=old.playing, mode=old.mode)
-        fading = fade > 0 and old_clip is not clip
-        self._fade = Crossfade(old_clip, old, fade, Pose(self.skeleton)) if fading else None
-        self.apply_pose()
-
-    def apply_pose(self) -> None:
-        """Sample the clip at the playback position into the pose (crossfading from the old clip)."""
-        clip = self.clip
-        if clip is None:
-            return
-        playback = self.playback
-        self.pose.sample(clip, playback.frame_position, playback.loop)
-        fade = self._fade
-        if fade is not None:
-            fade.pose.sample(fade.clip, fade.playback.frame_position, fade.playback.loop)
-            self.pose.blend_from(fade.pose, fade.weight)
-        self._invalidate_attachments()
+    def animator(self) -> Animator | None:
+        """The character's :class:`Animator` (the first on its root), which plays its clips; None when it has none."""
+        if self._animator is None or self._animator.owner is not self:
+            self._animator = self.get_component(Animator)
+        return self._animator
 
     def update(self, dt: float) -> None:
-        """The root advances playback and poses every joint, then updates components as the scene graph does:
-        its own, its non-joint children, and, parents first, each joint's components and attachments."""
+        """The root updates components as the scene graph does: its own (the :class:`Animator` poses the joints), its
+        non-joint children, and, parents first, each joint's components and attachments."""
         if not self.is_root:
             super().update(dt)
             return
-        playback = self.playback  # None when there are no clips
-        if playback is not None and self.playback_enabled:
-            playback.advance(dt)
-            if self._fade is not None:
-                self._fade.advance(dt * playback.speed if playback.playing else 0.0)
-                if self._fade.done:
-                    self._fade = None
-            self.apply_pose()
         for component in self.components:
             if component.enabled:
                 component.update(dt)
@@ -428,12 +407,10 @@ class SkinnedGameObject(GameObject):
         return skinned
 
     def pose_mesh(self, frame: int | None = None, seconds: float | None = None) -> OBJMesh:
-        """The skinned mesh at a whole frame (0 is the first in the file) or a time, without GL."""
-        if frame is not None:
-            self.playback.seek_frame(frame)
-        elif seconds is not None:
-            self.playback.seek_time(seconds)
-        self.apply_pose()
+        """The skinned mesh at a whole frame (0 is the first in the file) or a time of the animator's clip (or the
+        pose as it stands), without GL."""
+        if self.animator is not None and (frame is not None or seconds is not None):
+            self.animator.seek(frame, seconds)
         self.draw()
         if self.skinning_path == "gpu":
             self.skin_palette()
