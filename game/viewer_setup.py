@@ -49,37 +49,53 @@ def load_character(args):
     return SkinnedGameObject.load(obj, weights, htr, bind=args.bind, bind_pose=bind_pose_of(args))
 
 
-def extra_clips(args, joint_names: list[str]) -> list[tuple[str, object]]:
-    """(source, AnimationClip) for every --htr and --anim given beside a whole character: an FBX's clips are taken
-    for the character's joints (by name, namespaces stripped)."""
+def extra_clips(args, joint_names: list[str]) -> list[tuple[str, object, object]]:
+    """(source, AnimationClip, its rig's Skeleton or None) for every --htr and --anim given beside a whole character:
+    an animation-only FBX whose joints are the character's is taken for those joints (by name, namespaces
+    stripped); any other file comes with its own rig, for retargeting."""
     from engine.animation.clip import AnimationClip
-    out = [(str(p), AnimationClip.load(p)[1]) for p in args.htr or []]
+    from engine.convert.rig_files import load_rig
+    from engine.errors import MismatchError
+    out = [(str(p), *reversed(AnimationClip.load(p))) for p in args.htr or []]
     for path in args.anim or []:
-        if Path(path).suffix.lower() in (".glb", ".gltf"):
-            from engine.convert.gltf import convert as convert_clips
-            converted = convert_clips(path)
-        else:
-            from engine.convert.fbx import convert_fbx
-            converted = convert_fbx(path, strip_namespace=True, joint_names=joint_names)
         stem = Path(path).stem  # the exact clips: every joint's scale as the file has it
-        out += [(f"{path} ({name})", replace(clip, name=f"{stem}_{name}")) for name, clip in converted.exact.items()]
+        if Path(path).suffix.lower() not in (".glb", ".gltf"):
+            from engine.convert.fbx import convert_fbx
+            try:
+                converted = convert_fbx(path, strip_namespace=True, joint_names=joint_names)
+                out += [(f"{path} ({name})", replace(clip, name=f"{stem}_{name}"), None)
+                        for name, clip in converted.exact.items()]
+                continue
+            except MismatchError:  # another rig's joints: its own skeleton, and retargeting
+                pass
+        rig, clips = load_rig(path)
+        out += [(f"{path} ({clip.name})", replace(clip, name=f"{stem}_{clip.name}"), rig) for clip in clips]
     return out
 
 
-def add_clips(character, clips: list[tuple[str, object]]) -> None:
-    """Append clips whose joints are the character's (matched by name, namespaces stripped), or say which are not."""
+def add_clips(character, clips: list[tuple[str, object, object]]) -> None:
+    """Append clips to the character: one whose joints are the character's (by name, namespaces stripped) as it is,
+    one for another rig retargeted onto it (saying so), one with neither a match nor a rig refused."""
+    from engine.animation.retarget import retarget
     from engine.convert.fbx import strip
     from engine.errors import MismatchError, listed
     names = character.skeleton.names
-    for source, clip in clips:
-        clip.joint_names = [strip(n) for n in clip.joint_names]
-        missing = [n for n in names if n not in clip.joint_names]
-        if missing:
-            unknown = [n for n in clip.joint_names if n not in names]
+    for source, clip, rig in clips:
+        stripped = [strip(n) for n in clip.joint_names]
+        missing = [n for n in names if n not in stripped]
+        if not missing:
+            clip.joint_names = stripped
+            character.add_clip(clip)
+            continue
+        if rig is None:
             raise MismatchError(f"{source}: the clip has no track for {len(missing)} of the character's joints "
-                                f"({listed(missing)})" + (f"; its own joints not in the character: {listed(unknown)}"
-                                                          if unknown else ""))
-        character.add_clip(clip)
+                                f"({listed(missing)})")
+        try:
+            moved, joints = retarget(clip, rig, character.skeleton, name=clip.name)
+        except EngineError as exc:
+            raise MismatchError(f"{source}: {exc}") from None
+        warnings.warn(f"{source}: a clip for another rig ({len(rig)} joints): {joints.line()}", stacklevel=2)
+        character.add_clip(moved)
 
 
 def texture_for(character, args) -> Path | None:

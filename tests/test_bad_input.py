@@ -126,9 +126,12 @@ def test_a_clip_for_another_skeleton_is_named_whatever_the_order_of_the_flags(tm
     if order == "foreign first":
         clips.reverse()
     view = run("game", "view", "--headless", *SAMPLE, "--htr", clips[0], "--htr", clips[1], "--frames", "1")
-    assert view.returncode == 1
-    assert view.stderr.strip().startswith(f"error: {tmp_path / 'foreign.htr'}: this clip's skeleton lacks 2 of the 27 "
-                                          "joints guy_weights.xml names (LeftHandEnd, RightHandEnd)")
+    assert view.returncode == 0, view.stderr  # the foreign clip is retargeted (#21), and the line names its file
+    assert f"warning: {tmp_path / 'foreign.htr'}: a clip for another rig (25 joints): retargeted: 25 of 27" in view.stderr
+    alone = run("game", "view", "--headless", *SAMPLE, "--htr", str(tmp_path / "foreign.htr"), "--frames", "1")
+    assert alone.returncode == 1 and alone.stderr.strip().startswith(
+        f"error: {tmp_path / 'foreign.htr'}: this clip's skeleton lacks 2 of the 27 joints guy_weights.xml names "
+        "(LeftHandEnd, RightHandEnd)")
 
 
 def test_info_knows_images_mtl_files_and_draco_gltf(tmp_path, capsys):

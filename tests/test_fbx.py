@@ -142,7 +142,7 @@ def test_info_summarises_fbx_and_gltf(fbx_dir, capsys):
     assert set(json.loads(capsys.readouterr().out)["stacks"]) == {"Default Take", "Base", "Spin", "Wiggle"}
 
 
-def test_the_demo_plays_an_fbx_and_refuses_clips_of_another_skeleton(fbx_dir, tmp_path):
+def test_the_demo_plays_an_fbx_and_refuses_clips_of_a_rig_it_cannot_match(fbx_dir, tmp_path):
     from PIL import Image
     images = []
     for extra in ([], ["--no-mesh"]):  # the character, and the same view without its mesh
@@ -160,8 +160,8 @@ def test_the_demo_plays_an_fbx_and_refuses_clips_of_another_skeleton(fbx_dir, tm
                          cwd=ROOT, timeout=300)
     assert run.returncode == 1
     line = run.stderr.strip().splitlines()[-1]
-    assert "blender_279_sausage_7400_binary.fbx" in line and "has no joint named" in line
-    assert "(45 of the character's 45 joints)" in line
+    assert "blender_279_sausage_7400_binary.fbx" in line and "no joint of the clip's rig (Bottom, Middle, Top)" in line
+    assert "matches one of the target's (LeftFootCtrl," in line
 
 
 def test_an_animation_only_file_converts_to_its_clips_and_plays_on_its_character(fbx_dir, tmp_path):

@@ -16,7 +16,7 @@ import numpy as np
 from engine.animation.pose_kernels import frame_pair
 from engine.errors import MismatchError
 from engine.formats.htr import HTRFile, read_htr
-from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp
+from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp, unpack_stretch
 
 
 def base_pose(htr: HTRFile) -> tuple[np.ndarray, np.ndarray]:
@@ -151,6 +151,13 @@ class AnimationClip:
                                       np.zeros(self.scales.shape + (3,))], axis=-1)
         return np.ascontiguousarray(np.concatenate([self.translations, self.rotations, stretch], axis=-1),
                                     dtype=np.float64)
+
+    def frame_matrices(self) -> np.ndarray:
+        """(F,J,4,4) every frame's local ``T · R · S`` (``S`` the stretch where the clip has one)."""
+        tracks = self.packed_tracks
+        m = compose(tracks[..., :3], tracks[..., 3:7], 1.0)
+        m[..., :3, :3] = m[..., :3, :3] @ unpack_stretch(tracks[..., 7:13])
+        return m
 
     def local_matrices(self, frame_position: float, loop: bool = True) -> np.ndarray:
         t, q, s = self.sample(frame_position, loop)

@@ -11,17 +11,20 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.clip import Skeleton
+from engine.animation.retarget import match_joints
 from engine.errors import MismatchError, listed
 from engine.maths import invert_affine
 
 
 def rebind(skeleton: Skeleton, bind: Skeleton, source: str = "the bind-pose file") -> Skeleton:
-    """``skeleton`` with the bind pose of ``bind`` (joints matched by name; every joint must be there)."""
-    missing = [n for n in skeleton.names if n not in bind]
+    """``skeleton`` with the bind pose of ``bind`` (joints matched by name, exactly or as retargeting normalises
+    them: ``mixamorig:Hips`` is ``Hips``; every joint must be there)."""
+    joints = match_joints(skeleton.names, bind.names)
+    missing = [n for n, s in zip(skeleton.names, joints.source, strict=True) if s < 0]
     if missing:
         raise MismatchError(f"{source}: the bind-pose file has no joint {listed(missing)} ({len(missing)} of the "
                             f"skeleton's {len(skeleton)} joints): is it the same rig?")
-    world = bind.bind_world[[bind.index(n) for n in skeleton.names]]
+    world = bind.bind_world[joints.source]
     local = np.array([world[j] if p < 0 else invert_affine(world[p]) @ world[j]
                       for j, p in enumerate(skeleton.parents)])
     return Skeleton(list(skeleton.names), skeleton.parents.copy(), local)

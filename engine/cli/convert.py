@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from engine.cli.arguments import frame_rate
-from engine.convert.bind_skeleton import is_fbx
+from engine.convert.rig_files import is_fbx
 
 
 def add_parser(sub) -> None:

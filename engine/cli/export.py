@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from engine.errors import EngineError
+from engine.formats.character_files import character_files
 
 # the synthetic grid's size range for 'grid:N': 500,000 vertices peak at 0.8 GB while the GLB is built (2,000,000
 # took 2.4 GB); the bench's largest scaling row is 200,000
@@ -21,19 +22,6 @@ def add_parser(sub) -> None:
     p.add_argument("--htr", type=Path, action="append", help="a clip (repeat for several)")
     p.add_argument("--gltf", type=Path, required=True, help="the .glb file to write")
     p.set_defaults(run=run)
-
-
-def character_files(obj: Path, weights: Path | None, htr: list[Path] | None) -> tuple[Path, Path, list[Path]]:
-    """The OBJ, weights and HTR files of a character named by its OBJ (sibling files by the converter's names)."""
-    weights = weights or obj.with_name(f"{obj.stem}_weights.xml")
-    clips = htr or sorted(p for p in obj.parent.glob(f"{obj.stem}_*") if p.suffix.lower() == ".htr")
-    if not obj.is_file():
-        raise EngineError(f"{obj}: no such OBJ file")
-    if not weights.is_file():
-        raise EngineError(f"{weights}: no weights file for {obj.name} (give --weights)")
-    if not clips:
-        raise EngineError(f"{obj.parent}: no {obj.stem}_*.htr clips beside {obj.name} (give --htr)")
-    return obj, weights, clips
 
 
 def run(args) -> int:

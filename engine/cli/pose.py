@@ -33,7 +33,7 @@ def bind_pose_of(args):
         return None
     if args.bind_pose.suffix.lower() in (".htr",):
         return args.bind_pose
-    from engine.convert.bind_skeleton import load_bind_skeleton
+    from engine.convert.rig_files import load_bind_skeleton
     return load_bind_skeleton(args.bind_pose)
 
 

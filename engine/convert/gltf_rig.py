@@ -21,6 +21,7 @@ import numpy as np
 import pygltflib
 
 from engine.animation.clip import AnimationClip, Skeleton
+from engine.animation.htr_export import clip_to_htr
 from engine.convert import gltf_reader as gr
 from engine.errors import FormatError, listed
 from engine.formats.htr import HTRFile
@@ -28,18 +29,11 @@ from engine.maths import (
     compose,
     decompose,
     invert_affine,
-    matrix_to_euler,
     polar,
-    quat_multiply,
-    quat_to_matrix,
     unpack_stretch,
 )
 
 M_TO_CM = 100.0
-ORDER = "ZYX"
-HEADER = {"FileType": "htr", "DataType": "HTRS", "FileVersion": "1", "EulerRotationOrder": ORDER,
-          "CalibrationUnits": "mm", "RotationUnits": "Degrees", "GlobalAxisofGravity": "Y", "BoneLengthAxis": "Y",
-          "ScaleFactor": "1.00"}
 
 
 def to_cm(m: np.ndarray) -> np.ndarray:
@@ -177,14 +171,4 @@ def clip_htr(rig: Rig, joint_world: np.ndarray, fps: float, name: str, path=None
     """An HTR of the rig for joint world transforms ``joint_world`` (F,J,4,4, metres) sampled at ``fps``: one
     scale per joint and frame (the mean of a non-uniform one)."""
     lt, lq, ls = decompose(rig_locals(rig, joint_world, name, path))
-    frame_q = quat_multiply(rig.base_q[None] * np.array([-1, -1, -1, 1]), lq)  # R(base)^-1 · R(local)
-    frames = np.zeros((len(rig.nodes), len(joint_world), 7))
-    frames[..., :3] = np.swapaxes(lt - rig.base_t[None], 0, 1) * 10.0  # mm
-    frames[..., 3:6] = np.swapaxes(matrix_to_euler(quat_to_matrix(frame_q), ORDER), 0, 1)
-    frames[..., 6] = np.swapaxes(ls.mean(axis=2), 0, 1)
-    base = np.zeros((len(rig.nodes), 7))
-    base[:, :3] = rig.base_t * 10.0
-    base[:, 3:6] = matrix_to_euler(quat_to_matrix(rig.base_q), ORDER)
-    base[:, 6] = np.linalg.norm(rig.base_t, axis=1) * 10.0
-    return HTRFile(list(rig.names), [rig.names[p] if p >= 0 else None for p in rig.parents], base, frames,
-                   np.arange(len(joint_world)), dict(HEADER, DataFrameRate=f"{fps:g}"))
+    return clip_to_htr(rig_skeleton(rig), AnimationClip(name, fps, lt, lq, ls.mean(axis=2), list(rig.names)))

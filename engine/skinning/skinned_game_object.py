@@ -21,6 +21,7 @@ with :meth:`instance` share one :class:`SkinData` and each has its own pose and 
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from engine.animation.animator import Animator
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
+from engine.animation.retarget import retarget
 from engine.errors import MismatchError, listed
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
@@ -68,6 +70,34 @@ def _pose_property(field: str, base: property) -> property:
     return property(get, set_)
 
 
+def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
+               bind: Skeleton | None = None) -> tuple[Skeleton, list[AnimationClip]]:
+    """The character's skeleton and every HTR's clip for it. The skeleton is the first HTR whose joints include
+    every joint the weights name, or else the ``bind`` skeleton (``--bind-pose``) if it has them. A clip for
+    another rig is retargeted onto it (:mod:`engine.animation.retarget`), with a warning that says so. Neither:
+    the first HTR is named, with what it lacks."""
+    loaded = [AnimationClip.load(p) for p in paths]
+    fits = [all(n in clip.joint_names for n in skin.joint_names) for _, clip in loaded]
+    if any(fits):
+        skeleton = loaded[fits.index(True)][0]
+    elif bind is not None and all(n in bind for n in skin.joint_names):
+        skeleton = bind
+    else:
+        lacking = [n for n in skin.joint_names if n not in loaded[0][1].joint_names]
+        raise MismatchError(f"{paths[0]}: this clip's skeleton lacks {len(lacking)} of the {len(skin.joint_names)} "
+                            f"joints {weights_name} names ({listed(lacking, 5)}): it cannot be this mesh's skeleton "
+                            "(with --bind-pose FILE of the mesh's rig, it is retargeted onto that rig)")
+    clips = []
+    for path, (rig, clip) in zip(paths, loaded, strict=True):
+        if all(n in clip.joint_names for n in skeleton.names):
+            clips.append(clip)
+            continue
+        moved, joints = retarget(clip, rig, skeleton)
+        warnings.warn(f"{path}: a clip for another rig ({len(rig)} joints): {joints.line()}", stacklevel=3)
+        clips.append(moved)
+    return skeleton, clips
+
+
 class SkinnedGameObject(GameObject):
     """A joint of a skinned character, or, for the root made by :meth:`load`, the character itself."""
 
@@ -97,22 +127,14 @@ class SkinnedGameObject(GameObject):
         the same rig (an HTR path, or a :class:`Skeleton` read from an FBX or glTF), for an HTR whose base pose is
         no bind pose. A base pose that cannot be the mesh's bind pose is refused (a :class:`MismatchError`)."""
         paths = [htr] if isinstance(htr, (str, Path)) else list(htr)
-        skeleton, first = AnimationClip.load(paths[0])
-        clips = [first] + [AnimationClip.load(p)[1] for p in paths[1:]]
         skin = read_weights(weights)
-        for path, clip in zip(paths, clips, strict=True):  # each clip against the character (its weights), so the
-            lacking = [n for n in skin.joint_names if n not in clip.joint_names]  # file named is the odd one out
-            if lacking:
-                raise MismatchError(f"{path}: this clip's skeleton lacks {len(lacking)} of the {len(skin.joint_names)} "
-                                    f"joints {Path(weights).name} names ({listed(lacking, 5)}): is it for another rig?")
-            others = [n for n in skeleton.names if n not in clip.joint_names]
-            if others:
-                raise MismatchError(f"{path}: this clip has no track for {len(others)} joints of {Path(paths[0]).name}'s "
-                                    f"skeleton ({listed(others, 5)}): is it for another rig?")
+        bind_skeleton = None
         source = str(paths[0])
         if bind_pose is not None:
             source = str(bind_pose) if not isinstance(bind_pose, Skeleton) else "the bind pose given"
             bind_skeleton = AnimationClip.load(bind_pose)[0] if not isinstance(bind_pose, Skeleton) else bind_pose
+        skeleton, clips = _clips_for(paths, skin, Path(weights).name, bind_skeleton)
+        if bind_skeleton is not None and skeleton is not bind_skeleton:
             skeleton = rebind(skeleton, bind_skeleton, source)
         data = SkinData.build(read_obj(obj), skin, skeleton, clips, bind)
         require_fit(data.mesh.positions, data.binding.matrix, skeleton, source, str(obj))

@@ -1,0 +1,234 @@
+"""Retargeting (issue #21): joint mapping, the transfer relative to bind poses, hips scaled by hip height, feet kept
+by two-bone IK, the command, and clips for another rig in pose and the viewer. Rigs are made at test time from the
+sample (renamed, reoriented, rescaled) and taken from the shared files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.animation.clip import AnimationClip, Skeleton, world_from_local
+from engine.animation.ik import rotate, two_bone_rotations
+from engine.animation.retarget import leg_chains, match_joints, normalised, retarget
+from engine.cli import main
+from engine.formats.htr import read_htr
+from engine.maths import euler_to_quat, quat_to_matrix
+from tests.conftest import ASSETS, LAB, SHARED
+
+WALK = ASSETS / "guy_walk.htr"
+
+
+def sample():
+    return AnimationClip.load(WALK)
+
+
+def worlds(clip: AnimationClip, skeleton: Skeleton) -> np.ndarray:
+    return world_from_local(clip.reordered(skeleton.names).frame_matrices(), skeleton.parents)
+
+
+def reoriented(skeleton: Skeleton, prefix: str = "mixamorig:", seed: int = 3) -> Skeleton:
+    """The same rig (joint positions) renamed, every joint's bind frame turned by a random rotation."""
+    turn = quat_to_matrix(euler_to_quat(np.random.default_rng(seed).uniform(-90, 90, (len(skeleton), 3)), "ZYX"))
+    local = skeleton.bind_local.copy()
+    for j, p in enumerate(skeleton.parents):
+        above = turn[p].T if p >= 0 else np.eye(3)
+        local[j, :3, :3] = above @ skeleton.bind_local[j, :3, :3] @ turn[j]
+        local[j, :3, 3] = above @ skeleton.bind_local[j, :3, 3]
+    names = [prefix + n.replace("Toe_End", "ToeEnd") for n in skeleton.names]
+    return Skeleton(names, skeleton.parents.copy(), local)
+
+
+def height(skeleton: Skeleton) -> float:
+    return float(np.ptp(skeleton.bind_world[:, :3, 3], axis=0).max())
+
+
+# -- mapping ------------------------------------------------------------------------------------------------------------
+def test_joints_match_exactly_then_by_normalised_name_then_by_a_map():
+    assert normalised("mixamorig:Left_Toe-End") == normalised("LeftToeEnd") == "lefttoeend"
+    target = ["Hips", "LeftToe_End", "Spine", "Tail", "Jaw"]
+    source = ["Character1_Hips", "Character1_LeftToeEnd", "Character1_Spine", "Character1_Eye", "Character1_Chin"]
+    joints = match_joints(target, source, {"Jaw": "Character1_Chin"})
+    assert [source[s] if s >= 0 else None for s in joints.source] == \
+        ["Character1_Hips", "Character1_LeftToeEnd", "Character1_Spine", None, "Character1_Chin"]
+    assert joints.how == ["name", "name", "name", "", "map"] and joints.unmatched_sources == ["Character1_Eye"]
+    assert joints.line() == ("retargeted: 4 of 5 joints matched (3 name, 1 map); the other 1 keep their bind pose; "
+                             "1 source joints unused")
+    assert "  Tail: no source, bind pose" in joints.lines()
+    namespaced = match_joints(["Hips", "Spine"], ["bombot2_test:Hips", "bombot2_test:Spine"])
+    assert namespaced.matched == 2
+
+
+def test_a_rig_renamed_and_reoriented_gets_the_same_world_joint_positions():
+    skeleton, walk = sample()
+    target = reoriented(skeleton)
+    out, joints = retarget(walk, skeleton, target)
+    assert joints.matched == len(target)
+    error = np.abs(worlds(out, target)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-6 * height(skeleton), error
+
+
+def test_bones_half_as_long_again_scale_the_root_path_and_keep_the_rotations():
+    skeleton, walk = sample()
+    local = skeleton.bind_local.copy()
+    local[:, :3, 3] *= 1.5
+    big = Skeleton(skeleton.names, skeleton.parents.copy(), local)
+    walk = walk.reordered(skeleton.names)
+    walk.translations[:, 0] += np.linspace([0, 0, 0], [0, 0, 60], walk.num_frames)  # the hips travel 60 cm
+    walk.__dict__.pop("packed_tracks", None)
+    out, _ = retarget(walk, skeleton, big)
+    a, b = worlds(walk, skeleton), worlds(out, big)
+    np.testing.assert_allclose(b[:, 0, :3, 3], 1.5 * a[:, 0, :3, 3], atol=1e-9)
+    np.testing.assert_allclose(b[..., :3, :3], a[..., :3, :3], atol=1e-9)
+
+
+def other_proportions():
+    """The sample's skeleton with shorter thighs and longer shins, the hips raised so the feet stay on the ground."""
+    skeleton, walk = sample()
+    local = skeleton.bind_local.copy()
+    for side in ("Left", "Right"):
+        local[skeleton.index(f"{side}Leg"), :3, 3] *= 0.8
+        local[skeleton.index(f"{side}Foot"), :3, 3] *= 1.3
+    shifted = Skeleton(skeleton.names, skeleton.parents.copy(), local)
+    ankle = skeleton.index("LeftFoot")
+    local[0, 1, 3] += skeleton.bind_world[ankle, 1, 3] - shifted.bind_world[ankle, 1, 3]
+    return skeleton, walk, Skeleton(skeleton.names, skeleton.parents.copy(), local)
+
+
+def test_keep_feet_holds_the_contact_ankle_at_its_height_on_another_build():
+    skeleton, walk, target = other_proportions()
+    source = worlds(walk, skeleton)
+    for keep, bound in ((False, None), (True, 1.0)):
+        out, _ = retarget(walk, skeleton, target, keep_feet=keep)
+        w = worlds(out, target)
+        worst = 0.0
+        for hip, knee, ankle in leg_chains(target):
+            contact = source[:, ankle, 1, 3] <= source[:, ankle, 1, 3].min() + 2.0
+            worst = max(worst, float(np.abs(w[contact, ankle, 1, 3] - target.bind_world[ankle, 1, 3]).max()))
+            lengths = np.linalg.norm(w[:, knee, :3, 3] - w[:, hip, :3, 3], axis=1)
+            assert np.ptp(lengths) < 1e-6  # bone lengths stay the target's
+        if bound is None:
+            assert worst > 2.0  # without IK the longer shins sink or float the stance foot
+        else:
+            assert worst <= bound, worst
+
+
+def test_a_source_with_a_zero_base_pose_takes_its_hip_height_from_its_frames(tmp_path):
+    from tests.test_wild import zero_base_htr
+    skeleton, walk = sample()
+    zero_skeleton, zero_walk = AnimationClip.load(zero_base_htr(tmp_path / "zero.htr"))
+    out, joints = retarget(zero_walk, zero_skeleton, skeleton)
+    assert joints.matched == len(skeleton)
+    hips = worlds(out, skeleton)[:, 0, 1, 3]
+    assert abs(hips[0] - skeleton.bind_world[0, 1, 3]) < 1e-6  # its first frame's hips: this rig's hip height
+    np.testing.assert_allclose(worlds(out, skeleton)[..., :3, :3], worlds(walk, skeleton)[..., :3, :3], atol=1e-9)
+
+
+# -- the two-bone solver -----------------------------------------------------------------------------------------------
+def test_two_bone_ik_reaches_what_it_can_keeps_lengths_and_bends_to_the_pole():
+    rng = np.random.default_rng(0)
+    root = rng.normal(size=(500, 3))
+    middle = root + rng.normal(size=(500, 3)) * 30
+    tip = middle + rng.normal(size=(500, 3)) * 30
+    upper, lower = np.linalg.norm(middle - root, axis=1), np.linalg.norm(tip - middle, axis=1)
+    target = root + rng.normal(size=(500, 3)) * (upper + lower)[:, None] * 0.6
+    pole = root + rng.normal(size=(500, 3)) * 30
+    q_root, q_middle = two_bone_rotations(root, middle, tip, target, pole)
+    new_middle = root + rotate(q_root, middle - root)
+    new_tip = new_middle + rotate(q_middle, rotate(q_root, tip - middle))
+    distance = np.linalg.norm(target - root, axis=1)
+    reachable = (distance <= upper + lower) & (distance >= np.abs(upper - lower))
+    assert np.linalg.norm(new_tip - target, axis=1)[reachable].max() < 1e-3  # well within 0.1 cm
+    assert np.abs(np.linalg.norm(new_middle - root, axis=1) - upper).max() < 1e-6
+    assert np.abs(np.linalg.norm(new_tip - new_middle, axis=1) - lower).max() < 1e-6
+    far = distance > upper + lower  # out of reach: straight at it, lengths kept
+    aim = (target - root)[far] / distance[far, None]
+    np.testing.assert_allclose((new_tip - root)[far] / (upper + lower)[far, None], aim, atol=1e-6)
+    normal = np.cross(target - root, pole - root)
+    assert (np.sum(np.cross(target - root, new_middle - root) * normal, axis=1)[reachable] > -1e-6).all()
+
+
+# -- the command and the tools --------------------------------------------------------------------------------------------
+def test_retarget_writes_an_htr_that_plays_the_same_poses(tmp_path, capsys):
+    skeleton, walk = sample()
+    from engine.animation.htr_export import clip_to_htr
+    from engine.formats.htr import write_htr
+    target = reoriented(skeleton)
+    write_htr(clip_to_htr(target, AnimationClip("rest", 30.0, target.bind_local[None, :, :3, 3].copy(),
+                                                 np.array([euler_to_quat(np.zeros(3), "ZYX")] * len(target))[None],
+                                                 np.ones((1, len(target))), target.names)), tmp_path / "rig.htr")
+    (tmp_path / "map.toml").write_text('"mixamorig:LeftToeEnd" = "LeftToe_End"\n')
+    assert main(["retarget", str(WALK), "--to", str(tmp_path / "rig.htr"), "--out", str(tmp_path / "walk.htr"),
+                 "--map", str(tmp_path / "map.toml"), "--verbose"]) == 0
+    out = capsys.readouterr().out
+    assert "retargeted: 27 of 27 joints matched (" in out and "1 map" in out
+    assert "  mixamorig:Hips ← Hips (name)" in out
+    rig, played = AnimationClip.load(tmp_path / "walk.htr")
+    error = np.abs(worlds(played, rig)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-4 * height(skeleton), error
+
+
+def test_a_map_file_that_is_not_a_map_is_one_line(tmp_path, capsys):
+    (tmp_path / "map.toml").write_text("Hips = 3\n")
+    assert main(["retarget", str(WALK), "--to", str(WALK), "--out", str(tmp_path / "x.htr"), "--map",
+                 str(tmp_path / "map.toml")]) == 1
+    assert capsys.readouterr().err.strip() == (f"error: {tmp_path / 'map.toml'}:key 'Hips': a joint map line is "
+                                               "target = \"source joint\", got 3")
+
+
+def test_pose_and_the_viewer_retarget_a_clip_for_another_rig_and_say_so(tmp_path, capsys):
+    skeleton, walk = sample()
+    from engine.animation.htr_export import clip_to_htr
+    from engine.formats.htr import write_htr
+    write_htr(clip_to_htr(reoriented(skeleton, "Character1_"), retarget(walk, skeleton, reoriented(skeleton,
+              "Character1_"))[0]), tmp_path / "foreign.htr")
+    files = ["--obj", str(ASSETS / "guy.obj"), "--weights", str(ASSETS / "guy_weights.xml")]
+    with pytest.warns(UserWarning, match=r"foreign.htr: a clip for another rig \(27 joints\): retargeted: 27 of 27 "
+                      "joints matched"):
+        assert main(["pose", *files, "--htr", str(tmp_path / "foreign.htr"), "--bind-pose",
+                     str(ASSETS / "guy_idle.htr"), "--frame", "9", "--out", str(tmp_path / "p.obj")]) == 0
+    from engine.formats.obj import read_obj
+    from engine.skinning import SkinnedGameObject
+    expected = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", WALK).pose_mesh(frame=9)
+    assert np.abs(read_obj(tmp_path / "p.obj").positions - expected.positions).max() < 1e-3
+
+
+def edge_stretch(character, clip: int) -> float:
+    """The largest ratio of a mesh edge's length to its bind length over every frame of a clip."""
+    mesh = character.bind_mesh
+    tri = mesh.corner_v[mesh.triangles]
+    edges = np.unique(np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1), axis=0)
+    bind = np.linalg.norm(mesh.positions[edges[:, 0]] - mesh.positions[edges[:, 1]], axis=1)
+    keep = bind > 1e-6
+    character.animator.set_clip(clip)
+    worst = 0.0
+    for frame in range(character.animator.current.num_frames):
+        p = character.pose_mesh(frame=frame).positions
+        worst = max(worst, float((np.linalg.norm(p[edges[keep, 0]] - p[edges[keep, 1]], axis=1) / bind[keep]).max()))
+    return worst
+
+
+@pytest.mark.parametrize("source", ["lab jab (a Mixamo rig, 41 joints)", "Kenney (Maya FBX, 45 joints)"])
+def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_path, source):
+    import warnings
+
+    from engine.skinning import SkinnedGameObject
+    from game.app import main as game
+    if source.startswith("lab"):
+        if not (LAB / "jab.HTR").exists():
+            pytest.skip("no lab files")
+        clip = LAB / "jab.HTR"
+    else:
+        kenney = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
+        if not kenney.exists():
+            pytest.skip("no FBX files")
+        clip = tmp_path / "kenney.htr"
+        assert main(["retarget", str(kenney), "--to", str(WALK), "--out", str(clip), "--keep-feet"]) == 0
+    files = ["--obj", str(ASSETS / "guy.obj"), "--weights", str(ASSETS / "guy_weights.xml"), "--htr", str(WALK),
+             "--htr", str(clip)]
+    assert game(["view", "--headless", *files, "--clip", "1", "--frames", "20", "--size", "96x96", "--screenshot",
+                 str(tmp_path / "shot.png")]) == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [WALK, clip])
+    assert edge_stretch(guy, 1) < 5.0  # the lab's own jab reaches 3x
+    assert read_htr(WALK).num_frames > 0
