@@ -29,7 +29,7 @@ def log_path(text: str) -> Path:
 
 
 VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose")
-SCENE_ONLY = ("npcs", "script", "input", "log")
+SCENE_ONLY = ("scene", "npcs", "script", "input", "log")
 
 
 def parser(viewer: bool = False) -> argparse.ArgumentParser:
@@ -76,7 +76,9 @@ def parser(viewer: bool = False) -> argparse.ArgumentParser:
     # naming where it belongs (python -m game), not as an unknown word
     hidden = argparse.SUPPRESS if viewer else None
     scene = p.add_argument_group(None if viewer else "the playable scene")
-    scene.add_argument("--npcs", type=count, help=hidden or "NPC characters around the player (default 8)")
+    scene.add_argument("--scene", type=Path, help=hidden or "play this scene file (TOML; default "
+                       "game/scenes/sample.toml)")
+    scene.add_argument("--npcs", type=count, help=hidden or "NPC characters around the player (default: the scene's)")
     scripted = scene.add_mutually_exclusive_group()
     scripted.add_argument("--script", type=Path,
                           help=hidden or "input script file: hold KEYS SECONDS / tap KEYS / wait SECONDS")

@@ -13,7 +13,7 @@ from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 from engine.formats.files import atomic_write_text
 from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
-from engine.gameplay.sample_scene import attach_view, build, frame_record
+from engine.gameplay.playable import attach_view, build_scene, frame_record
 from game.headless import write_outputs
 from game.viewer_setup import texture_for, texture_missing, toggle_dual_quaternions
 
@@ -33,8 +33,11 @@ def script_of(args):
 
 
 def make_game(args):
-    game = build(npcs=8 if args.npcs is None else args.npcs, script=script_of(args),
-                 path="tree" if HANDOUT else ("gpu" if args.gpu else "palette"))
+    from game.scenes import SAMPLE_SCENE
+    game = build_scene(args.scene or SAMPLE_SCENE, npcs=args.npcs, script=script_of(args),
+                       path="tree" if HANDOUT else ("gpu" if args.gpu else "palette"))
+    if game.player is None:
+        raise EngineError(f"{args.scene}: the scene has no player (role = \"player\") to play")
     if args.skinning is not None:
         for character in [game.player, *game.npcs]:
             character.skinning_method = args.skinning
@@ -87,8 +90,8 @@ def run_scene_headless(args) -> int:
     if args.log is not None:
         atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
         print(f"wrote {args.log} ({len(log)} frames)")
-    write_outputs(args, game.player, last, images, f"t {game.scene.time:.2f} s, {1 + len(game.npcs)} characters")
-    print(frame_costs(update_ms, draw_ms, 1 + len(game.npcs)))
+    write_outputs(args, game.player, last, images, f"t {game.scene.time:.2f} s, {len(game.characters)} characters")
+    print(frame_costs(update_ms, draw_ms, len(game.characters)))
     window.close()
     return 0
 
@@ -140,7 +143,7 @@ def run_scene_window(args) -> int:
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
         hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
         hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
-                    f"fps {state['fps']:.0f}   characters {1 + len(game.npcs)}   skinning {game.player.skinning_path}, "
+                    f"fps {state['fps']:.0f}   characters {len(game.characters)}   skinning {game.player.skinning_path}, "
                     f"{game.player.skinning_method}   H: help")
         hud.draw()
         if state["help"] and window.width >= 440 and window.height >= 200:

@@ -14,14 +14,20 @@ from engine.animation.animator import Animator
 from engine.animation.layers import joint_mask
 from engine.errors import EngineError
 from engine.gameplay.input import InputState, ScriptedInput, parse_script
-from engine.gameplay.sample_scene import attach_view, build, frame_record
+from engine.gameplay.playable import attach_view, build_scene, frame_record
 from engine.gameplay.wander import WanderingController
 from engine.maths import quat_multiply
 from engine.rendering.camera import ground_axes
 from engine.scene.scene import Scene
+from game.scenes import SAMPLE_SCENE
 from tests.conftest import ROOT
 
 STEP = 1 / 60
+
+
+def build(npcs: int = 8, script=None, path: str = "palette"):
+    """The demo's scene (game/scenes/sample.toml) with ``npcs`` NPCs."""
+    return build_scene(SAMPLE_SCENE, npcs=npcs, script=script, path=path)
 
 
 def play(script: str, seconds: float, npcs: int = 0):

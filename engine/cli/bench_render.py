@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
 SIZE = (640, 480)
+
+SAMPLE_SCENE = Path(__file__).resolve().parents[2] / "game" / "scenes" / "sample.toml"  # the demo's scene (data)
 
 
 def run_render(frames: int) -> None:
@@ -42,10 +45,10 @@ def run_render(frames: int) -> None:
 def scene_row(path: str, frames: int) -> None:
     """The playable scene (player + 8 NPCs) rendered headless: update, skinning and upload, render, read back."""
     from engine.gameplay.input import parse_script
-    from engine.gameplay.sample_scene import attach_view, build
+    from engine.gameplay.playable import attach_view, build_scene
     from engine.rendering.offscreen import Offscreen
 
-    game = build(npcs=8, script=parse_script("hold W 1000"), path=path)
+    game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("hold W 1000"), path=path)
     view = attach_view(game, game.player.bind_mesh.texture_path)
     target = Offscreen(*SIZE)
     game.camera.aspect = SIZE[0] / SIZE[1]

@@ -64,6 +64,7 @@ class MeshRenderer:
         self.texture = self._texture(texture) if texture is not None else None
         self.parts = self._parts(materials, base_colour)
         self.use_texture = any(part.texture is not None for part in self.parts)
+        self.tint = (1.0, 1.0, 1.0)
         check_gl(f"{type(self).__name__} init")
 
     def _texture(self, path: Path) -> int | None:
@@ -131,6 +132,7 @@ class MeshRenderer:
         upload_matrix(p, "view_projection", view_projection)
         p["eye"] = tuple(float(x) for x in eye)
         p["light_direction"] = tuple(light)
+        p["tint"] = self.tint
         p["diffuse_map"] = 0
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)

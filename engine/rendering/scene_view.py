@@ -19,6 +19,7 @@ from engine.rendering.mesh_renderer import MeshRenderer
 from engine.rendering.shapes import disc_fan
 
 SKY = (0.55, 0.62, 0.70)
+LIGHT = (0.4, 0.9, 0.6)  # towards the light
 
 
 class ShadowRenderer:
@@ -60,13 +61,15 @@ class ShadowRenderer:
 class SceneView:
     """The camera and everything drawn for a scene; :meth:`render` draws one frame into the bound target."""
 
-    def __init__(self, camera: OrbitCamera | None = None, capacity: int = 64):
+    def __init__(self, camera: OrbitCamera | None = None, capacity: int = 64, sky=SKY, light=LIGHT):
         self.camera = camera or OrbitCamera()
+        self.sky, self.light = tuple(sky), tuple(light)
         self.characters: list[tuple[object, MeshRenderer]] = []
         self.props: list[MeshRenderer] = []
         self.ground: MeshRenderer | None = None
         self.grid = LineRenderer(4000)
-        self.grid.set(*grid(half=1500.0, step=100.0, colour=(0.36, 0.42, 0.36)))
+        self.show_grid = True
+        self.set_grid(True, 1500.0, 100.0, (0.36, 0.42, 0.36))
         self.shadows = ShadowRenderer(capacity)
         self.shadow_radius = 28.0
         self._textures: dict = {}  # every character's textures, loaded once
@@ -96,25 +99,32 @@ class SceneView:
         self.ground = MeshRenderer(vertices, indices.reshape(-1), None, base_colour=colour)
         self.ground.upload(vertices)
 
+    def set_grid(self, shown: bool, half: float, step: float, colour) -> None:
+        """The ground's grid: ``half`` its half width, ``step`` between lines (cm); at most 4000 line ends."""
+        self.show_grid = shown
+        step = max(float(step), 2 * half / 999)  # within the line buffer
+        self.grid.set(*grid(half=half, step=step, colour=tuple(colour)))
+
     def render(self) -> None:
         start = time.perf_counter()
         cam = self.camera
-        gl.glClearColor(*SKY, 1.0)
+        gl.glClearColor(*self.sky, 1.0)
         gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
         gl.glEnable(gl.GL_DEPTH_TEST)
         vp = cam.view_projection()
         if self.ground is not None:
-            self.ground.draw(vp, cam.eye)
+            self.ground.draw(vp, cam.eye, self.light)
         gl.glDisable(gl.GL_DEPTH_TEST)  # on the ground plane: over the ground, under what is drawn next
-        self.grid.draw(vp)
+        if self.show_grid:
+            self.grid.draw(vp)
         if self.characters:
             self.shadows.set(np.array([c.world_position for c, _ in self.characters]), self.shadow_radius)
             self.shadows.draw(vp)
         gl.glEnable(gl.GL_DEPTH_TEST)
         for prop in self.props:
-            prop.draw(vp, cam.eye)
+            prop.draw(vp, cam.eye, self.light)
         for _, renderer in self.characters:
-            renderer.draw(vp, cam.eye)
+            renderer.draw(vp, cam.eye, self.light)
         gl.glFinish()
         self.timing["draw_ms"] = (time.perf_counter() - start) * 1000
 

@@ -22,6 +22,28 @@ def box(centre, size) -> tuple[np.ndarray, np.ndarray]:
     return np.array(vertices, np.float32), np.array(indices, np.uint32)
 
 
+def ramp(centre, size) -> tuple[np.ndarray, np.ndarray]:
+    """A wedge in the box ``centre``/``size``: its floor, its back wall at +z and the slope rising from -z to +z (the
+    two triangular sides too), each face with its own normals."""
+    c, h = np.asarray(centre, float), np.asarray(size, float) / 2
+    lo, hi = c - h, c + h
+    p = {name: np.array(v, float) for name, v in {
+        "a": (lo[0], lo[1], lo[2]), "b": (hi[0], lo[1], lo[2]), "c": (hi[0], lo[1], hi[2]), "d": (lo[0], lo[1], hi[2]),
+        "e": (lo[0], hi[1], hi[2]), "f": (hi[0], hi[1], hi[2])}.items()}
+    faces = [("a", "b", "c", "d"), ("d", "c", "f", "e"), ("a", "e", "f", "b"), ("a", "d", "e"), ("b", "f", "c")]
+    vertices, indices = [], []
+    for face in faces:
+        corners = [p[k] for k in face]
+        normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+        normal /= np.linalg.norm(normal)
+        if np.dot(normal, np.mean(corners, axis=0) - c) < 0:  # outwards
+            normal = -normal
+        first = len(vertices)
+        vertices += [[*q, *normal, 0.0, 0.0] for q in corners]
+        indices += [[first, first + k, first + k + 1] for k in range(1, len(corners) - 1)]
+    return np.array(vertices, np.float32), np.array(indices, np.uint32)
+
+
 def merge(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     """Several shapes as one vertex array and one index array."""
     offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])

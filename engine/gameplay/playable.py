@@ -1,0 +1,255 @@
+"""A playable scene made from a scene file: characters with their roles and components, props, ground, camera.
+
+:func:`build_scene` makes it without any GL (tests and the benchmark drive it with scripted input);
+:func:`attach_view` adds the renderer; :func:`frame_record` is one line of the game's ``--log``. The scene's
+content (which characters, which props) is data: ``game/scenes/sample.toml`` is the demo's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engine.animation.animator import Animator
+from engine.animation.retarget import leg_chains
+from engine.animation.stride import stride_speed
+from engine.gameplay.controller import CharacterController
+from engine.gameplay.follow_camera import FollowCamera
+from engine.gameplay.input import Command, InputState, ScriptedInput
+from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
+from engine.gameplay.wander import WanderingController
+from engine.rendering.camera import OrbitCamera
+from engine.scene.component import Component
+from engine.scene.scene import Scene
+from engine.skinning import SkinnedGameObject
+
+GROUND = {"size": [3200.0, 3200.0], "colour": [0.46, 0.52, 0.42], "grid": True, "grid_step": 100.0,
+          "grid_colour": [0.36, 0.42, 0.36]}
+LIGHT = {"direction": [0.4, 0.9, 0.6], "sky": [0.55, 0.62, 0.70]}
+
+
+class PlayerActions(Component):
+    """Presses of jab and wave start the upper-body layer (so they work while walking)."""
+
+    def __init__(self, state: InputState, animator: Animator):
+        self.state, self.animator = state, animator
+
+    def update(self, dt: float) -> None:
+        for action in ("jab", "wave"):
+            if self.state.consume(action) and action in self.animator.clips:
+                self.animator.trigger("upper", action)
+
+
+@dataclass
+class Playable:
+    scene: Scene
+    player: SkinnedGameObject | None
+    npcs: list[SkinnedGameObject]
+    input: InputState
+    camera: OrbitCamera
+    follow: FollowCamera | None
+    walk_speed: float
+    run_speed: float
+    script: ScriptedInput | None = None
+    view: object = None
+    feet: tuple[int, int] = field(default=(0, 0))
+    others: list[SkinnedGameObject] = field(default_factory=list)  # idle and clip characters
+    props: list[dict] = field(default_factory=list)
+    ground: dict = field(default_factory=lambda: dict(GROUND))
+    light: dict = field(default_factory=lambda: dict(LIGHT))
+    tints: dict[int, tuple] = field(default_factory=dict)  # id(character) → colour
+
+    @property
+    def characters(self) -> list[SkinnedGameObject]:
+        return [c for c in [self.player, *self.npcs, *self.others] if c is not None]
+
+
+def _model(spec: SceneSpec, entry: dict, cache: dict):
+    """The shared data of an entry's model (loaded once per model for the whole scene)."""
+    if "obj" in entry:
+        htr = [entry["htr"]] if isinstance(entry["htr"], str) else entry["htr"]
+        key = ("lab", entry["obj"], entry["weights"], tuple(htr))
+    else:
+        key = ("model", entry.get("model", "sample"))
+    if key not in cache:
+        if key[0] == "lab":
+            character = SkinnedGameObject.load(spec.relative(entry["obj"]), spec.relative(entry["weights"]),
+                                               [spec.relative(h) for h in htr])
+        elif key[1] == "sample":
+            from engine.skinning.sample import load_sample
+            character = load_sample()
+        elif key[1].lower().endswith((".glb", ".gltf")):
+            from engine.convert.gltf import load_gltf_character
+            character = load_gltf_character(spec.relative(key[1]))
+        else:
+            from engine.convert.fbx import load_fbx_character
+            character = load_fbx_character(spec.relative(key[1]))
+        cache[key] = character.data
+    return cache[key]
+
+
+def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data) -> dict[str, object]:
+    """The entry's roles for clips (idle, walk, run, jab, wave, and its own ``clip``) → the model's clips."""
+    names = [c.name for c in data.clips]
+
+    def find(wanted: str, key: str):
+        match = [c for c in data.clips if c.name == wanted or c.name.endswith("_" + wanted)]
+        if not match:
+            raise scene_error(spec, table, index, key, f"the model has no clip {wanted!r}; it has {', '.join(names)}")
+        return match[0]
+    wanted = {"idle": "idle", "walk": "walk", "run": "run", "jab": "jab", "wave": "wave"}
+    given = {**entry.get("clips", {}), **entry.get("actions", {})}
+    out = {}
+    for role, name in {**wanted, **given}.items():
+        if role in given or any(c.name == name or c.name.endswith("_" + name) for c in data.clips):
+            out[role] = find(str(name), "clips" if role in entry.get("clips", {}) else "actions")
+    if "clip" in entry:
+        out["clip"] = find(entry["clip"], "clip")
+    if entry.get("role", "npc") in ("player", "npc") and ("idle" not in out or "walk" not in out):
+        raise scene_error(spec, table, index, "clips", "a player or an NPC needs idle and walk clips: clips = "
+                          f"{{ idle = \"...\", walk = \"...\" }} (the model has {', '.join(names)})")
+    return out
+
+
+def _speeds(spec: SceneSpec, table: str, index: int, entry: dict, data, clips: dict, scale: float) -> tuple[float, float]:
+    """Walk and run speeds (cm/s): from the file, or measured from the clips' strides (the planted foot)."""
+    given = entry.get("speeds", {})
+    feet = tuple(entry["feet"]) if "feet" in entry else None
+    if feet is None:
+        chains = leg_chains(data.skeleton)
+        feet = tuple(data.skeleton.names[c[2]] for c in chains) if len(chains) == 2 else None
+    out = []
+    for gait in ("walk", "run"):
+        if gait in given:
+            out.append(float(given[gait]))
+        elif gait not in clips:
+            out.append(out[-1] * 2.0 if out else 0.0)
+        elif feet is None or any(f not in data.skeleton for f in feet):
+            raise scene_error(spec, table, index, "feet", "the model's feet are not found by name: give feet = "
+                              "[\"left ankle\", \"right ankle\"] or speeds = { walk = CM_PER_S }")
+        else:
+            out.append(stride_speed(clips[gait], data.skeleton, feet).speed * scale)
+    return out[0], out[1]
+
+
+def configure_animator(character: SkinnedGameObject, clips: dict, walk: float, run: float, upper: str | None) -> Animator:
+    """The character's one Animator, set up for its role and added last (it poses after the controllers)."""
+    animator = character.animator
+    character.remove_component(animator)
+    animator.set_clips({role: clip for role, clip in clips.items()})
+    if "walk" in clips and "idle" in clips:
+        points = [("idle", 0.0), ("walk", walk)] + ([("run", run)] if "run" in clips else [])
+        animator.set_locomotion(points)
+    elif "clip" in clips:
+        animator.play("clip", fade=0)
+    elif "idle" in clips:
+        animator.play("idle", fade=0)
+    character.add_component(animator)
+    if upper and upper in character.skeleton and ({"jab", "wave"} & set(clips)):
+        animator.add_layer("upper", upper, ramp=1, fade=0.15)
+        if "jab" in clips:
+            animator.add_event("upper", "jab", 0.4, "jab_hit")
+    return animator
+
+
+def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Command] | None = None,
+                path: str = "palette") -> Playable:
+    """The scene of a scene file (``npcs``: the first crowd's count instead of the file's)."""
+    spec = read_scene(spec) if not isinstance(spec, SceneSpec) else spec
+    camera_spec = spec.tables.get("camera", {})
+    scene, state = Scene(), InputState()
+    camera = OrbitCamera(yaw=float(camera_spec.get("yaw", 180.0)), pitch=float(camera_spec.get("pitch", 18.0)),
+                         distance=float(camera_spec.get("distance", 520.0)))
+    scripted = scene.root.add_component(ScriptedInput(state, script)) if script is not None else None
+    rng = np.random.default_rng(int(spec.get("scene", "seed", 7)))
+    cache: dict = {}
+    game = Playable(scene, None, [], state, camera, None, 0.0, 0.0, scripted,
+                    props=list(spec.tables.get("prop", [])), ground={**GROUND, **spec.tables.get("ground", {})},
+                    light={**LIGHT, **spec.tables.get("light", {})})
+    entries = [("character", k, c) for k, c in enumerate(spec.tables.get("character", []))]
+    for k, crowd in enumerate(spec.tables.get("crowd", [])):
+        count = crowd.get("count", 8) if not (npcs is not None and k == 0) else npcs
+        inner, outer = crowd.get("ring", [450.0, 600.0])
+        for i in range(count):
+            angle = 2 * np.pi * i / max(count, 1) + float(crowd.get("start", 0.3))
+            home = np.array([np.cos(angle), 0.0, np.sin(angle)]) * (inner + (outer - inner) * (i % 2))
+            entries.append(("crowd", k, {**crowd, "position": home.tolist(), "_name": f"npc{len(game.npcs) + i}"}))
+    for table, index, entry in entries:
+        data = _model(spec, entry, cache)
+        role = entry.get("role", "npc")
+        clips = _clip_names(spec, table, index, entry, data)
+        scale = float(entry.get("scale", 1.0))
+        walk, run = _speeds(spec, table, index, entry, data, clips, scale) if role in ("player", "npc") else (0.0, 0.0)
+        name = entry.get("_name") or ("player" if role == "player" else f"{role}{len(game.characters)}")
+        character = SkinnedGameObject.instance(data, name)
+        character.skinning_path = path
+        if "position" in entry:
+            character.position = np.asarray(entry["position"], float)
+        if scale != 1.0:
+            character.scale = np.full(3, scale)
+        if role == "player":
+            actions = character.add_component(PlayerActions(state, None))  # type: ignore[arg-type]
+            controller = character.add_component(CharacterController(state, lambda: camera.yaw, walk, run))
+            actions.animator = configure_animator(character, clips, walk, run, entry.get("upper", "Spine1"))
+            game.player, game.walk_speed, game.run_speed = character, walk, run
+            feet = [j[2] for j in leg_chains(data.skeleton)]
+            game.feet = (feet[0], feet[1]) if len(feet) == 2 else (0, 0)
+        elif role == "npc":
+            controller = character.add_component(WanderingController(
+                character.position, np.random.default_rng(rng.integers(1 << 31)), walk, run,
+                radius=float(entry.get("radius", 250.0))))
+            configure_animator(character, clips, walk, run, entry.get("upper", "Spine1"))
+            game.npcs.append(character)
+        else:
+            controller = None
+            configure_animator(character, clips, walk, run, None)
+            game.others.append(character)
+        if controller is not None and "heading" in entry:
+            controller.heading = float(entry["heading"])
+        if "heading" in entry:
+            from engine.maths.rotation import axis_quat
+            character.rotation = axis_quat(1, np.radians(float(entry["heading"])))
+        if "tint" in entry:
+            game.tints[id(character)] = tuple(float(c) for c in entry["tint"])
+        scene.add(character)
+    if game.player is not None:
+        game.follow = scene.root.add_component(FollowCamera(camera, game.player, height=float(camera_spec.get(
+            "height", 90.0)), smoothing=float(camera_spec.get("smoothing", 0.2))))
+    return game
+
+
+def attach_view(game: Playable, texture=None):
+    """The renderer (needs a GL context): ground, grid, props, every character with its tint and blob shadow."""
+    from engine.rendering.scene_view import SceneView
+    from engine.rendering.shapes import box, ramp
+
+    view = SceneView(game.camera, sky=tuple(game.light["sky"]), light=tuple(game.light["direction"]))
+    for character in game.characters:
+        renderer = view.add_character(character, texture)
+        renderer.tint = game.tints.get(id(character), (1.0, 1.0, 1.0))
+    width, depth = game.ground["size"]
+    view.set_ground(*box((0.0, -1.0, 0.0), (width, 2.0, depth)), colour=tuple(game.ground["colour"]))
+    view.set_grid(game.ground["grid"], min(width, depth) / 2 - 100.0, game.ground["grid_step"],
+                  tuple(game.ground["grid_colour"]))
+    for prop in game.props:
+        shape = ramp if prop.get("kind", "box") == "ramp" else box
+        view.add_prop(*shape(prop["center"], prop["size"]), colour=tuple(prop.get("colour", (0.55, 0.45, 0.35))))
+    game.view = view
+    return view
+
+
+def frame_record(game: Playable) -> dict:
+    """One ``--log`` line: time, and the player's position, speed, blend weights and foot positions (cm)."""
+    player, animator = game.player, game.player.get_component(Animator)
+    speed = animator.parameters["speed"]
+    world = player.joint_world_matrices()
+    left, right = (world[j, :3, 3] for j in game.feet)
+    weights = animator.locomotion.weights(speed)
+    upper = next((layer for layer in animator.layers if layer.name == "upper"), None)
+    return {"t": round(game.scene.time, 6),
+            "player": {"position": [round(float(x), 3) for x in player.world_position], "speed": round(speed, 3),
+                       "blend": {k: round(v, 4) for k, v in weights.items()},
+                       "layer": round(upper.weight, 4) if upper is not None else 0.0,
+                       "feet": {"left": [round(float(x), 3) for x in left], "right": [round(float(x), 3) for x in right]}},
+            "events": [name for t, name in animator.fired if t > game.scene.time - game.scene.step * 0.5 - 1e-9]}
