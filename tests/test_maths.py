@@ -3,7 +3,6 @@ import pyrr
 import pytest
 
 from engine.maths import (
-    ROTATION_ORDERS,
     compose,
     decompose,
     euler_to_matrix,
@@ -14,6 +13,7 @@ from engine.maths import (
     quat_to_matrix,
     slerp,
 )
+from engine.maths.rotation import ROTATION_ORDERS
 
 X, Y, Z = np.eye(3)
 

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from engine.cli.frame_cost import Uploader, median_frame_ms, path_costs
 from engine.errors import EngineError
-from engine.skinning import SKINNING_PATHS, SkinnedGameObject
+from engine.skinning import SkinnedGameObject
+from engine.skinning.skinned_game_object import SKINNING_PATHS
 
 FRAME_BUDGET_MS = 1000.0 / 60.0
 PEER_ROUNDS = 5  # beside raylib: each path (and raylib) is timed this many times, the best median kept

@@ -11,7 +11,8 @@ import time
 
 import numpy as np
 
-from engine.skinning import SKINNING_PATHS, SkinnedGameObject
+from engine.skinning import SkinnedGameObject
+from engine.skinning.skinned_game_object import SKINNING_PATHS
 
 DT = 1.0 / 60.0
 

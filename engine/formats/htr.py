@@ -17,7 +17,7 @@ import numpy as np
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_text, read_bytes, without_bom
 from engine.formats.limits import MAX_COORDINATE, MIN_FPS, MIN_SCALE
-from engine.maths import ROTATION_ORDERS
+from engine.maths.rotation import ROTATION_ORDERS
 
 UNIT_TO_CM = {"mm": 0.1, "cm": 1.0, "m": 100.0}
 _HEADER_KEYS = ["FileType", "DataType", "FileVersion", "NumSegments", "NumFrames", "DataFrameRate",

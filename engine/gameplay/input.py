@@ -82,6 +82,7 @@ def parse_script(text: str, source: str = "--input") -> list[Command]:
 
 
 def read_script(path: str | Path) -> list[Command]:
+    """The commands of a script file (UTF-8 text, one command a line, as :func:`parse_script` reads them)."""
     try:
         data = Path(path).read_bytes()
     except OSError as exc:

@@ -43,6 +43,9 @@ class PlayerActions(Component):
 
 @dataclass
 class Playable:
+    """A built scene: the scene graph, the player (None: none), NPCs and other characters, the input the player's
+    controller reads, the camera, and what the renderer needs (props, ground, light, tints)."""
+
     scene: Scene
     player: SkinnedGameObject | None
     npcs: list[SkinnedGameObject]

@@ -1,7 +1,6 @@
 """Rotations (Euler, quaternion, matrix), interpolation and TRS transforms, vectorised with numpy."""
 
 from engine.maths.rotation import (
-    ROTATION_ORDERS,
     euler_to_matrix,
     euler_to_quat,
     matrix_to_euler,
@@ -13,6 +12,6 @@ from engine.maths.rotation import (
 from engine.maths.trs import compose, decompose, invert_affine, polar, unpack_stretch
 
 __all__ = [
-    "ROTATION_ORDERS", "euler_to_matrix", "euler_to_quat", "matrix_to_euler", "matrix_to_quat",
+    "euler_to_matrix", "euler_to_quat", "matrix_to_euler", "matrix_to_quat",
     "quat_multiply", "quat_to_matrix", "slerp", "compose", "decompose", "invert_affine", "polar", "unpack_stretch",
 ]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 ROTATION_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+"""The six Euler orders; order ``ABC`` means ``R_A · R_B · R_C`` (column vectors), as the HTR files use them."""
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 

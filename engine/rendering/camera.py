@@ -16,6 +16,9 @@ def ground_axes(yaw_degrees: float) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class OrbitCamera:
+    """A camera on a sphere around ``target``: ``yaw`` and ``pitch`` in degrees, ``distance`` in cm; its view and
+    projection matrices (column vectors) from pyrr."""
+
     target: np.ndarray = field(default_factory=lambda: np.array([0.0, 90.0, 0.0]))
     yaw: float = 25.0     # degrees about +y; 0 looks at the character's front (+z side)
     pitch: float = 10.0   # degrees above the horizon

@@ -13,6 +13,9 @@ from engine.scene.game_object import GameObject
 
 
 class Scene:
+    """A root :class:`GameObject` updated at a fixed step: :meth:`advance` by a frame's time runs whole steps (at most
+    ``max_steps``, a stall is dropped), then one :meth:`draw`."""
+
     def __init__(self, name: str = "scene", step: float = 1 / 60, max_steps: int = 5):
         self.root = GameObject(name)
         self.step, self.max_steps = step, max_steps

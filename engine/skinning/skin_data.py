@@ -43,6 +43,9 @@ class TreeLayout:
 
 @dataclass
 class SkinData:
+    """What every instance of one character shares: the bind mesh, the skeleton, the clips, the weights, laid out
+    per GPU vertex (made once by :meth:`build`; each :class:`SkinnedGameObject` instance keeps its own pose)."""
+
     mesh: OBJMesh
     skeleton: Skeleton
     clips: list[AnimationClip]

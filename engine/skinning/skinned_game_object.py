@@ -45,6 +45,7 @@ from engine.skinning.tree_accumulator import TreeAccumulator
 
 MeshListener = Callable[[np.ndarray], None]
 SKINNING_PATHS = ("tree", "palette", "gpu")
+"""Where the skinning equation is evaluated: the lab's tree walk, the compiled palette blend, or the vertex shader."""
 # linear: the lab's equation; dq: dual quaternions; blend: per vertex between them by the weights' blendWeights
 SKINNING_METHODS = ("linear", "dq", "blend")
 
