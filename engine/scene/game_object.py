@@ -117,6 +117,7 @@ class GameObject:
             raise SceneGraphError(
                 f"cannot add {child.name!r} under {self.name!r}: {self.name!r} is {child.name!r} or one of "
                 "its descendants, which would make a cycle")
+        child.check_move(self)
         world = child.world_matrix.copy() if keep_world else None
         if child.parent is not None:
             child.parent.children.remove(child)
@@ -132,6 +133,7 @@ class GameObject:
         """Detach ``child``, which becomes a root; with ``keep_world`` its world transform stays put."""
         if child.parent is not self:
             raise SceneGraphError(f"{child.name!r} is not a child of {self.name!r}")
+        child.check_move(None)
         world = child.world_matrix.copy() if keep_world else None
         self.children.remove(child)
         child.parent = None
@@ -140,6 +142,10 @@ class GameObject:
         else:
             child._invalidate_world()
         return child
+
+    def check_move(self, parent: GameObject | None) -> None:
+        """Raise :class:`SceneGraphError` if this object may not hang from ``parent`` (None: become a root). Any
+        object may move; a skeleton's joints may not leave it."""
 
     def is_ancestor_of(self, other: GameObject) -> bool:
         node = other.parent
@@ -158,8 +164,13 @@ class GameObject:
             stack.extend(reversed(node.children))
 
     def find(self, name: str) -> GameObject | None:
-        """The first object named ``name`` in :meth:`traverse` order, or None."""
-        return next((node for node in self.traverse() if node.name == name), None)
+        """The first object named ``name`` in :meth:`traverse` order, or, for a path ``"a/b/c"``, the child ``c`` of
+        the child ``b`` of the first ``a`` (each step the first child of that name); None if there is none."""
+        first, _, rest = name.partition("/")
+        node = next((node for node in self.traverse() if node.name == first), None)
+        for step in rest.split("/") if rest else []:
+            node = next((c for c in node.children if c.name == step), None) if node is not None else None
+        return node
 
     @property
     def root(self) -> GameObject:

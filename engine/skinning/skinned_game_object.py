@@ -35,7 +35,7 @@ from engine.animation.retarget import retarget
 from engine.errors import MismatchError, listed
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
-from engine.scene.game_object import GameObject
+from engine.scene.game_object import GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
@@ -111,6 +111,7 @@ class SkinnedGameObject(GameObject):
         self.character = character if character is not None else self
         self.joint_index = joint_index
         self.slot = joint_index  # the joint's slot in the accumulator (the root's is the last, set at load)
+        self._placed = False  # a joint, once under its skeleton parent, stays there
 
     @property
     def is_root(self) -> bool:
@@ -196,6 +197,7 @@ class SkinnedGameObject(GameObject):
             joint.slot = j
             parent = self if data.skeleton.parents[j] < 0 else self.joints[data.skeleton.parents[j]]
             GameObject.add_child(parent, joint)
+            joint._placed = True  # from now on it stays under this parent
             self.joints.append(joint)
         self._animator: Animator | None = None
 
@@ -285,6 +287,16 @@ class SkinnedGameObject(GameObject):
     def remove_component(self, component) -> None:
         self.character._joint_components = None
         super().remove_component(component)
+
+    def check_move(self, parent: GameObject | None) -> None:
+        """A joint stays where its skeleton puts it: under its parent joint (or the character's root)."""
+        if self.is_root or not self._placed:
+            return
+        skeleton_parent = self.character.skeleton.parents[self.joint_index]
+        expected = self.character if skeleton_parent < 0 else self.character.joints[skeleton_parent]
+        if parent is not expected:
+            raise SceneGraphError(f"joint {self.name!r} belongs to {self.character.name!r}'s skeleton, under "
+                                  f"{expected.name!r}: it cannot be moved (attach an object to it instead)")
 
     def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
         self.character._attachments = self.character._extras = None
