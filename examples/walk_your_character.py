@@ -45,7 +45,6 @@ character.add_component(CharacterController(state, lambda: camera.yaw, walk, run
 configure_animator(character, clips, walk, run_speed, upper=None)  # the one Animator, after the controller
 scene.add(character)
 scene.root.add_component(FollowCamera(camera, character, height=90.0, smoothing=0.2))
-
 view = SceneView(camera)
 view.add_character(character)
 view.set_ground(*box((0.0, -1.0, 0.0), (3000.0, 2.0, 3000.0)))
@@ -53,7 +52,7 @@ camera.aspect = args.size[0] / args.size[1]
 
 
 def render():
-    scene.draw()
+    scene.draw()  # the character skins itself and hands its vertices to its buffer
     view.render()
 
 

@@ -134,6 +134,8 @@ class Animator(Component):
 
     def seek(self, frame: int | None = None, seconds: float | None = None) -> None:
         """The base clip at a whole frame (0 is the file's first) or a time, posed at once, without a crossfade."""
+        if self.playback is None:
+            raise EngineError("seek needs a clip playing as the base (set_clip first); the blend space has no frames")
         if frame is not None:
             self.playback.seek_frame(frame)
         elif seconds is not None:
