@@ -123,6 +123,15 @@ MISTAKES = {
     "scale left in normals: the inverse-transpose still scales them": dict(normal_matrix=_normals_without_scale_removed),
     "translation applied to normals: return the 3x3 rotation only": dict(normal_matrix=lambda s: np.asarray(s)),
     "normals not renormalised": dict(normalize_rows=lambda v, out=None: v),
+    "the 3x4 skinning matrix on (w n, w) adds w t": dict(joint_term=_joint_term(
+        good_positions, lambda m, n, r: r[:, 4:] @ m[:, :3].T + r[:, 3:4] * m[:, 3])),
+    "translation applied to normals (unweighted)": dict(joint_term=_joint_term(
+        good_positions, lambda m, n, r: r[:, 4:] @ n.T + m[:, 3])),
+    "the matrices are transposed (row-vector convention)": dict(joint_term=_joint_term(
+        lambda m, n, r: r[:, :3] @ m[:, :3] + r[:, 3:4] * m[:, 3], lambda m, n, r: r[:, 4:] @ n)),
+    "the matrix is transposed (row-vector convention)": dict(skinning_matrix=lambda w, b: (w @ np.linalg.inv(b)).T),
+    "the normal rotation is transposed (row-vector convention)": dict(
+        normal_matrix=lambda s: np.swapaxes(equation.normal_matrix(np.asarray(s)), -1, -2)),
 }
 
 

@@ -106,3 +106,47 @@ def test_a_broken_reference_file_is_blamed_on_the_handout(clean_handout, tmp_pat
 def test_grade_names_a_missing_folder(tmp_path, capsys):
     assert main(["grade", str(tmp_path / "nowhere")]) == 1
     assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'nowhere'}: no such folder"
+
+
+def test_a_normals_only_mistake_is_not_blamed_on_the_positions(clean_handout, tmp_path):
+    folder = submission(clean_handout, tmp_path, "normalize_rows", "return v")
+    with Sandbox(folder) as student:
+        checks = skinning_grader.run_checks(skinning_grader.reference_data(), student)
+    whole = [c for c in checks if c.piece == "whole character"]
+    assert whole and all(c.message.startswith("the positions are right; the skinned normals are off by up to")
+                         for c in whole), [c.message for c in whole]
+
+
+def test_the_submission_rule_takes_the_forms_students_write(tmp_path):
+    for header in ("# Name: New User, student number 12345678", "# Name: Ada\n# Student number: 1234567",
+                   "# name = Ada Student   student no. 20231234", "# Name: Ada\n# Student ID: s1234567"):
+        (tmp_path / "equation.py").write_text(header + "\n" + SOLUTION)
+        [check] = skinning_grader.signature_checks(tmp_path, ("equation.py",))
+        assert check.passed, (header, check.message)
+    (tmp_path / "equation.py").write_text("# Name: Ada\n" + SOLUTION)
+    [check] = skinning_grader.signature_checks(tmp_path, ("equation.py",))
+    assert check.message == "add a comment at the top with your student number"
+
+
+def test_the_handout_readme_lists_what_to_write(clean_handout):
+    text = (clean_handout / "README.md").read_text()
+    assert "\\n-" not in text and "In - " not in text
+    assert "In `engine/skinning/equation.py`, each function" in text
+    assert "\n- `skinning_matrix`: " in text and "\n- `normalize_rows`: " in text
+    assert "pip install -e '.[test]'" in text and 'test = ["pytest>=7"]' in (clean_handout / "pyproject.toml").read_text()
+
+
+def test_gradescope_output_has_the_documented_keys(clean_handout, tmp_path):
+    import json
+    folder = submission(clean_handout, tmp_path, "normalize_rows", "return v")
+    run = subprocess.run([sys.executable, "-m", "engine", "grade", str(folder), "--format", "gradescope"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert run.returncode == 0, run.stderr
+    results = json.loads(run.stdout)
+    assert set(results) >= {"score", "max_score", "tests", "output", "visibility"}
+    assert results["max_score"] == 14.0 and 0 < results["score"] < 14
+    for test in results["tests"]:
+        assert set(test) >= {"name", "score", "max_score", "output"} and test["status"] in ("passed", "failed")
+        assert isinstance(test["score"], float) and 0 <= test["score"] <= test["max_score"]
+    assert results["score"] == sum(t["score"] for t in results["tests"])
+    assert any("normals not renormalised" in t["output"] for t in results["tests"])

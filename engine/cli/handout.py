@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -15,6 +16,8 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run_handout)
     g = sub.add_parser("grade", help="run a lab's checks on a student's folder and print a table")
     g.add_argument("folder", type=Path)
+    g.add_argument("--format", choices=("table", "gradescope"), default="table",
+                   help="gradescope: print the results.json that Gradescope's autograder reads")
     g.set_defaults(run=run_grade)
 
 
@@ -23,6 +26,18 @@ def run_handout(args) -> int:
     written = make_handout(args.lab, args.out)
     print(f"wrote {args.out} ({len(written)} files): the {args.lab} lab's handout; python -m engine grade {args.out}")
     return 0
+
+
+def gradescope_results(checks, submission) -> dict:
+    """The checks as Gradescope's autograder ``results.json``: one test a check, one point each, the submission rule
+    in the top-level output."""
+    tests = [{"name": f"{c.piece}: {c.case}", "score": 1.0 if c.passed else 0.0, "max_score": 1.0,
+              "status": "passed" if c.passed else "failed", "output": c.message or "ok", "visibility": "visible"}
+             for c in checks]
+    rules = "; ".join(f"{c.case}: {'ok' if c.passed else c.message}" for c in submission)
+    return {"score": float(sum(t["score"] for t in tests)), "max_score": float(len(tests)),
+            "output": f"submission rules: {rules}", "visibility": "visible", "stdout_visibility": "hidden",
+            "tests": tests}
 
 
 def run_grade(args) -> int:
@@ -45,12 +60,15 @@ def run_grade(args) -> int:
     with Sandbox(folder) as student:
         checks = grader.run_checks(reference, student)
     submission = grader.signature_checks(folder, lab.files)
+    if not checks:
+        raise EngineError(f"{folder}: no check ran, so there is no score")
+    if args.format == "gradescope":
+        print(json.dumps(gradescope_results(checks, submission), indent=1))
+        return 0
     print(f"{'piece':<16} | {'case':<39} | {'result':<6} | what went wrong")
     print("-" * 100)
     for c in checks:
         print(f"{c.piece:<16} | {c.case:<39} | {'pass' if c.passed else 'FAIL':<6} | {c.message}")
-    if not checks:
-        raise EngineError(f"{folder}: no check ran, so there is no score")
     passed = sum(c.passed for c in checks)
     print(f"\nscore: {passed}/{len(checks)} checks")
     for c in submission:

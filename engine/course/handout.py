@@ -72,6 +72,7 @@ def make_handout(lab_name: str, out: Path) -> list[Path]:
         missing = set(lab.pieces) - set(found)
         if missing:
             raise EngineError(f"lab {lab.name!r}: no marked region for {', '.join(sorted(missing))}")
+        atomic_write_text(stage / "pyproject.toml", handout_pyproject((ROOT / "pyproject.toml").read_text()))
         settings = (ROOT / "engine" / "course" / "settings.py").read_text()
         settings = settings.replace("HANDOUT = False", "HANDOUT = True").replace("LAB: str | None = None",
                                                                                  f"LAB: str | None = {lab.name!r}")
@@ -82,6 +83,11 @@ def make_handout(lab_name: str, out: Path) -> list[Path]:
         atomic_write_text(stage / "README.md", readme(lab))
         staged.asked.extend(p.name for p in stage.iterdir())
     return sorted(p for p in out.rglob("*") if p.is_file())
+
+
+def handout_pyproject(text: str) -> str:
+    """The project's pyproject.toml for a student: its one test dependency is pytest (not the benchmark's peers)."""
+    return re.sub(r"^test = \[.*\]$", 'test = ["pytest>=7"]', text, flags=re.M)
 
 
 TEST_FILE = '''"""The {lab} lab's checks: run them with  python -m pytest -q  (or  python -m engine grade .)."""
@@ -102,8 +108,8 @@ def test_lab(check):
 
 
 def readme(lab: Lab) -> str:
-    files = "\\n".join(f"- `{f}`" for f in lab.files)
-    pieces = "\\n".join(f"- `{piece}`: {text}" for piece, text in lab.pieces.items())
+    files = ", ".join(f"`{f}`" for f in lab.files)
+    pieces = "\n".join(f"- `{piece}`: {text}" for piece, text in lab.pieces.items())
     return f"""# Lab: {lab.title}
 
 Each joint j of the character adds its term for the vertices it influences; the character's root sums
@@ -114,7 +120,7 @@ them and draws the mesh:
 
 ## What to write
 
-In {files.replace(chr(10), ', ')}, each function whose body raises `NotImplementedError`:
+In {files}, each function whose body raises `NotImplementedError`:
 
 {pieces}
 
@@ -123,7 +129,7 @@ at the top of each file you edit.
 
 ## Run it
 
-    python3 -m venv .venv && . .venv/bin/activate && pip install -e .
+    python3 -m venv .venv && . .venv/bin/activate && pip install -e '.[test]'
     python -m game view                 # the sample character (a window); headless: add --headless --screenshot out.png
     python -m pytest -q                  # the checks
     python -m engine grade .             # the checks as a table, with what went wrong in plain words

@@ -24,7 +24,9 @@ from pathlib import Path
 import numpy as np
 
 TOLERANCE = 1e-4
-SIGNATURE = re.compile(r"#.*name\s*:.*\S", re.I), re.compile(r"#.*student\s*(number|no\.?|id)\s*:.*\S", re.I)
+# the lab's rule, in the forms students write it: "# Name: Ada", "# Student number: 123", "# Ada, student no. 123"
+SIGNATURE = (re.compile(r"#.*\bname\s*[:=]\s*\S", re.I),
+             re.compile(r"#.*\bstudent\s*(?:number|no\.?|id|#)\s*(?::\s*\S|[=#]?\s*\d)", re.I))
 
 
 @dataclass
@@ -177,7 +179,9 @@ def check_skinning_matrix(student, ref) -> Check:
         return check
     got = np.array(got)
     inverse = np.linalg.inv(ref["bind"])
-    mistakes = {"the bind matrix is not inverted: use (T_j^Bind)^-1": ref["world"] @ ref["bind"],
+    mistakes = {"the matrix is transposed (row-vector convention): the engine uses column vectors, M · v":
+                    np.swapaxes(ref["skinning_matrix"], 1, 2),
+                "the bind matrix is not inverted: use (T_j^Bind)^-1": ref["world"] @ ref["bind"],
                 "the multiplication is in the wrong order: T_j^W · (T_j^Bind)^-1, world first":
                     inverse @ ref["world"],
                 "the bind matrix is not inverted and the order is wrong": ref["bind"] @ ref["world"]}
@@ -196,7 +200,9 @@ def check_normal_matrix(student, ref) -> Check:
         return check
     got = np.array(got)
     a = ref["skins"][:, :3, :3]
-    mistakes = {"scale left in normals: the 3x3 part as it is still scales them (divide the scale out)": a,
+    mistakes = {"the normal rotation is transposed (row-vector convention): the engine uses column vectors, N · n":
+                    np.swapaxes(ref["normal_matrix"], 1, 2),
+                "scale left in normals: the 3x3 part as it is still scales them (divide the scale out)": a,
                 "scale left in normals: the inverse-transpose still scales them (divide by det^(2/3))":
                     np.linalg.inv(a).swapaxes(1, 2) * np.linalg.det(a)[:, None, None],
                 "scale left in normals: the inverse-transpose shrinks them (multiply the scale back)":
@@ -235,6 +241,12 @@ def check_joint_term(student, ref) -> Check:
                 "the translation is not weighted: use the row's w (column 3) for the translation":
                     term(w * (mv - t[:, None]) + t[:, None], w * nn),
                 "translation applied to normals: normals get the rotation only": term(w * mv, w * (nn + t[:, None])),
+                "translation applied to normals: the 3x4 skinning matrix on (w n, w) adds w t; normals get N only":
+                    term(w * mv, w * (np.einsum("kij,vj->kvi", m, n) + t[:, None])),
+                "translation applied to normals (unweighted): normals get the rotation only, and no + t":
+                    term(w * mv, w * nn + t[:, None]),
+                "the matrices are transposed (row-vector convention): with column vectors it is M · v and N · n":
+                    term(w * (np.einsum("kji,vj->kvi", m, v) + t[:, None]), w * np.einsum("kji,vj->kvi", nr, n)),
                 "scale left in normals: use the normal rotation N, not the 3x3 of M":
                     term(w * mv, w * np.einsum("kij,vj->kvi", m, n))}
     return _judge(check, got, expected, mistakes)
