@@ -150,3 +150,51 @@ def test_gradescope_output_has_the_documented_keys(clean_handout, tmp_path):
         assert isinstance(test["score"], float) and 0 <= test["score"] <= test["max_score"]
     assert results["score"] == sum(t["score"] for t in results["tests"])
     assert any("normals not renormalised" in t["output"] for t in results["tests"])
+
+
+def test_a_whole_class_is_graded_in_parallel_with_a_csv_and_a_report_each(clean_handout, tmp_path):
+    import csv
+    import zipfile
+    room = tmp_path / "submissions"
+    room.mkdir()
+    signed = "# Name: {name}\n# Student number: {number}\n"
+
+    def hand_in(name: str, body: str | None, function: str = "joint_term", number: str = "1000", flat: bool = False,
+                zipped: bool = False, sign: bool = True):
+        text = SOLUTION
+        if body is not None:
+            text = (submission(clean_handout, tmp_path / f"work_{name}", function, body)
+                    / "engine/skinning/equation.py").read_text().split("\n", 2)[2]
+        text = (signed.format(name=name, number=number) if sign else "# Name: " + name + "\n") + text
+        where = "equation.py" if flat else "engine/skinning/equation.py"
+        if zipped:
+            with zipfile.ZipFile(room / f"{name}.zip", "w") as archive:
+                archive.writestr(f"{name}/{where}", text)
+            return
+        (room / name / where).parent.mkdir(parents=True, exist_ok=True)
+        (room / name / where).write_text(text)
+
+    hand_in("correct", None, number="1001")
+    hand_in("wrong", "both = np.zeros((7, 6), dtype=out.dtype)\nboth[:4, :3] = skin.T\nboth[4:, 3:] = normal_rotation.T\n"
+            "np.matmul(weighted_rows * weighted_rows[:, 3:4], both, out=out)", number="1002", flat=True)
+    hand_in("hanging", "while True:\n    pass", number="1003")
+    hand_in("crashing", "import os\nos._exit(3)", function="skinning_matrix", number="1004")
+    hand_in("zipped", None, number="1005", zipped=True)
+    hand_in("unsigned", None, sign=False)
+    run = subprocess.run([sys.executable, "-m", "engine", "grade", str(room), "--class", "--jobs", "3"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "grading [####################] 6/6" in run.stderr
+    with (room / "grades.csv").open() as table:
+        rows = {r["submission"]: r for r in csv.DictReader(table)}
+    assert set(rows) == {"correct", "wrong", "hanging", "crashing", "zipped.zip", "unsigned"}
+    assert (rows["correct"]["score"], rows["correct"]["max"], rows["correct"]["number"]) == ("14", "14", "1001")
+    assert rows["zipped.zip"]["score"] == "14" and rows["zipped.zip"]["student"] == "zipped"
+    assert "weights applied twice" in rows["wrong"]["mistakes"] and rows["wrong"]["score"] != "14"
+    assert "joint_term did not return within 10 s" in rows["hanging"]["mistakes"]
+    assert "skinning_matrix ended the grader's process instead of returning (exit code 3)" in rows["crashing"]["mistakes"]
+    assert rows["unsigned"]["number"] == "" and "add a comment at the top with your student number" in \
+        rows["unsigned"]["mistakes"]
+    for entry in rows:
+        report = (room / "reports" / f"{entry}.txt").read_text()
+        assert report.startswith(f"{entry}: ") and "score: " in report

@@ -16,6 +16,9 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run_handout)
     g = sub.add_parser("grade", help="run a lab's checks on a student's folder and print a table")
     g.add_argument("folder", type=Path)
+    g.add_argument("--class", dest="whole_class", action="store_true",
+                   help="FOLDER holds a class's submissions (folders or zips): grade each, write grades.csv and reports/")
+    g.add_argument("--jobs", type=int, default=2, help="with --class: submissions graded at once")
     g.add_argument("--format", choices=("table", "gradescope"), default="table",
                    help="gradescope: print the results.json that Gradescope's autograder reads")
     g.set_defaults(run=run_grade)
@@ -48,6 +51,14 @@ def run_grade(args) -> int:
     from engine.course.labs import LABS
     from engine.course.sandbox import Sandbox
     folder = args.folder
+    if args.whole_class:
+        from engine.course.classroom import grade_class
+        results = grade_class(folder, jobs=args.jobs)
+        for r in results:
+            print(f"{r.entry:<24} {r.student or '(no name)':<20} {r.number or '(no number)':<12} {r.score:>2}/{r.total:<2} "
+                  f"{r.mistakes[0] if r.mistakes else ''}")
+        print(f"wrote {folder / 'grades.csv'} and {len(results)} reports in {folder / 'reports'}")
+        return 0
     if not folder.is_dir():
         raise EngineError(f"{folder}: no such folder" if not folder.exists() else f"{folder}: not a folder")
     settings = folder / "engine" / "course" / "settings.py"
