@@ -13,15 +13,19 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.animation.fk import local_matrices, segment_trs, world_matrices
 from engine.animation.pose_kernels import frame_pair
 from engine.errors import MismatchError
 from engine.formats.htr import HTRFile, read_htr
-from engine.maths import compose, euler_to_quat, invert_affine, quat_multiply, slerp, unpack_stretch
+from engine.maths import compose, invert_affine, slerp, unpack_stretch
 
 
 def base_pose(htr: HTRFile) -> tuple[np.ndarray, np.ndarray]:
-    """Translation (cm) and rotation quaternion of every segment's ``[BasePosition]``."""
-    return htr.base[:, :3] * htr.to_cm, euler_to_quat(htr.base[:, 3:6], htr.rotation_order, htr.degrees)
+    """Translation (cm) and rotation quaternion of every segment's ``[BasePosition]`` (a zero frame over it)."""
+    still = np.zeros((1, len(htr.segments), 7))
+    still[..., 6] = 1.0
+    t, q, _ = segment_trs(htr.base, still, htr.rotation_order, htr.degrees, htr.to_cm)
+    return t[0], q[0]
 
 
 def hierarchy_levels(parents: np.ndarray) -> list[np.ndarray]:
@@ -56,7 +60,7 @@ class Skeleton:
     bind_local: np.ndarray
 
     def __post_init__(self) -> None:
-        self.bind_world = world_from_local(self.bind_local, self.parents)
+        self.bind_world = world_matrices(self.bind_local, self.parents)
         self.inverse_bind = invert_affine(self.bind_world)  # (T_j^Bind)^-1, once, at load
         self._index = {n: i for i, n in enumerate(self.names)}
 
@@ -72,7 +76,7 @@ class Skeleton:
     @classmethod
     def from_htr(cls, htr: HTRFile) -> Skeleton:
         t, q = base_pose(htr)
-        return cls(list(htr.segments), htr.parent_indices(), compose(t, q, 1.0))
+        return cls(list(htr.segments), htr.parent_indices(), local_matrices(t, q, np.ones(len(t))))
 
     def bone_segments(self, world: np.ndarray) -> np.ndarray:
         """(B,2,3) line segments from each joint to its parent, for drawing the skeleton."""
@@ -108,14 +112,11 @@ class AnimationClip:
 
     @classmethod
     def from_htr(cls, htr: HTRFile, name: str | None = None) -> AnimationClip:
-        order, deg = htr.rotation_order, htr.degrees
-        base_t, base_q = base_pose(htr)
         frames = np.swapaxes(htr.frames, 0, 1)  # (F, J, 7)
-        translations = base_t[None] + frames[..., :3] * htr.to_cm
-        rotations = quat_multiply(base_q[None], euler_to_quat(frames[..., 3:6], order, deg))
+        translations, rotations, scales = segment_trs(htr.base, frames, htr.rotation_order, htr.degrees, htr.to_cm)
         if name is None:
             name = htr.path.stem if htr.path is not None else "clip"
-        return cls(name, htr.fps, translations, rotations, frames[..., 6].copy(), list(htr.segments))
+        return cls(name, htr.fps, translations, rotations, scales, list(htr.segments))
 
     @classmethod
     def load(cls, path: str | Path) -> tuple[Skeleton, AnimationClip]:

@@ -11,8 +11,9 @@ from engine.errors import EngineError
 
 def add_parser(sub) -> None:
     p = sub.add_parser("handout", help="write a lab's student copy: the marked code replaced by stubs, with its grader")
-    p.add_argument("lab", help="the lab (skinning)")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("lab", nargs="?", help="the lab (--list lists them)")
+    p.add_argument("--out", type=Path)
+    p.add_argument("--list", action="store_true", help="list the labs")
     p.set_defaults(run=run_handout)
     g = sub.add_parser("grade", help="run a lab's checks on a student's folder and print a table")
     g.add_argument("folder", type=Path)
@@ -26,6 +27,13 @@ def add_parser(sub) -> None:
 
 def run_handout(args) -> int:
     from engine.course.handout import make_handout
+    from engine.course.labs import LABS
+    if args.list:
+        for lab in LABS.values():
+            print(f"{lab.name:<10} {lab.title} ({', '.join(lab.files)}: {', '.join(lab.pieces)})")
+        return 0
+    if args.lab is None or args.out is None:
+        raise EngineError("handout takes a lab and --out DIR (python -m engine handout --list lists the labs)")
     written = make_handout(args.lab, args.out)
     print(f"wrote {args.out} ({len(written)} files): the {args.lab} lab's handout; python -m engine grade {args.out}")
     return 0

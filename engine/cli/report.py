@@ -37,6 +37,9 @@ def run_reporting(run: Callable[[], int | None], debug: bool = False) -> int:
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     try:
         return int(run() or 0)
+    except NotImplementedError as exc:  # a handout's stub: the student's part to write, said in one line
+        print(f"error: not implemented yet: {exc}", file=sys.stderr)
+        return 1
     except (EngineError, OSError, MemoryError) as exc:
         if debug:
             traceback.print_exc()

@@ -112,11 +112,7 @@ def readme(lab: Lab) -> str:
     pieces = "\n".join(f"- `{piece}`: {text}" for piece, text in lab.pieces.items())
     return f"""# Lab: {lab.title}
 
-Each joint j of the character adds its term for the vertices it influences; the character's root sums
-them and draws the mesh:
-
-    v'_i = sum_j  w_ji · T_j^W · (T_j^Bind)^-1 · v_i
-    n'_i = normalise( sum_j  w_ji · N_j · n_i )      N_j: the rotation of T_j^W · (T_j^Bind)^-1 (no translation, no scale)
+{lab.intro}
 
 ## What to write
 

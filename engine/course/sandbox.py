@@ -77,14 +77,17 @@ class Sandbox:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def call(self, name: str, *args: np.ndarray, frame: tuple[int, int] | None = None) -> tuple[str, dict]:
+    def call(self, name: str, *args: np.ndarray, frame: tuple[int, int] | None = None, module: str | None = None,
+             keywords: dict | None = None) -> tuple[str, dict]:
         """Call the student's ``name`` (a function of ``engine.skinning.equation``, or ``"character"`` with ``frame``
         (clip, frame)); returns (what it returned: ``"array"``, ``"None"``, ``"a str"``…, the answer's arrays) or
         raises :class:`StudentFailure`."""
         if self.process is None:
             self._start()
-        request = {"call": name, **({"frame": list(frame)} if frame is not None else {})}
-        name = "drawing the character with your functions" if name == "character" else name
+        request = {"call": name, **({"frame": list(frame)} if frame is not None else {}),
+                   **({"module": module} if module else {}), **({"keywords": keywords} if keywords else {})}
+        name = {"character": "drawing the character with your functions",
+                "skeleton": "loading and posing the skeleton with your functions"}.get(name, name)
         try:
             self.process.stdin.write(student_worker.message_bytes(request, {f"arg{k}": a for k, a in enumerate(args)}))
             self.process.stdin.flush()

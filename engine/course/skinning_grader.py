@@ -14,6 +14,7 @@ the handout's ``pytest`` does), against ``tests/lab_reference.npz``.
 
 from __future__ import annotations
 
+import importlib
 import json
 import re
 import sys
@@ -89,17 +90,17 @@ REFERENCE_KEYS = ("world", "bind", "skinning_matrix", "skins", "normal_matrix", 
                   "normalize_rows", "character_frames")
 
 
-def load_reference(path: Path) -> dict[str, np.ndarray]:
+def load_reference(path: Path, keys: tuple[str, ...] = REFERENCE_KEYS, lab: str = "skinning") -> dict[str, np.ndarray]:
     """The handout's stored reference results; a broken file is said to be the handout's, not the student's."""
     from engine.errors import EngineError
-    advice = "it is the handout's file, not your code: get a fresh copy (python -m engine handout skinning --out DIR)"
+    advice = f"it is the handout's file, not your code: get a fresh copy (python -m engine handout {lab} --out DIR)"
     try:
         with np.load(path, allow_pickle=False) as data:
             reference = {k: data[k] for k in data.files}
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
         raise EngineError(f"{path}: the lab's reference results cannot be read ({type(exc).__name__}: {exc}); "
                           f"{advice}") from None
-    missing = [k for k in REFERENCE_KEYS if k not in reference]
+    missing = [k for k in keys if k not in reference]
     missing += [f"character_{c}_{f}" for c, f in reference.get("character_frames", np.zeros((0, 2), int))
                 if f"character_{c}_{f}" not in reference]
     if missing:
@@ -114,21 +115,25 @@ class InProcess:
         self.equation = equation
         self._character = None
 
-    def call(self, name: str, *args, frame=None) -> tuple[str, dict]:
+    def call(self, name: str, *args, frame=None, module=None, keywords=None) -> tuple[str, dict]:
         from engine.course.sandbox import StudentFailure
-        from engine.course.student_worker import Character, described
+        from engine.course.student_worker import Character, described, results_of, skeleton_frame
         try:
             if name == "character":
                 self._character = self._character or Character()
                 return "array", {"result": self._character.frame(*frame)}
-            value = getattr(self.equation, name)(*args)
+            if name == "skeleton":
+                return "array", {"result": skeleton_frame(*frame)}
+            given = self.equation is not None and hasattr(self.equation, name)  # the functions handed in, else the module's
+            target = self.equation if given or module is None else importlib.import_module(module)
+            value = getattr(target, name)(*args, **(keywords or {}))
         except NotImplementedError as exc:
             raise StudentFailure(f"not implemented yet: {exc}") from None
         except Exception as exc:  # noqa: BLE001 - the student's code may raise anything: report it
             raise StudentFailure(f"raised {type(exc).__name__}: {exc}") from None
         kind, result = described(value)
         out = {f"arg{k}": np.asarray(a) for k, a in enumerate(args)}
-        return kind, ({**out, "result": result} if result is not None else out)
+        return kind, {**out, **results_of(kind, result)}
 
 
 def _student(student):
@@ -137,13 +142,17 @@ def _student(student):
     return student if hasattr(student, "call") else InProcess(student)
 
 
-def _answer(check: Check, student, name: str, *args, expect: str, out_arg: int | None = None, frame=None):
+def _answer(check: Check, student, name: str, *args, expect: str, out_arg: int | None = None, frame=None, module=None,
+            keywords=None):
     """The student's ``name(*args)`` as a float64 array, or None with the check failed and the message that says
     why: it raised, did not return, returned the wrong kind of thing, or NaN. ``out_arg``: a function that may
     write its answer into that argument and return None."""
     from engine.course.sandbox import StudentFailure
     try:
-        kind, arrays = student.call(name, *[np.array(a) for a in args], **({"frame": frame} if frame else {}))
+        options = {"frame": frame} if frame else {}
+        options.update({"module": module} if module else {})
+        options.update({"keywords": keywords} if keywords else {})
+        kind, arrays = student.call(name, *[np.array(a) for a in args], **options)
     except StudentFailure as exc:
         check.message = str(exc)
         return None

@@ -40,8 +40,14 @@ def message_bytes(header: dict, arrays: dict[str, np.ndarray]) -> bytes:
     return struct.pack("<I", len(text)) + text + struct.pack("<Q", buffer.tell()) + buffer.getvalue()
 
 
-def described(value) -> tuple[str, np.ndarray | None]:
-    """What a student's function returned: ("array", the float64 array), or a word for what it is instead."""
+def described(value) -> tuple[str, np.ndarray | list | None]:
+    """What a student's function returned: ("array", the float64 array), ("tuple", its float64 arrays), or a word
+    for what it is instead."""
+    if isinstance(value, tuple) and value:
+        parts = [described(v) for v in value]
+        if all(kind == "array" for kind, _ in parts):
+            return "tuple", [array for _, array in parts]
+        return f"a tuple holding {next(kind for kind, _ in parts if kind != 'array')}", None
     if value is None:
         return "None", None
     if isinstance(value, (str, bytes)):
@@ -51,6 +57,13 @@ def described(value) -> tuple[str, np.ndarray | None]:
     except (ValueError, TypeError):
         return ("a ragged list" if isinstance(value, (list, tuple)) else f"a {type(value).__name__}"), None
     return "array", array
+
+
+def results_of(kind: str, result) -> dict[str, np.ndarray]:
+    """The answer's arrays: ``result``, or ``result_0``, ``result_1``… for a tuple."""
+    if result is None:
+        return {}
+    return {f"result_{k}": a for k, a in enumerate(result)} if kind == "tuple" else {"result": result}
 
 
 class Character:
@@ -73,20 +86,33 @@ class Character:
         return c.vertices[:, :6].astype(np.float64)
 
 
+def skeleton_frame(clip: int, frame: int) -> np.ndarray:
+    """(J,3) world joint positions of the sample's ``clip``-th HTR at ``frame``, through the student's loader and
+    forward kinematics (the HTR lab)."""
+    from engine.animation import fk
+    from engine.animation.clip import AnimationClip
+    from engine.skinning.sample import SAMPLE
+    skeleton, loaded = AnimationClip.load(SAMPLE["htr"][clip])
+    local = fk.local_matrices(loaded.translations[frame], loaded.rotations[frame], loaded.scales[frame])
+    return np.asarray(fk.world_matrices(local, skeleton.parents), dtype=np.float64)[:, :3, 3]
+
+
 def answer(request: dict, arrays: dict[str, np.ndarray], state: dict) -> tuple[dict, dict[str, np.ndarray]]:
-    """Run one request: a lab function on the arrays given, or one frame of the whole character."""
+    """Run one request: a lab function on the arrays given, one frame of the whole character, or of the skeleton."""
+    import importlib
     try:
         if request["call"] == "character":
             if "character" not in state:
                 state["character"] = Character()
             return {"status": "ok", "result": "array"}, {"result": state["character"].frame(*request["frame"])}
-        from engine.skinning import equation
+        if request["call"] == "skeleton":
+            return {"status": "ok", "result": "array"}, {"result": skeleton_frame(*request["frame"])}
+        module = importlib.import_module(request.get("module", "engine.skinning.equation"))
         args = [arrays[f"arg{k}"] for k in range(len(arrays))]
-        kind, result = described(getattr(equation, request["call"])(*args))
+        extra = {k: v for k, v in request.get("keywords", {}).items()}
+        kind, result = described(getattr(module, request["call"])(*args, **extra))
         out = {f"arg{k}": np.asarray(a) for k, a in enumerate(args)}  # joint_term writes into its out argument
-        if result is not None:
-            out["result"] = result
-        return {"status": "ok", "result": kind}, out
+        return {"status": "ok", "result": kind}, {**out, **results_of(kind, result)}
     except NotImplementedError as exc:
         return {"status": "not implemented", "message": str(exc)}, {}
     except MemoryError:
