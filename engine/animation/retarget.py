@@ -170,7 +170,7 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
     out = AnimationClip(name or clip.name, clip.fps, local_t, _hemisphere(local_q), np.ones((frames, len(target))),
                         list(target.names))
     if keep_feet:
-        plant_feet(out, target, clip, source, joints)
+        plant_feet(out, target, world, s_world, joints)
     return out, joints
 
 
@@ -197,18 +197,18 @@ def leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
     return chains
 
 
-def plant_feet(clip: AnimationClip, target: Skeleton, source_clip: AnimationClip, source: Skeleton,
+def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray,
                joints: JointMap) -> None:
     """Hold each target ankle still, at its bind height, while the matching source ankle is in contact; the leg
-    is solved by two-bone IK in place (the knee bends towards where it pointed, the foot keeps its orientation)."""
-    s_world = world_from_local(source_clip.reordered(source.names).frame_matrices(), source.parents)
+    is solved by two-bone IK in place (the knee bends towards where it pointed, the foot keeps its orientation).
+    ``world`` and ``s_world`` (F,J,4,4): the clip's joints on the target and the source clip's on its own rig (the
+    legs are separate chains, so solving one leaves the other's world matrices as they are)."""
     for hip, knee, ankle in leg_chains(target):
         s_ankle = int(joints.source[ankle])
         if s_ankle < 0:
             continue
         height = s_world[:, s_ankle, 1, 3]
         contact = height <= height.min() + CONTACT_HEIGHT
-        world = world_from_local(clip.frame_matrices(), target.parents)
         goal = world[:, ankle, :3, 3].copy()
         start = None
         for f in range(clip.num_frames):
