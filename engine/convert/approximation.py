@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.convert.converted import ConvertedCharacter
 from engine.errors import listed
-from engine.formats.htr import read_htr
 
 WARN_SHARE = 1e-3
 
@@ -46,15 +44,15 @@ class Approximation:
                 f"{flag} plays the file exactly (pose, game view)")
 
 
-def measure(character: ConvertedCharacter, folder: Path) -> Approximation | None:
-    """Pose the HTR files written into ``folder`` and the character's exact clips at every frame; None when there
-    is nothing to compare (no mesh, or no exact clips)."""
+def measure(character: ConvertedCharacter, written_files: dict[str, object]) -> Approximation | None:
+    """Pose the HTR files as written (read back: file name → :class:`HTRFile`) and the character's exact clips at
+    every frame; None when there is nothing to compare (no mesh, or no exact clips)."""
     from engine.skinning import SkinnedGameObject
 
     if character.mesh is None or character.skeleton is None or not character.exact:
         return None
     names = list(character.exact)
-    htrs = [read_htr(folder / f"{character.name}_{name}.htr") for name in names]
+    htrs = [written_files[f"{character.name}_{name}.htr"] for name in names]
     with warnings.catch_warnings():  # what the weights lack, the converter's notes have said already
         warnings.simplefilter("ignore")
         written = SkinnedGameObject.from_data(character.mesh, character.weights, Skeleton.from_htr(htrs[0]),

@@ -83,8 +83,8 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
             write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
         for clip, htr in character.clips.items():
             write_htr(htr, stage / f"{character.name}_{clip}.htr")
-        _read_back(stage.path, stage.asked)
-        approximation = measure(character, stage.path)
+        written = _read_back(stage.path, stage.asked)
+        approximation = measure(character, written)
         if approximation is not None:
             line = approximation.line(direct or f"the engine's direct path for {source}")
             print(line if line.startswith("warning:") else f"note: {line}")
@@ -117,13 +117,14 @@ def playable(character: ConvertedCharacter, path):
     return playing
 
 
-def _read_back(folder: Path, names: list[str]) -> None:
-    """Every OBJ, weights and HTR file just written, read by the engine's own readers: a file they refuse is the
-    converter's mistake, said here before anything reaches the user's folder."""
+def _read_back(folder: Path, names: list[str]) -> dict[str, object]:
+    """Every OBJ, weights and HTR file just written, read by the engine's own readers (file name → what they
+    read): a file they refuse is the converter's mistake, said here before anything reaches the user's folder."""
     from engine.formats.htr import read_htr
     from engine.formats.obj import read_obj
     from engine.formats.weights import read_weights
     readers = {".obj": read_obj, ".xml": read_weights, ".htr": read_htr}
+    read: dict[str, object] = {}
     for name in names:
         reader = readers.get(Path(name).suffix.lower())
         if reader is None:
@@ -131,7 +132,8 @@ def _read_back(folder: Path, names: list[str]) -> None:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                reader(folder / name)
+                read[name] = reader(folder / name)
         except FormatError as exc:
             raise FormatError(name, None, f"convert wrote a file its own reader refuses ({exc.expected}); nothing was "
                               "written: please report it") from None
+    return read
