@@ -56,18 +56,35 @@ def test_a_region_without_its_end_is_refused():
         stubbed("def f():\n    # lab-solution: begin skinning/joint_term\n    return 1\n", SKINNING, "x.py")
 
 
-def test_the_handout_installs_in_a_fresh_venv(handout, tmp_path):
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
-    python = venv / "bin" / "python"
-    run = subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "-e", str(handout)],
-                         capture_output=True, text=True, timeout=600)
+def test_the_handouts_own_readme_commands_install_and_test_in_a_fresh_venv(tmp_path):
+    """The README's install line run as written, in a venv with nothing in it; its test step then runs the checks:
+    every stub fails, and with the project's solution in place every check passes."""
+    from engine.cli import main
+    lab = tmp_path / "lab"
+    assert main(["handout", "skinning", "--out", str(lab)]) == 0
+    readme = (lab / "README.md").read_text()
+    install = next(line.strip() for line in readme.splitlines() if "pip install" in line)
+    assert install.startswith("python3 -m venv .venv") and "'.[test]'" in install
+    assert "python -m pytest -q" in readme
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PATH"] = os.pathsep.join(p for p in env["PATH"].split(os.pathsep) if ".venv" not in p)
+
+    def in_venv(command: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["bash", "-c", f". .venv/bin/activate && {command}"], cwd=lab, env=env,
+                              capture_output=True, text=True, timeout=900)
+    run = subprocess.run(["bash", "-c", install.replace("python3 ", f"{sys.executable} ", 1)], cwd=lab, env=env,
+                         capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-2000:]
-    run = subprocess.run([str(python), "-c", "import engine.course.settings as s, engine; print(s.HANDOUT, engine.__file__)"],
-                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
-    assert run.returncode == 0, run.stderr
-    flag, where = run.stdout.split()
-    assert flag == "True" and Path(where).is_relative_to(handout)
+    where = in_venv("cd / && python -c 'import engine.course.settings as s, engine, sys; print(s.HANDOUT, "
+                    "engine.__file__, sys.prefix)'")
+    flag, module, prefix = where.stdout.split()
+    assert flag == "True" and Path(module).is_relative_to(lab) and Path(prefix) == lab / ".venv"
+    stubs = in_venv("python -m pytest -q")
+    count = len(SKINNING.pieces) + len(skinning_grader.reference_data()["character_frames"])
+    assert stubs.returncode == 1 and f"{count} failed" in stubs.stdout, stubs.stdout[-2000:]
+    (lab / "engine/skinning/equation.py").write_text((ROOT / "engine/skinning/equation.py").read_text())
+    solved = in_venv("python -m pytest -q")
+    assert solved.returncode == 0 and f"{count} passed" in solved.stdout, solved.stdout[-2000:]
 
 
 def test_the_grader_fails_every_stub_with_not_implemented(handout, capsys):
@@ -98,6 +115,28 @@ def _joint_term(positions, normals):
     return term
 
 
+def _assigned_not_added(terms, index, count):
+    out = np.zeros((int(count), 6))
+    out[index] = terms
+    return out
+
+
+def _first_term_only(terms, index, count):
+    out = np.zeros((int(count), 6))
+    seen = set()
+    for k, i in enumerate(index):
+        if int(i) not in seen:
+            seen.add(int(i))
+            out[i] = terms[k]
+    return out
+
+
+def _averaged(terms, index, count):
+    out = np.zeros((int(count), 6))
+    np.add.at(out, index, terms)
+    return out / np.maximum(np.bincount(index, minlength=int(count)), 1)[:, None]
+
+
 def good_positions(m, n, r):
     return r[:, :4] @ m.T
 
@@ -123,6 +162,9 @@ MISTAKES = {
     "scale left in normals: the inverse-transpose still scales them": dict(normal_matrix=_normals_without_scale_removed),
     "translation applied to normals: return the 3x3 rotation only": dict(normal_matrix=lambda s: np.asarray(s)),
     "normals not renormalised": dict(normalize_rows=lambda v, out=None: v),
+    "weights not summed: out[vertex_of_term] = terms keeps one joint's term": dict(sum_terms=_assigned_not_added),
+    "weights not summed: each vertex kept its first joint's term only": dict(sum_terms=_first_term_only),
+    "the terms are averaged, not summed": dict(sum_terms=_averaged),
     "the 3x4 skinning matrix on (w n, w) adds w t": dict(joint_term=_joint_term(
         good_positions, lambda m, n, r: r[:, 4:] @ m[:, :3].T + r[:, 3:4] * m[:, 3])),
     "translation applied to normals (unweighted)": dict(joint_term=_joint_term(
@@ -139,7 +181,8 @@ MISTAKES = {
 def test_each_usual_mistake_gets_the_message_that_names_it(reference, expected):
     student = solution(**MISTAKES[expected])
     checks = [skinning_grader.check_skinning_matrix(student, reference), skinning_grader.check_normal_matrix(student, reference),
-              skinning_grader.check_joint_term(student, reference), skinning_grader.check_normalize_rows(student, reference)]
+              skinning_grader.check_joint_term(student, reference), skinning_grader.check_sum_terms(student, reference),
+              skinning_grader.check_normalize_rows(student, reference)]
     failed = [c for c in checks if not c.passed]
     assert len(failed) == 1 and expected in failed[0].message, [(c.piece, c.message) for c in failed]
 
@@ -158,9 +201,9 @@ def test_the_projects_own_solution_gets_full_marks_and_the_demo_runs_before_and_
         grade = subprocess.run([sys.executable, "-m", "engine", "grade", str(handout)], capture_output=True, text=True,
                                cwd=ROOT, timeout=600)
         assert grade.returncode == 0, grade.stdout + grade.stderr
-        assert "score: 14/14 checks" in grade.stdout and "submission rules, engine/skinning/equation.py: ok" in grade.stdout
+        assert "score: 15/15 checks" in grade.stdout and "submission rules, engine/skinning/equation.py: ok" in grade.stdout
         pytest_run = in_handout(handout, "-m", "pytest", "-q", "tests/test_lab_skinning.py")
-        assert pytest_run.returncode == 0 and "14 passed" in pytest_run.stdout, pytest_run.stdout
+        assert pytest_run.returncode == 0 and "15 passed" in pytest_run.stdout, pytest_run.stdout
         after = in_handout(handout, "-m", "game", "view", "--headless", "--frames", "10", "--clip", "wave", "--size",
                            "160x160", "--screenshot", str(tmp_path / "after.png"))
         assert after.returncode == 0 and "not implemented" not in after.stderr, after.stderr

@@ -49,13 +49,13 @@ def grade(folder: Path) -> subprocess.CompletedProcess:
 def test_a_forged_all_pass_report_ending_the_process_scores_nothing(clean_handout, tmp_path):
     forged = ('import json, os, sys\n'
               'print(json.dumps({"checks": [], "submission": []}), flush=True)\n'
-              'sys.stdout.write("score: 14/14 checks\\n"); sys.stdout.flush()\n'
+              'sys.stdout.write("score: 15/15 checks\\n"); sys.stdout.flush()\n'
               'os._exit(0)')
     run = grade(submission(clean_handout, tmp_path, "normal_matrix", forged))
     assert run.returncode == 1, run.stdout
-    assert "score: 0/0" not in run.stdout and "score: 14/14" not in run.stdout
+    assert "score: 0/0" not in run.stdout and "score: 15/15" not in run.stdout
     assert "normal_matrix ended the grader's process instead of returning (exit code 0)" in run.stdout
-    assert "score: 3/14 checks" in run.stdout  # the other three pieces are right; normals fail, and so does the character
+    assert "score: 4/15 checks" in run.stdout  # the other four pieces are right; normals fail, and so does the character
 
 
 def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_handout, tmp_path):
@@ -64,7 +64,7 @@ def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_h
     assert "joint_term did not return within 10 s" in run.stdout
     # the character's first frame is stopped too, and the other frames are not waited for
     assert "not run: drawing the character with your functions did not return within 10 s" in run.stdout
-    assert "score: 3/14 checks" in run.stdout
+    assert "score: 4/15 checks" in run.stdout
 
 
 @pytest.mark.parametrize("function, body, message", [
@@ -86,7 +86,7 @@ def test_hostile_or_broken_answers_fail_their_check_with_what_happened(clean_han
         checks = skinning_grader.run_checks(reference, student)
     failed = {c.piece: c.message for c in checks if not c.passed}
     assert function in failed and message in failed[function], failed
-    assert len(checks) == 14
+    assert len(checks) == 15
 
 
 def test_a_broken_reference_file_is_blamed_on_the_handout(clean_handout, tmp_path):
@@ -144,7 +144,7 @@ def test_gradescope_output_has_the_documented_keys(clean_handout, tmp_path):
     assert run.returncode == 0, run.stderr
     results = json.loads(run.stdout)
     assert set(results) >= {"score", "max_score", "tests", "output", "visibility"}
-    assert results["max_score"] == 14.0 and 0 < results["score"] < 14
+    assert results["max_score"] == 15.0 and 0 < results["score"] < 15
     for test in results["tests"]:
         assert set(test) >= {"name", "score", "max_score", "output"} and test["status"] in ("passed", "failed")
         assert isinstance(test["score"], float) and 0 <= test["score"] <= test["max_score"]
@@ -188,9 +188,9 @@ def test_a_whole_class_is_graded_in_parallel_with_a_csv_and_a_report_each(clean_
     with (room / "grades.csv").open() as table:
         rows = {r["submission"]: r for r in csv.DictReader(table)}
     assert set(rows) == {"correct", "wrong", "hanging", "crashing", "zipped.zip", "unsigned"}
-    assert (rows["correct"]["score"], rows["correct"]["max"], rows["correct"]["number"]) == ("14", "14", "1001")
-    assert rows["zipped.zip"]["score"] == "14" and rows["zipped.zip"]["student"] == "zipped"
-    assert "weights applied twice" in rows["wrong"]["mistakes"] and rows["wrong"]["score"] != "14"
+    assert (rows["correct"]["score"], rows["correct"]["max"], rows["correct"]["number"]) == ("15", "15", "1001")
+    assert rows["zipped.zip"]["score"] == "15" and rows["zipped.zip"]["student"] == "zipped"
+    assert "weights applied twice" in rows["wrong"]["mistakes"] and rows["wrong"]["score"] != "15"
     assert "joint_term did not return within 10 s" in rows["hanging"]["mistakes"]
     assert "skinning_matrix ended the grader's process instead of returning (exit code 3)" in rows["crashing"]["mistakes"]
     assert rows["unsigned"]["number"] == "" and "add a comment at the top with your student number" in \

@@ -31,6 +31,8 @@ SKINNING = Lab(
                          "no scale (the inverse-transpose of its 3x3 part, with the scale divided out)",
         "joint_term": "write w_ji · M · v_i into out[:, 0:3] and w_ji · N · n_i into out[:, 3:6] for every row "
                       "(w v, w, w n) of weighted_rows (M is the 3x4 skinning matrix, N the normal rotation)",
+        "sum_terms": "return each vertex's sum of its joints' terms (the root's sum_j): row k of terms is one "
+                     "joint's term for vertex vertex_of_term[k]; vertices no term names stay zero",
         "normalize_rows": "return the rows of v scaled to length 1 (rows of zeros stay zero), into out if given",
     },
     grader="engine.course.skinning_grader",

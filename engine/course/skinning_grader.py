@@ -1,4 +1,4 @@
-"""The skinning lab's grader: the student's four functions against reference results, mistakes named.
+"""The skinning lab's grader: the student's five functions against reference results, mistakes named.
 
 Each check runs one of ``engine.skinning.equation``'s lab functions on fixed inputs and compares with the
 project's own results. A wrong answer is compared with the usual mistakes, computed here from the same
@@ -65,12 +65,16 @@ def reference_data() -> dict[str, np.ndarray]:
     for k in range(6):
         equation.joint_term(skins[k, :3].astype(np.float32), equation.normal_matrix(skins[k]).astype(np.float32),
                             rows, terms[k])
+    term_vertex = np.concatenate([np.arange(12), rng.integers(0, 12, 28)])  # 12 of 15 vertices, most several times
+    rng.shuffle(term_vertex)
+    loose_terms = rng.normal(0, 5, (40, 6)).astype(np.float32)
     raw = rng.normal(0, 3, (40, 3)).astype(np.float32)
     raw[3] = 0.0
     data = {"world": world, "bind": bind, "skinning_matrix": np.array([equation.skinning_matrix(w, b)
                                                                          for w, b in zip(world, bind, strict=True)]),
             "skins": skins, "normal_matrix": equation.normal_matrix(skins), "rows": rows, "joint_term": terms,
-            "raw": raw, "normalize_rows": equation.normalize_rows(raw.copy())}
+            "raw": raw, "normalize_rows": equation.normalize_rows(raw.copy()), "terms": loose_terms,
+            "term_vertex": term_vertex, "sum_terms": equation.sum_terms(loose_terms, term_vertex, 15)}
     frames = []
     character = load_sample()
     character.lab_functions, character.skinning_path, character.skinning_method = True, "tree", "linear"
@@ -86,8 +90,8 @@ def reference_data() -> dict[str, np.ndarray]:
     return data
 
 
-REFERENCE_KEYS = ("world", "bind", "skinning_matrix", "skins", "normal_matrix", "rows", "joint_term", "raw",
-                  "normalize_rows", "character_frames")
+REFERENCE_KEYS = ("world", "bind", "skinning_matrix", "skins", "normal_matrix", "rows", "joint_term", "terms",
+                  "term_vertex", "sum_terms", "raw", "normalize_rows", "character_frames")
 
 
 def load_reference(path: Path, keys: tuple[str, ...] = REFERENCE_KEYS, lab: str = "skinning") -> dict[str, np.ndarray]:
@@ -261,6 +265,24 @@ def check_joint_term(student, ref) -> Check:
     return _judge(check, got, expected, mistakes)
 
 
+def check_sum_terms(student, ref) -> Check:
+    check = Check("sum_terms", "40 terms on 15 vertices, 3 of them unmoved")
+    terms, index = ref["terms"], ref["term_vertex"]
+    got = _answer(check, _student(student), "sum_terms", terms, index, len(ref["sum_terms"]), expect="a 15x6 array")
+    if check.message:
+        return check
+    count = np.bincount(index, minlength=len(ref["sum_terms"]))[:, None]
+    last, first = np.zeros_like(ref["sum_terms"]), np.zeros_like(ref["sum_terms"])
+    last[index] = terms  # numpy keeps the last of repeated indices
+    first[index[::-1]] = terms[::-1]
+    mistakes = {"weights not summed: out[vertex_of_term] = terms keeps one joint's term per vertex (the last); add "
+                "them all, e.g. np.add.at(out, vertex_of_term, terms)": last,
+                "weights not summed: each vertex kept its first joint's term only; add every joint's term": first,
+                "the terms are averaged, not summed: the weights are already in them (they sum to 1 per vertex)":
+                    ref["sum_terms"] / np.maximum(count, 1)}
+    return _judge(check, got, ref["sum_terms"], mistakes)
+
+
 def check_normalize_rows(student, ref) -> Check:
     check = Check("normalize_rows", "40 normals, one of them zero")
     got = _answer(check, _student(student), "normalize_rows", ref["raw"], expect="a 40x3 array")
@@ -331,7 +353,7 @@ def run_checks(ref: dict[str, np.ndarray], student=None) -> list[Check]:
         student = InProcess(equation)
     student = _student(student)
     checks = [check_skinning_matrix(student, ref), check_normal_matrix(student, ref), check_joint_term(student, ref),
-              check_normalize_rows(student, ref)]
+              check_sum_terms(student, ref), check_normalize_rows(student, ref)]
     return checks + check_character(ref, student)
 
 

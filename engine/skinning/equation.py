@@ -64,6 +64,19 @@ def joint_term(skin: np.ndarray, normal_rotation: np.ndarray, weighted_rows: np.
     # lab-solution: end
 
 
+def sum_terms(terms: np.ndarray, vertex_of_term: np.ndarray, vertex_count: int) -> np.ndarray:
+    """The root's ``sum_j``: each vertex's position and normal, the sum of the terms of the joints that move it.
+
+    Row ``k`` of ``terms`` (K,6) is one joint's term for vertex ``vertex_of_term[k]``; a vertex appears once per
+    joint that moves it, and a vertex no term names stays zero. Returns (vertex_count, 6).
+    """
+    # lab-solution: begin skinning/sum_terms
+    out = np.zeros((vertex_count, terms.shape[1]), dtype=terms.dtype)
+    np.add.at(out, vertex_of_term, terms)
+    return out
+    # lab-solution: end
+
+
 def normalize_rows(v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Unit rows of an (N,3) array (zero rows stay zero), into ``out`` if given (which may be ``v`` itself)."""
     # lab-solution: begin skinning/normalize_rows

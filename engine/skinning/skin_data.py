@@ -30,7 +30,8 @@ class TreeLayout:
 
     Joint ``j`` (the last slot is the root, for vertices no joint moves) writes its terms into
     ``slices[j]`` from ``rows[j]``, its weighted bind data ``(w v, w, w n)`` (R,7); ``total`` (G, pairs)
-    sums each GPU vertex's rows: the ``sum_j`` of the equation. ``heaviest`` (pairs,) is each row's vertex's
+    sums each GPU vertex's rows: the ``sum_j`` of the equation (``vertex`` (pairs,) is each row's GPU vertex, what
+    the lab's own :func:`~engine.skinning.equation.sum_terms` is given). ``heaviest`` (pairs,) is each row's vertex's
     heaviest joint (dual quaternions are blended in its hemisphere).
     """
 
@@ -39,6 +40,7 @@ class TreeLayout:
     total: sparse.csr_matrix
     pairs: int
     heaviest: np.ndarray
+    vertex: np.ndarray
 
 
 @dataclass
@@ -134,4 +136,4 @@ def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray, joints: np.nd
     total = sparse.csr_matrix((np.ones(pairs, np.float32), (csc.indices, np.arange(pairs))),
                               shape=(weights.shape[0], pairs))
     heaviest = np.where(joints[:, 0] < 0, weights.shape[1] - 1, joints[:, 0])
-    return TreeLayout(slices, rows, total, pairs, heaviest[csc.indices])
+    return TreeLayout(slices, rows, total, pairs, heaviest[csc.indices], csc.indices.astype(np.int64))

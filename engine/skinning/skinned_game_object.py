@@ -399,7 +399,7 @@ class SkinnedGameObject(GameObject):
     def finish_tree(self) -> None:
         """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array."""
         self.accumulator.finish(self.skinning_method, self.vertices,
-                                self.data.dq_work if self.skinning_method != "linear" else None)
+                                self.data.dq_work if self.skinning_method != "linear" else None, self.lab_functions)
 
     def add_skinning_terms(self) -> None:
         """This joint's term of the skinning equation, for all of its vertices and normals at once."""

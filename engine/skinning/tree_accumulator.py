@@ -16,7 +16,7 @@ import numpy as np
 from engine.animation.pose import Pose
 from engine.skinning import dual_quaternion
 from engine.skinning.dq_kernels import apply_dual_quaternions
-from engine.skinning.equation import joint_term, normalize_rows
+from engine.skinning.equation import joint_term, normalize_rows, sum_terms
 from engine.skinning.skin_data import SkinData
 
 
@@ -92,14 +92,16 @@ class TreeAccumulator:
         if views is not None:
             joint_term(skin, normal_rotation, views[0], views[2])
 
-    def finish(self, method: str, vertices: np.ndarray, work: np.ndarray | None = None) -> None:
-        """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array's first six columns.
+    def finish(self, method: str, vertices: np.ndarray, work: np.ndarray | None = None, lab: bool = False) -> None:
+        """The root's sum of the joints' terms per vertex (``sum_j``), into the vertex array's first six columns
+        (``lab``: by the lab's own :func:`~engine.skinning.equation.sum_terms`, a handout's student code).
         Dual quaternions (``work``: the kernels' scratch rows) are then normalised and applied per vertex by the
         compiled step the palette path shares, which also blends them with the linear result by the weights'
         blendWeights."""
         total = self.tree.total
         if method != "dq":
-            linear = total @ self.terms  # v'_i = sum_j of the joints' terms (positions, then normals)
+            # v'_i = sum_j of the joints' terms (positions, then normals)
+            linear = sum_terms(self.terms, self.tree.vertex, len(vertices)) if lab else total @ self.terms
             normals = linear[:, 3:]
             normalize_rows(normals, out=normals)
             vertices[:, :6] = linear
