@@ -12,14 +12,14 @@ import numpy as np
 from engine.course.settings import HANDOUT
 from engine.errors import EngineError
 from engine.formats.files import atomic_write_text
-from engine.gameplay.input import KEY_ACTIONS, parse_script, read_script
+from engine.gameplay.input import KEY_ACTIONS, ClickOrDrag, parse_script, read_script
 from engine.gameplay.playable import attach_view, build_scene, frame_record
 from game.headless import write_outputs
 from game.viewer_setup import texture_for, texture_missing, toggle_dual_quaternions
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
-Shift  run     J / left click  jab     E  wave
-mouse drag  orbit     wheel  zoom
+Shift  run     J / left click  jab     E  wave   (pressed during another: next)
+left or right drag  orbit     wheel  zoom
 K  linear blend / dual quaternions
 H  hide this help     Esc  quit"""
 
@@ -44,7 +44,7 @@ def make_game(args):
     if args.camera_yaw is not None:
         game.camera.yaw = args.camera_yaw
     if args.camera_pitch is not None:
-        game.camera.pitch = args.camera_pitch
+        game.follow.set_arm(pitch=args.camera_pitch)
     return game
 
 
@@ -77,7 +77,7 @@ def run_scene_headless(args) -> int:
             start = time.perf_counter()
             game.scene.advance(1.0 / args.fps)
             update_ms.append((time.perf_counter() - start) * 1000)
-        log.append(frame_record(game))
+        log.append(frame_record(game, first=not log))
         if args.record is not None or i == args.frames - 1:
             start = time.perf_counter()
             target.bind()
@@ -128,6 +128,14 @@ def run_scene_window(args) -> int:
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=560, font_size=10, anchor_y="bottom")
     help_label = pyglet.text.Label(CONTROLS, multiline=True, width=420, font_size=10, anchor_y="top")
     state = {"help": True, "fps": 0.0}
+    pointer, log = ClickOrDrag(), []
+    log.append(frame_record(game, first=True))
+
+    def record(scene) -> None:  # every step, as headless; only the last one kept without --log (for the HUD)
+        log.append(frame_record(game))
+        if args.log is None:
+            del log[:-1]
+    game.scene.step_listeners.append(record)
 
     def poll_keys() -> None:
         if game.script is None:
@@ -139,7 +147,7 @@ def run_scene_window(args) -> int:
         game.camera.aspect = window.width / max(window.height, 1)
         game.scene.draw()
         view.render()
-        record = frame_record(game)["player"]
+        record = log[-1]["player"]
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
         hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
         hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
@@ -164,11 +172,17 @@ def run_scene_window(args) -> int:
     @window.event
     def on_mouse_press(x, y, button, modifiers):
         if button == mouse.LEFT:
+            pointer.press()
+
+    @window.event
+    def on_mouse_release(x, y, button, modifiers):
+        if button == mouse.LEFT and pointer.release():
             game.input.press("jab")
 
     @window.event
     def on_mouse_drag(x, y, dx, dy, buttons, modifiers):
-        game.follow.orbit(-dx * 0.3, -dy * 0.3)
+        if not buttons & mouse.LEFT or pointer.drag(dx, dy):  # a left press is a click until it moves
+            game.follow.orbit(-dx * 0.3, -dy * 0.3)
 
     @window.event
     def on_mouse_scroll(x, y, scroll_x, scroll_y):
@@ -182,4 +196,7 @@ def run_scene_window(args) -> int:
     window.push_handlers(keys)  # a frame of its own, after the window's handlers
     pyglet.clock.schedule_interval(tick, 1 / 60)
     pyglet.app.run()
+    if args.log is not None:
+        atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
+        print(f"wrote {args.log} ({len(log)} frames)")
     return 0

@@ -205,7 +205,8 @@ def test_every_npc_in_view_is_drawn_where_it_stands():
     try:
         game = build(npcs=8, script=parse_script("wait 2"))
         view = attach_view(game, game.player.bind_mesh.texture_path)
-        game.camera.pitch, game.camera.distance, game.follow.smoothing = 60.0, 1500.0, 0.0
+        game.follow.set_arm(pitch=60.0, length=1500.0)
+        game.follow.smoothing = 0.0
         for _ in range(60):
             game.scene.advance(STEP)
         target = Offscreen(640, 480)
@@ -214,12 +215,13 @@ def test_every_npc_in_view_is_drawn_where_it_stands():
         game.scene.draw()
         view.render()
         image = target.read().astype(int)
+        ground = np.median(image.reshape(-1, 3), axis=0)
         seen = 0
         for character in [game.player, *game.npcs]:
-            x, y = view.pixel_of(character.world_position + [0, 120, 0], (640, 480))  # the chest: a striped shirt
+            x, y = view.pixel_of(character.world_position + [0, 120, 0], (640, 480))  # the chest
             if 10 <= x < 630 and 10 <= y < 470:
                 patch = image[int(y) - 4:int(y) + 5, int(x) - 4:int(x) + 5]
-                assert (patch.max(axis=2) - patch.min(axis=2)).max() > 60, character.name
+                assert np.abs(patch - ground).sum(axis=2).max() > 90, character.name  # not the ground: drawn
                 seen += 1
         assert seen >= 6
     finally:
@@ -269,7 +271,8 @@ def test_the_follow_camera_eases_towards_the_player():
     assert np.linalg.norm(game.camera.target - aim) < 0.25 * game.walk_speed  # lags by about the smoothing time
     game.follow.zoom(2)
     game.follow.orbit(30, 0)
-    assert game.camera.distance < 520 and game.camera.yaw == pytest.approx(210.0)
+    game.scene.advance(STEP)
+    assert game.follow.length < 520 and game.camera.distance < 520 and game.camera.yaw == pytest.approx(210.0)
 
 
 def test_a_script_file_drives_the_player_and_a_missing_one_is_one_line(tmp_path):

@@ -2,7 +2,10 @@
 
 The desired velocity points where the move stick points as seen from the camera, at walk or run speed
 (the clips' own stride speeds); the velocity approaches it with limited acceleration, the body turns towards
-its motion at a limited rate, and the Animator's ``speed`` parameter is the resulting ground speed.
+its motion at a limited rate, and the Animator's ``speed`` parameter is the resulting ground speed. With a
+:class:`~engine.gameplay.collision.Body` in a :class:`~engine.gameplay.collision.CollisionWorld` (``body``), the
+move is swept and slid there (walls stop it, steps and ramps lift it, edges drop it), and the speed is what the
+character really covered. ``InputState.goal`` (``walk-to``/``run-to``) steers it to a point on the ground instead.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from engine.maths.rotation import axis_quat
 from engine.rendering.camera import ground_axes
 from engine.scene.component import Component
 
+ARRIVED = 10.0  # cm: a walk-to goal is reached (the issue asks for 20)
+
 
 class CharacterController(Component):
     """Moves its owner (a character's root) on the ground; ``heading`` is the facing in degrees about +y."""
@@ -28,8 +33,26 @@ class CharacterController(Component):
         self.velocity = np.zeros(3)
         self.heading = 0.0
         self.animator = None
+        self.world, self.body = None, None
+
+    def use_world(self, world, radius: float, height: float) -> None:
+        """Collide in ``world`` as a capsule of ``radius`` and ``height`` (cm)."""
+        self.world, self.body = world, world.add_body(self.owner, radius, height)
+
+    def steer_to_goal(self) -> np.ndarray:
+        """Towards ``state.goal`` (x, z), slowing in the last 60 cm; the goal is reached within ``ARRIVED`` cm."""
+        goal = self.state.goal
+        offset = np.array([goal[0] - self.owner.position[0], 0.0, goal[1] - self.owner.position[2]])
+        distance = float(np.linalg.norm(offset))
+        if distance < ARRIVED:
+            self.state.goal, self.state.arrived = None, True
+            return np.zeros(3)
+        speed = self.run_speed if self.state.goal_run else self.walk_speed
+        return offset / distance * speed * min(1.0, 0.25 + distance / 80.0)
 
     def desired_velocity(self) -> np.ndarray:
+        if self.state.goal is not None:
+            return self.steer_to_goal()
         right, forward = self.state.move()
         f, r = ground_axes(self.camera_yaw())
         direction = f * forward + r * right
@@ -52,7 +75,20 @@ class CharacterController(Component):
             self.heading = (self.heading + float(np.clip(turn, -step, step))) % 360.0
             # move along the facing, so the body never slides sideways while it turns
             facing = np.array([np.sin(np.radians(self.heading)), 0.0, np.cos(np.radians(self.heading))])
-            self.owner.position = self.owner.position + facing * speed * dt
+            # near a goal, move straight at it (turning on the spot), so that the last centimetres are not circled
+            if self.state.goal is not None and self.world is not None:
+                facing = facing if abs(turn) < 60 else np.zeros(3)
+            motion = facing * speed * dt
+        else:
+            motion = np.zeros(3)
+        if self.world is not None:
+            before = np.asarray(self.owner.position, float)
+            after = self.world.move(self.body, motion, dt)
+            self.owner.position = after
+            covered = (after - before) * [1, 0, 1]  # what the walls left of the motion: the clips play at that speed
+            speed = float(np.linalg.norm(covered)) / dt if dt > 0 else 0.0
+        elif speed > 1.0:
+            self.owner.position = self.owner.position + motion
         self.owner.rotation = axis_quat(1, np.radians(self.heading))
         if self.animator is None:
             from engine.animation.animator import Animator

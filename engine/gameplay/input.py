@@ -3,13 +3,17 @@
 Keys map to actions (``KEY_ACTIONS``); an :class:`InputState` holds the actions held now and those pressed
 since the last update. A :class:`ScriptedInput` component plays a script such as
 ``"hold W 2.0; tap J; hold W+Shift 1.5; wait 1"`` into an InputState, one fixed step at a time, so tests and
-headless runs drive the game exactly as a player's keys would.
+headless runs drive the game exactly as a player's keys would. ``walk-to X Z`` and ``run-to X Z`` (world cm)
+steer the player to a point on the ground: the command ends when it is within 20 cm, or gives up after its
+seconds (``walk-to 300 -200 15``; 30 by default), which the log's events say (``arrived``, ``gave_up``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from engine.errors import EngineError
 from engine.scene.component import Component
@@ -25,6 +29,10 @@ class InputState:
 
     held: set[str] = field(default_factory=set)
     pressed: set[str] = field(default_factory=set)
+    goal: tuple[float, float] | None = None  # walk-to / run-to: a point on the ground (x, z) to steer to
+    goal_run: bool = False
+    arrived: bool = False
+    events: list[str] = field(default_factory=list)  # what the script saw happen, for the log
 
     def press(self, action: str) -> None:
         self.pressed.add(action)
@@ -44,14 +52,30 @@ class InputState:
 
 @dataclass
 class Command:
-    verb: str          # hold, tap or wait
+    verb: str          # hold, tap, wait, walk-to or run-to
     actions: frozenset[str]
     seconds: float
+    target: tuple[float, float] | None = None
+
+
+GOAL_TIMEOUT = 30.0
+EXPECTED = "expected 'hold KEYS SECONDS', 'tap KEYS', 'wait SECONDS', 'walk-to X Z [SECONDS]' or 'run-to X Z [SECONDS]'"
+
+
+def _number(where: str, word: str, what: str, low: float, high: float) -> float:
+    try:
+        value = float(word)
+    except ValueError:
+        value = float("nan")
+    if not low <= value <= high:
+        raise EngineError(f"{where}: expected {what} from {low:g} to {high:g}, got {word!r}")
+    return value
 
 
 def parse_script(text: str, source: str = "--input") -> list[Command]:
     """Commands separated by ``;`` or new lines: ``hold KEYS SECONDS``, ``tap KEYS``, ``wait SECONDS``;
-    KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E). ``#`` starts a comment."""
+    ``walk-to X Z [SECONDS]``, ``run-to X Z [SECONDS]``; KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E).
+    ``#`` starts a comment."""
     out = []
     for number, raw in enumerate(text.replace(";", "\n").splitlines(), 1):
         words = raw.split("#", 1)[0].split()
@@ -59,9 +83,16 @@ def parse_script(text: str, source: str = "--input") -> list[Command]:
             continue
         where = f"{source}: command {number} {' '.join(words)!r}"
         verb = words[0].lower()
+        if verb in ("walk-to", "run-to"):
+            if len(words) not in (3, 4):
+                raise EngineError(f"{where}: {EXPECTED}")
+            x, z = (_number(where, w, "a position in cm", -1e5, 1e5) for w in words[1:3])
+            seconds = _number(where, words[3], "a number of seconds", 0, 3600) if len(words) == 4 else GOAL_TIMEOUT
+            out.append(Command(verb, frozenset(), seconds, (x, z)))
+            continue
         shape = {"hold": 3, "tap": 2, "wait": 2}.get(verb)
         if shape is None or len(words) != shape:
-            raise EngineError(f"{where}: expected 'hold KEYS SECONDS', 'tap KEYS' or 'wait SECONDS'")
+            raise EngineError(f"{where}: {EXPECTED}")
         actions: frozenset[str] = frozenset()
         if verb != "wait":
             keys = words[1].upper().split("+")
@@ -116,9 +147,48 @@ class ScriptedInput(Component):
                     self.state.press(action)
                 self.index += 1
                 continue
+            if command.target is not None:
+                if self.elapsed == 0.0:
+                    self.state.goal, self.state.goal_run = command.target, command.verb == "run-to"
+                    self.state.arrived = False
+                if self.state.arrived or self.elapsed >= command.seconds - 1e-9:
+                    if not self.state.arrived:
+                        self.state.events.append("gave_up")
+                    else:
+                        self.state.events.append("arrived")
+                    self.state.goal, self.state.arrived = None, False
+                    self.index, self.elapsed = self.index + 1, 0.0
+                    continue
+                self.elapsed += dt
+                return
             if self.elapsed < command.seconds - 1e-9:
                 if command.verb == "hold":
                     self.state.held |= command.actions
                 self.elapsed += dt
                 return
             self.index, self.elapsed = self.index + 1, 0.0
+
+
+class ClickOrDrag:
+    """A left press is a click (the jab) unless the pointer moves more than ``slop`` pixels before the release: then
+    it is a drag (the orbit), and the press is no click at all."""
+
+    def __init__(self, slop: float = 4.0):
+        self.slop = slop
+        self.down, self.dragging, self.travel = False, False, 0.0
+
+    def press(self) -> None:
+        self.down, self.dragging, self.travel = True, False, 0.0
+
+    def drag(self, dx: float, dy: float) -> bool:
+        """The pointer moved with the button down; whether this is (now) a drag, to orbit by."""
+        if self.down:
+            self.travel += float(np.hypot(dx, dy))
+            self.dragging = self.dragging or self.travel > self.slop
+        return self.dragging
+
+    def release(self) -> bool:
+        """The button came up; whether that was a click."""
+        click = self.down and not self.dragging
+        self.down, self.dragging = False, False
+        return click

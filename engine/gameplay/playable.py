@@ -12,8 +12,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.animator import Animator
+from engine.animation.foot_ik import FootIK
+from engine.animation.look_at import LookAt
 from engine.animation.retarget import leg_chains
 from engine.animation.stride import stride_speed
+from engine.gameplay.collision import CollisionWorld, Shape, capsule_of
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.follow_camera import FollowCamera
 from engine.gameplay.input import Command, InputState, ScriptedInput
@@ -21,6 +24,7 @@ from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
 from engine.gameplay.wander import WanderingController
 from engine.rendering.camera import OrbitCamera
 from engine.scene.component import Component
+from engine.scene.game_object import GameObject
 from engine.scene.scene import Scene
 from engine.skinning import SkinnedGameObject
 
@@ -29,16 +33,35 @@ GROUND = {"size": [3200.0, 3200.0], "colour": [0.46, 0.52, 0.42], "grid": True, 
 LIGHT = {"direction": [0.4, 0.9, 0.6], "sky": [0.55, 0.62, 0.70]}
 
 
+NPC_TINTS = [(1.0, 0.62, 0.55), (0.55, 0.78, 1.0), (0.62, 1.0, 0.6), (1.0, 0.9, 0.45), (0.85, 0.6, 1.0),
+             (0.5, 1.0, 0.95), (1.0, 0.65, 0.9), (0.75, 0.75, 0.75)]  # the player keeps its own colours
+QUEUE = 3           # upper-body actions that wait their turn
+LOOK_RANGE = 350.0  # cm: NPCs look at the player, and the player at the nearest NPC, within this
+
+
 class PlayerActions(Component):
-    """Presses of jab and wave start the upper-body layer (so they work while walking)."""
+    """Presses of jab and wave start the upper-body layer (so they work while walking). One pressed while another
+    plays is queued (up to ``QUEUE``) and plays when it ends, so that no press is lost."""
 
     def __init__(self, state: InputState, animator: Animator):
         self.state, self.animator = state, animator
+        self.queue: list[str] = []
 
     def update(self, dt: float) -> None:
         for action in ("jab", "wave"):
-            if self.state.consume(action) and action in self.animator.clips:
-                self.animator.trigger("upper", action)
+            if self.state.consume(action) and action in self.animator.clips and len(self.queue) < QUEUE:
+                self.queue.append(action)
+        layer = next((layer for layer in self.animator.layers if layer.name == "upper"), None)
+        if self.queue and layer is not None and not layer.playing:
+            self.animator.trigger("upper", self.queue.pop(0))
+
+
+def upper_action(animator: Animator) -> str | None:
+    """The role (``"jab"``, ``"wave"``) of the clip the upper-body layer plays, or None."""
+    layer = next((layer for layer in animator.layers if layer.name == "upper"), None)
+    if layer is None or layer.clip is None:
+        return None
+    return next((role for role, clip in animator.clips.items() if clip is layer.clip), layer.clip.name)
 
 
 @dataclass
@@ -62,6 +85,7 @@ class Playable:
     ground: dict = field(default_factory=lambda: dict(GROUND))
     light: dict = field(default_factory=lambda: dict(LIGHT))
     tints: dict[int, tuple] = field(default_factory=dict)  # id(character) → colour
+    world: CollisionWorld = field(default_factory=CollisionWorld)
 
     @property
     def characters(self) -> list[SkinnedGameObject]:
@@ -141,7 +165,7 @@ def configure_animator(character: SkinnedGameObject, clips: dict, walk: float, r
     animator = character.animator
     character.remove_component(animator)
     animator.set_clips({role: clip for role, clip in clips.items()})
-    if "walk" in clips and "idle" in clips:
+    if "walk" in clips and "idle" in clips and walk > 0:  # a player's or an NPC's (an idle one just idles)
         points = [("idle", 0.0), ("walk", walk)] + ([("run", run)] if "run" in clips else [])
         animator.set_locomotion(points)
     elif "clip" in clips:
@@ -170,6 +194,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
     game = Playable(scene, None, [], state, camera, None, 0.0, 0.0, scripted,
                     props=list(spec.tables.get("prop", [])), ground={**GROUND, **spec.tables.get("ground", {})},
                     light={**LIGHT, **spec.tables.get("light", {})})
+    game.world = CollisionWorld([Shape.of(p.get("kind", "box"), p["center"], p["size"]) for p in game.props],
+                                half_size=(game.ground["size"][0] / 2, game.ground["size"][1] / 2))
     entries = [("character", k, c) for k, c in enumerate(spec.tables.get("character", []))]
     for k, crowd in enumerate(spec.tables.get("crowd", [])):
         count = crowd.get("count", 8) if not (npcs is not None and k == 0) else npcs
@@ -208,6 +234,15 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             controller = None
             configure_animator(character, clips, walk, run, None)
             game.others.append(character)
+        if controller is not None:
+            controller.use_world(game.world, *capsule_of(data, scale))
+            character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
+            if len(leg_chains(data.skeleton)) == 2:
+                character.add_component(FootIK(game.world.ground_height, leg_chains(data.skeleton)))
+            if role == "npc" and entry.get("tint") is None:
+                game.tints[id(character)] = NPC_TINTS[len(game.npcs) % len(NPC_TINTS)]
+        else:  # idle and clip characters stand where they are: obstacles to the others and to the camera
+            game.world.add_body(character, *capsule_of(data, scale))
         if controller is not None and "heading" in entry:
             controller.heading = float(entry["heading"])
         if "heading" in entry:
@@ -217,9 +252,46 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             game.tints[id(character)] = tuple(float(c) for c in entry["tint"])
         scene.add(character)
     if game.player is not None:
-        game.follow = scene.root.add_component(FollowCamera(camera, game.player, height=float(camera_spec.get(
-            "height", 90.0)), smoothing=float(camera_spec.get("smoothing", 0.2))))
+        rig = scene.add(GameObject("camera"))  # after the characters: the arm is placed where they have moved to
+        game.follow = rig.add_component(FollowCamera(camera, game.player, height=float(camera_spec.get(
+            "height", 90.0)), smoothing=float(camera_spec.get("smoothing", 0.2)), world=game.world))
+        game.follow.update(0.0)  # the arm as it starts: already clear of what stands behind
+        add_looks(game)
     return game
+
+
+def _head(character) -> np.ndarray:
+    skeleton = character.skeleton
+    name = next((n for n in ("Head", "head", "Neck") if n in skeleton), None)
+    return character.joint_world_matrices()[skeleton.index(name), :3, 3] if name else character.world_position
+
+
+def add_looks(game: Playable) -> None:
+    """NPCs look at the player when it is near (and wave at it, see :class:`WanderingController`); the player
+    looks at the nearest NPC in front of it."""
+    player = game.player
+
+    def player_head():
+        return _head(player)
+
+    for npc in game.npcs:
+        if "Head" in npc.skeleton:
+            def near(npc=npc):
+                gap = np.linalg.norm((player.world_position - npc.world_position)[[0, 2]])
+                return player_head() if gap < LOOK_RANGE else None
+            npc.add_component(LookAt(near))
+            npc.get_component(WanderingController).greet = player
+    if "Head" in player.skeleton:
+        def nearest():
+            ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
+            best, where = LOOK_RANGE, None
+            for npc in game.npcs:
+                offset = (npc.world_position - player.world_position) * [1, 0, 1]
+                gap = float(np.linalg.norm(offset))
+                if gap < best and float(np.dot(offset, ahead)) > 0:
+                    best, where = gap, _head(npc)
+            return where
+        player.add_component(LookAt(nearest))
 
 
 def attach_view(game: Playable, texture=None):
@@ -231,6 +303,8 @@ def attach_view(game: Playable, texture=None):
     for character in game.characters:
         renderer = view.add_character(character, texture)
         renderer.tint = game.tints.get(id(character), (1.0, 1.0, 1.0))
+    if game.player is not None and game.npcs:
+        view.mark(game.player)  # the player among look-alikes: a gold disc under it
     width, depth = game.ground["size"]
     view.set_ground(*box((0.0, -1.0, 0.0), (width, 2.0, depth)), colour=tuple(game.ground["colour"]))
     view.set_grid(game.ground["grid"], min(width, depth) / 2 - 100.0, game.ground["grid_step"],
@@ -242,17 +316,40 @@ def attach_view(game: Playable, texture=None):
     return view
 
 
-def frame_record(game: Playable) -> dict:
-    """One ``--log`` line: time, and the player's position, speed, blend weights and foot positions (cm)."""
+def _xyz(v) -> list[float]:
+    return [round(float(x), 3) for x in v]
+
+
+def frame_record(game: Playable, first: bool = False) -> dict:
+    """One ``--log`` line: time; the player's position, speed, blend weights, foot positions, capsule, the ground
+    under each ankle and its upper-body action; the NPCs' capsules; the camera's eye; events. ``first``: also the
+    props (boxes) and the ground's ramps and steps. World cm, Y up."""
     player, animator = game.player, game.player.get_component(Animator)
     speed = animator.parameters["speed"]
     world = player.joint_world_matrices()
     left, right = (world[j, :3, 3] for j in game.feet)
     weights = animator.locomotion.weights(speed)
     upper = next((layer for layer in animator.layers if layer.name == "upper"), None)
-    return {"t": round(game.scene.time, 6),
-            "player": {"position": [round(float(x), 3) for x in player.world_position], "speed": round(speed, 3),
-                       "blend": {k: round(v, 4) for k, v in weights.items()},
-                       "layer": round(upper.weight, 4) if upper is not None else 0.0,
-                       "feet": {"left": [round(float(x), 3) for x in left], "right": [round(float(x), 3) for x in right]}},
-            "events": [name for t, name in animator.fired if t > game.scene.time - game.scene.step * 0.5 - 1e-9]}
+    controller = player.get_component(CharacterController)
+    body = controller.body if controller is not None else None
+    floor = float(player.world_position[1])
+    now = game.scene.time - game.scene.step * 0.5 - 1e-9
+    record = {"t": round(game.scene.time, 6),
+              "player": {"position": _xyz(player.world_position), "speed": round(speed, 3),
+                         "blend": {k: round(v, 4) for k, v in weights.items()},
+                         "layer": round(upper.weight, 4) if upper is not None else 0.0,
+                         "feet": {"left": _xyz(left), "right": _xyz(right)},
+                         "radius": round(body.radius, 3) if body else 0.0, "height": round(body.height, 3) if body else 0.0,
+                         "feet_ground": {side: round(game.world.ground_height(p[0], p[2], floor), 3)
+                                         for side, p in (("left", left), ("right", right))},
+                         "upper": upper_action(animator)},
+              "npcs": [{"position": _xyz(n.world_position),
+                        "radius": round(n.get_component(CharacterController).body.radius, 3),
+                        "height": round(n.get_component(CharacterController).body.height, 3)} for n in game.npcs],
+              "camera": {"eye": _xyz(game.camera.eye)},
+              "events": [name for t, name in animator.fired if t > now] + list(game.input.events)}
+    game.input.events.clear()
+    if first:
+        record["props"] = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
+        record["ground"] = [x.record() for x in game.world.ground_shapes()]
+    return record

@@ -1,4 +1,9 @@
-"""``WanderingController``: an NPC that idles, wanders between points near its home, and now and then waves."""
+"""``WanderingController``: an NPC that idles, wanders between points near its home, and now and then waves.
+
+In a collision world it picks only goals it can reach (on open floor, inside the ground, with a straight way
+there that no wall blocks), steers around the capsules ahead of it, and gives a goal up when it stops making
+progress (someone stands there), so that it never pushes forever.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +11,11 @@ import numpy as np
 
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.input import InputState
+
+GREET = 250.0        # cm: an NPC waves at the player this near (then not again for GREET_EVERY s)
+GREET_EVERY = 8.0
+LOOK_AHEAD = 150.0   # cm: capsules closer than this ahead are steered around
+STUCK_AFTER = 2.0    # s without 20 cm of progress: the goal is given up
 
 
 class WanderingController(CharacterController):
@@ -18,6 +28,48 @@ class WanderingController(CharacterController):
         self.goal: np.ndarray | None = None
         self.wait = float(rng.uniform(0.5, 3.0))
         self.waves = 0
+        self.greet = None  # whom it waves at when they come near (a GameObject: the player)
+        self.greet_wait = 0.0
+        self._progress = (0.0, np.zeros(3))
+
+    def reachable(self, point: np.ndarray) -> bool:
+        """Open floor inside the ground, with a straight way from here that no wall blocks (always, with no world)."""
+        world = self.world
+        if world is None:
+            return True
+        r = self.body.radius
+        if np.any(np.abs(point[[0, 2]]) > np.array(world.half_size) - r - 20.0):
+            return False
+        if any(shape.contains_xz(point[0], point[2], r + 20.0) for shape in world.shapes):
+            return False
+        return world.segment_clear(self.owner.position, point, r + 5.0, float(self.owner.position[1]))
+
+    def pick_goal(self) -> np.ndarray | None:
+        for _ in range(16):
+            angle, r = self.rng.uniform(0, 2 * np.pi), self.radius * np.sqrt(self.rng.uniform(0.1, 1.0))
+            goal = self.home + np.array([np.cos(angle) * r, 0.0, np.sin(angle) * r])
+            if self.reachable(goal):
+                return goal
+        return None
+
+    def avoidance(self, direction: np.ndarray) -> np.ndarray:
+        """A sideways push away from the capsules ahead (nearer: stronger), on the side each one is not."""
+        if self.world is None:
+            return np.zeros(3)
+        push = np.zeros(3)
+        here = np.asarray(self.owner.position, float)
+        for other in self.world.bodies:
+            if other is self.body:
+                continue
+            offset = (other.position - here) * [1, 0, 1]
+            distance = float(np.linalg.norm(offset))
+            ahead = float(np.dot(offset, direction))
+            if distance < 1e-6 or distance > LOOK_AHEAD or ahead <= 0:
+                continue
+            side = np.array([direction[2], 0.0, -direction[0]])
+            sign = -1.0 if float(np.dot(offset, side)) > 0 else 1.0
+            push += side * sign * (1.0 - distance / LOOK_AHEAD) * 1.5
+        return push
 
     def desired_velocity(self) -> np.ndarray:
         if self.goal is None:
@@ -26,17 +78,36 @@ class WanderingController(CharacterController):
         distance = float(np.linalg.norm(offset))
         if distance < 20.0:
             return np.zeros(3)
-        return offset / distance * self.walk_speed * min(1.0, distance / 60.0 + 0.3)
+        direction = offset / distance
+        steer = direction + self.avoidance(direction)
+        steer /= max(float(np.linalg.norm(steer)), 1e-9)
+        return steer * self.walk_speed * min(1.0, distance / 60.0 + 0.3)
 
     def update(self, dt: float) -> None:
-        if self.goal is not None and np.linalg.norm((self.goal - self.owner.position) * [1, 0, 1]) < 20.0:
+        here = np.asarray(self.owner.position, float)
+        self.greet_wait -= dt
+        if self.greet is not None and self.greet_wait <= 0 and self.animator is not None and \
+                np.linalg.norm((self.greet.world_position - here)[[0, 2]]) < GREET:
+            self.animator.trigger("upper", "wave")
+            self.waves += 1
+            self.greet_wait, self.goal, self.wait = GREET_EVERY, None, float(self.rng.uniform(1.5, 3.0))
+        if self.goal is not None and np.linalg.norm((self.goal - here) * [1, 0, 1]) < 20.0:
             self.goal, self.wait = None, float(self.rng.uniform(1.0, 4.0))
             if self.rng.random() < 0.5 and self.animator is not None:
                 self.animator.trigger("upper", "wave")
                 self.waves += 1
+        elif self.goal is not None:
+            since, where = self._progress
+            if np.linalg.norm((here - where) * [1, 0, 1]) > 20.0:
+                self._progress = (0.0, here)
+            elif since + dt > STUCK_AFTER:  # blocked: give the goal up and think again
+                self.goal, self.wait = None, float(self.rng.uniform(0.5, 1.5))
+            else:
+                self._progress = (since + dt, where)
         elif self.goal is None:
             self.wait -= dt
             if self.wait <= 0:
-                angle, r = self.rng.uniform(0, 2 * np.pi), self.radius * np.sqrt(self.rng.uniform(0.1, 1.0))
-                self.goal = self.home + np.array([np.cos(angle) * r, 0.0, np.sin(angle) * r])
+                self.goal = self.pick_goal()
+                self.wait = float(self.rng.uniform(0.5, 1.5)) if self.goal is None else 0.0
+                self._progress = (0.0, here)
         super().update(dt)

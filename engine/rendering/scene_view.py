@@ -27,8 +27,9 @@ class ShadowRenderer:
 
     SEGMENTS = 24
 
-    def __init__(self, capacity: int):
+    def __init__(self, capacity: int, shade=(0.0, 0.0, 0.0)):
         self.program = load_program("shadow")
+        self.shade = tuple(shade)
         self.capacity = capacity
         self.vao = vertex_array()
         gl.glBindVertexArray(self.vao)
@@ -49,6 +50,7 @@ class ShadowRenderer:
         gl.glDepthMask(gl.GL_FALSE)
         self.program.use()
         upload_matrix(self.program, "view_projection", view_projection)
+        gl.glUniform3f(gl.glGetUniformLocation(self.program.id, b"shade"), *self.shade)
         gl.glBindVertexArray(self.vao)
         gl.glDrawArrays(gl.GL_TRIANGLES, 0, self.count)
         gl.glBindVertexArray(0)
@@ -72,6 +74,7 @@ class SceneView:
         self.set_grid(True, 1500.0, 100.0, (0.36, 0.42, 0.36))
         self.shadows = ShadowRenderer(capacity)
         self.shadow_radius = 28.0
+        self.marked = None  # (character, ShadowRenderer, radius): a coloured disc under it (the player)
         self._textures: dict = {}  # every character's textures, loaded once
         self.timing = {"draw_ms": 0.0}
 
@@ -93,6 +96,10 @@ class SceneView:
         prop.upload(vertices)
         self.props.append(prop)
         return prop
+
+    def mark(self, character, colour=(1.0, 0.8, 0.15), radius: float = 45.0) -> None:
+        """A coloured disc on the ground under ``character`` (the player, in a crowd of look-alikes)."""
+        self.marked = (character, ShadowRenderer(1, colour), radius)
 
     def set_ground(self, vertices: np.ndarray, indices: np.ndarray, colour=(0.46, 0.52, 0.42)) -> None:
         """The ground: drawn first; the grid and the shadows then lie on it, under everything else."""
@@ -117,6 +124,10 @@ class SceneView:
         gl.glDisable(gl.GL_DEPTH_TEST)  # on the ground plane: over the ground, under what is drawn next
         if self.show_grid:
             self.grid.draw(vp)
+        if self.marked is not None:
+            character, marker, radius = self.marked
+            marker.set(np.array([character.world_position]), radius)
+            marker.draw(vp)
         if self.characters:
             self.shadows.set(np.array([c.world_position for c, _ in self.characters]), self.shadow_radius)
             self.shadows.draw(vp)

@@ -1,0 +1,91 @@
+"""``LookAt``: the neck and head turned toward a target, within limits, eased in and out.
+
+The look direction is the character's forward (+z of its model space) carried by the head's pose, so it works
+for any rig. The direction to the target is clamped in yaw and pitch relative to the body's facing (a head does
+not turn round), then the turn is shared between the neck and the head (``shares``), each turned in world space
+and written back as local rotations. Added after the Animator (and after :class:`~engine.animation.foot_ik.FootIK`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from engine.animation.ik import orthonormal, rotate, rotation_between
+from engine.maths import matrix_to_quat, quat_to_matrix
+from engine.scene.component import Component
+
+
+def _slerp_identity(q: np.ndarray, t: float) -> np.ndarray:
+    """``q`` to the power ``t`` (0: no turn, 1: ``q``)."""
+    q = q if q[3] >= 0 else -q
+    angle = 2.0 * np.arccos(np.clip(q[3], -1.0, 1.0))
+    axis = q[:3] / max(float(np.linalg.norm(q[:3])), 1e-12)
+    return np.concatenate([axis * np.sin(angle * t / 2.0), [np.cos(angle * t / 2.0)]])
+
+
+class LookAt(Component):
+    """Turns ``joints`` (names, neck first, head last) toward ``target()`` (world cm, or None: look ahead)."""
+
+    def __init__(self, target: Callable[[], np.ndarray | None], joints: tuple[str, ...] = ("Neck", "Head"),
+                 shares: tuple[float, ...] = (0.4, 1.0), yaw_limit: float = 70.0, pitch_limit: float = 35.0,
+                 ease: float = 0.25):
+        self.target, self.names, self.shares = target, joints, shares
+        self.yaw_limit, self.pitch_limit, self.ease = yaw_limit, pitch_limit, ease
+        self.weight = 0.0
+        self.joints: list[int] | None = None
+        self.looking = np.zeros(3)  # the head's look direction after this update (world)
+
+    def _joints(self) -> list[int]:
+        if self.joints is None:
+            skeleton = self.owner.skeleton
+            self.joints = [skeleton.index(n) for n in self.names if n in skeleton]
+            bind = skeleton.bind_world[self.joints[-1], :3, :3] if self.joints else np.eye(3)
+            self.forward_in_head = np.linalg.solve(orthonormal(bind), np.array([0.0, 0.0, 1.0]))
+        return self.joints
+
+    def clamped(self, direction: np.ndarray, facing: np.ndarray) -> np.ndarray:
+        """``direction`` within the yaw and pitch limits about the body's ``facing`` (unit, horizontal)."""
+        right = np.array([facing[2], 0.0, -facing[0]])
+        flat = float(np.hypot(np.dot(direction, facing), np.dot(direction, right)))
+        yaw = np.degrees(np.arctan2(np.dot(direction, right), np.dot(direction, facing)))
+        pitch = np.degrees(np.arctan2(direction[1], flat))
+        yaw = np.radians(np.clip(yaw, -self.yaw_limit, self.yaw_limit))
+        pitch = np.radians(np.clip(pitch, -self.pitch_limit, self.pitch_limit))
+        return (facing * np.cos(yaw) + right * np.sin(yaw)) * np.cos(pitch) + np.array([0.0, np.sin(pitch), 0.0])
+
+    def update(self, dt: float) -> None:
+        joints = self._joints()
+        if not joints:
+            return
+        character = self.owner
+        pose = character.computed_pose()
+        head = joints[-1]
+        target = self.target()
+        k = 1.0 if self.ease <= 0 else 1.0 - np.exp(-dt / self.ease)
+        self.weight += ((1.0 if target is not None else 0.0) - self.weight) * k
+        look = rotate(matrix_to_quat(orthonormal(pose.world[head, :3, :3])), self.forward_in_head)
+        self.looking = look
+        if self.weight < 1e-3 or target is None and self.weight < 1e-3:
+            return
+        if target is None:
+            target = pose.world[head, :3, 3] + look * 100.0
+        facing = character.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        facing = np.array([facing[0], 0.0, facing[2]])
+        facing /= max(float(np.linalg.norm(facing)), 1e-9)
+        wanted = self.clamped(np.asarray(target, float) - pose.world[head, :3, 3], facing)
+        turn = _slerp_identity(rotation_between(look, wanted), self.weight)
+        world = {j: orthonormal(pose.world[j, :3, :3]) for j in joints}
+        new = {}
+        for joint, share in zip(joints, self.shares, strict=False):
+            new[joint] = quat_to_matrix(_slerp_identity(turn, share)) @ world[joint]
+        for joint in joints:
+            parent = int(pose.parents[joint])
+            above = new.get(parent, orthonormal(pose.world[parent, :3, :3]) if parent >= 0 else
+                            orthonormal(character.world_matrix[:3, :3]))
+            pose.rotations[joint] = matrix_to_quat(above.T @ new[joint])
+        pose.dirty = True
+        pose = character.computed_pose()
+        self.looking = rotate(matrix_to_quat(orthonormal(pose.world[head, :3, :3])), self.forward_in_head)
+        character._invalidate_attachments()

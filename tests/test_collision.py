@@ -1,0 +1,287 @@
+"""The scene as a player meets it (issue #23): capsules against boxes, steps and ramps; NPCs that steer; a spring-arm
+camera; feet on uneven ground; a head that looks; input that does not fight; all checked from the ``--log``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.animation.foot_ik import FootIK
+from engine.animation.look_at import LookAt
+from engine.gameplay.collision import CollisionWorld, Shape, capsule_distance, capsule_of
+from engine.gameplay.input import ClickOrDrag, parse_script
+from engine.gameplay.playable import NPC_TINTS, build_scene, frame_record
+from game.scenes import SAMPLE_SCENE
+
+STEP = 1 / 60
+PLAYER = '[camera]\nyaw = 180\n[[character]]\nrole = "player"\nmodel = "sample"\nposition = [0, 0, 0]\n'
+
+
+def scene_file(tmp_path, props: str = "", extra: str = "") -> str:
+    path = tmp_path / "scene.toml"
+    path.write_text(PLAYER + extra + props)
+    return str(path)
+
+
+def prop(kind: str, center, size) -> str:
+    return f'[[prop]]\nkind = "{kind}"\ncenter = {list(center)}\nsize = {list(size)}\n'
+
+
+def run(scene, script: str, seconds: float, npcs: int | None = None):
+    game = build_scene(scene, npcs=npcs, script=parse_script(script))
+    records = [frame_record(game, first=True)]
+    for _ in range(int(round(seconds / STEP))):
+        game.scene.advance(STEP)
+        records.append(frame_record(game))
+    return game, records
+
+
+def box_overlap(position, radius: float, box: dict) -> float:
+    """How far (cm) a capsule at ``position`` reaches into a box, in x/z (0: not at all)."""
+    lo, hi = np.array(box["min"])[[0, 2]], np.array(box["max"])[[0, 2]]
+    c = np.array(position)[[0, 2]]
+    inside = np.all((c > lo) & (c < hi))
+    distance = float(np.linalg.norm(c - np.clip(c, lo, hi)))
+    return radius + float(np.min(np.concatenate([c - lo, hi - c]))) if inside else max(0.0, radius - distance)
+
+
+def test_the_capsule_comes_from_the_rig_and_scales_with_it():
+    from engine.skinning.sample import load_sample
+    data = load_sample().data
+    radius, height = capsule_of(data)
+    assert height == pytest.approx(float(np.ptp(data.vertices[:, 1])))
+    assert 0.08 * height <= radius <= 0.2 * height  # the torso and hips, not the T-pose's arms
+    assert capsule_of(data, 2.0) == pytest.approx((2 * radius, 2 * height))
+
+
+def test_pushed_into_a_prop_for_2_s_the_player_stops_at_its_surface(tmp_path):
+    scene = scene_file(tmp_path, prop("box", (0, 50, 150), (200, 100, 40)))
+    game, records = run(scene, "hold W 2.0", 2.0)
+    box, radius = records[0]["props"][0], records[0]["player"]["radius"]
+    overlaps = [box_overlap(r["player"]["position"], radius, box) for r in records]
+    assert max(overlaps) <= 1.0
+    last = records[-1]["player"]
+    assert last["position"][2] == pytest.approx(130 - radius, abs=1.5)  # at the wall's face, not short of it
+    assert last["speed"] < 5.0 and last["blend"]["idle"] > 0.9  # it stands: no walking on the spot
+
+
+def test_pushed_at_45_degrees_the_player_slides_along_the_surface(tmp_path):
+    scene = scene_file(tmp_path, prop("box", (0, 50, 60), (1200, 100, 40)))
+    game, records = run(scene, "hold W+A 3.0", 3.0)
+    box, radius = records[0]["props"][0], records[0]["player"]["radius"]
+    assert max(box_overlap(r["player"]["position"], radius, box) for r in records) <= 1.0
+    start = next(k for k, r in enumerate(records) if r["player"]["position"][2] >= 40 - radius - 0.5)
+    slid = abs(records[-1]["player"]["position"][0] - records[start]["player"]["position"][0])
+    seconds = records[-1]["t"] - records[start]["t"]
+    assert seconds > 1.0 and slid > 0.5 * game.walk_speed * seconds  # along the wall at cos 45° of the walk, about
+
+
+def test_a_step_is_climbed_a_wall_is_not_and_a_steep_ramp_is_a_wall(tmp_path):
+    world = CollisionWorld([Shape.of("step", (0, 10, 100), (200, 20, 100)), Shape.of("box", (300, 25, 100), (100, 50, 100)),
+                            Shape.of("ramp", (-300, 50, 100), (100, 100, 60))])
+
+    class Owner:
+        position = np.zeros(3)
+    for x, climbs in ((0.0, True), (300.0, False), (-300.0, False)):
+        owner = Owner()
+        owner.position = np.array([x, 0.0, 0.0])
+        body = world.add_body(owner, 18.0, 178.0)
+        for _ in range(50):  # to z = 100: the middle of the step
+            owner.position = world.move(body, np.array([0.0, 0.0, 2.0]), STEP)
+        world.bodies.remove(body)
+        if climbs:
+            assert owner.position[1] == pytest.approx(20.0) and owner.position[2] == pytest.approx(100.0)
+        else:  # stopped at the face (the box's at z = 50, the ramp's at z = 70)
+            face = 50.0 if x > 0 else 70.0
+            assert owner.position[1] == 0.0 and owner.position[2] == pytest.approx(face - 18.0, abs=0.5)
+    assert world.shapes[2].slope > world.max_slope
+
+
+def test_eight_npcs_and_the_player_circling_for_60_s_never_overlap_nor_enter_props_and_the_eye_stays_outside():
+    circle = "; ".join(f"run-to {x:.0f} {z:.0f} 12" if k % 3 == 2 else f"walk-to {x:.0f} {z:.0f} 12"
+                       for k, (x, z) in enumerate(
+                           (420 * np.cos(a), 420 * np.sin(a)) for a in np.linspace(0, 8 * np.pi, 17)[1:]))
+    game, records = run(SAMPLE_SCENE, circle, 60.0)
+    props = records[0]["props"]
+    assert len(props) >= 5 and {g["kind"] for g in records[0]["ground"]} == {"ramp", "step"}
+    worst_pair = worst_prop = 0.0
+    for r in records:
+        capsules = [(np.array(r["player"]["position"]), r["player"]["radius"], r["player"]["height"])] + \
+                   [(np.array(n["position"]), n["radius"], n["height"]) for n in r["npcs"]]
+        for i, (a, ra, ha) in enumerate(capsules):
+            for b, rb, hb in capsules[i + 1:]:
+                if a[1] < b[1] + hb and b[1] < a[1] + ha:
+                    worst_pair = max(worst_pair, ra + rb - float(np.linalg.norm((a - b)[[0, 2]])))
+            for box in props:
+                worst_prop = max(worst_prop, box_overlap(a, ra, box))
+        eye = np.array(r["camera"]["eye"])
+        for c, radius, height in capsules:
+            assert capsule_distance(eye[None], c, radius, height)[0] > 0, (r["t"], "eye in a capsule")
+        for box in props:
+            assert not np.all((eye >= box["min"]) & (eye <= box["max"])), (r["t"], "eye in a prop")
+        assert eye[1] > 0
+    assert worst_pair <= 2.0 and worst_prop <= 1.0, (worst_pair, worst_prop)
+    travelled = sum(np.linalg.norm(np.subtract(b["player"]["position"], a["player"]["position"]))
+                    for a, b in zip(records, records[1:], strict=False))
+    assert travelled > 1500  # it really went round, among them
+    moved = [np.linalg.norm(np.subtract(records[-1]["npcs"][k]["position"], records[0]["npcs"][k]["position"]))
+             for k in range(8)]
+    assert sum(m > 30 for m in moved) >= 4  # and they wandered
+
+
+def test_npcs_pick_reachable_goals_and_give_up_when_blocked():
+    from engine.gameplay.wander import WanderingController
+    game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("wait 1"))
+    for npc in game.npcs:
+        brain = npc.get_component(WanderingController)
+        for _ in range(20):
+            goal = brain.pick_goal()
+            if goal is not None:
+                assert not any(s.contains_xz(goal[0], goal[2], brain.body.radius) for s in game.world.shapes)
+                assert game.world.segment_clear(npc.position, goal, brain.body.radius)
+
+
+def test_the_spring_arm_shortens_at_a_prop_behind_and_lengthens_back_smoothly(tmp_path):
+    scene = scene_file(tmp_path, prop("box", (0, 150, -250), (600, 300, 40)))  # a wall behind the player
+    game, records = run(scene, "wait 1; hold W 6", 7.0)
+    eye_z = np.array([r["camera"]["eye"][2] for r in records])
+    assert np.all(eye_z > -230 + 12 - 1e-6)  # never through the wall: in front of it, by the margin
+    arm = np.array([float(np.linalg.norm(np.subtract(r["camera"]["eye"], [r["player"]["position"][0],
+                                                                          r["player"]["position"][1] + 90,
+                                                                          r["player"]["position"][2]])))
+                    for r in records])
+    assert arm[30] < 250  # short while the wall is behind
+    assert arm[-1] > 500  # back to its length once clear
+    assert np.diff(arm).max() < 20  # and not in one jump
+
+
+def test_the_arm_rises_over_a_character_right_behind_the_player(tmp_path):
+    extra = '[[character]]\nrole = "idle"\nmodel = "sample"\nposition = [0, 0, -40]\n'
+    scene = scene_file(tmp_path, extra=extra)
+    game, records = run(scene, "wait 0.5", 0.5)
+    other = game.others[0]
+    eye = np.array(records[-1]["camera"]["eye"])
+    radius, height = capsule_of(other.data)
+    assert capsule_distance(eye[None], other.world_position, radius, height)[0] > 0
+    assert game.camera.pitch > game.follow.pitch  # over it, not through it
+
+
+@pytest.mark.parametrize("keys", ["walk-to", "run-to"])
+def test_on_a_15_degree_ramp_and_over_20_cm_steps_the_contact_foot_keeps_its_height_and_does_not_skate(tmp_path, keys):
+    flat = scene_file(tmp_path)
+    (tmp_path / "hill").mkdir()
+    course = prop("ramp", (0, 50, 286.6), (200, 100, 373.2)) + prop("step", (0, 50, 573.2), (200, 100, 200))
+    course += "".join(prop("step", (0, top / 2, 698.2 + 50 * k), (200, top, 50)) for k, top in enumerate((80, 60, 40, 20)))
+    hill = scene_file(tmp_path / "hill", course)
+    script = f"{keys} 0 1100 40"
+    _, on_flat = run(flat, script, 14.0)
+    game, on_hill = run(hill, script, 14.0)
+    assert game.world.shapes[0].slope == pytest.approx(15.0, abs=0.01)
+    heights, skates, contact_frames = [], [], 0
+    for side in ("left", "right"):
+        flat_y = np.array([r["player"]["feet"][side][1] for r in on_flat])
+        hill_y = np.array([r["player"]["feet"][side][1] - r["player"]["feet_ground"][side] for r in on_hill])
+        xz = np.array([np.array(r["player"]["feet"][side])[[0, 2]] for r in on_hill])
+        uneven = np.array([r["player"]["feet_ground"][side] > 0 or r["player"]["position"][1] > 0 for r in on_hill])
+        contact = (flat_y <= np.percentile(flat_y, 20) + 0.5) & uneven  # planted (in the flat walk), heel down
+        contact_frames += int(contact.sum())
+        heights.append(float(np.abs(hill_y - flat_y)[contact].max()))
+        k = 0
+        while k < len(contact):  # each contact phase: the foot's drift from where it touched down
+            if contact[k]:
+                start = k
+                while k < len(contact) and contact[k]:
+                    k += 1
+                skates.append(float(np.linalg.norm(xz[start:k] - xz[start], axis=1).max()))
+            k += 1
+    assert contact_frames > 60
+    assert max(heights) < 1.0, heights
+    assert max(skates) < 2.0, skates
+    assert on_hill[-1]["player"]["position"][2] > 1000 and on_hill[-1]["player"]["position"][1] == 0.0  # over the top
+
+
+def test_foot_ik_leaves_the_pose_alone_on_flat_ground():
+    game, _ = run(SAMPLE_SCENE, "hold W 1.0", 1.0, npcs=0)
+    player = game.player
+    before = player.pose.trs.copy()
+    player.get_component(FootIK).update(STEP)
+    assert np.array_equal(player.pose.trs, before) and player.get_component(FootIK).hips_drop == 0.0
+
+
+def test_look_at_turns_the_head_to_a_target_within_its_limits_and_no_further():
+    game = build_scene(SAMPLE_SCENE, npcs=0, script=parse_script("wait 1"))
+    player, where = game.player, {"target": None}
+    look = player.add_component(LookAt(lambda: where["target"], ease=0.0))
+    head = player.skeleton.index("Head")
+    for target, expected in (((150.0, 160.0, 200.0), None), ((-300.0, 180.0, -10.0), 70.0)):
+        where["target"] = np.array(target)
+        game.scene.advance(STEP)
+        origin = player.joint_world_matrices()[head, :3, 3]
+        wanted = (np.array(target) - origin) / np.linalg.norm(np.array(target) - origin)
+        if expected is None:  # within the limits: straight at it
+            assert np.degrees(np.arccos(np.clip(look.looking @ wanted, -1, 1))) < 1.0
+        else:  # behind to the side: turned as far as the limit
+            yaw = np.degrees(np.arctan2(look.looking[0], look.looking[2]))
+            assert abs(abs(yaw) - expected) < 1.0
+
+
+def test_an_npc_the_player_comes_near_waves_and_looks_at_the_player():
+    game, records = run(SAMPLE_SCENE, "walk-to 390 110 20; wait 2", 10.0)
+    npc = min(game.npcs, key=lambda n: np.linalg.norm((n.world_position - game.player.world_position)[[0, 2]]))
+    look = npc.get_component(LookAt)
+    head = npc.joint_world_matrices()[npc.skeleton.index("Head"), :3, 3]
+    to_player = game.player.joint_world_matrices()[game.player.skeleton.index("Head"), :3, 3] - head
+    assert look.weight > 0.9
+    angle = np.degrees(np.arccos(np.clip(look.looking @ (to_player / np.linalg.norm(to_player)), -1, 1)))
+    facing = npc.world_matrix[:3, :3] @ [0, 0, 1]
+    ahead = np.degrees(np.arctan2(np.cross(facing, to_player)[1], facing @ to_player))
+    assert angle < 2.0 or abs(ahead) > 69.0  # at the player, or as far round as the neck goes
+    from engine.gameplay.wander import WanderingController
+    assert npc.get_component(WanderingController).waves >= 1
+
+
+def test_a_drag_is_not_a_click_and_a_click_is():
+    pointer = ClickOrDrag()
+    pointer.press()
+    assert not pointer.drag(2, 1) and pointer.drag(3, 2)  # more than 4 px in all: now a drag
+    assert not pointer.release()
+    pointer.press()
+    pointer.drag(1, 1)
+    assert pointer.release()
+
+
+def test_j_then_e_within_half_a_second_plays_both():
+    _, records = run(SAMPLE_SCENE, "tap J; wait 0.3; tap E; wait 4", 4.5, npcs=0)
+    playing = [r["player"]["upper"] for r in records]
+    changes = [a for a, b in zip(playing, [None, *playing], strict=False) if a != b and a is not None]
+    assert changes == ["jab", "wave"]
+
+
+def test_walk_to_stops_within_20_cm_and_an_unreachable_goal_is_given_up(tmp_path):
+    game, records = run(SAMPLE_SCENE, "walk-to 120 -260 20; run-to -300 60 20", 20.0, npcs=0)
+    events = [e for r in records for e in r["events"] if e in ("arrived", "gave_up")]
+    assert events == ["arrived", "arrived"]
+    arrived = [r for r in records if "arrived" in r["events"]]
+    for record, goal in zip(arrived, ((120, -260), (-300, 60)), strict=True):
+        assert np.linalg.norm(np.subtract(np.array(record["player"]["position"])[[0, 2]], goal)) < 20.0
+    scene = scene_file(tmp_path, prop("box", (0, 50, 300), (200, 100, 200)))  # the goal is inside a box
+    _, records = run(scene, "walk-to 0 300 3; wait 1", 4.5)
+    assert [e for r in records for e in r["events"] if e in ("arrived", "gave_up")] == ["gave_up"]
+    assert records[-1]["player"]["speed"] == 0.0
+
+
+def test_the_log_has_what_checks_the_scene_from_outside():
+    _, records = run(SAMPLE_SCENE, "hold W 0.2", 0.2)
+    first, later = records[0], records[-1]
+    assert set(first) >= {"t", "player", "npcs", "camera", "events", "props", "ground"}
+    assert "props" not in later and "ground" not in later
+    assert set(later["player"]) >= {"position", "speed", "blend", "layer", "feet", "radius", "height", "feet_ground",
+                                    "upper"}
+    assert len(later["npcs"]) == 8 and set(later["npcs"][0]) == {"position", "radius", "height"}
+    assert len(later["camera"]["eye"]) == 3 and all(set(p) == {"min", "max"} for p in first["props"])
+
+
+def test_each_npc_has_its_own_tint_and_the_player_its_own_colours():
+    game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("wait 1"))
+    tints = [game.tints[id(n)] for n in game.npcs]
+    assert len(set(tints)) == 8 and set(tints) <= set(NPC_TINTS) and id(game.player) not in game.tints
