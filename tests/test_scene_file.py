@@ -26,17 +26,25 @@ def numbers(record) -> list[float]:
     return [float(record)] if isinstance(record, (int, float)) else []
 
 
-def test_the_sample_scene_file_gives_the_log_of_the_scene_built_in_code():
-    # tests/data/sample_scene_log.jsonl: the scene as engine/gameplay/sample_scene.py built it in code, before its
-    # content moved to game/scenes/sample.toml, driven by SCRIPT for 300 frames at 60 Hz
-    expected = [json.loads(line) for line in (ROOT / "tests" / "data" / "sample_scene_log.jsonl").read_text().splitlines()]
+def sample_log(frames: int = 300) -> list[dict]:
+    """The demo's scene driven by SCRIPT at 60 Hz: one log record per frame."""
     game = build_scene(SAMPLE_SCENE, script=parse_script(SCRIPT))
-    for i, record in enumerate(expected):
+    records = []
+    for i in range(frames):
         if i:
             game.scene.advance(1 / 60)
-        got = frame_record(game)
-        got["npcs"] = [[round(float(x), 3) for x in n.world_position] for n in game.npcs]
+        records.append(frame_record(game, first=not records))
+    return records
+
+
+def test_the_sample_scene_file_gives_the_log_it_was_recorded_with():
+    # tests/data/sample_scene_log.jsonl: first recorded from the scene built in code, before its content moved to
+    # game/scenes/sample.toml (#24), then re-recorded once when collision, the hill and the spring arm came in (#23);
+    # re-record with: python -m tests.test_scene_file
+    expected = [json.loads(line) for line in (ROOT / "tests" / "data" / "sample_scene_log.jsonl").read_text().splitlines()]
+    for i, (got, record) in enumerate(zip(sample_log(len(expected)), expected, strict=True)):
         assert got["events"] == record["events"] and got["player"]["blend"].keys() == record["player"]["blend"].keys()
+        assert got["player"]["upper"] == record["player"]["upper"]
         np.testing.assert_allclose(numbers(got), numbers(record), atol=2e-3, err_msg=f"frame {i}")
 
 
@@ -97,3 +105,7 @@ def test_a_bad_scene_file_is_one_line_naming_the_file_the_key_and_its_line(tmp_p
     assert run.returncode == 1
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {path}:{where}: ") and expected in lines[0], run.stderr
+
+
+if __name__ == "__main__":
+    (ROOT / "tests" / "data" / "sample_scene_log.jsonl").write_text("".join(json.dumps(r) + "\n" for r in sample_log()))

@@ -6,6 +6,7 @@ window under the pointer, so the pointer is parked on the window first.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -130,3 +131,37 @@ def test_k_switches_the_viewer_to_dual_quaternions(display):
         assert (np.abs(again[body] - linear[body]).sum(axis=2) > 30).sum() < 5  # and back to the linear blend
     finally:
         window.close()
+
+
+def test_in_the_game_a_drag_orbits_without_jabbing_a_click_jabs_and_j_then_e_plays_both(display, tmp_path):
+    """Real pointer and key events (#23): the log the window writes when Esc closes it says what played."""
+    log = tmp_path / "window.jsonl"
+    window = Window(display, "--npcs", "0", "--no-texture", "--log", str(log))
+    try:
+        cx, cy = window.x + SIZE[0] // 2, window.y + SIZE[1] // 2
+        window.xdotool("mousemove", str(cx), str(cy))
+        window.xdotool("mousedown", "1")
+        for k in range(1, 11):  # a left drag of 80 px, in steps, as a hand moves
+            window.xdotool("mousemove", str(cx + 8 * k), str(cy))
+            time.sleep(0.03)
+        window.xdotool("mouseup", "1")
+        time.sleep(1.5)
+        window.xdotool("click", "1")  # a click where it stands: the jab
+        time.sleep(3.0)
+        window.key("j")
+        time.sleep(0.2)
+        window.key("e")  # during the jab: queued, then played
+        time.sleep(5.0)
+        window.key("Escape")
+        window.process.communicate(timeout=60)
+    finally:
+        if window.process.poll() is None:
+            window.close()
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    upper = [r["player"]["upper"] for r in records]
+    starts = [b for a, b in zip([None, *upper], upper, strict=False) if b is not None and a != b]
+    hits = sum("jab_hit" in r["events"] for r in records)
+    first_jab = next(k for k, u in enumerate(upper) if u == "jab")
+    turned = np.linalg.norm(np.subtract(records[first_jab]["camera"]["eye"], records[0]["camera"]["eye"]))
+    assert turned > 100  # the drag turned the camera (about 23°: 190 cm at the eye), and jabbed nothing
+    assert hits == 2 and starts[-1] == "wave" and starts.count("jab") >= 1, (hits, starts)

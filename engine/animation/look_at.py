@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from engine.animation.ik import orthonormal, rotate, rotation_between
+from engine.animation.ik import orthonormal, rotation_between
 from engine.maths import matrix_to_quat, quat_to_matrix
 from engine.scene.component import Component
 
@@ -60,15 +60,16 @@ class LookAt(Component):
         if not joints:
             return
         character = self.owner
-        pose = character.computed_pose()
         head = joints[-1]
         target = self.target()
         k = 1.0 if self.ease <= 0 else 1.0 - np.exp(-dt / self.ease)
         self.weight += ((1.0 if target is not None else 0.0) - self.weight) * k
-        look = rotate(matrix_to_quat(orthonormal(pose.world[head, :3, :3])), self.forward_in_head)
-        self.looking = look
-        if self.weight < 1e-3 or target is None and self.weight < 1e-3:
+        if self.weight < 1e-3:  # not looking: the Animator's pose as it is
+            self.weight, self.looking = 0.0, np.zeros(3)
             return
+        pose = character.computed_pose()
+        world = {j: orthonormal(pose.world[j, :3, :3]) for j in joints}
+        look = world[head] @ self.forward_in_head
         if target is None:
             target = pose.world[head, :3, 3] + look * 100.0
         facing = character.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
@@ -76,16 +77,16 @@ class LookAt(Component):
         facing /= max(float(np.linalg.norm(facing)), 1e-9)
         wanted = self.clamped(np.asarray(target, float) - pose.world[head, :3, 3], facing)
         turn = _slerp_identity(rotation_between(look, wanted), self.weight)
-        world = {j: orthonormal(pose.world[j, :3, :3]) for j in joints}
-        new = {}
-        for joint, share in zip(joints, self.shares, strict=False):
-            new[joint] = quat_to_matrix(_slerp_identity(turn, share)) @ world[joint]
+        new = {joint: quat_to_matrix(_slerp_identity(turn, share)) @ world[joint]
+               for joint, share in zip(joints, self.shares, strict=False)}
+        locals_ = []
         for joint in joints:
             parent = int(pose.parents[joint])
-            above = new.get(parent, orthonormal(pose.world[parent, :3, :3]) if parent >= 0 else
-                            orthonormal(character.world_matrix[:3, :3]))
-            pose.rotations[joint] = matrix_to_quat(above.T @ new[joint])
+            above = new.get(parent, world.get(parent, orthonormal(pose.world[parent, :3, :3]) if parent >= 0 else
+                                              orthonormal(character.world_matrix[:3, :3])))
+            locals_.append(above.T @ new[joint])
+        pose.rotations[joints] = matrix_to_quat(np.array(locals_))
         pose.dirty = True
         pose = character.computed_pose()
-        self.looking = rotate(matrix_to_quat(orthonormal(pose.world[head, :3, :3])), self.forward_in_head)
+        self.looking = orthonormal(pose.world[head, :3, :3]) @ self.forward_in_head
         character._invalidate_attachments()

@@ -12,6 +12,7 @@ a rigid-body simulation to tame, not a character controller.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -72,6 +73,7 @@ class Body:
     height: float
     vertical_speed: float = 0.0
     grounded: bool = True
+    _rested: np.ndarray | None = None  # where it last stood still (a still body is not swept again)
 
     @property
     def position(self) -> np.ndarray:
@@ -112,87 +114,109 @@ class CollisionWorld:
     def ground_shapes(self) -> list[Shape]:
         return [s for s in self.shapes if s.kind != "box"]
 
-    # -- the ground ---------------------------------------------------------------------------------
-    def _walkable(self, shape: Shape) -> bool:
-        return shape.kind != "ramp" or shape.slope <= self.max_slope
+    # -- the shapes as arrays (made once: a scene's shapes do not move) ---------------------------------
+    def _arrays(self):
+        if getattr(self, "_cache", None) is None or self._cache[0] != len(self.shapes):
+            lo = np.array([s.lo for s in self.shapes]).reshape(-1, 3)
+            hi = np.array([s.hi for s in self.shapes]).reshape(-1, 3)
+            ramp = np.array([s.kind == "ramp" for s in self.shapes], bool)
+            walkable = np.array([s.kind != "ramp" or s.slope <= self.max_slope for s in self.shapes], bool)
+            self._cache = (len(self.shapes), lo, hi, ramp, walkable, np.maximum(hi[:, 2] - lo[:, 2], 1e-9),
+                           np.ascontiguousarray(lo[:, [0, 2]]), np.ascontiguousarray(hi[:, [0, 2]]))
+        return self._cache[1:]
 
+    def _tops(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(S,) each shape's top above (x, z) (each its own point), taken at the nearest point of its footprint; a
+        ramp too steep to walk is its full height."""
+        lo, hi, ramp, walkable, depth = self._arrays()[:5]
+        t = (np.clip(z, lo[:, 2], hi[:, 2]) - lo[:, 2]) / depth
+        sloped = lo[:, 1] + t * (hi[:, 1] - lo[:, 1])
+        return np.where(ramp & walkable, sloped, hi[:, 1])
+
+    # -- the ground ---------------------------------------------------------------------------------
     def ground_height(self, x: float, z: float, feet: float | None = None) -> float:
         """The height of what is stood on at (x, z): the highest top there that is within a step of ``feet`` (any
         top, if ``feet`` is None), else the floor (0)."""
-        best = 0.0
-        for shape in self.shapes:
-            if shape.contains_xz(x, z) and self._walkable(shape):
-                top = shape.top(x, z)
-                if (feet is None or top <= feet + self.step_height) and top > best:
-                    best = top
-        return best
+        if not self.shapes:
+            return 0.0
+        lo, hi, ramp, walkable = self._arrays()[:4]
+        tops = self._tops(x, z)
+        under = (lo[:, 0] <= x) & (x <= hi[:, 0]) & (lo[:, 2] <= z) & (z <= hi[:, 2]) & walkable
+        if feet is not None:
+            under &= tops <= feet + self.step_height
+        return float(max(0.0, tops[under].max())) if under.any() else 0.0
 
     # -- moving a capsule ---------------------------------------------------------------------------
-    def _blocks(self, shape: Shape, body: Body, c: np.ndarray, feet: float) -> bool:
-        if shape.lo[1] >= feet + body.height:
-            return False
-        top = shape.top(*c) if self._walkable(shape) else float(shape.hi[1])
-        return top > feet + self.step_height
-
     def _push_out_of_shapes(self, body: Body, c: np.ndarray, feet: float) -> np.ndarray:
+        if not self.shapes:
+            return c
         r = body.radius
+        lo, hi, _, _, _, lo_xz, hi_xz = self._arrays()
+        tall = lo[:, 1] < feet + body.height
         for _ in range(3):
-            moved = False
-            for shape in self.shapes:
-                lo, hi = shape.lo[[0, 2]], shape.hi[[0, 2]]
-                nearest = np.clip(c, lo, hi)
-                if not self._blocks(shape, body, nearest, feet):
-                    continue
-                d = c - nearest
-                distance = float(np.hypot(*d))
-                if distance >= r:
-                    continue
-                if distance > 1e-9:
-                    c = c + d / distance * (r - distance)
-                else:  # the centre is inside: out through the nearest side
-                    exits = np.array([c[0] - lo[0], hi[0] - c[0], c[1] - lo[1], hi[1] - c[1]])
-                    k = int(np.argmin(exits))
-                    c = c.copy()
-                    c[k // 2] += (-1 if k % 2 == 0 else 1) * (exits[k] + r)
-                moved = True
-            limit = np.array(self.half_size) - r
-            c = np.clip(c, -limit, limit)
-            if not moved:
+            nearest = np.clip(c, lo_xz, hi_xz)
+            d = c - nearest
+            distance = np.hypot(d[:, 0], d[:, 1])
+            touching = (distance < r) & tall
+            if touching.any():
+                touching &= self._tops(nearest[:, 0], nearest[:, 1]) > feet + self.step_height
+            touching = np.flatnonzero(touching)
+            if not len(touching):
                 break
-        return c
+            for k in touching:  # the few it touches, one by one
+                gap = c - np.clip(c, lo_xz[k], hi_xz[k])
+                size = math.hypot(gap[0], gap[1])
+                if size >= r:
+                    continue
+                if size > 1e-9:
+                    c = c + gap / size * (r - size)
+                else:  # the centre is inside: out through the nearest side
+                    exits = np.array([c[0] - lo_xz[k, 0], hi_xz[k, 0] - c[0], c[1] - lo_xz[k, 1], hi_xz[k, 1] - c[1]])
+                    j = int(np.argmin(exits))
+                    c = c.copy()
+                    c[j // 2] += (-1 if j % 2 == 0 else 1) * (exits[j] + r)
+        limit = np.array(self.half_size) - r
+        return np.clip(c, -limit, limit)
 
-    def _push_out_of_bodies(self, body: Body, c: np.ndarray, feet: float) -> np.ndarray:
-        for other in self.bodies:
-            if other is body:
-                continue
-            p = other.position
-            if p[1] >= feet + body.height or feet >= p[1] + other.height:
-                continue
-            d = c - p[[0, 2]]
-            distance = float(np.hypot(*d))
-            gap = body.radius + other.radius
+    def _others(self, body: Body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The other capsules' feet (K,3), radii and heights, as arrays."""
+        others = [b for b in self.bodies if b is not body]
+        if not others:
+            return np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+        return (np.array([b.position for b in others]), np.array([b.radius for b in others]),
+                np.array([b.height for b in others]))
+
+    def _push_out_of_bodies(self, c: np.ndarray, feet: float, body: Body, others) -> np.ndarray:
+        where, radii, heights = others
+        if not len(radii):
+            return c
+        level = (where[:, 1] < feet + body.height) & (feet < where[:, 1] + heights)
+        for k in np.flatnonzero(level):
+            d = c - where[k, [0, 2]]
+            distance = math.hypot(d[0], d[1])
+            gap = body.radius + radii[k]
             if distance < gap:
                 away = d / distance if distance > 1e-9 else np.array([1.0, 0.0])
-                c = p[[0, 2]] + away * gap
+                c = where[k, [0, 2]] + away * gap
         return c
 
-    def resolve(self, body: Body, c: np.ndarray, feet: float) -> np.ndarray:
+    def _overlap(self, c: np.ndarray, feet: float, body: Body, others, tolerance: float = 1e-6) -> bool:
+        where, radii, heights = others
+        if not len(radii):
+            return False
+        level = (where[:, 1] < feet + body.height) & (feet < where[:, 1] + heights)
+        distance = np.hypot(c[0] - where[:, 0], c[1] - where[:, 2])
+        return bool(np.any(level & (distance < body.radius + radii - tolerance)))
+
+    def resolve(self, body: Body, c: np.ndarray, feet: float, others=None) -> np.ndarray:
         """``c`` (x, z) moved out of the shapes that block the capsule and out of the other capsules."""
+        others = self._others(body) if others is None else others
         for _ in range(3):
-            c = self._push_out_of_bodies(body, self._push_out_of_shapes(body, c, feet), feet)
+            c = self._push_out_of_bodies(self._push_out_of_shapes(body, c, feet), feet, body, others)
             c = self._push_out_of_shapes(body, c, feet)
-            if not self.overlaps(body, c, feet):
+            if not self._overlap(c, feet, body, others):
                 break
         return c
-
-    def overlaps(self, body: Body, c: np.ndarray, feet: float, tolerance: float = 1e-6) -> bool:
-        for other in self.bodies:
-            if other is not body:
-                p = other.position
-                if not (p[1] >= feet + body.height or feet >= p[1] + other.height) and \
-                        np.hypot(*(c - p[[0, 2]])) < body.radius + other.radius - tolerance:
-                    return True
-        return False
 
     def move(self, body: Body, motion: np.ndarray, dt: float) -> np.ndarray:
         """Sweep the body by ``motion`` (x, z cm) and slide; then stand it on the ground, climb a step or fall.
@@ -200,9 +224,13 @@ class CollisionWorld:
         start = body.position
         c, feet = start[[0, 2]].astype(float), float(start[1])
         motion = np.asarray(motion, float)[[0, 2]] if len(motion) == 3 else np.asarray(motion, float)
-        steps = max(1, int(np.ceil(np.hypot(*motion) / (0.4 * body.radius))))
+        if body.grounded and not motion.any() and body._rested is not None and \
+                np.array_equal(body._rested, start):
+            return start  # standing still where it stood still: nothing to sweep (others keep out of its way)
+        steps = max(1, int(np.ceil(math.hypot(*motion) / (0.4 * body.radius))))
+        others = self._others(body)
         for _ in range(steps):
-            c = self.resolve(body, c + motion / steps, feet)
+            c = self.resolve(body, c + motion / steps, feet, others)
             feet = max(feet, self.ground_height(c[0], c[1], feet))  # a step or a ramp is climbed at once
         ground = self.ground_height(c[0], c[1], feet)
         if feet - ground <= self.step_height and body.grounded:
@@ -213,7 +241,9 @@ class CollisionWorld:
         body.grounded = feet <= ground + 1e-6
         if body.grounded:
             body.vertical_speed = 0.0
-        return np.array([c[0], feet, c[1]])
+        end = np.array([c[0], feet, c[1]])
+        body._rested = end if not motion.any() and body.grounded else None
+        return end
 
     # -- what the camera and the NPCs ask -----------------------------------------------------------
     def inside_each(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
@@ -230,17 +260,19 @@ class CollisionWorld:
 
     def segment_clear(self, a: np.ndarray, b: np.ndarray, radius: float, feet: float = 0.0) -> bool:
         """Whether a capsule of ``radius`` can go straight from ``a`` to ``b`` (x, z) past every shape that would
-        block it at floor height."""
+        block it (those it could not step onto from ``a``)."""
+        if not self.shapes:
+            return True
         a, b = np.asarray(a, float)[[0, 2]], np.asarray(b, float)[[0, 2]]
+        lo, hi = self._arrays()[:2]
+        near = np.clip(a, lo[:, [0, 2]], hi[:, [0, 2]])
+        walls = self._tops(near[:, 0], near[:, 1]) > feet + self.step_height
+        if not walls.any():
+            return True
         samples = a + np.linspace(0.0, 1.0, max(2, int(np.hypot(*(b - a)) / 10.0) + 2))[:, None] * (b - a)
-        for shape in self.shapes:
-            if shape.top(*np.clip(a, shape.lo[[0, 2]], shape.hi[[0, 2]])) <= feet + self.step_height and \
-                    self._walkable(shape):
-                continue
-            lo, hi = shape.lo[[0, 2]] - radius, shape.hi[[0, 2]] + radius
-            if np.any(np.all((samples >= lo) & (samples <= hi), axis=1)):
-                return False
-        return True
+        low, high = lo[walls][:, [0, 2]] - radius, hi[walls][:, [0, 2]] + radius
+        inside = np.all((samples[:, None] >= low[None]) & (samples[:, None] <= high[None]), axis=2)
+        return not inside.any()
 
 
 def capsule_distance(points: np.ndarray, feet: np.ndarray, radius: float, height: float) -> np.ndarray:

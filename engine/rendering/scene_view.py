@@ -124,6 +124,10 @@ class SceneView:
         gl.glDisable(gl.GL_DEPTH_TEST)  # on the ground plane: over the ground, under what is drawn next
         if self.show_grid:
             self.grid.draw(vp)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        for prop in self.props:
+            prop.draw(vp, cam.eye, self.light)
+        # the discs under the characters lie on the ground, a ramp or a step: depth-tested against them, not written
         if self.marked is not None:
             character, marker, radius = self.marked
             marker.set(np.array([character.world_position]), radius)
@@ -131,9 +135,6 @@ class SceneView:
         if self.characters:
             self.shadows.set(np.array([c.world_position for c, _ in self.characters]), self.shadow_radius)
             self.shadows.draw(vp)
-        gl.glEnable(gl.GL_DEPTH_TEST)
-        for prop in self.props:
-            prop.draw(vp, cam.eye, self.light)
         for _, renderer in self.characters:
             renderer.draw(vp, cam.eye, self.light)
         gl.glFinish()

@@ -52,11 +52,12 @@ def merge(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.nd
 
 def disc_fan(centres: np.ndarray, radius: float, segments: int = 24, centre_alpha: float = 0.45,
              height: float = 0.3) -> np.ndarray:
-    """Soft round shadows: for each centre a triangle fan (position, alpha) dark in the middle, clear at the rim."""
+    """Soft round shadows: for each centre (a character's feet: on the floor, a step or a ramp) a triangle fan
+    (position, alpha) ``height`` above it, dark in the middle, clear at the rim."""
     angles = np.linspace(0, 2 * np.pi, segments + 1)
     ring = np.stack([np.cos(angles), np.zeros_like(angles), np.sin(angles)], 1) * radius
     out = np.zeros((len(centres), segments, 3, 4), np.float32)
-    ground = np.array(centres, float) * [1, 0, 1] + [0, height, 0]
+    ground = np.array(centres, float) + [0, height, 0]
     out[:, :, 0, :3] = ground[:, None]
     out[:, :, 0, 3] = centre_alpha
     out[:, :, 1, :3] = ground[:, None] + ring[None, :-1]
