@@ -54,26 +54,38 @@ def test_the_capsule_comes_from_the_rig_and_scales_with_it():
     assert capsule_of(data, 2.0) == pytest.approx((2 * radius, 2 * height))
 
 
-def test_pushed_into_a_prop_for_2_s_the_player_stops_at_its_surface(tmp_path):
+def pushed_into_a_wall(tmp_path):
+    """The player held against a box for 2 s: the records and its deepest overlap (cm)."""
     scene = scene_file(tmp_path, prop("box", (0, 50, 150), (200, 100, 40)))
     game, records = run(scene, "hold W 2.0", 2.0)
     box, radius = records[0]["props"][0], records[0]["player"]["radius"]
-    overlaps = [box_overlap(r["player"]["position"], radius, box) for r in records]
-    assert max(overlaps) <= 1.0
+    return records, radius, max(box_overlap(r["player"]["position"], radius, box) for r in records)
+
+
+def test_pushed_into_a_prop_for_2_s_the_player_stops_at_its_surface(tmp_path):
+    records, radius, overlap = pushed_into_a_wall(tmp_path)
+    assert overlap <= 1.0
     last = records[-1]["player"]
     assert last["position"][2] == pytest.approx(130 - radius, abs=1.5)  # at the wall's face, not short of it
     assert last["speed"] < 5.0 and last["blend"]["idle"] > 0.9  # it stands: no walking on the spot
 
 
-def test_pushed_at_45_degrees_the_player_slides_along_the_surface(tmp_path):
+def slid_along_a_wall(tmp_path):
+    """Pushed at 45° into a long wall for 3 s: the deepest overlap, the seconds at the wall, the speed along it."""
     scene = scene_file(tmp_path, prop("box", (0, 50, 60), (1200, 100, 40)))
     game, records = run(scene, "hold W+A 3.0", 3.0)
     box, radius = records[0]["props"][0], records[0]["player"]["radius"]
-    assert max(box_overlap(r["player"]["position"], radius, box) for r in records) <= 1.0
+    overlap = max(box_overlap(r["player"]["position"], radius, box) for r in records)
     start = next(k for k, r in enumerate(records) if r["player"]["position"][2] >= 40 - radius - 0.5)
     slid = abs(records[-1]["player"]["position"][0] - records[start]["player"]["position"][0])
     seconds = records[-1]["t"] - records[start]["t"]
-    assert seconds > 1.0 and slid > 0.5 * game.walk_speed * seconds  # along the wall at cos 45° of the walk, about
+    return overlap, seconds, slid / seconds, game.walk_speed
+
+
+def test_pushed_at_45_degrees_the_player_slides_along_the_surface(tmp_path):
+    overlap, seconds, speed, walk = slid_along_a_wall(tmp_path)
+    assert overlap <= 1.0
+    assert seconds > 1.0 and speed > 0.5 * walk  # along the wall at about cos 45° of the walk
 
 
 def test_a_step_is_climbed_a_wall_is_not_and_a_steep_ramp_is_a_wall(tmp_path):
@@ -97,36 +109,46 @@ def test_a_step_is_climbed_a_wall_is_not_and_a_steep_ramp_is_a_wall(tmp_path):
     assert world.shapes[2].slope > world.max_slope
 
 
-def test_eight_npcs_and_the_player_circling_for_60_s_never_overlap_nor_enter_props_and_the_eye_stays_outside():
+def circling_among_npcs(seconds: float = 60.0) -> dict:
+    """The player walking and running rings among the sample scene's 8 NPCs: the worst capsule overlap, the
+    deepest reach into a prop and the eye's nearest approach to a capsule or a box (cm), and how far they went."""
     circle = "; ".join(f"run-to {x:.0f} {z:.0f} 12" if k % 3 == 2 else f"walk-to {x:.0f} {z:.0f} 12"
                        for k, (x, z) in enumerate(
                            (420 * np.cos(a), 420 * np.sin(a)) for a in np.linspace(0, 8 * np.pi, 17)[1:]))
-    game, records = run(SAMPLE_SCENE, circle, 60.0)
+    game, records = run(SAMPLE_SCENE, circle, seconds)
     props = records[0]["props"]
-    assert len(props) >= 5 and {g["kind"] for g in records[0]["ground"]} == {"ramp", "step"}
-    worst_pair = worst_prop = 0.0
+    out = {"pair": 0.0, "prop": 0.0, "eye": np.inf, "records": records}
     for r in records:
         capsules = [(np.array(r["player"]["position"]), r["player"]["radius"], r["player"]["height"])] + \
                    [(np.array(n["position"]), n["radius"], n["height"]) for n in r["npcs"]]
+        eye = np.array(r["camera"]["eye"])
         for i, (a, ra, ha) in enumerate(capsules):
             for b, rb, hb in capsules[i + 1:]:
                 if a[1] < b[1] + hb and b[1] < a[1] + ha:
-                    worst_pair = max(worst_pair, ra + rb - float(np.linalg.norm((a - b)[[0, 2]])))
+                    out["pair"] = max(out["pair"], ra + rb - float(np.linalg.norm((a - b)[[0, 2]])))
             for box in props:
-                worst_prop = max(worst_prop, box_overlap(a, ra, box))
-        eye = np.array(r["camera"]["eye"])
-        for c, radius, height in capsules:
-            assert capsule_distance(eye[None], c, radius, height)[0] > 0, (r["t"], "eye in a capsule")
+                out["prop"] = max(out["prop"], box_overlap(a, ra, box))
+            out["eye"] = min(out["eye"], float(capsule_distance(eye[None], a, ra, ha)[0]))
         for box in props:
-            assert not np.all((eye >= box["min"]) & (eye <= box["max"])), (r["t"], "eye in a prop")
-        assert eye[1] > 0
-    assert worst_pair <= 2.0 and worst_prop <= 1.0, (worst_pair, worst_prop)
-    travelled = sum(np.linalg.norm(np.subtract(b["player"]["position"], a["player"]["position"]))
-                    for a, b in zip(records, records[1:], strict=False))
-    assert travelled > 1500  # it really went round, among them
-    moved = [np.linalg.norm(np.subtract(records[-1]["npcs"][k]["position"], records[0]["npcs"][k]["position"]))
-             for k in range(8)]
-    assert sum(m > 30 for m in moved) >= 4  # and they wandered
+            outside = np.maximum(np.maximum(np.subtract(box["min"], eye), np.subtract(eye, box["max"])), 0)
+            inside = np.all((eye >= box["min"]) & (eye <= box["max"]))
+            out["eye"] = min(out["eye"], -1.0 if inside else float(np.linalg.norm(outside)))
+        out["eye"] = min(out["eye"], float(eye[1]))
+    out["travelled"] = sum(np.linalg.norm(np.subtract(b["player"]["position"], a["player"]["position"]))
+                           for a, b in zip(records, records[1:], strict=False))
+    out["npcs_moved"] = sum(np.linalg.norm(np.subtract(records[-1]["npcs"][k]["position"],
+                                                       records[0]["npcs"][k]["position"])) > 30 for k in range(8))
+    return out
+
+
+def test_eight_npcs_and_the_player_circling_for_60_s_never_overlap_nor_enter_props_and_the_eye_stays_outside():
+    figures = circling_among_npcs(60.0)
+    first = figures["records"][0]
+    assert len(first["props"]) >= 5 and {g["kind"] for g in first["ground"]} == {"ramp", "step"}
+    assert figures["pair"] <= 2.0 and figures["prop"] <= 1.0, (figures["pair"], figures["prop"])
+    assert figures["eye"] > 0  # never inside a capsule, a box or the floor
+    assert figures["travelled"] > 1500  # it really went round, among them
+    assert figures["npcs_moved"] >= 4  # and they wandered
 
 
 def test_npcs_pick_reachable_goals_and_give_up_when_blocked():
@@ -166,17 +188,18 @@ def test_the_arm_rises_over_a_character_right_behind_the_player(tmp_path):
     assert game.camera.pitch > game.follow.pitch  # over it, not through it
 
 
-@pytest.mark.parametrize("keys", ["walk-to", "run-to"])
-def test_on_a_15_degree_ramp_and_over_20_cm_steps_the_contact_foot_keeps_its_height_and_does_not_skate(tmp_path, keys):
+def over_the_hill(tmp_path, keys: str) -> dict:
+    """Walking or running over a 15° ramp, a platform and 20 cm steps down, against the same walk on flat ground:
+    the planted foot's largest error in height above the ground under it, its largest drift in one contact
+    (cm), the frames it was planted on uneven ground, and the last record."""
     flat = scene_file(tmp_path)
-    (tmp_path / "hill").mkdir()
+    (tmp_path / "hill").mkdir(exist_ok=True)
     course = prop("ramp", (0, 50, 286.6), (200, 100, 373.2)) + prop("step", (0, 50, 573.2), (200, 100, 200))
     course += "".join(prop("step", (0, top / 2, 698.2 + 50 * k), (200, top, 50)) for k, top in enumerate((80, 60, 40, 20)))
     hill = scene_file(tmp_path / "hill", course)
     script = f"{keys} 0 1100 40"
     _, on_flat = run(flat, script, 14.0)
     game, on_hill = run(hill, script, 14.0)
-    assert game.world.shapes[0].slope == pytest.approx(15.0, abs=0.01)
     heights, skates, contact_frames = [], [], 0
     for side in ("left", "right"):
         flat_y = np.array([r["player"]["feet"][side][1] for r in on_flat])
@@ -194,10 +217,18 @@ def test_on_a_15_degree_ramp_and_over_20_cm_steps_the_contact_foot_keeps_its_hei
                     k += 1
                 skates.append(float(np.linalg.norm(xz[start:k] - xz[start], axis=1).max()))
             k += 1
-    assert contact_frames > 60
-    assert max(heights) < 1.0, heights
-    assert max(skates) < 2.0, skates
-    assert on_hill[-1]["player"]["position"][2] > 1000 and on_hill[-1]["player"]["position"][1] == 0.0  # over the top
+    return {"height": max(heights), "skate": max(skates), "frames": contact_frames, "last": on_hill[-1],
+            "slope": game.world.shapes[0].slope}
+
+
+@pytest.mark.parametrize("keys", ["walk-to", "run-to"])
+def test_on_a_15_degree_ramp_and_over_20_cm_steps_the_contact_foot_keeps_its_height_and_does_not_skate(tmp_path, keys):
+    figures = over_the_hill(tmp_path, keys)
+    assert figures["slope"] == pytest.approx(15.0, abs=0.01)
+    assert figures["frames"] > 60
+    assert figures["height"] < 1.0 and figures["skate"] < 2.0, figures
+    last = figures["last"]["player"]["position"]
+    assert last[2] > 1000 and last[1] == 0.0  # over the top and down the far side
 
 
 def test_foot_ik_leaves_the_pose_alone_on_flat_ground():
@@ -285,3 +316,72 @@ def test_each_npc_has_its_own_tint_and_the_player_its_own_colours():
     game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("wait 1"))
     tints = [game.tints[id(n)] for n in game.npcs]
     assert len(set(tints)) == 8 and set(tints) <= set(NPC_TINTS) and id(game.player) not in game.tints
+
+
+if __name__ == "__main__":  # the README's table of measured figures: python -m tests.test_collision
+    import tempfile
+    import time
+    from pathlib import Path
+    folder = Path(tempfile.mkdtemp())
+    for name in ("a", "b"):
+        (folder / name).mkdir()
+    _, _, wall = pushed_into_a_wall(folder / "a")
+    overlap, _, along, walk = slid_along_a_wall(folder / "b")
+    crowd = circling_among_npcs(60.0)
+    rows = [("held against a box for 2 s: deepest overlap", f"{wall:.2f} cm", "≤ 1 cm"),
+            ("pushed at 45° into a wall: deepest overlap; speed along it", f"{overlap:.2f} cm; {along:.0f} cm/s "
+             f"({along / walk:.2f} of the walk)", "≤ 1 cm; slides"),
+            ("60 s among 8 NPCs: worst overlap of two capsules", f"{crowd['pair']:.2f} cm", "≤ 2 cm"),
+            ("60 s among 8 NPCs: deepest reach into a prop", f"{crowd['prop']:.2f} cm", "≤ 1 cm (none)"),
+            ("60 s among 8 NPCs: the eye's nearest approach to a capsule, a box or the floor", f"{crowd['eye']:.1f} cm",
+             "> 0 (outside)")]
+    for keys in ("walk-to", "run-to"):
+        (folder / keys).mkdir()
+        hill = over_the_hill(folder / keys, keys)
+        gait = "walking" if keys == "walk-to" else "running"
+        rows.append((f"15° ramp, 20 cm steps, {gait}: planted ankle's height error; its drift",
+                     f"{hill['height']:.3f} cm; {hill['skate']:.3f} cm", "< 1 cm; < 2 cm"))
+    game = build_scene(SAMPLE_SCENE, script=parse_script("hold W 3; hold A 3"))
+    start = time.perf_counter()
+    for _ in range(360):
+        game.scene.advance(STEP)
+    rows.append(("update of the sample scene (9 characters), per 60 Hz step",
+                 f"{(time.perf_counter() - start) / 360 * 1000:.2f} ms", "(a benchmark)"))
+    print("| measured | figure | asked |\n| --- | --- | --- |")
+    for row in rows:
+        print("| " + " | ".join(row) + " |")
+
+
+@pytest.mark.render
+def test_in_a_screenshot_the_player_has_its_gold_disc_and_the_npcs_their_colours():
+    from engine.gameplay.playable import attach_view
+    from engine.rendering.context import headless_context
+    from engine.rendering.offscreen import Offscreen
+    window = headless_context()
+    try:
+        game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("wait 1"))
+        view = attach_view(game, game.player.bind_mesh.texture_path)
+        game.follow.set_arm(pitch=55.0, length=1300.0)
+        game.follow.smoothing = 0.0
+        for _ in range(30):
+            game.scene.advance(STEP)
+        target = Offscreen(480, 360)
+        game.camera.aspect = 480 / 360
+        target.bind()
+        game.scene.draw()
+        view.render()
+        image = target.read().astype(int)
+
+        def gold(point) -> int:
+            x, y = (int(v) for v in view.pixel_of(point, (480, 360)))
+            patch = image[max(y - 10, 0):y + 10, max(x - 14, 0):x + 14]
+            return int(((patch[..., 0] > 150) & (patch[..., 1] > 110) & (patch[..., 2] < 90) &
+                        (patch[..., 0] - patch[..., 2] > 90)).sum())
+        feet = game.player.world_position
+        assert gold(feet + [22, 0, 0]) + gold(feet - [22, 0, 0]) > 10  # the disc shows either side of the feet
+        assert all(gold(n.world_position + [22, 0, 0]) + gold(n.world_position - [22, 0, 0]) == 0 for n in game.npcs)
+        chests = [image[tuple(int(v) for v in view.pixel_of(n.world_position + [0, 120, 0], (480, 360))[::-1])]
+                  for n in game.npcs[:4]]
+        assert len({tuple(c // 24) for c in chests}) >= 3  # told apart by colour
+    finally:
+        window.close()

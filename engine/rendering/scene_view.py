@@ -27,9 +27,9 @@ class ShadowRenderer:
 
     SEGMENTS = 24
 
-    def __init__(self, capacity: int, shade=(0.0, 0.0, 0.0)):
+    def __init__(self, capacity: int, shade=(0.0, 0.0, 0.0), centre_alpha: float = 0.45):
         self.program = load_program("shadow")
-        self.shade = tuple(shade)
+        self.shade, self.centre_alpha = tuple(shade), centre_alpha
         self.capacity = capacity
         self.vao = vertex_array()
         gl.glBindVertexArray(self.vao)
@@ -40,7 +40,7 @@ class ShadowRenderer:
         self.count = 0
 
     def set(self, centres: np.ndarray, radius: float) -> None:
-        data = disc_fan(centres[: self.capacity], radius, self.SEGMENTS)
+        data = disc_fan(centres[: self.capacity], radius, self.SEGMENTS, self.centre_alpha)
         update_buffer(gl.GL_ARRAY_BUFFER, self.vbo, data)
         self.count = len(data)
 
@@ -99,7 +99,7 @@ class SceneView:
 
     def mark(self, character, colour=(1.0, 0.8, 0.15), radius: float = 45.0) -> None:
         """A coloured disc on the ground under ``character`` (the player, in a crowd of look-alikes)."""
-        self.marked = (character, ShadowRenderer(1, colour), radius)
+        self.marked = (character, ShadowRenderer(1, colour, centre_alpha=0.9), radius)
 
     def set_ground(self, vertices: np.ndarray, indices: np.ndarray, colour=(0.46, 0.52, 0.42)) -> None:
         """The ground: drawn first; the grid and the shadows then lie on it, under everything else."""
