@@ -1,4 +1,5 @@
-"""The demo: the playable scene (no model files) or the viewer (``view``, or model files); windowed or headless."""
+"""The demo: the playable scene (no model files), the viewer (``view``, or model files) or the animation editor
+(``edit``); windowed or headless."""
 
 from __future__ import annotations
 
@@ -27,8 +28,8 @@ def wants_viewer(args, argv: list[str]) -> bool:
 def main(argv: list[str] | None = None) -> int:
     import sys
     argv = list(sys.argv[1:] if argv is None else argv)
-    view = argv[:1] == ["view"]
-    args = parser(viewer=view).parse_args(argv[1:] if view else argv)
+    view, edit = argv[:1] == ["view"], argv[:1] == ["edit"]
+    args = parser(viewer=view, editor=edit).parse_args(argv[1:] if view or edit else argv)
     use_course_settings()
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
@@ -42,6 +43,10 @@ def main(argv: list[str] | None = None) -> int:
                 check_writable(output)
         if args.headless:
             pyglet.options["headless"] = True
+        if edit:
+            from game.editor_app import run_editor
+            from game.viewer_setup import load_character
+            return run_editor(load_character(args), args)
         if not wants_viewer(args, argv):
             from game.scene_runner import run_scene
             return run_scene(args)

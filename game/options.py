@@ -28,13 +28,26 @@ def log_path(text: str) -> Path:
     return path
 
 
+def state_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() != ".json" or path.is_dir() or not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"expected a .json file in a folder that exists, got {text!r}")
+    return path
+
+
 VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose")
 SCENE_ONLY = ("scene", "npcs", "script", "input", "log")
 
 
-def parser(viewer: bool = False) -> argparse.ArgumentParser:
-    """The demo's options; ``viewer``: those of ``python -m game view`` alone (no scene options)."""
-    if viewer:
+def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParser:
+    """The demo's options; ``viewer``: those of ``python -m game view`` alone (no scene options); ``editor``: the
+    viewer's and the editor's own (``python -m game edit``)."""
+    viewer = viewer or editor
+    if editor:
+        p = OneLineParser(prog="python -m game edit", description="The animation editor: pose the joints by hand "
+                          "and by IK, key them over a clip (--clip) or a new one from the bind pose, undo, save as "
+                          "HTR or glTF; the character's files as for python -m game view.")
+    elif viewer:
         p = OneLineParser(prog="python -m game view", description="The viewer: the sample character's clips, or your "
                           "own files (--obj --weights --htr, --gltf, --fbx), one clip at a time.")
     else:
@@ -72,6 +85,15 @@ def parser(viewer: bool = False) -> argparse.ArgumentParser:
                         "(default: the weights file's, linear unless it has blendWeights)")
     p.add_argument("--lab-playback", action="store_true", help="one HTR frame per update, as the lab did")
     p.add_argument("--debug-gl", action="store_true", help="check for GL errors after every call group")
+    if editor:
+        group = p.add_argument_group("the editor")
+        group.add_argument("--edit", help="headless: an edit script, e.g. \"select LeftForeArm; rotate x 30; key; "
+                           "frame 20; rotate x -30; key; save out.htr\"")
+        group.add_argument("--length", type=positive_int, default=60, help="frames of a new clip (without --clip)")
+        group.add_argument("--log", type=state_path, help="write the editor's state (selection, keys, actions) "
+                           "as JSON after every action")
+        p.set_defaults(size=(1024, 640))  # room for the panels beside the 3D view
+        return p
     # the scene's own options: in the viewer's parser too, unlisted, so that giving one there is answered in one line
     # naming where it belongs (python -m game), not as an unknown word
     hidden = argparse.SUPPRESS if viewer else None

@@ -165,3 +165,76 @@ def test_in_the_game_a_drag_orbits_without_jabbing_a_click_jabs_and_j_then_e_pla
     turned = np.linalg.norm(np.subtract(records[first_jab]["camera"]["eye"], records[0]["camera"]["eye"]))
     assert turned > 100  # the drag turned the camera (about 23°: 190 cm at the eye), and jabbed nothing
     assert hits == 2 and starts[-1] == "wave" and starts.count("jab") >= 1, (hits, starts)
+
+
+def test_the_editor_selects_by_click_turns_by_gizmo_keys_with_k_and_undoes_with_ctrl_z(display, tmp_path):
+    """#26 in a real window: the state the editor writes after every action says what each input did."""
+    import types
+
+    from engine.editing.picking import project
+    from engine.skinning.sample import load_sample
+    from game.editor_app import editor_camera, view_area
+    state_file = tmp_path / "state.json"
+    size = (640, 470)  # within the server's 640x480 screen
+    env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": os.environ.get("XDG_RUNTIME_DIR", "/tmp")}
+    process = subprocess.Popen([sys.executable, "-m", "game", "edit", "--size", f"{size[0]}x{size[1]}", "--log",
+                                str(state_file)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+
+    def xdotool(*args: str) -> str:
+        run = subprocess.run(["xdotool", *args], env=env, capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0, run.stderr
+        return run.stdout
+
+    def state() -> dict:
+        return json.loads(state_file.read_text())
+
+    try:
+        window = xdotool("search", "--sync", "--onlyvisible", "--name", "editor").split()[0]
+        geometry = dict(line.split("=") for line in xdotool("getwindowgeometry", "--shell", window).split())
+        left, top = int(geometry["X"]), int(geometry["Y"])
+        time.sleep(2.0)
+        character = load_sample()  # where the window's camera shows the forearm (the same framing, no GL)
+        ax, ay, width, height = view_area(*size)
+        camera = editor_camera(character, types.SimpleNamespace(camera_yaw=None, camera_pitch=None, size=size),
+                               size=(width, height))
+        forearm = character.skeleton.index("LeftForeArm")
+        px, py, _ = project(camera.view_projection(), character.skeleton.bind_world[[forearm], :3, 3], (width, height))[0]
+        x, y = int(left + ax + px), int(top + size[1] - (ay + py))
+        xdotool("mousemove", str(x), str(y))
+        time.sleep(0.3)
+        xdotool("click", "1")
+        time.sleep(0.6)
+        assert state()["selected"] == ["LeftForeArm"] and state()["actions"][-1] == "select LeftForeArm (click)"
+        before = state()["rotations"]["LeftForeArm"]
+        xdotool("mousemove", str(x + 25), str(y))  # on the gizmo's rings, then a drag upwards
+        time.sleep(0.3)
+        xdotool("mousedown", "1")
+        for k in range(1, 9):
+            xdotool("mousemove", str(x + 25), str(y - 5 * k))
+            time.sleep(0.05)
+        xdotool("mouseup", "1")
+        time.sleep(0.6)
+        turned = state()
+        assert turned["actions"][-1] == "rotate (gizmo)" and turned["rotations"]["LeftForeArm"] != before
+        timeline = (slice(size[1] - 70, size[1]), slice(0, size[0]))  # the timeline panel, under the 3D view
+        from PIL import ImageGrab
+
+        def markers() -> int:
+            grab = ImageGrab.grab(bbox=(left, top, left + size[0], top + size[1]), xdisplay=display).convert("RGB")
+            image = np.asarray(grab).astype(int)[timeline]
+            return int(((image[..., 0] > 220) & (image[..., 1] > 170) & (image[..., 2] < 60)).sum())
+        assert markers() == 0
+        xdotool("key", "k")
+        time.sleep(0.6)
+        assert state()["keys"] == {"LeftForeArm": [0]} and markers() > 20  # the key, yellow on the timeline
+        xdotool("key", "ctrl+z")
+        time.sleep(0.6)
+        assert state()["keys"] == {} and state()["actions"][-1] == "undo" and markers() == 0
+        xdotool("key", "Escape")
+        process.communicate(timeout=60)
+        assert process.returncode == 0
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()

@@ -101,3 +101,28 @@ def solve_two_bone(pose, chain: tuple[int, int, int], target: np.ndarray, pole: 
 def orthonormal(m: np.ndarray) -> np.ndarray:
     """The rotation part of (..., 3, 3) matrices that may carry a uniform scale."""
     return m / np.cbrt(np.maximum(np.abs(np.linalg.det(m)), EPSILON))[..., None, None]
+
+
+def solve_ccd(pose, chain: list[int], target: np.ndarray, root_world: np.ndarray, iterations: int = 32,
+              tolerance: float = 1e-3) -> float:
+    """Cyclic coordinate descent for a longer chain (``chain``: joints from the first turned to the tip, each the
+    parent of the next): each joint in turn, tip to root, turned so that the tip points at ``target``; bone lengths
+    kept (only rotations change). Writes local rotations into ``pose`` (its world matrices kept up to date under
+    ``root_world``); returns the distance left (cm)."""
+    target = np.asarray(target, float)
+    tip = chain[-1]
+    pose.compute(root_world)
+    for _ in range(iterations):
+        for joint in reversed(chain[:-1]):
+            world = pose.world
+            here, end = world[joint, :3, 3], world[tip, :3, 3]
+            turn = rotation_between(end - here, target - here)
+            parent = pose.parents[joint]
+            above = orthonormal(world[parent, :3, :3] if parent >= 0 else root_world[:3, :3])
+            new_world = quat_to_matrix(turn) @ orthonormal(world[joint, :3, :3])
+            pose.rotations[joint] = matrix_to_quat(above.T @ new_world)
+            pose.compute(root_world)
+        if np.linalg.norm(pose.world[tip, :3, 3] - target) < tolerance:
+            break
+    pose.dirty = True
+    return float(np.linalg.norm(pose.world[tip, :3, 3] - target))

@@ -11,7 +11,8 @@ import warnings
 from pathlib import Path
 
 PACKAGES = ("engine", "engine.animation", "engine.skinning", "engine.scene", "engine.gameplay", "engine.formats",
-            "engine.maths", "engine.convert", "engine.rendering", "engine.course", "engine.app", "engine.errors")
+            "engine.maths", "engine.convert", "engine.rendering", "engine.course", "engine.editing", "engine.app",
+            "engine.errors")
 
 
 def add_parser(sub) -> None:

@@ -1,0 +1,283 @@
+"""The editor's window: the character in 3D with its joints, Dear ImGui panels (the hierarchy, the selected joint,
+the timeline) and ImGuizmo's gizmo on the selected joint, through ``imgui-bundle``'s pyglet backend.
+
+Mouse: click a joint or a bone to select it (or click it in the hierarchy); drag the gizmo's rings to turn it
+(local or world axes; the root also moves); right drag orbits, middle drag pans, the wheel zooms. Keys: K keys the
+selection (Shift+K every joint), Delete removes its key, Ctrl+Z / Ctrl+Shift+Z undo and redo, Space plays the
+clip, Left / Right step a frame, Esc quits.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+from engine.errors import EngineError
+from game.editor_app import JOINT_PANEL_WIDTH, PANEL_WIDTH, TIMELINE_HEIGHT, editor_camera, editor_for, view_area, write_state
+
+
+def gizmo_matrices(camera) -> tuple[list[float], list[float]]:
+    """The camera's view and projection as ImGuizmo reads them (OpenGL's column-major 16 floats)."""
+    import pyrr
+    view = pyrr.matrix44.create_look_at(camera.eye, camera.target, [0.0, 1.0, 0.0])
+    projection = pyrr.matrix44.create_perspective_projection(camera.fov, camera.aspect, camera.near, camera.far)
+    return [float(v) for v in np.asarray(view).ravel()], [float(v) for v in np.asarray(projection).ravel()]
+
+
+def run_editor_window(character, args) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith("linux"):
+        raise EngineError("no display to open a window on; edit headless with --headless --edit SCRIPT")
+    import pyglet
+    from pyglet.window import key, mouse
+
+    try:
+        config = pyglet.gl.Config(major_version=3, minor_version=3, depth_size=24, double_buffer=True)
+        window = pyglet.window.Window(*args.size, caption="skinning engine: editor", resizable=True, config=config)
+    except Exception as exc:  # pyglet raises several kinds when no display or GL context exists
+        raise EngineError(f"cannot open a window ({exc})") from None
+    from imgui_bundle import imgui, imguizmo
+    from imgui_bundle.python_backends.pyglet_backend import create_renderer
+
+    from engine.editing.picking import pick_joint
+    from engine.rendering.character_view import CharacterView
+    from game.viewer_setup import configure, texture_for
+
+    view = CharacterView(character, texture_for(character, args))
+    configure(view, character, args)
+    editor = editor_for(character, args)
+    view.camera = editor_camera(character, args, editor, view_area(*args.size)[2:])
+    view.options.bones = True
+    imgui.create_context()
+    imgui.get_io().set_ini_filename(None)  # no imgui.ini left behind
+    renderer = create_renderer(window)
+    gizmo = imguizmo.im_guizmo
+    ui = {"mode": 0, "dragging": False, "playing": False, "save": "edited.htr", "message": "", "actions": []}
+
+    def act(what: str) -> None:
+        ui["actions"].append(what)
+        write_state(args.log, editor, ui["actions"])
+
+    def select(joint: int | None, how: str) -> None:
+        editor.select([] if joint is None else [editor.skeleton.names[joint]])
+        view.options.selected = joint
+        act(f"select {editor.skeleton.names[joint] if joint is not None else 'none'} ({how})")
+
+    def hierarchy() -> None:
+        imgui.set_next_window_pos((0, 0))
+        imgui.set_next_window_size((PANEL_WIDTH, window.height - TIMELINE_HEIGHT))
+        imgui.begin("Skeleton", flags=imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
+        names, parents = editor.skeleton.names, editor.skeleton.parents
+        depth = np.zeros(len(names), int)
+        for j, p in enumerate(parents):
+            depth[j] = depth[p] + 1 if p >= 0 else 0
+        for j, name in enumerate(names):
+            imgui.set_cursor_pos_x(8 + 10 * depth[j])
+            if imgui.selectable(f"{name}##{j}", j in editor.selected)[0]:
+                select(j, "hierarchy")
+        imgui.end()
+
+    def joint_panel() -> None:
+        imgui.set_next_window_pos((window.width - JOINT_PANEL_WIDTH, 0))
+        imgui.set_next_window_size((JOINT_PANEL_WIDTH, window.height - TIMELINE_HEIGHT))
+        imgui.begin("Joint", flags=imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
+        if editor.selected:
+            joint = editor.selected[0]
+            imgui.text(f"selected: {editor.skeleton.names[joint]}")
+            from engine.maths import euler_to_quat, matrix_to_euler, quat_to_matrix
+            euler = [float(v) for v in matrix_to_euler(quat_to_matrix(character.pose.rotations[joint]), "XYZ")]
+            changed, values = imgui.drag_float3("local XYZ", euler, 0.5)
+            if imgui.is_item_activated():
+                editor.begin_drag()
+            if changed:
+                editor.set_local_rotation(joint, euler_to_quat(np.array(values), "XYZ"), record=False)
+            if imgui.is_item_deactivated_after_edit():
+                act("rotate (fields)")
+        else:
+            imgui.text("selected: none")
+        imgui.text("gizmo axes")
+        if imgui.radio_button("local", ui["mode"] == 0):
+            ui["mode"] = 0
+        imgui.same_line()
+        if imgui.radio_button("world", ui["mode"] == 1):
+            ui["mode"] = 1
+        if imgui.button("Key (K)"):
+            key_selection(False)
+        imgui.same_line()
+        if imgui.button("Delete key"):
+            delete_key()
+        if imgui.button("Undo"):
+            undo()
+        imgui.same_line()
+        if imgui.button("Redo"):
+            redo()
+        _, ui["save"] = imgui.input_text("file", ui["save"])
+        if imgui.button("Save (.htr/.glb)"):
+            try:
+                ui["message"] = f"wrote {editor.save(ui['save'])}"
+                act(f"save {ui['save']}")
+            except EngineError as exc:
+                ui["message"] = str(exc)
+        imgui.text_wrapped(ui["message"])
+        imgui.end()
+
+    def timeline() -> None:
+        imgui.set_next_window_pos((0, window.height - TIMELINE_HEIGHT))
+        imgui.set_next_window_size((window.width, TIMELINE_HEIGHT))
+        imgui.begin("Timeline", flags=imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize)
+        if imgui.button("Pause" if ui["playing"] else "Play"):
+            toggle_play()
+        imgui.same_line()
+        last = editor.keyed.num_frames - 1
+        imgui.set_next_item_width(window.width - 90)
+        changed, frame = imgui.slider_int("##frame", editor.frame, 0, last)
+        low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        if changed and not ui["playing"]:
+            editor.set_frame(frame)
+            act(f"frame {frame}")
+        bar = imgui.get_cursor_screen_pos()  # a row of its own under the slider: the keys
+        draw = imgui.get_window_draw_list()
+        draw.add_rect_filled((low.x, bar.y), (high.x, bar.y + 12), imgui.get_color_u32((0.18, 0.18, 0.2, 1.0)))
+        chosen = set(editor.keyed.key_frames(editor.selected)) if editor.selected else set()
+        for f in editor.keyed.key_frames():
+            x = low.x + 6 + (high.x - low.x - 12) * f / max(last, 1)
+            colour = imgui.get_color_u32((1.0, 0.8, 0.1, 1.0) if f in chosen else (0.7, 0.7, 0.7, 1.0))
+            draw.add_rect_filled((x - 3, bar.y + 1), (x + 3, bar.y + 11), colour)
+        imgui.dummy((high.x - low.x, 12))
+        imgui.text(f"frame {editor.frame}/{last}   keys at {editor.keyed.key_frames()[:12]}")
+        imgui.end()
+
+    def manipulate() -> None:
+        if not editor.selected or ui["playing"]:
+            return
+        joint = editor.selected[0]
+        gizmo.set_orthographic(False)
+        gizmo.set_drawlist(imgui.get_background_draw_list())
+        x, y, width, height = view_area(window.width, window.height)
+        gizmo.set_rect(x, window.height - y - height, width, height)
+        view_m, projection = gizmo_matrices(view.camera)
+        world = character.computed_pose().world[joint]
+        matrix = imguizmo.im_guizmo.Matrix16([float(v) for v in world.T.ravel()])
+        root = editor.skeleton.parents[joint] < 0
+        operation = gizmo.OPERATION.rotate | (gizmo.OPERATION.translate if root else 0)
+        mode = gizmo.MODE.local if ui["mode"] == 0 else gizmo.MODE.world
+        changed = gizmo.manipulate(imguizmo.im_guizmo.Matrix16(view_m), imguizmo.im_guizmo.Matrix16(projection),
+                                   operation, mode, matrix)
+        using = gizmo.is_using()
+        if using and not ui["dragging"]:
+            editor.begin_drag()
+            ui["turned"] = False
+        if changed:
+            ui["turned"] = True
+            new = np.asarray(matrix.values, float).reshape(4, 4).T
+            editor.set_world_rotation(joint, new[:3, :3], record=False)
+            if root:
+                editor.move(new[:3, 3] - world[:3, 3], record=False)
+        if ui["dragging"] and not using:
+            if ui.get("turned"):
+                act("rotate (gizmo)")
+            else:
+                editor.cancel_drag()  # a press on the gizmo that turned nothing: no undo step
+        ui["dragging"] = using
+
+    def key_selection(every: bool) -> None:
+        try:
+            editor.key(every)
+            act("key all" if every else "key")
+        except EngineError as exc:
+            ui["message"] = str(exc)
+
+    def delete_key() -> None:
+        try:
+            editor.delete_key()
+            act("delete-key")
+        except EngineError as exc:
+            ui["message"] = str(exc)
+
+    def undo() -> None:
+        if editor.undo():
+            view.options.selected = editor.selected[0] if editor.selected else None
+            act("undo")
+
+    def redo() -> None:
+        if editor.redo():
+            view.options.selected = editor.selected[0] if editor.selected else None
+            act("redo")
+
+    def toggle_play() -> None:
+        ui["playing"] = not ui["playing"]
+        if ui["playing"]:
+            editor.play()
+        else:
+            editor.stop()
+        act("play" if ui["playing"] else "stop")
+
+    def on_draw():
+        window.clear()
+        x, y, width, height = view_area(window.width, window.height)
+        view.camera.aspect = width / height
+        pyglet.gl.glViewport(x, y, width, height)
+        character.draw()  # the view renders the mesh and the joints
+        pyglet.gl.glViewport(0, 0, *window.get_framebuffer_size())
+        renderer.process_inputs()
+        imgui.new_frame()
+        gizmo.begin_frame()
+        hierarchy()
+        joint_panel()
+        timeline()
+        manipulate()
+        imgui.render()
+        renderer.render(imgui.get_draw_data())
+
+    def over_ui() -> bool:
+        return imgui.get_io().want_capture_mouse or gizmo.is_over() or gizmo.is_using()
+
+    def on_mouse_press(x, y, button, modifiers):
+        ax, ay, width, height = view_area(window.width, window.height)
+        if button == mouse.LEFT and not over_ui() and ax <= x < ax + width and ay <= y < ay + height:
+            world = character.computed_pose().world
+            joint = pick_joint(view.camera.view_projection(), world, editor.skeleton.parents, (width, height),
+                               x - ax, y - ay)
+            select(joint, "click")
+
+    def on_mouse_drag(x, y, dx, dy, buttons, modifiers):
+        if imgui.get_io().want_capture_mouse or gizmo.is_using():
+            return
+        if buttons & mouse.RIGHT:
+            view.camera.orbit(-dx * 0.4, -dy * 0.4)
+        elif buttons & mouse.MIDDLE:
+            view.camera.pan(-dx, -dy, window.height)
+
+    def on_mouse_scroll(x, y, scroll_x, scroll_y):
+        if not imgui.get_io().want_capture_mouse:
+            view.camera.zoom(scroll_y)
+
+    def on_key_press(symbol, modifiers):
+        if imgui.get_io().want_capture_keyboard:
+            return
+        if symbol == key.K:
+            key_selection(bool(modifiers & key.MOD_SHIFT))
+        elif symbol == key.DELETE:
+            delete_key()
+        elif symbol == key.Z and modifiers & key.MOD_CTRL:
+            redo() if modifiers & key.MOD_SHIFT else undo()
+        elif symbol == key.SPACE:
+            toggle_play()
+        elif symbol in (key.LEFT, key.RIGHT) and not ui["playing"]:
+            frame = int(np.clip(editor.frame + (1 if symbol == key.RIGHT else -1), 0, editor.keyed.num_frames - 1))
+            editor.set_frame(frame)
+            act(f"frame {frame}")
+
+    def tick(dt):
+        if ui["playing"]:
+            character.update(dt)
+
+    # a frame of their own, above the imgui backend's (which would otherwise lose its handlers to these)
+    window.push_handlers(on_draw=on_draw, on_mouse_press=on_mouse_press, on_mouse_drag=on_mouse_drag,
+                         on_mouse_scroll=on_mouse_scroll, on_key_press=on_key_press)
+    write_state(args.log, editor, ui["actions"])
+    pyglet.clock.schedule_interval(tick, 1 / 60)
+    pyglet.app.run()
+    write_state(args.log, editor, ui["actions"])
+    return 0
