@@ -2,9 +2,10 @@
 the timeline) and ImGuizmo's gizmo on the selected joint, through ``imgui-bundle``'s pyglet backend.
 
 Mouse: click a joint or a bone to select it (or click it in the hierarchy); drag the gizmo's rings to turn it
-(local or world axes; the root also moves); right drag orbits, middle drag pans, the wheel zooms. Keys: K keys the
-selection (Shift+K every joint), Delete removes its key, Ctrl+Z / Ctrl+Shift+Z undo and redo, Space plays the
-clip, Left / Right step a frame, Esc quits.
+(local or world axes; the root also moves), or in IK mode drag its arrows or its centre to move the joint, and
+the two above it follow (two-bone IK); right drag orbits, middle drag pans, the wheel zooms. Keys: K keys the
+selection (Shift+K every joint), I switches the gizmo to IK and back, Delete removes its key, Ctrl+Z and
+Ctrl+Shift+Z undo and redo, Space plays the clip, Left / Right step a frame, Esc quits.
 """
 
 from __future__ import annotations
@@ -96,12 +97,18 @@ def run_editor_window(character, args) -> int:
                 act("rotate (fields)")
         else:
             imgui.text("selected: none")
-        imgui.text("gizmo axes")
+        imgui.text("gizmo")
         if imgui.radio_button("local", ui["mode"] == 0):
             ui["mode"] = 0
         imgui.same_line()
         if imgui.radio_button("world", ui["mode"] == 1):
             ui["mode"] = 1
+        imgui.same_line()
+        if imgui.radio_button("IK", ui["mode"] == 2):
+            ui["mode"] = 2
+        smooth = editor.interpolation == "catmull-rom"
+        if imgui.checkbox("smooth keys (Catmull-Rom)", smooth)[0]:
+            editor.interpolation = "linear" if smooth else "catmull-rom"
         if imgui.button("Key (K)"):
             key_selection(False)
         imgui.same_line()
@@ -112,6 +119,16 @@ def run_editor_window(character, args) -> int:
         imgui.same_line()
         if imgui.button("Redo"):
             redo()
+        imgui.set_next_item_width(90)
+        _, ui["retime"] = imgui.input_int("##to", ui.get("retime", editor.frame))
+        imgui.same_line()
+        if imgui.button("move keys here to"):
+            try:
+                moved = editor.retime(editor.frame, int(ui["retime"]))
+                act(f"retime {editor.frame} {ui['retime']}")
+                ui["message"] = f"moved {moved} keys"
+            except EngineError as exc:
+                ui["message"] = str(exc)
         _, ui["save"] = imgui.input_text("file", ui["save"])
         if imgui.button("Save (.htr/.glb)"):
             try:
@@ -160,7 +177,11 @@ def run_editor_window(character, args) -> int:
         world = character.computed_pose().world[joint]
         matrix = imguizmo.im_guizmo.Matrix16([float(v) for v in world.T.ravel()])
         root = editor.skeleton.parents[joint] < 0
-        operation = gizmo.OPERATION.rotate | (gizmo.OPERATION.translate if root else 0)
+        ik = ui["mode"] == 2 and not root
+        if ik and int(editor.skeleton.parents[int(editor.skeleton.parents[joint])]) < 0:
+            ik = False  # two joints above it are needed
+        operation = gizmo.OPERATION.translate if ik else \
+            gizmo.OPERATION.rotate | (gizmo.OPERATION.translate if root else 0)
         mode = gizmo.MODE.local if ui["mode"] == 0 else gizmo.MODE.world
         changed = gizmo.manipulate(imguizmo.im_guizmo.Matrix16(view_m), imguizmo.im_guizmo.Matrix16(projection),
                                    operation, mode, matrix)
@@ -171,12 +192,15 @@ def run_editor_window(character, args) -> int:
         if changed:
             ui["turned"] = True
             new = np.asarray(matrix.values, float).reshape(4, 4).T
-            editor.set_world_rotation(joint, new[:3, :3], record=False)
-            if root:
-                editor.move(new[:3, 3] - world[:3, 3], record=False)
+            if ik:
+                editor.ik(editor.skeleton.names[joint], new[:3, 3], record=False)
+            else:
+                editor.set_world_rotation(joint, new[:3, :3], record=False)
+                if root:
+                    editor.move(new[:3, 3] - world[:3, 3], record=False)
         if ui["dragging"] and not using:
             if ui.get("turned"):
-                act("rotate (gizmo)")
+                act("ik (gizmo)" if ik else "rotate (gizmo)")
             else:
                 editor.cancel_drag()  # a press on the gizmo that turned nothing: no undo step
         ui["dragging"] = using
@@ -264,6 +288,8 @@ def run_editor_window(character, args) -> int:
             redo() if modifiers & key.MOD_SHIFT else undo()
         elif symbol == key.SPACE:
             toggle_play()
+        elif symbol == key.I:  # the gizmo between turning the joint and moving it by IK
+            ui["mode"] = 0 if ui["mode"] == 2 else 2
         elif symbol in (key.LEFT, key.RIGHT) and not ui["playing"]:
             frame = int(np.clip(editor.frame + (1 if symbol == key.RIGHT else -1), 0, editor.keyed.num_frames - 1))
             editor.set_frame(frame)

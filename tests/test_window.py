@@ -231,6 +231,27 @@ def test_the_editor_selects_by_click_turns_by_gizmo_keys_with_k_and_undoes_with_
         xdotool("key", "ctrl+z")
         time.sleep(0.6)
         assert state()["keys"] == {} and state()["actions"][-1] == "undo" and markers() == 0
+        hand = character.skeleton.index("RightHand")  # IK: the (unmoved) hand dragged by the gizmo centre, the arm follows
+        px, py, _ = project(camera.view_projection(), character.skeleton.bind_world[[hand], :3, 3], (width, height))[0]
+        x, y = int(left + ax + px), int(top + size[1] - (ay + py))
+        xdotool("mousemove", str(int(left + ax + 8)), str(int(top + size[1] - ay - 8)))  # empty floor: select none,
+        time.sleep(0.3)                                                             # so the gizmo is out of the way
+        xdotool("click", "1")
+        time.sleep(0.5)
+        assert state()["selected"] == []
+        xdotool("mousemove", str(x), str(y))
+        time.sleep(0.3)
+        xdotool("click", "1")
+        time.sleep(0.5)
+        xdotool("key", "i")
+        time.sleep(0.4)
+        xdotool("mousedown", "1")
+        for k in range(1, 9):
+            xdotool("mousemove", str(x - 3 * k), str(y + 4 * k))
+            time.sleep(0.05)
+        xdotool("mouseup", "1")
+        time.sleep(0.6)
+        assert state()["selected"] == ["RightHand"] and state()["actions"][-1] == "ik (gizmo)", state()["actions"][-3:]
         xdotool("key", "Escape")
         process.communicate(timeout=60)
         assert process.returncode == 0

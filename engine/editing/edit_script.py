@@ -28,6 +28,8 @@ USAGE = ("select JOINT.. | frame K | rotate AXIS DEG [local|world] | move X Y Z 
 
 @dataclass
 class Edit:
+    """One command of a script: its verb, its words, and where it is (for the error line)."""
+
     verb: str
     words: list[str]
     where: str
@@ -109,4 +111,5 @@ def run_edit(editor, edit: Edit) -> str:
 
 
 def run_edits(editor, edits: list[Edit]) -> list[str]:
+    """Carry out the commands in order (the first that fails stops the run: one line naming it)."""
     return [run_edit(editor, edit) for edit in edits]

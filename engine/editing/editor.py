@@ -200,7 +200,7 @@ class Editor:
             self._set_local(joint, translation=self.character.pose.translations[joint] + local)
         self._hold_pins(exclude=roots)
 
-    def ik(self, name: str, target: np.ndarray, chain: int = 2) -> float:
+    def ik(self, name: str, target: np.ndarray, chain: int = 2, record: bool = True) -> float:
         """Put joint ``name`` at ``target`` (world cm) by turning the ``chain`` joints above it: two-bone IK for
         2 (a limb, its middle joint bending as it bent), CCD for longer chains. Bone lengths are kept; an
         unreachable target is pointed at, the chain straight. Returns the distance left (cm)."""
@@ -212,7 +212,8 @@ class Editor:
                 raise EngineError(f"{name} has fewer than {chain} joints above it; use chain {len(joints) - 1}")
             joints.append(parent)
         joints.reverse()
-        self._edit()
+        if record:
+            self._edit()
         pose = self.character.computed_pose()
         target = np.asarray(target, float)
         if chain == 2:

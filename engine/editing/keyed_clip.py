@@ -23,6 +23,8 @@ INTERPOLATIONS = ("linear", "catmull-rom")
 
 @dataclass
 class Key:
+    """One joint's key at one frame: the offset over the base clip, and how it goes on to the next key."""
+
     rotation: np.ndarray            # (4,) the offset quaternion (x, y, z, w)
     translation: np.ndarray         # (3,) cm added to the base's
     interpolation: str = "linear"   # towards the next key
