@@ -56,6 +56,8 @@ class Animator(Component):
         self.listeners: list[Callable[[str], None]] = []
         self.fired: list[tuple[float, str]] = []
         self.time = 0.0
+        self.batched = False  # a Crowd samples this character with the others (engine/skinning/crowd.py)
+        self.deferred: tuple | None = None  # what the Crowd is to sample this frame, left to it by update()
 
     def clip(self, name: str) -> AnimationClip:
         if name not in self.clips:
@@ -178,9 +180,27 @@ class Animator(Component):
             self.fade.advance(dt * (self.playback.speed if self.playback is not None else 1.0) if playing else 0.0)
         for layer in self.layers:
             layer.advance(dt, self.emit)
-        self.apply_pose()
+        if self.batched and self._batchable():
+            self.deferred = self._sample_request()  # the Crowd's batch poses it, with the others
+        else:
+            self.deferred = None
+            self.apply_pose()
         if self.fade is not None and self.fade.done:
             self.fade = None
+
+    def _batchable(self) -> bool:
+        """Whether the pose is a clip (crossfaded or not) alone: what a Crowd's batch samples."""
+        fade = self.fade
+        return self.state is not None and self.playback is not None and not any(layer.playing for layer in self.layers) \
+            and (fade is None or fade.clip is not None)
+
+    def _sample_request(self) -> tuple:
+        """(clip, frame position, loop, fade clip or None, its frame position, its loop, the fade's weight) now."""
+        fade = self.fade
+        base = (self.clips[self.state], self.playback.frame_position, self.playback.loop)
+        if fade is None:
+            return (*base, None, 0.0, True, 1.0)
+        return (*base, fade.clip, fade.playback.frame_position, fade.playback.loop, fade.weight)
 
     def apply_pose(self) -> None:
         """Pose the character where everything stands now (no time passes): the base, its crossfade, the layers."""

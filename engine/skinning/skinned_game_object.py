@@ -180,6 +180,7 @@ class SkinnedGameObject(GameObject):
         self.pose = Pose(data.skeleton)
         # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
         self.vertices = data.vertices.copy()
+        self.batch_skinned = False
         self.accumulator = TreeAccumulator(data, self.pose)
         self.slot = len(data.skeleton.names)  # the root's slot in it: the vertices no joint moves
         self.skinning_path = "tree"
@@ -385,7 +386,10 @@ class SkinnedGameObject(GameObject):
                 stats["not_implemented"] = str(exc)
         else:  # no tree walk: only what is not a joint is drawn
             if path == "palette":
-                self.skin_palette()
+                if self.batch_skinned:  # a Crowd has just skinned it with the others
+                    self.batch_skinned = False
+                else:
+                    self.skin_palette()
             for child in self._extras_list():
                 child.draw()
         if path != "gpu":  # the shader skins the bind mesh itself: nothing to hand over

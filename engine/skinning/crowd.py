@@ -1,0 +1,166 @@
+"""``Crowd``: the instances of one :class:`SkinData` posed and skinned together, each still the lab's character.
+
+Each instance stays a :class:`SkinnedGameObject` with its joints, its Animator (which keeps its own time, clip and
+crossfade) and its pose; the crowd is a ``GameObject`` they are children of. Its ``update`` lets every instance
+update (their Animators advance, and leave the sampling to the batch), then samples every instance's clip at its
+own time, crossfades it, and computes all joint and skinning matrices in **one** compiled call, parallel across
+instances. Its ``draw`` skins every instance on the palette path in one more call, parallel across instances, then
+lets each draw as before (which finds its pose computed and its vertices skinned). The instances' pose and vertex
+arrays are views into the batch's arrays, so nothing is copied. An instance whose Animator plays what the batch does
+not do (a blend space, a layer that is playing) is posed by its Animator on its own that frame, as before.
+
+The batch calls the very kernels one character uses (:func:`~engine.animation.pose_kernels.sample_clip`'s steps,
+:func:`~engine.animation.pose_kernels.interpolate_trs`, :func:`~engine.animation.pose_kernels.pose_matrices`,
+:func:`~engine.skinning.kernels.linear_blend_serial`), so a batch gives, bit for bit, what each instance gives alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from engine.animation.pose_kernels import frame_pair, interpolate_trs, pose_matrices
+from engine.scene.game_object import GameObject
+from engine.skinning.kernels import linear_blend_serial
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def crowd_pose(tracks, starts, clip, position, loop, fade_clip, fade_position, fade_loop, fade_weight, active,
+               parents, roots, inverse_bind, trs, scratch, local, world, palette):  # pragma: no cover - compiled
+    """Every active instance ``i``: its clip ``clip[i]`` (frames ``starts[c]`` to ``starts[c+1]`` of the packed
+    ``tracks``) sampled at ``position[i]``, crossfaded from ``fade_clip[i]`` (-1: none) by ``fade_weight[i]``, then
+    its local, world and skinning matrices under ``roots[i]`` (``palette[i]``: skin rows, then normal rows). Every
+    array a kernel is handed is a whole C-ordered block, as for one character, so the same code runs."""
+    for i in prange(clip.shape[0]):
+        if not active[i]:
+            continue
+        c = clip[i]
+        f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], position[i], loop[i])  # sample_clip's two steps
+        interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, trs[i])
+        f = fade_clip[i]
+        if f >= 0:
+            f0, f1, alpha = frame_pair(starts[f + 1] - starts[f], fade_position[i], fade_loop[i])
+            interpolate_trs(tracks[starts[f] + f0], tracks[starts[f] + f1], alpha, scratch[i])
+            interpolate_trs(scratch[i], trs[i], fade_weight[i], trs[i])
+        pose_matrices(trs[i], parents, roots[i], inverse_bind, local[i], world[i], palette[i, 0], palette[i, 1])
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def crowd_blend(palette, joints, weights, bind, out, active):  # pragma: no cover - compiled
+    """The palette blend of every active instance, instances spread across the cores."""
+    for i in prange(palette.shape[0]):
+        if active[i]:
+            linear_blend_serial(palette[i, 0], palette[i, 1], joints, weights, bind, out[i])
+
+
+class Crowd(GameObject):
+    """A group of characters on one ``SkinData`` (:meth:`add` them), updated and drawn as one batch."""
+
+    def __init__(self, data, name: str = "crowd"):
+        super().__init__(name)
+        self.data = data
+        clips = data.clips
+        self._clip_index = {id(c): k for k, c in enumerate(clips)}
+        self.tracks = np.ascontiguousarray(np.concatenate([c.packed_tracks for c in clips])) if clips else \
+            np.zeros((1, len(data.skeleton), 13))
+        self.starts = np.cumsum([0] + [c.num_frames for c in clips]).astype(np.int64)
+        self.members: list = []
+        self._allocate(0)
+
+    # -- the batch's arrays, and the instances' views of them -------------------------------------------
+    def _allocate(self, n: int) -> None:
+        joints, vertices = len(self.data.skeleton), len(self.data.vertices)
+        old = getattr(self, "trs", None)
+        self.trs = np.zeros((n, joints, 13))
+        self.scratch = np.zeros((n, joints, 13))
+        self.local = np.zeros((n, joints, 4, 4))
+        self.world = np.zeros((n, joints, 4, 4))
+        self.palette = np.zeros((n, 2, joints + 1, 12), np.float32)  # per instance: skin rows, then normal rows
+        self.vertices = np.zeros((n, vertices, 8), np.float32)
+        self.roots = np.zeros((n, 4, 4))
+        for name in ("clip", "fade_clip"):
+            setattr(self, name, np.full(n, -1, np.int64))
+        self.times, self.fade_times, self.fade_weight = np.zeros(n), np.zeros(n), np.ones(n)
+        self.loop, self.fade_loop, self.active = np.ones(n, np.bool_), np.ones(n, np.bool_), np.zeros(n, np.bool_)
+        self.skinned = np.zeros(n, np.bool_)
+        for k, character in enumerate(self.members):  # every member on the new arrays, keeping its state
+            pose = character.pose
+            self.trs[k], self.local[k], self.world[k] = pose.trs, pose.local, pose.world
+            self.palette[k], self.vertices[k] = pose.palette_rows.reshape(2, joints + 1, 12), character.vertices
+            self._attach(k, character)
+        del old
+
+    def _attach(self, k: int, character) -> None:
+        pose = character.pose
+        pose.trs, pose.local, pose.world = self.trs[k], self.local[k], self.world[k]
+        pose.palette_rows = self.palette[k].reshape(-1, 12)  # a view: the GPU path still uploads it in one call
+        pose._views()
+        pose._palette_views()
+        pose._pointers = None
+        character.vertices = self.vertices[k]
+        character.animator.batched = True
+
+    def add(self, character):
+        """Join ``character`` (an instance of this crowd's data) to the batch; it becomes a child of the crowd."""
+        if character.data is not self.data:
+            raise ValueError(f"{character.name} is an instance of other data: a crowd shares one SkinData")
+        self.members.append(character)
+        self._allocate(len(self.members))
+        self.add_child(character)
+        return character
+
+    # -- the frame ------------------------------------------------------------------------------------
+    def gather(self) -> int:
+        """Each member's clip, time and crossfade, where its Animator left the sampling to the batch; how many."""
+        index = self._clip_index
+        for k, character in enumerate(self.members):
+            animator = character.animator
+            request = animator.deferred
+            self.active[k] = request is not None and id(request[0]) in index and \
+                (request[3] is None or id(request[3]) in index)
+            if request is None:
+                continue
+            animator.deferred = None
+            if not self.active[k]:  # a clip that is not the data's: posed on its own
+                animator.apply_pose()
+                continue
+            clip, self.times[k], self.loop[k], fade, self.fade_times[k], self.fade_loop[k], \
+                self.fade_weight[k] = request
+            self.clip[k] = index[id(clip)]
+            self.fade_clip[k] = -1 if fade is None else index[id(fade)]
+            self.roots[k] = character.world_matrix
+        return int(self.active.sum())
+
+    def pose_all(self) -> None:
+        """Sample, crossfade and compute the matrices of every member the batch poses, in one call."""
+        if not self.members or not self.gather():
+            return
+        skeleton_pose = self.members[0].pose
+        crowd_pose(self.tracks, self.starts, self.clip, self.times, self.loop, self.fade_clip, self.fade_times,
+                   self.fade_loop, self.fade_weight, self.active, skeleton_pose.parents, self.roots,
+                   skeleton_pose.inverse_bind, self.trs, self.scratch, self.local, self.world, self.palette)
+        for k in np.flatnonzero(self.active):
+            character = self.members[k]
+            character.pose.dirty, character._root_moved = False, False
+            character._invalidate_attachments()
+
+    def skin_all(self) -> None:
+        """The palette blend of every member on the palette path with the linear blend, in one call."""
+        for k, character in enumerate(self.members):
+            pose = character.computed_pose()  # (posed by the batch, or on its own this frame)
+            self.skinned[k] = character.skinning_path == "palette" and character.skinning_method == "linear" and \
+                pose is character.pose
+        if not self.skinned.any():
+            return
+        data = self.data
+        crowd_blend(self.palette, data.joints, data.weights, data.bind_rows, self.vertices, self.skinned)
+        for k in np.flatnonzero(self.skinned):
+            self.members[k].batch_skinned = True
+
+    def update(self, dt: float) -> None:
+        super().update(dt)  # every member updates: controllers move them, Animators keep their time
+        self.pose_all()
+
+    def draw(self) -> None:
+        self.skin_all()
+        super().draw()

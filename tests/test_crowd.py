@@ -1,0 +1,83 @@
+"""Crowds (issue #27): instances of one SkinData posed and skinned as one batch give, bit for bit, what each gives
+alone: on different clips, at different times, and fading from one clip to another."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.skinning import SkinnedGameObject
+from engine.skinning.crowd import Crowd
+from engine.skinning.sample import load_sample
+
+
+@pytest.fixture(scope="module")
+def data():
+    return load_sample().data
+
+
+def instance(data, i: int, path: str = "palette") -> SkinnedGameObject:
+    character = SkinnedGameObject.instance(data, f"npc{i}")
+    character.skinning_path = path
+    character.animator.set_clip(i % len(data.clips))
+    character.animator.seek(seconds=(0.37 * i) % character.animator.current.duration)
+    character.position = np.array([60.0 * i, 0.0, -25.0 * (i % 3)])
+    return character
+
+
+@pytest.mark.parametrize("path", ["palette", "gpu"])
+def test_a_batch_gives_bit_for_bit_what_each_instance_gives_alone(data, path):
+    alone = [instance(data, i, path) for i in range(11)]
+    crowd = Crowd(data)
+    batched = [crowd.add(instance(data, i, path)) for i in range(11)]
+    for step in range(45):
+        if step == 8:  # some start fading into another clip, at their own times
+            for group in (alone, batched):
+                for i, character in enumerate(group):
+                    if i % 3 == 0:
+                        character.animator.set_clip((i + 2) % len(data.clips), fade=0.3)
+        if step == 20:
+            for group in (alone, batched):
+                group[4].position = group[4].position + [5.0, 0.0, 1.0]  # one moves: its root matrix changes
+        for character in alone:
+            character.update(1 / 60)
+            character.draw()
+        crowd.update(1 / 60)
+        crowd.draw()
+        assert crowd.active.all()
+        for a, b in zip(alone, batched, strict=True):
+            assert np.array_equal(a.pose.trs, b.pose.trs), (step, a.name)
+            assert np.array_equal(a.pose.world, b.pose.world), (step, a.name)
+            assert np.array_equal(a.pose.palette_rows, b.pose.palette_rows), (step, a.name)
+            assert np.array_equal(a.vertices, b.vertices), (step, a.name)
+    assert any(c.animator.fade is None for c in batched) and all(c.animator.state for c in batched)
+
+
+def test_a_member_the_batch_cannot_pose_is_posed_on_its_own_and_still_right(data):
+    alone, crowd = instance(data, 3), Crowd(data)
+    member = crowd.add(instance(data, 3))
+    for character in (alone, member):  # an upper-body layer playing: not the batch's job
+        character.animator.add_layer("upper", "Spine1")
+        character.animator.trigger("upper", character.animator.names[1])
+    for _ in range(10):
+        alone.update(1 / 60)
+        alone.draw()
+        crowd.update(1 / 60)
+        crowd.draw()
+        assert not crowd.active[0]
+        assert np.array_equal(alone.vertices, member.vertices)
+
+
+def test_a_crowd_takes_instances_of_its_own_data_only(data):
+    other = load_sample().data
+    with pytest.raises(ValueError, match="a crowd shares one SkinData"):
+        Crowd(data).add(SkinnedGameObject.instance(other, "stranger"))
+
+
+def test_the_members_stay_the_labs_characters_under_the_crowd(data):
+    crowd = Crowd(data)
+    member = crowd.add(instance(data, 1))
+    assert member.parent is crowd and member.find("Hips/Spine") is not None
+    crowd.update(1 / 60)
+    crowd.draw()
+    np.testing.assert_allclose(member.find("Hips").world_matrix, member.pose.world[0])
