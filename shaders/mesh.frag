@@ -6,7 +6,7 @@ in vec2 v_uv;
 uniform sampler2D diffuse_map;
 uniform int use_texture;
 uniform vec3 base_colour;
-uniform vec3 tint;  // a character's own colour: its materials' shading repainted in it, partly (1, 1, 1: none)
+flat in vec3 v_tint;  // a character's own colour: its materials' shading repainted in it, partly (1, 1, 1: none)
 uniform vec3 light_direction;  // towards the light
 uniform vec3 eye;
 uniform float opacity;  // below 1: x-ray, the joints inside show through
@@ -18,8 +18,8 @@ void main() {
     vec3 h = normalize(l + normalize(eye - v_world));
     vec3 material = use_texture == 1 ? texture(diffuse_map, v_uv).rgb : base_colour;
     float lightness = dot(material, vec3(0.299, 0.587, 0.114));
-    vec3 albedo = all(equal(tint, vec3(1.0))) ? material
-                : mix(material * tint, min(vec3(lightness) * tint * 1.8, vec3(1.0)), 0.7);
+    vec3 albedo = all(equal(v_tint, vec3(1.0))) ? material
+                : mix(material * v_tint, min(vec3(lightness) * v_tint * 1.8, vec3(1.0)), 0.7);
     float diffuse = max(dot(n, l), 0.0);
     float specular = pow(max(dot(n, h), 0.0), 32.0) * 0.15;
     colour = vec4(albedo * (0.28 + 0.72 * diffuse) + vec3(specular), opacity);

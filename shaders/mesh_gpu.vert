@@ -15,6 +15,7 @@ layout(location = 3) in vec4 joints;
 layout(location = 4) in vec4 weights;
 layout(location = 5) in float blend;
 uniform mat4 view_projection;
+uniform vec3 tint;  // the character's colour (1, 1, 1: none), handed to the fragment shader
 uniform int joint_rows;
 uniform vec4 palette[6 * MAX_JOINTS];
 uniform int method;  // 0 linear, 1 dual quaternion, 2 blended per vertex
@@ -22,6 +23,7 @@ uniform vec4 dq_palette[5 * MAX_JOINTS];
 out vec3 v_normal;
 out vec3 v_world;
 out vec2 v_uv;
+flat out vec3 v_tint;  // flat: a constant stays exact (interpolated, 1.0 may come out as 0.99999994)
 
 vec3 rotate(vec4 q, vec3 v) {
     return v + 2.0 * cross(q.xyz, cross(q.xyz, v) + q.w * v);
@@ -70,5 +72,6 @@ void main() {
     v_normal = normalize(n);
     v_world = p;
     v_uv = uv;
+    v_tint = tint;
     gl_Position = view_projection * vec4(p, 1.0);
 }

@@ -81,3 +81,48 @@ def test_the_members_stay_the_labs_characters_under_the_crowd(data):
     crowd.update(1 / 60)
     crowd.draw()
     np.testing.assert_allclose(member.find("Hips").world_matrix, member.pose.world[0])
+
+
+@pytest.mark.render
+def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
+    from engine.rendering.camera import OrbitCamera
+    from engine.rendering.context import headless_context
+    from engine.rendering.offscreen import Offscreen
+    window = headless_context()
+    try:
+        from engine.rendering.crowd_renderer import CrowdRenderer
+        from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+        crowd = Crowd(data)
+        members = [crowd.add(instance(data, i, "gpu")) for i in range(7)]
+        for _ in range(5):
+            crowd.update(1 / 60)
+            crowd.draw()
+        tints = [(1.0, 1.0, 1.0), (1.0, 0.6, 0.5), (0.5, 0.8, 1.0), (0.6, 1.0, 0.6), (1.0, 0.9, 0.4),
+                 (0.8, 0.6, 1.0), (0.6, 1.0, 0.9)]
+        camera = OrbitCamera(target=np.array([180.0, 90.0, -25.0]), yaw=10.0, pitch=15.0, distance=650.0)
+        camera.aspect = 400 / 240
+        vp, target = camera.view_projection(), Offscreen(400, 240)
+
+        def frame(draw) -> np.ndarray:
+            target.bind()
+            from pyglet import gl
+            gl.glClearColor(0.2, 0.25, 0.3, 1.0)
+            gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+            gl.glEnable(gl.GL_DEPTH_TEST)
+            draw()
+            return target.read().astype(int)
+        single = GpuMeshRenderer(members[0], members[0].bind_mesh.texture_path)
+
+        def one_by_one():
+            for member, tint in zip(members, tints, strict=True):
+                single.character, single.tint = member, tint
+                single.draw(vp, camera.eye)
+        instanced = CrowdRenderer(crowd, members[0].bind_mesh.texture_path)
+        instanced.set_tints(tints)
+        apart, together = frame(one_by_one), frame(lambda: instanced.draw(vp, camera.eye))
+        drawn = (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean()
+        assert drawn > 0.05  # the crowd is in the picture
+        assert np.array_equal(apart, together), int((apart != together).any(axis=2).sum())
+        assert instanced.uploads == 1  # every palette in one upload, every member in one draw call
+    finally:
+        window.close()
