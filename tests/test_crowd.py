@@ -126,3 +126,31 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
         assert instanced.uploads == 1  # every palette in one upload, every member in one draw call
     finally:
         window.close()
+
+
+@pytest.mark.render
+def test_the_crowd_bench_prints_the_largest_crowds_the_peers_and_the_bounds(monkeypatch, capsys):
+    """The JSON's shape, with the searches cut short (the figures themselves are the benchmark's, not a test's)."""
+    import json
+    import types
+
+    from engine.cli import bench_crowd
+    from engine.rendering.context import headless_context
+    window = headless_context()
+    try:
+        assert bench_crowd.frame_ms(load_sample().data, 3, "gpu", 2) > 0  # each path's frame runs
+        assert bench_crowd.frame_ms(load_sample().data, 3, "palette", 2) > 0
+    finally:
+        window.close()
+    monkeypatch.setattr(bench_crowd, "crowd_max", lambda data, path, frames: ({"tree": 2, "palette": 5}.get(path, 9), 1.0))
+    monkeypatch.setattr(bench_crowd, "palette_scaling", lambda data, count, frames: {"1": 2.0, "2": 1.2})
+    monkeypatch.setattr(bench_crowd, "fma_bound", lambda: 1e9)
+    monkeypatch.setattr(bench_crowd, "copy_bound", lambda: 1e10)
+    import engine.cli.bench_peers as peers
+    monkeypatch.setattr(peers.importlib.util, "find_spec", lambda name: None)  # no peer installed: said so
+    bench_crowd.run_crowd_max(types.SimpleNamespace(frames=5, json=True, peer=["raylib", "panda3d"]))
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["crowd_max"] == {"tree": 2, "palette": 5, "gpu": 9}
+    assert result["peers"] == {"raylib": None, "panda3d": None} and "not installed" in result["peer_notes"]["raylib"]
+    assert set(result) >= {"palette_scaling_ms", "influences_per_second_per_thread", "bound_fma_per_second_per_thread",
+                           "bound_copy_bytes_per_second"}

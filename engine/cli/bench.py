@@ -2,7 +2,8 @@
 
 Default: the skinning paths on synthetic meshes, OBJ loading and headless rendering. ``--peer raylib
 MODEL.glb`` compares each path with raylib on the same file, ``--crowd N`` runs N sample characters,
-``--scaling`` tabulates the cost against vertices and joints.
+``--crowd-max [--json] [--peer raylib --peer panda3d]`` finds the largest crowd each path fits in a frame
+(:mod:`engine.cli.bench_crowd`), ``--scaling`` tabulates the cost against vertices and joints.
 """
 
 from __future__ import annotations
@@ -30,11 +31,15 @@ def add_parser(sub) -> None:
     p.add_argument("--only", choices=["skinning", "obj", "render"], action="append",
                    help="run only these tables (default: all)")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
-    p.add_argument("--peer", choices=["raylib"], help="compare with raylib's UpdateModelAnimation on MODEL")
+    p.add_argument("--peer", choices=["raylib", "panda3d"], action="append",
+                   help="compare with raylib's UpdateModelAnimation on MODEL; with --crowd-max, run each peer's own "
+                        "crowd (raylib, panda3d; repeat for both)")
     p.add_argument("model", nargs="?", help="with --peer: a rigged glTF/GLB file")
     p.add_argument("--clip", type=int, default=0, help="with --peer: the animation index")
     p.add_argument("--json", action="store_true", help="with --peer: print one JSON object instead of the table")
     p.add_argument("--crowd", type=int, metavar="N", help="N instances of the sample character")
+    p.add_argument("--crowd-max", action="store_true", help="the largest crowd each path fits in 16.7 ms, the "
+                   "palette crowd's scaling from 1 thread to all, and this machine's FMA and memory-copy bounds")
     p.add_argument("--scaling", action="store_true", help="ms per frame against vertices and joints")
     p.add_argument("--scaling-vertices", type=int, nargs="+", default=[1_000, 5_000, 20_000, 50_000, 100_000, 200_000])
     p.add_argument("--scaling-joints", type=int, nargs="+", default=[20, 50, 100, 200])
@@ -93,6 +98,10 @@ def measure(vertices: int, repeat: int) -> dict[str, float]:
 
 
 def run(args) -> int:
+    if args.crowd_max:
+        from engine.cli.bench_crowd import run_crowd_max
+        run_crowd_max(args)
+        return 0
     if args.peer or args.crowd or args.scaling:
         from engine.cli import bench_frames
         if args.peer:

@@ -36,10 +36,13 @@ def run_render(frames: int) -> None:
         print(f"{path:<14} | {1000 / total:>6.0f} | {skin:>8.2f} | {upload:>9.2f} | {draw:>8.2f} | {total:>8.2f}")
     for path in ("palette", "gpu"):
         scene_row(path, max(frames, 10))
+    for path in ("palette", "gpu"):
+        crowd_row(path, max(frames, 10))
     window.close()
     print("(frame = skinning + upload + draw + reading the pixels back; draw includes glFinish; on the gpu path")
     print(" 'skin' is the pose and palette alone and the skinning itself runs inside 'draw', on llvmpipe's CPU;")
-    print(" scene = the game's playable scene: the player walking and 8 NPCs, animators, ground, props, shadows)")
+    print(" scene = the game's playable scene: the player walking and 8 NPCs, animators, ground, props, shadows;")
+    print(" crowd = 100 sample characters as one Crowd batch: palette, 100 uploads and draws; gpu, one instanced draw)")
 
 
 def scene_row(path: str, frames: int) -> None:
@@ -66,3 +69,50 @@ def scene_row(path: str, frames: int) -> None:
     update_skin, draw, total = np.mean(rows, axis=0)
     print(f"{'scene ' + path:<14} | {1000 / total:>6.0f} | {update_skin:>8.2f} | {'(in skin)':>9} | {draw:>8.2f} | "
           f"{total:>8.2f}")
+
+
+def crowd_row(path: str, frames: int, count: int = 100) -> None:
+    """A crowd of ``count`` drawn: the batch's update, then on the palette path each member's upload and draw, on
+    the gpu path every palette in one upload and every member in one instanced draw."""
+    from pyglet import gl
+
+    from engine.cli.bench_crowd import sample_instances
+    from engine.rendering.camera import OrbitCamera
+    from engine.rendering.crowd_renderer import CrowdRenderer
+    from engine.rendering.mesh_renderer import MeshRenderer
+    from engine.rendering.offscreen import Offscreen
+    from engine.skinning.crowd import Crowd
+    from engine.skinning.sample import load_sample
+    data = load_sample().data
+    crowd = Crowd(data)
+    crowd.extend(sample_instances(data, count, path))
+    texture = crowd.members[0].bind_mesh.texture_path
+    if path == "gpu":
+        renderers = [CrowdRenderer(crowd, texture)]
+    else:
+        renderers = []
+        for member in crowd.members:
+            renderer = MeshRenderer(member.vertices, data.indices, texture, materials=member.bind_mesh)
+            member.mesh_listeners.append(renderer.upload)
+            renderers.append(renderer)
+    camera = OrbitCamera(target=np.array([1960.0, 90.0, 40.0]), yaw=0.0, pitch=40.0, distance=2600.0)
+    camera.aspect = SIZE[0] / SIZE[1]
+    target, rows = Offscreen(*SIZE), []
+    for i in range(frames + 1):
+        start = time.perf_counter()
+        crowd.update(1 / 30)
+        target.bind()
+        crowd.draw()
+        skinned = time.perf_counter()
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        for renderer in renderers:
+            renderer.draw(camera.view_projection(), camera.eye)
+        gl.glFinish()
+        drawn = time.perf_counter()
+        target.read()
+        if i:
+            rows.append([(skinned - start) * 1000, (drawn - skinned) * 1000, (time.perf_counter() - start) * 1000])
+    update_skin, draw, total = np.mean(rows, axis=0)
+    print(f"{f'crowd {count} ' + path:<14} | {1000 / total:>6.0f} | {update_skin:>8.2f} | {'(in skin)':>9} | "
+          f"{draw:>8.2f} | {total:>8.2f}")

@@ -22,6 +22,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=300, help="timed calls per round")
     p.add_argument("--rounds", type=int, default=1, help="rounds of --frames calls; the best median is reported")
     p.add_argument("--dump", nargs=2, metavar=("FRAME", "OUT"))
+    p.add_argument("--crowd-max", action="store_true", help="the largest N models, each UpdateModelAnimation at its "
+                   "own keyframe, whose frame fits in 16.7 ms")
     args = p.parse_args(argv)
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     import numpy as np
@@ -38,6 +40,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     anim = anims[args.clip]
     frames = anim.keyframeCount
+    if args.crowd_max:
+        print(json.dumps(crowd_max(rl, np, args.model, anim, frames, min(args.frames, 30))))
+        sys.stdout.flush()
+        os._exit(0)
     vertices = sum(model.meshes[i].vertexCount for i in range(model.meshCount))
     for f in range(min(args.frames, 100)):  # warm up, as the engine's rows are (caches, clock)
         rl.update_model_animation(model, anim, f % frames)
@@ -60,6 +66,39 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(result))
     sys.stdout.flush()
     os._exit(0)  # raylib's window teardown is not needed and can be slow under Xvfb
+
+
+def crowd_max(rl, np, path: str, anim, keyframes: int, frames: int) -> dict:
+    """raylib's own crowd: N models of the file, each ``UpdateModelAnimation`` at its own keyframe per frame; the
+    largest N within 16.7 ms (doubling, then bisecting), with its median frame."""
+    models = []
+
+    def frame_ms(n: int) -> float:
+        while len(models) < n:
+            models.append(rl.load_model(path))
+        times = []
+        for f in range(frames + 3):
+            start = time.perf_counter()
+            for k in range(n):
+                rl.update_model_animation(models[k], anim, (f + 7 * k) % keyframes)
+            times.append(time.perf_counter() - start)
+        return float(np.median(times[3:]) * 1000)
+    budget, low, low_ms, high, n = 1000.0 / 60.0, 0, 0.0, None, 4
+    while n <= 4096:
+        ms = frame_ms(n)
+        if ms > budget:
+            high = n
+            break
+        low, low_ms, n = n, ms, n * 2
+    high = high or 4096
+    while high - low > max(1, low // 32):
+        mid = (low + high) // 2
+        ms = frame_ms(mid)
+        if ms <= budget:
+            low, low_ms = mid, ms
+        else:
+            high = mid
+    return {"crowd_max": low, "ms": low_ms}
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from engine.animation.animator import Animator
 from engine.animation.pose_kernels import frame_pair, interpolate_trs, pose_matrices
 from engine.scene.game_object import GameObject
 from engine.skinning.kernels import linear_blend_serial
@@ -102,12 +103,18 @@ class Crowd(GameObject):
 
     def add(self, character):
         """Join ``character`` (an instance of this crowd's data) to the batch; it becomes a child of the crowd."""
-        if character.data is not self.data:
-            raise ValueError(f"{character.name} is an instance of other data: a crowd shares one SkinData")
-        self.members.append(character)
-        self._allocate(len(self.members))
-        self.add_child(character)
+        self.extend([character])
         return character
+
+    def extend(self, characters: list) -> None:
+        """Join several characters at once (the batch's arrays are made once for all of them)."""
+        for character in characters:
+            if character.data is not self.data:
+                raise ValueError(f"{character.name} is an instance of other data: a crowd shares one SkinData")
+        self.members.extend(characters)
+        self._allocate(len(self.members))
+        for character in characters:
+            self.add_child(character)
 
     # -- the frame ------------------------------------------------------------------------------------
     def gather(self) -> int:
@@ -162,5 +169,20 @@ class Crowd(GameObject):
         self.pose_all()
 
     def draw(self) -> None:
+        """Skin the batch, then draw what needs a member's own draw: one with mesh listeners (a renderer), children
+        that are not joints, or components besides its Animator (a member the batch skinned, or whose palette the
+        instanced draw reads, and that nobody watches has nothing left to do; its per-character statistics are
+        then not updated)."""
         self.skin_all()
-        super().draw()
+        for component in self.components:
+            if component.enabled:
+                component.draw()
+        for member in self.children:
+            done = getattr(member, "batch_skinned", False) or (
+                getattr(member, "skinning_path", "") == "gpu" and member.skinning_method == "linear"
+                and not member.pose.dirty and not member._root_moved)  # the shader skins it from the batch's palette
+            if done and not member.mesh_listeners and not member._extras_list() and \
+                    all(isinstance(c, Animator) for c in member.components):
+                member.batch_skinned = False
+                continue
+            member.draw()

@@ -1,0 +1,93 @@
+"""Panda3D's crowd for ``bench --crowd-max --peer panda3d``, run as a child process: N copies of a glTF model
+(panda3d-gltf), each posed at its own frame and CPU-skinned with ``GeomVertexData.animate_vertices`` per frame.
+
+Before timing, it checks that posing moves the skinned vertices at all; when it does not, it says so instead of
+timing work that is not done (on this machine, with Panda3D 1.10.16 and panda3d-gltf, it does not yet: the
+pose reaches the ``Character`` but ``animate_vertices`` returns the bind pose, for the sample and for the shared
+greenman.glb alike; how Panda3D wants a CPU-skinned ``Actor`` driven without a window is still to be found).
+Prints one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m engine.cli.panda3d_peer")
+    p.add_argument("model")
+    p.add_argument("--crowd-max", action="store_true")
+    p.add_argument("--frames", type=int, default=30)
+    args = p.parse_args(argv)
+    import numpy as np
+    from panda3d.core import AnimControlCollection, PartGroup, Thread, autoBind, loadPrcFileData
+    loadPrcFileData("", "window-type none\naudio-library-name null\nhardware-animated-vertices false\n"
+                        "notify-level error")
+    from direct.showbase.ShowBase import ShowBase
+    base = ShowBase(windowType="none")
+    thread = Thread.getCurrentThread()
+    flags = PartGroup.HMF_ok_part_extra | PartGroup.HMF_ok_anim_extra | PartGroup.HMF_ok_wrong_root_name
+
+    def copy():
+        model = base.loader.loadModel(args.model)
+        controls = AnimControlCollection()
+        autoBind(model.node(), controls, flags)
+        character = model.find("**/+Character").node()
+        data = [g.node().getGeom(i).getVertexData() for g in model.findAllMatches("**/+GeomNode")
+                for i in range(g.node().getNumGeoms())]
+        return controls.getAnim(0), character, data
+
+    def skinned(instance, frame: int) -> bytes:
+        control, character, data = instance
+        control.pose(frame)
+        character.forceUpdate()
+        return bytes(memoryview(data[0].animateVertices(True, thread).getArray(0)))
+
+    first = copy()
+    if skinned(first, 0) == skinned(first, first[0].getNumFrames() // 2):
+        print(json.dumps({"error": "Panda3D's animate_vertices, driven by pose + force_update without a window, "
+                                   "returned the bind pose at every frame: not measured"}))
+        sys.stdout.flush()
+        os._exit(0)
+    crowd = [first]
+
+    def frame_ms(n: int) -> float:
+        while len(crowd) < n:
+            crowd.append(copy())
+        times = []
+        for f in range(args.frames + 3):
+            start = time.perf_counter()
+            for k in range(n):
+                control, character, data = crowd[k]
+                control.pose((f + 7 * k) % control.getNumFrames())
+                character.forceUpdate()
+                for vertex_data in data:
+                    vertex_data.animateVertices(True, thread)
+            times.append(time.perf_counter() - start)
+        return float(np.median(times[3:]) * 1000)
+    budget, low, low_ms, high, n = 1000.0 / 60.0, 0, 0.0, None, 4
+    while n <= 4096:
+        ms = frame_ms(n)
+        if ms > budget:
+            high = n
+            break
+        low, low_ms, n = n, ms, n * 2
+    high = high or 4096
+    while high - low > max(1, low // 32):
+        mid = (low + high) // 2
+        ms = frame_ms(mid)
+        if ms <= budget:
+            low, low_ms = mid, ms
+        else:
+            high = mid
+    print(json.dumps({"crowd_max": low, "ms": low_ms}))
+    sys.stdout.flush()
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
