@@ -1,5 +1,5 @@
 """A crowd: N characters on one SkinData (bind mesh, weights, skeleton and clips shared), each its own instance
-with its own Animator playing its own clip from its own time.
+with its own Animator playing its own clip from its own time, posed and skinned together as one Crowd batch.
 
     python examples/crowd.py [--count 40]
     python examples/crowd.py --headless --frames 30 --screenshot crowd.png
@@ -12,6 +12,7 @@ from engine.rendering import OrbitCamera, box
 from engine.rendering.scene_view import SceneView
 from engine.scene import Scene
 from engine.skinning import SkinnedGameObject
+from engine.skinning.crowd import Crowd
 from engine.skinning.sample import load_sample
 
 args = app_arguments(__doc__.splitlines()[0])
@@ -21,6 +22,7 @@ window = gl_context(args)
 
 data = load_sample().data  # loaded once; every instance shares it
 scene, rng = Scene(), np.random.default_rng(1)
+crowd = scene.add(Crowd(data))  # its update and draw pose and skin every member in one call each
 side = int(np.ceil(np.sqrt(args.count)))
 for k in range(args.count):
     guy = SkinnedGameObject.instance(data, f"guy{k}")  # its own joints, pose, vertex array and Animator
@@ -28,18 +30,18 @@ for k in range(args.count):
     guy.position = ((k % side - side / 2) * 120.0, 0.0, (k // side) * 120.0)
     guy.animator.set_clip(int(rng.integers(len(data.clips))))  # its own clip...
     guy.animator.seek(seconds=float(rng.uniform(0, guy.animator.current.duration)))  # ...from its own time
-    scene.add(guy)
+    crowd.add(guy)
 
 camera = OrbitCamera(target=np.array([0.0, 80.0, side * 50.0]), yaw=200.0, pitch=25.0, distance=side * 200.0)
 camera.aspect = args.size[0] / args.size[1]
 view = SceneView(camera, capacity=max(args.count, 1))
-for guy in scene.root.children:
+for guy in crowd.members:
     view.add_character(guy)
 view.set_ground(*box((0.0, -1.0, 0.0), (side * 300.0, 2.0, side * 300.0)))
 
 
 def render():
-    scene.draw()  # each character skins itself and hands its vertices to its own buffer
+    scene.draw()  # the crowd skins every member at once; each hands its vertices to its own buffer
     view.render()
 
 
