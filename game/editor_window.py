@@ -136,6 +136,9 @@ def run_editor_window(character, args) -> int:
                 act(f"save {ui['save']}")
             except EngineError as exc:
                 ui["message"] = str(exc)
+        if imgui.button("Apply to the character"):
+            ui["message"] = f"the character's clip {editor.apply()!r} is now the edited one"
+            act("apply")
         imgui.text_wrapped(ui["message"])
         imgui.end()
 
@@ -146,8 +149,12 @@ def run_editor_window(character, args) -> int:
         if imgui.button("Pause" if ui["playing"] else "Play"):
             toggle_play()
         imgui.same_line()
+        changed_loop, ui["loop"] = imgui.checkbox("loop", ui.get("loop", True))
+        if changed_loop and ui["playing"]:
+            character.animator.playback.loop = ui["loop"]
+        imgui.same_line()
         last = editor.keyed.num_frames - 1
-        imgui.set_next_item_width(window.width - 90)
+        imgui.set_next_item_width(window.width - 160)
         changed, frame = imgui.slider_int("##frame", editor.frame, 0, last)
         low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
         if changed and not ui["playing"]:
@@ -232,7 +239,7 @@ def run_editor_window(character, args) -> int:
     def toggle_play() -> None:
         ui["playing"] = not ui["playing"]
         if ui["playing"]:
-            editor.play()
+            editor.play(ui.get("loop", True))
         else:
             editor.stop()
         act("play" if ui["playing"] else "stop")

@@ -232,3 +232,19 @@ def test_imgui_bundle_draws_its_panels_headless_through_egl():
     assert run.returncode == 0, run.stderr[-2000:]
     inside, outside = (float(v) for v in run.stdout.split())
     assert inside > 0.9 and outside == 0.0  # the panel is drawn where it was put, and nothing else
+
+
+def test_apply_replaces_the_clip_it_was_made_over_in_the_character():
+    character = load_sample()
+    walk = next(c for c in character.clips if c.name.endswith("walk"))
+    editor = Editor(character, walk)
+    count = len(character.data.clips)
+    run_edits(editor, parse_edits("select Head; rotate y 40; key; apply; frame 5; rotate x 10; key; apply"))
+    name = next(n for n, c in character.animator.clips.items() if c.name == walk.name)
+    assert len(character.data.clips) == count and all(c is not walk for c in character.data.clips)
+    np.testing.assert_allclose(character.animator.clips[name].rotations, editor.baked().reordered(
+        character.skeleton.names).rotations)
+    new = Editor(load_sample())  # a new clip joins the character's
+    before = len(new.character.data.clips)
+    run_edits(new, parse_edits("select Head; rotate y 20; key; apply"))
+    assert len(new.character.data.clips) == before + 1

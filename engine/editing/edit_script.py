@@ -10,7 +10,7 @@ Commands, separated by ``;`` or new lines (``#`` starts a comment):
 - ``ik JOINT to X Y Z [chain N]``: the N joints above JOINT (2: two-bone IK; more: CCD) put it at the point;
 - ``pin JOINT`` / ``unpin JOINT``: an effector that later edits keep where it is;
 - ``key [all] [linear|catmull-rom]``, ``delete-key [all]``, ``retime FROM TO``;
-- ``undo``, ``redo``; ``save PATH`` (.htr, .glb or .gltf).
+- ``undo``, ``redo``; ``save PATH`` (.htr, .glb or .gltf); ``apply`` (the clip replaces the character's own).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from engine.errors import EngineError
 
 USAGE = ("select JOINT.. | frame K | rotate AXIS DEG [local|world] | move X Y Z | ik JOINT to X Y Z [chain N] | "
          "pin JOINT | unpin JOINT | key [all] [linear|catmull-rom] | delete-key [all] | retime FROM TO | undo | redo "
-         "| save PATH")
+         "| save PATH | apply")
 
 
 @dataclass
@@ -46,7 +46,7 @@ def parse_edits(text: str, source: str = "--edit") -> list[Edit]:
         verb, rest = words[0].lower(), words[1:]
         shapes = {"select": (1, 99), "frame": (1, 1), "rotate": (2, 3), "move": (3, 3), "ik": (5, 7),
                   "pin": (1, 1), "unpin": (1, 1), "key": (0, 2), "delete-key": (0, 1), "retime": (2, 2),
-                  "undo": (0, 0), "redo": (0, 0), "save": (1, 1)}
+                  "undo": (0, 0), "redo": (0, 0), "save": (1, 1), "apply": (0, 0)}
         if verb not in shapes or not shapes[verb][0] <= len(rest) <= shapes[verb][1]:
             raise EngineError(f"{where}: expected {USAGE}")
         if verb == "ik" and (rest[1].lower() != "to" or (len(rest) > 5 and (len(rest) != 7 or rest[5] != "chain"))):
@@ -101,6 +101,8 @@ def run_edit(editor, edit: Edit) -> str:
             return f"deleted {editor.delete_key(bool(w) and w[0].lower() == 'all')} keys at frame {editor.frame}"
         if verb == "retime":
             return f"moved {editor.retime(int(float(w[0])), int(float(w[1])))} keys"
+        if verb == "apply":
+            return f"the character's clip {editor.apply()!r} is now the edited one"
         if verb in ("undo", "redo"):
             done = editor.undo() if verb == "undo" else editor.redo()
             return verb if done else f"nothing to {verb}"

@@ -307,6 +307,24 @@ class Editor:
         animator.enabled = True
         return name
 
+    def apply(self) -> str:
+        """The edited clip replaces, in the character (its data and its Animator), the clip it was made over (or
+        what the last apply put there); a new clip joins them. Returns its name in the Animator."""
+        clip = self.baked()
+        data, animator = self.character.data, self.character.animator
+        old = getattr(self, "_applied", None) or self.clip
+        self._applied = clip
+        places = [k for k, c in enumerate(data.clips) if c is old] if old is not None else []
+        if not places:
+            return self.character.add_clip(clip)
+        data.clips[places[0]] = clip.reordered(self.skeleton.names)
+        name = next((n for n, c in animator.clips.items() if c is old), None)
+        if name is None:
+            return animator.add_clip(data.clips[places[0]])
+        animator.clips[name] = data.clips[places[0]]
+        self._applied = data.clips[places[0]]
+        return name
+
     def stop(self) -> None:
         self.character.animator.enabled = False
         self.pose()
