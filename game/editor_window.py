@@ -16,7 +16,15 @@ import sys
 import numpy as np
 
 from engine.errors import EngineError
-from game.editor_app import JOINT_PANEL_WIDTH, PANEL_WIDTH, TIMELINE_HEIGHT, editor_camera, editor_for, view_area, write_state
+from game.editor_setup import (
+    JOINT_PANEL_WIDTH,
+    PANEL_WIDTH,
+    TIMELINE_HEIGHT,
+    editor_camera,
+    editor_for,
+    view_area,
+    write_state,
+)
 
 
 def gizmo_matrices(camera) -> tuple[list[float], list[float]]:

@@ -173,7 +173,7 @@ def test_the_editor_selects_by_click_turns_by_gizmo_keys_with_k_and_undoes_with_
 
     from engine.editing.picking import project
     from engine.skinning.sample import load_sample
-    from game.editor_app import editor_camera, view_area
+    from game.editor_setup import editor_camera, view_area
     state_file = tmp_path / "state.json"
     size = (640, 470)  # within the server's 640x480 screen
     env = {**os.environ, "DISPLAY": display, "XDG_RUNTIME_DIR": os.environ.get("XDG_RUNTIME_DIR", "/tmp")}

@@ -1,11 +1,10 @@
 """Panda3D's crowd for ``bench --crowd-max --peer panda3d``, run as a child process: N copies of a glTF model
 (panda3d-gltf), each posed at its own frame and CPU-skinned with ``GeomVertexData.animate_vertices`` per frame.
 
-Before timing, it checks that posing moves the skinned vertices at all; when it does not, it says so instead of
-timing work that is not done (on this machine, with Panda3D 1.10.16 and panda3d-gltf, it does not yet: the
-pose reaches the ``Character`` but ``animate_vertices`` returns the bind pose, for the sample and for the shared
-greenman.glb alike; how Panda3D wants a CPU-skinned ``Actor`` driven without a window is still to be found).
-Prints one JSON object.
+Each copy is loaded on its own (``noCache``): a copy from Panda3D's model pool keeps its mesh bound to the pooled
+``Character``'s joints when the mesh sits beside the skeleton's root, as glTF allows, so posing the copy would
+skin nothing. Before timing, it checks that posing moves the skinned vertices at all, and says so if not, rather
+than timing work that is not done. Prints one JSON object.
 """
 
 from __future__ import annotations
@@ -33,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     flags = PartGroup.HMF_ok_part_extra | PartGroup.HMF_ok_anim_extra | PartGroup.HMF_ok_wrong_root_name
 
     def copy():
-        model = base.loader.loadModel(args.model)
+        model = base.loader.loadModel(args.model, noCache=True)
         controls = AnimControlCollection()
         autoBind(model.node(), controls, flags)
         character = model.find("**/+Character").node()
@@ -49,8 +48,8 @@ def main(argv: list[str] | None = None) -> int:
 
     first = copy()
     if skinned(first, 0) == skinned(first, first[0].getNumFrames() // 2):
-        print(json.dumps({"error": "Panda3D's animate_vertices, driven by pose + force_update without a window, "
-                                   "returned the bind pose at every frame: not measured"}))
+        print(json.dumps({"error": "Panda3D's animate_vertices returned the bind pose at every frame of this file: "
+                                   "not measured"}))
         sys.stdout.flush()
         os._exit(0)
     crowd = [first]
