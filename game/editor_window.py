@@ -103,6 +103,10 @@ def run_editor_window(character, args) -> int:
                 editor.set_local_rotation(joint, euler_to_quat(np.array(values), "XYZ"), record=False)
             if imgui.is_item_deactivated_after_edit():
                 act("rotate (fields)")
+            pinned = joint in editor.pins
+            if imgui.checkbox("pinned (kept where it is)", pinned)[0]:
+                editor.pin(editor.skeleton.names[joint], not pinned)
+                act(("unpin " if pinned else "pin ") + editor.skeleton.names[joint])
         else:
             imgui.text("selected: none")
         imgui.text("gizmo")
