@@ -21,7 +21,6 @@ import numpy as np
 
 from engine.skinning import SkinnedGameObject
 
-BUDGET_MS = 1000.0 / 60.0
 DT = 1.0 / 60.0
 
 
@@ -89,24 +88,9 @@ def frame_ms(data, count: int, path: str, frames: int) -> float:
 
 
 def crowd_max(data, path: str, frames: int, start: int = 16, limit: int = 40_000) -> tuple[int, float]:
-    """The largest N whose frame fits in 16.7 ms, and its ms: doubling from ``start``, then bisecting."""
-    low, low_ms, high = 0, 0.0, None
-    n = start
-    while n <= limit:
-        ms = frame_ms(data, n, path, frames)
-        if ms > BUDGET_MS:
-            high = n
-            break
-        low, low_ms, n = n, ms, n * 2
-    high = high or limit
-    while high - low > max(1, low // 32):  # to within about 3%
-        mid = (low + high) // 2
-        ms = frame_ms(data, mid, path, frames)
-        if ms <= BUDGET_MS:
-            low, low_ms = mid, ms
-        else:
-            high = mid
-    return low, low_ms
+    """The largest N whose frame fits in 16.7 ms, and its ms."""
+    from engine.cli.crowd_search import largest_within
+    return largest_within(lambda n: frame_ms(data, n, path, frames), start, limit)
 
 
 def fma_bound(seconds: float = 0.3) -> float:

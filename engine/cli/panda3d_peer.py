@@ -68,21 +68,8 @@ def main(argv: list[str] | None = None) -> int:
                     vertex_data.animateVertices(True, thread)
             times.append(time.perf_counter() - start)
         return float(np.median(times[3:]) * 1000)
-    budget, low, low_ms, high, n = 1000.0 / 60.0, 0, 0.0, None, 4
-    while n <= 4096:
-        ms = frame_ms(n)
-        if ms > budget:
-            high = n
-            break
-        low, low_ms, n = n, ms, n * 2
-    high = high or 4096
-    while high - low > max(1, low // 32):
-        mid = (low + high) // 2
-        ms = frame_ms(mid)
-        if ms <= budget:
-            low, low_ms = mid, ms
-        else:
-            high = mid
+    from engine.cli.crowd_search import largest_within
+    low, low_ms = largest_within(frame_ms, limit=4096)
     print(json.dumps({"crowd_max": low, "ms": low_ms}))
     sys.stdout.flush()
     os._exit(0)

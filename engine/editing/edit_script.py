@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.errors import EngineError
+from engine.formats.commands import command_lines
 
 USAGE = ("select JOINT.. | frame K | rotate AXIS DEG [local|world] | move X Y Z | ik JOINT to X Y Z [chain N] | "
          "pin JOINT | unpin JOINT | key [all] [linear|catmull-rom] | delete-key [all] | retime FROM TO | undo | redo "
@@ -38,11 +39,7 @@ class Edit:
 def parse_edits(text: str, source: str = "--edit") -> list[Edit]:
     """The commands of a script, each checked for its shape (its joints are checked when it runs)."""
     out = []
-    for number, raw in enumerate(text.replace(";", "\n").splitlines(), 1):
-        words = raw.split("#", 1)[0].split()
-        if not words:
-            continue
-        where = f"{source}: command {number} {' '.join(words)!r}"
+    for words, where in command_lines(text, source):
         verb, rest = words[0].lower(), words[1:]
         shapes = {"select": (1, 99), "frame": (1, 1), "rotate": (2, 3), "move": (3, 3), "ik": (5, 7),
                   "pin": (1, 1), "unpin": (1, 1), "key": (0, 2), "delete-key": (0, 1), "retime": (2, 2),

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import EngineError
+from engine.formats.commands import command_lines
 from engine.scene.component import Component
 
 KEY_ACTIONS = {"W": "forward", "UP": "forward", "S": "back", "DOWN": "back", "A": "left", "LEFT": "left",
@@ -77,11 +78,7 @@ def parse_script(text: str, source: str = "--input") -> list[Command]:
     ``walk-to X Z [SECONDS]``, ``run-to X Z [SECONDS]``; KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E).
     ``#`` starts a comment."""
     out = []
-    for number, raw in enumerate(text.replace(";", "\n").splitlines(), 1):
-        words = raw.split("#", 1)[0].split()
-        if not words:
-            continue
-        where = f"{source}: command {number} {' '.join(words)!r}"
+    for words, where in command_lines(text, source):
         verb = words[0].lower()
         if verb in ("walk-to", "run-to"):
             if len(words) not in (3, 4):

@@ -104,11 +104,7 @@ class CrowdRenderer(MeshRenderer):
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)
         for part in self.parts:
-            textured = self.use_texture and part.texture is not None
-            p["base_colour"] = part.colour
-            p["use_texture"] = 1 if textured else 0
-            if textured:
-                gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
+            self.set_part(part)
             gl.glDrawElementsInstanced(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first),
                                        count)
         gl.glBindVertexArray(0)

@@ -120,6 +120,14 @@ class MeshRenderer:
         self.uploads += 1
         check_gl("MeshRenderer upload")
 
+    def set_part(self, part: Part) -> None:
+        """The program's colour and texture for one part (its texture bound on unit 0)."""
+        textured = self.use_texture and part.texture is not None
+        self.program["base_colour"] = part.colour
+        self.program["use_texture"] = 1 if textured else 0
+        if textured:
+            gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
+
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         """Draw lit; with ``opacity`` below 1 the mesh is blended over what is behind it and writes no depth."""
         p = self.program
@@ -137,16 +145,12 @@ class MeshRenderer:
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)
         for part in self.parts:
-            textured = self.use_texture and part.texture is not None
-            p["base_colour"] = part.colour
-            p["use_texture"] = 1 if textured else 0
+            self.set_part(part)
             see_through = part.opacity < 1.0 and opacity >= 1.0
             if see_through:
                 p["opacity"] = float(part.opacity)
                 gl.glEnable(gl.GL_BLEND)
                 gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
-            if textured:
-                gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
             gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
             if see_through:
                 gl.glDisable(gl.GL_BLEND)
