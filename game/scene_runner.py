@@ -18,7 +18,8 @@ from game.headless import write_outputs
 from game.viewer_setup import texture_for, texture_missing, toggle_dual_quaternions
 
 CONTROLS = """W A S D / arrows  move (relative to the camera)
-Shift  run     J / left click  jab     E  wave   (pressed during another: next)
+Shift  run     J / left click  jab     E  wave
+(J or E during the other: it plays next)
 left or right drag  orbit     wheel  zoom
 K  linear blend / dual quaternions
 H  hide this help     Esc  quit"""
