@@ -71,6 +71,7 @@ def run_editor_window(character, args) -> int:
     def select(joint: int | None, how: str) -> None:
         editor.select([] if joint is None else [editor.skeleton.names[joint]])
         view.options.selected = joint
+        ui["scroll_to"] = joint if how == "click" else None  # the hierarchy shows the joint picked in 3D
         act(f"select {editor.skeleton.names[joint] if joint is not None else 'none'} ({how})")
 
     def hierarchy() -> None:
@@ -85,6 +86,9 @@ def run_editor_window(character, args) -> int:
             imgui.set_cursor_pos_x(8 + 10 * depth[j])
             if imgui.selectable(f"{name}##{j}", j in editor.selected)[0]:
                 select(j, "hierarchy")
+            if ui.get("scroll_to") == j:
+                imgui.set_scroll_here_y()
+                ui["scroll_to"] = None
         imgui.end()
 
     def joint_panel() -> None:
