@@ -6,8 +6,9 @@ a motion in short sub-steps and pushes it out of what it enters, so that it stop
 Every shape stands upright on the floor (``y = 0``), so the geometry is circles against rectangles in x/z plus a
 height: a shape whose top at the point of contact is at most ``step_height`` above the feet is stood on (a step
 is climbed, a ramp walked up), a higher one is a wall, and a ramp steeper than ``max_slope`` is a wall all round.
-No library fits this better than these few lines of numpy: the physics engines for Python (pybullet, pymunk) are
-a rigid-body simulation to tame, not a character controller.
+These few lines of numpy were chosen over a library without measuring one: the physics engines for Python
+(pybullet, pymunk) are rigid-body simulations, and a character controller on one is a kinematic body and contact
+callbacks to tame, for shapes that here are all upright boxes and wedges.
 """
 
 from __future__ import annotations
