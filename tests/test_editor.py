@@ -248,3 +248,9 @@ def test_apply_replaces_the_clip_it_was_made_over_in_the_character():
     before = len(new.character.data.clips)
     run_edits(new, parse_edits("select Head; rotate y 20; key; apply"))
     assert len(new.character.data.clips) == before + 1
+
+
+def test_pinning_a_joint_without_a_limb_above_it_changes_nothing_when_others_move(editor):
+    run_edits(editor, parse_edits("pin Hips; pin Spine; select LeftArm; rotate z 30"))
+    np.testing.assert_allclose(editor.world()[editor.skeleton.index("Spine")], editor.skeleton.bind_world[
+        editor.skeleton.index("Spine")], atol=1e-9)

@@ -241,10 +241,10 @@ class Editor:
         for joint, where in self.pins.items():
             if joint in exclude:
                 continue
-            a = int(self.skeleton.parents[int(self.skeleton.parents[joint])])
             b = int(self.skeleton.parents[joint])
+            a = int(self.skeleton.parents[b]) if b >= 0 else -1
             if a < 0 or np.linalg.norm(self.world()[joint, :3, 3] - where) < 1e-9:
-                continue
+                continue  # (a root, or a joint with no two above it, has no limb to re-solve)
             pose = self.character.computed_pose()
             pole = pose.world[b, :3, 3] + (pose.world[b, :3, 3] - (pose.world[a, :3, 3] + pose.world[joint, :3, 3]) / 2)
             solve_two_bone(pose, (a, b, joint), where, pole, self.character.world_matrix)
