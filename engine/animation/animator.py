@@ -107,6 +107,10 @@ class Animator(Component):
     def layer(self, name: str) -> Layer:
         return next(layer for layer in self.layers if layer.name == name)
 
+    def find_layer(self, name: str) -> Layer | None:
+        """The layer ``name``, or None if there is none."""
+        return next((layer for layer in self.layers if layer.name == name), None)
+
     # -- control ---------------------------------------------------------------------------------
     def play(self, name: str | None, fade: float = 0.25) -> None:
         """Play clip ``name`` looping as the base (None: back to the blend space), crossfading ``fade`` s. The

@@ -13,16 +13,10 @@ from collections.abc import Callable
 import numpy as np
 
 from engine.animation.ik import orthonormal, rotation_between
-from engine.maths import matrix_to_quat, quat_to_matrix
+from engine.maths import matrix_to_quat, quat_to_matrix, slerp
 from engine.scene.component import Component
 
-
-def _slerp_identity(q: np.ndarray, t: float) -> np.ndarray:
-    """``q`` to the power ``t`` (0: no turn, 1: ``q``)."""
-    q = q if q[3] >= 0 else -q
-    angle = 2.0 * np.arccos(np.clip(q[3], -1.0, 1.0))
-    axis = q[:3] / max(float(np.linalg.norm(q[:3])), 1e-12)
-    return np.concatenate([axis * np.sin(angle * t / 2.0), [np.cos(angle * t / 2.0)]])
+IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 class LookAt(Component):
@@ -76,8 +70,8 @@ class LookAt(Component):
         facing = np.array([facing[0], 0.0, facing[2]])
         facing /= max(float(np.linalg.norm(facing)), 1e-9)
         wanted = self.clamped(np.asarray(target, float) - pose.world[head, :3, 3], facing)
-        turn = _slerp_identity(rotation_between(look, wanted), self.weight)
-        new = {joint: quat_to_matrix(_slerp_identity(turn, share)) @ world[joint]
+        turn = slerp(IDENTITY, rotation_between(look, wanted), self.weight)  # the turn, by the weight
+        new = {joint: quat_to_matrix(slerp(IDENTITY, turn, share)) @ world[joint]
                for joint, share in zip(joints, self.shares, strict=False)}
         locals_ = []
         for joint in joints:

@@ -52,7 +52,6 @@ class Editor:
     selected: list[int] = field(default_factory=list)
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     pins: dict[int, np.ndarray] = field(default_factory=dict)
-    log: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         skeleton = self.character.skeleton
@@ -176,10 +175,7 @@ class Editor:
 
     def set_world_rotation(self, joint: int, rotation: np.ndarray, record: bool = True) -> None:
         """The joint's world rotation (3x3) set outright (the gizmo; ``record=False`` inside a drag)."""
-        if record:
-            self._edit()
-        self._set_local(joint, rotation=matrix_to_quat(self._parent_rotation(joint).T @ orthonormal(rotation)))
-        self._hold_pins(exclude=[joint])
+        self.set_local_rotation(joint, matrix_to_quat(self._parent_rotation(joint).T @ orthonormal(rotation)), record)
 
     def set_local_rotation(self, joint: int, rotation: np.ndarray, record: bool = True) -> None:
         """The joint's local rotation (a quaternion) set outright (the panel's fields)."""

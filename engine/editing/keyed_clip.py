@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton
-from engine.maths import polar, quat_multiply
+from engine.maths import polar, quat_multiply, slerp
 
 INTERPOLATIONS = ("linear", "catmull-rom")
 
@@ -31,18 +31,6 @@ class Key:
 
     def copy(self) -> Key:
         return Key(self.rotation.copy(), self.translation.copy(), self.interpolation)
-
-
-def _slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    if np.dot(a, b) < 0:
-        b = -b
-    dot = float(np.clip(np.dot(a, b), -1.0, 1.0))
-    if dot > 0.9995:
-        q = a + t * (b - a)
-    else:
-        angle = np.arccos(dot)
-        q = (np.sin((1 - t) * angle) * a + np.sin(t * angle) * b) / np.sin(angle)
-    return q / np.linalg.norm(q)
 
 
 def _catmull_rom(p0, p1, p2, p3, t: float) -> np.ndarray:
@@ -136,7 +124,7 @@ class KeyedClip:
             q = _catmull_rom(*qs, t)
             return q / np.linalg.norm(q), _catmull_rom(before.translation, a.translation, b.translation,
                                                        after.translation, t)
-        return _slerp(a.rotation, b.rotation, t), a.translation + t * (b.translation - a.translation)
+        return slerp(a.rotation, b.rotation, t), a.translation + t * (b.translation - a.translation)
 
     def apply(self, trs: np.ndarray, frame: float) -> None:
         """The keys' offsets on a local pose (J,13) that holds the base at ``frame``."""

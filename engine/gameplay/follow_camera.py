@@ -44,14 +44,15 @@ class FollowCamera(Component):
             self.camera.distance, self.camera.pitch = self.length, self.pitch
             return
         back = 1.0 - np.exp(-dt / self.return_time) if dt > 0 else 0.0
-        needed = self.pitch
         # every shape stands on the floor, so straight up (the last resort) is always clear
         for needed in [self.pitch, *np.arange(np.floor(self.pitch / 10.0) * 10.0 + 10.0, 85.0, 10.0), 85.0, TOP]:
-            if self.clear_length(needed, self.length) >= min(SHORTEST, self.length):
+            clear = self.clear_length(needed, self.length)
+            if clear >= min(SHORTEST, self.length):
                 break
         now = self.camera.pitch
         pitch = needed if needed >= now else now + (needed - now) * back  # rises at once, eases back down
-        clear = self.clear_length(pitch, self.length)
+        if pitch != needed:  # easing back down: the arm's room at the pitch it is at
+            clear = self.clear_length(pitch, self.length)
         wanted = self.camera.distance + (self.length - self.camera.distance) * back
         self.camera.pitch = float(pitch)
         self.camera.distance = float(max(min(wanted, clear), 1.0))

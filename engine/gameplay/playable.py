@@ -51,14 +51,14 @@ class PlayerActions(Component):
         for action in ("jab", "wave"):
             if self.state.consume(action) and action in self.animator.clips and len(self.queue) < QUEUE:
                 self.queue.append(action)
-        layer = next((layer for layer in self.animator.layers if layer.name == "upper"), None)
+        layer = self.animator.find_layer("upper")
         if self.queue and layer is not None and not layer.playing:
             self.animator.trigger("upper", self.queue.pop(0))
 
 
 def upper_action(animator: Animator) -> str | None:
     """The role (``"jab"``, ``"wave"``) of the clip the upper-body layer plays, or None."""
-    layer = next((layer for layer in animator.layers if layer.name == "upper"), None)
+    layer = animator.find_layer("upper")
     if layer is None or layer.clip is None:
         return None
     return next((role for role, clip in animator.clips.items() if clip is layer.clip), layer.clip.name)
@@ -139,12 +139,13 @@ def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data) -> d
     return out
 
 
-def _speeds(spec: SceneSpec, table: str, index: int, entry: dict, data, clips: dict, scale: float) -> tuple[float, float]:
-    """Walk and run speeds (cm/s): from the file, or measured from the clips' strides (the planted foot)."""
+def _speeds(spec: SceneSpec, table: str, index: int, entry: dict, data, clips: dict, scale: float,
+            chains: list) -> tuple[float, float]:
+    """Walk and run speeds (cm/s): from the file, or measured from the clips' strides (the planted foot; ``chains``:
+    the model's leg chains)."""
     given = entry.get("speeds", {})
     feet = tuple(entry["feet"]) if "feet" in entry else None
     if feet is None:
-        chains = leg_chains(data.skeleton)
         feet = tuple(data.skeleton.names[c[2]] for c in chains) if len(chains) == 2 else None
     out = []
     for gait in ("walk", "run"):
@@ -209,7 +210,9 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         role = entry.get("role", "npc")
         clips = _clip_names(spec, table, index, entry, data)
         scale = float(entry.get("scale", 1.0))
-        walk, run = _speeds(spec, table, index, entry, data, clips, scale) if role in ("player", "npc") else (0.0, 0.0)
+        legs = leg_chains(data.skeleton)
+        walk, run = _speeds(spec, table, index, entry, data, clips, scale, legs) if role in ("player", "npc") \
+            else (0.0, 0.0)
         name = entry.get("_name") or ("player" if role == "player" else f"{role}{len(game.characters)}")
         character = SkinnedGameObject.instance(data, name)
         character.skinning_path = path
@@ -222,7 +225,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             controller = character.add_component(CharacterController(state, lambda: camera.yaw, walk, run))
             actions.animator = configure_animator(character, clips, walk, run, entry.get("upper", "Spine1"))
             game.player, game.walk_speed, game.run_speed = character, walk, run
-            feet = [j[2] for j in leg_chains(data.skeleton)]
+            feet = [j[2] for j in legs]
             game.feet = (feet[0], feet[1]) if len(feet) == 2 else (0, 0)
         elif role == "npc":
             controller = character.add_component(WanderingController(
@@ -237,8 +240,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         if controller is not None:
             controller.use_world(game.world, *capsule_of(data, scale))
             character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
-            if len(leg_chains(data.skeleton)) == 2:
-                character.add_component(FootIK(game.world.ground_height, leg_chains(data.skeleton)))
+            if len(legs) == 2:
+                character.add_component(FootIK(game.world.ground_height, legs))
             if role == "npc" and entry.get("tint") is None:
                 game.tints[id(character)] = NPC_TINTS[len(game.npcs) % len(NPC_TINTS)]
         else:  # idle and clip characters stand where they are: obstacles to the others and to the camera
@@ -329,7 +332,7 @@ def frame_record(game: Playable, first: bool = False) -> dict:
     world = player.joint_world_matrices()
     left, right = (world[j, :3, 3] for j in game.feet)
     weights = animator.locomotion.weights(speed)
-    upper = next((layer for layer in animator.layers if layer.name == "upper"), None)
+    upper = animator.find_layer("upper")
     controller = player.get_component(CharacterController)
     body = controller.body if controller is not None else None
     floor = float(player.world_position[1])
@@ -343,9 +346,8 @@ def frame_record(game: Playable, first: bool = False) -> dict:
                          "feet_ground": {side: round(game.world.ground_height(p[0], p[2], floor), 3)
                                          for side, p in (("left", left), ("right", right))},
                          "upper": upper_action(animator)},
-              "npcs": [{"position": _xyz(n.world_position),
-                        "radius": round(n.get_component(CharacterController).body.radius, 3),
-                        "height": round(n.get_component(CharacterController).body.height, 3)} for n in game.npcs],
+              "npcs": [{"position": _xyz(n.world_position), "radius": round(b.radius, 3), "height": round(b.height, 3)}
+                       for n, b in ((n, n.get_component(CharacterController).body) for n in game.npcs)],
               "camera": {"eye": _xyz(game.camera.eye)},
               "events": [name for t, name in animator.fired if t > now] + list(game.input.events)}
     game.input.events.clear()

@@ -71,7 +71,6 @@ class Crowd(GameObject):
     # -- the batch's arrays, and the instances' views of them -------------------------------------------
     def _allocate(self, n: int) -> None:
         joints, vertices = len(self.data.skeleton), len(self.data.vertices)
-        old = getattr(self, "trs", None)
         self.trs = np.zeros((n, joints, 13))
         self.scratch = np.zeros((n, joints, 13))
         self.local = np.zeros((n, joints, 4, 4))
@@ -89,7 +88,6 @@ class Crowd(GameObject):
             self.trs[k], self.local[k], self.world[k] = pose.trs, pose.local, pose.world
             self.palette[k], self.vertices[k] = pose.palette_rows.reshape(2, joints + 1, 12), character.vertices
             self._attach(k, character)
-        del old
 
     def _attach(self, k: int, character) -> None:
         pose = character.pose
