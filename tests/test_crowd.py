@@ -129,6 +129,50 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
 
 
 @pytest.mark.render
+@pytest.mark.parametrize("mapped", [True, False])
+def test_a_palette_crowd_skinned_into_one_mapped_buffer_draws_the_pixels_of_each_members_own(data, mapped):
+    """The batch skins straight into a persistently mapped GL buffer (or, unmapped, one upload), drawn with one
+    multi-draw: the same pixels as every member's own buffer and draw, and still after the crowd grows."""
+    from pyglet import gl
+
+    from engine.rendering.camera import OrbitCamera
+    from engine.rendering.context import headless_context
+    from engine.rendering.crowd_mesh_renderer import CrowdMeshRenderer
+    from engine.rendering.mesh_renderer import MeshRenderer
+    from engine.rendering.offscreen import Offscreen
+    window = headless_context()
+    try:
+        crowd = Crowd(data)
+        crowd.extend([instance(data, i) for i in range(5)])
+        together = CrowdMeshRenderer(crowd, crowd.members[0].bind_mesh.texture_path, mapped=mapped)
+        assert together.storage.mapped == mapped
+        crowd.extend([instance(data, i) for i in range(5, 7)])  # grows into a new buffer
+        camera = OrbitCamera(target=np.array([180.0, 90.0, -25.0]), yaw=10.0, pitch=15.0, distance=650.0)
+        camera.aspect = 400 / 240
+        vp, target = camera.view_projection(), Offscreen(400, 240)
+
+        def frame(draw) -> np.ndarray:
+            target.bind()
+            gl.glClearColor(0.2, 0.25, 0.3, 1.0)
+            gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+            gl.glEnable(gl.GL_DEPTH_TEST)
+            draw()
+            return target.read().astype(int)
+        for step in range(3):
+            crowd.update(1 / 30)
+            crowd.draw()
+            own = [MeshRenderer(m.vertices.copy(), data.indices, m.bind_mesh.texture_path, materials=m.bind_mesh)
+                   for m in crowd.members]
+            apart = frame(lambda: [r.draw(vp, camera.eye) for r in own])  # noqa: B023
+            batched = frame(lambda: together.draw(vp, camera.eye))
+            assert (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean() > 0.05  # the crowd is in the picture
+            assert np.array_equal(apart, batched), (step, int((apart != batched).any(axis=2).sum()))
+        assert np.shares_memory(crowd.members[6].vertices, crowd.vertices)
+    finally:
+        window.close()
+
+
+@pytest.mark.render
 def test_the_crowd_bench_prints_the_largest_crowds_the_peers_and_the_bounds(monkeypatch, capsys):
     """The JSON's shape, with the searches cut short (the figures themselves are the benchmark's, not a test's)."""
     import json

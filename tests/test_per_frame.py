@@ -19,7 +19,7 @@ from engine.maths import compose, euler_to_quat, quat_to_matrix
 from engine.scene import GameObject
 from engine.skinning import SkinnedGameObject, skinning_matrices
 from engine.skinning.equation import normal_matrix
-from engine.skinning.kernels import _linear_blend, linear_blend_parallel, linear_blend_serial
+from engine.skinning.kernels import _linear_blend, blend_runs, linear_blend_serial, run_blend_parallel, run_blend_serial
 from engine.skinning.sample import load_sample
 from tests.conftest import ROOT, two_joint_rig
 
@@ -106,11 +106,25 @@ def test_the_compiled_blend_is_its_python_source_compiled(guy):
     guy.animator.set_clip(1)
     guy.pose_mesh(frame=5)
     pose, data = guy.computed_pose(), guy.data
-    outs = [guy.vertices.copy() for _ in range(3)]
-    for kernel, out in zip((_linear_blend, linear_blend_serial, linear_blend_parallel), outs, strict=True):
+    outs = [guy.vertices.copy() for _ in range(4)]
+    for kernel, out in zip((_linear_blend, linear_blend_serial), outs[:2], strict=True):
         kernel(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, out)
+    layout = data.blend_runs
+    for kernel, out in zip((run_blend_serial, run_blend_parallel), outs[2:], strict=True):
+        kernel(pose.skin, pose.normal, layout.runs, layout.joints, layout.weights, data.bind_columns, out)
     np.testing.assert_allclose(outs[1], outs[0], atol=1e-4)
-    np.testing.assert_allclose(outs[2], outs[1], atol=1e-5)
+    np.testing.assert_allclose(outs[2], outs[1], atol=1e-4)  # the run order: sum_j w (M v) for (sum_j w M) v
+    np.testing.assert_array_equal(outs[3], outs[2])  # the runs spread across cores give what one core gives
+    np.testing.assert_array_equal(outs[2][:, 6:], guy.vertices[:, 6:])  # uv untouched
+
+
+def test_blend_runs_cover_every_vertex_once_with_its_own_weights():
+    joints = np.array([[0, 0, 0], [0, 0, 0], [2, 1, 0], [1, 2, 0], [1, 0, 0], [3, 0, 0]], np.int32)
+    weights = np.array([[1, 0, 0], [1, 0, 0], [0.75, 0.25, 0], [0.5, 0.5, 0], [1, 0, 0], [1, 0, 0]], np.float32)
+    layout = blend_runs(joints, weights, run_length=2)
+    assert layout.runs.tolist() == [[0, 2, 0, 1], [2, 4, 1, 2], [4, 5, 3, 1], [5, 6, 4, 1]]
+    assert layout.joints.tolist() == [0, 1, 2, 1, 3]
+    np.testing.assert_array_equal(layout.weights[:, 2:4], [[0.25, 0.5], [0.75, 0.5], [0, 0]])  # joint 1, then 2
 
 
 def test_instances_share_bind_data_and_keep_their_own_pose_and_vertices(guy):

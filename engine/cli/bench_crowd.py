@@ -4,7 +4,8 @@ Per frame, for N instances of the sample character on one ``SkinData``, each at 
 
 - ``tree``: each character on its own, the lab's recursion, its vertex buffer uploaded;
 - ``palette``: one :class:`~engine.skinning.crowd.Crowd` (sampling, pose and palette in one call, the blend of all
-  instances in another), then every skinned mesh uploaded in one call;
+  instances in another, straight into the persistently mapped vertex buffer that
+  :class:`~engine.rendering.crowd_mesh_renderer.CrowdMeshRenderer` draws: no upload copies it);
 - ``gpu``: the crowd's pose call, then every palette uploaded in one call for the instanced draw (CPU side).
 
 The largest N within 16.7 ms is found by doubling, then halving the gap. Beside it: the palette crowd at 1 and 2
@@ -53,7 +54,8 @@ class CrowdFrame:
         self.crowd = Crowd(data)
         self.crowd.extend(members)
         if path == "palette":
-            self.upload = BufferUpload(gl.GL_ARRAY_BUFFER, buffer(gl.GL_ARRAY_BUFFER, self.crowd.vertices))
+            from engine.rendering.crowd_mesh_renderer import CrowdMeshRenderer
+            self.renderer = CrowdMeshRenderer(self.crowd)
         else:
             from engine.rendering.crowd_renderer import CrowdRenderer
             self.renderer = CrowdRenderer(self.crowd)
@@ -66,12 +68,17 @@ class CrowdFrame:
                 upload(member.vertices)
             return
         self.crowd.update(DT)
+        self.crowd.draw()
         if self.path == "palette":
-            self.crowd.draw()
-            self.upload(self.crowd.vertices)
+            self.renderer.upload()  # nothing, where the buffer is mapped
         else:
-            self.crowd.draw()
             self.renderer.upload_palettes()
+
+
+    def close(self) -> None:
+        """Free the palette crowd's mapped buffer (a search makes many crowds)."""
+        if self.path == "palette":
+            self.renderer.storage.release()
 
 
 def frame_ms(data, count: int, path: str, frames: int) -> float:
@@ -84,6 +91,7 @@ def frame_ms(data, count: int, path: str, frames: int) -> float:
         start = time.perf_counter()
         frame()
         times.append(time.perf_counter() - start)
+    frame.close()
     return float(np.median(times) * 1000)
 
 

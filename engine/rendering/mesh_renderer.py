@@ -128,6 +128,10 @@ class MeshRenderer:
         if textured:
             gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
 
+    def draw_part(self, part: Part) -> None:
+        """The draw call of one part's triangles."""
+        gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
+
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         """Draw lit; with ``opacity`` below 1 the mesh is blended over what is behind it and writes no depth."""
         p = self.program
@@ -151,7 +155,7 @@ class MeshRenderer:
                 p["opacity"] = float(part.opacity)
                 gl.glEnable(gl.GL_BLEND)
                 gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
-            gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
+            self.draw_part(part)
             if see_through:
                 gl.glDisable(gl.GL_BLEND)
                 p["opacity"] = float(opacity)

@@ -11,7 +11,7 @@ not do (a blend space, a layer that is playing) is posed by its Animator on its 
 
 The batch calls the very kernels one character uses (:func:`~engine.animation.pose_kernels.sample_clip`'s steps,
 :func:`~engine.animation.pose_kernels.interpolate_trs`, :func:`~engine.animation.pose_kernels.pose_matrices`,
-:func:`~engine.skinning.kernels.linear_blend_serial`), so a batch gives, bit for bit, what each instance gives alone.
+:func:`~engine.skinning.kernels.run_blend_serial`), so a batch gives, bit for bit, what each instance gives alone.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from numba import njit, prange
 from engine.animation.animator import Animator
 from engine.animation.pose_kernels import frame_pair, interpolate_trs, pose_matrices
 from engine.scene.game_object import GameObject
-from engine.skinning.kernels import linear_blend_serial
+from engine.skinning.kernels import run_blend_serial
 
 
 @njit(cache=True, fastmath=True, parallel=True)
@@ -47,11 +47,22 @@ def crowd_pose(tracks, starts, clip, position, loop, fade_clip, fade_position, f
 
 
 @njit(cache=True, fastmath=True, parallel=True)
-def crowd_blend(palette, joints, weights, bind, out, active):  # pragma: no cover - compiled
+def crowd_blend(palette, runs, run_joints, run_weights, columns, out, active):  # pragma: no cover - compiled
     """The palette blend of every active instance, instances spread across the cores."""
     for i in prange(palette.shape[0]):
         if active[i]:
-            linear_blend_serial(palette[i, 0], palette[i, 1], joints, weights, bind, out[i])
+            run_blend_serial(palette[i, 0], palette[i, 1], runs, run_joints, run_weights, columns, out[i])
+
+
+class HostStorage:
+    """Where a crowd's vertex array lives by default: ordinary memory (a renderer may hand it GPU-visible memory
+    instead, :class:`~engine.rendering.mapped_buffer.MappedVertexStorage`)."""
+
+    def allocate(self, shape: tuple[int, ...]) -> np.ndarray:
+        return np.zeros(shape, np.float32)
+
+    def wait(self) -> None:
+        """Nothing reads ordinary memory behind the crowd's back."""
 
 
 class Crowd(GameObject):
@@ -60,6 +71,7 @@ class Crowd(GameObject):
     def __init__(self, data, name: str = "crowd"):
         super().__init__(name)
         self.data = data
+        self.storage = HostStorage()
         clips = data.clips
         self._clip_index = {id(c): k for k, c in enumerate(clips)}
         self.tracks = np.ascontiguousarray(np.concatenate([c.packed_tracks for c in clips])) if clips else \
@@ -76,7 +88,7 @@ class Crowd(GameObject):
         self.local = np.zeros((n, joints, 4, 4))
         self.world = np.zeros((n, joints, 4, 4))
         self.palette = np.zeros((n, 2, joints + 1, 12), np.float32)  # per instance: skin rows, then normal rows
-        self.vertices = np.zeros((n, vertices, 8), np.float32)
+        self.vertices = self.storage.allocate((n, vertices, 8))
         self.roots = np.zeros((n, 4, 4))
         for name in ("clip", "fade_clip"):
             setattr(self, name, np.full(n, -1, np.int64))
@@ -98,6 +110,12 @@ class Crowd(GameObject):
         pose._pointers = None
         character.vertices = self.vertices[k]
         character.animator.batched = True
+
+    def use_storage(self, storage) -> None:
+        """Keep the vertex array in ``storage`` (``allocate(shape)``, and ``wait()`` before each write), e.g. a
+        persistently mapped GL buffer the batch skins straight into."""
+        self.storage = storage
+        self._allocate(len(self.members))
 
     def add(self, character):
         """Join ``character`` (an instance of this crowd's data) to the batch; it becomes a child of the crowd."""
@@ -158,7 +176,10 @@ class Crowd(GameObject):
         if not self.skinned.any():
             return
         data = self.data
-        crowd_blend(self.palette, data.joints, data.weights, data.bind_rows, self.vertices, self.skinned)
+        self.storage.wait()  # (the GPU done reading the last frame's vertices)
+        layout = data.blend_runs
+        crowd_blend(self.palette, layout.runs, layout.joints, layout.weights, data.bind_columns, self.vertices,
+                    self.skinned)
         for k in np.flatnonzero(self.skinned):
             self.members[k].batch_skinned = True
 

@@ -1,16 +1,30 @@
 """The compiled palette blend (numba): the skinning equation for every GPU vertex at once.
 
 The lab's tree path (:func:`engine.skinning.equation.joint_term`, plain numpy) is the reference the
-tests compare it with. numba compiles it once per machine (``cache=True``); ``_linear_blend`` itself
-is plain Python (``prange`` is ``range`` there): the benchmark's naive baseline runs it uncompiled.
+tests compare it with. numba compiles it once per machine (``cache=True``).
+
+Two forms of the same sum:
+
+- ``_linear_blend``: per vertex, its influences' matrices summed, then applied (``(sum_j w_j M_j) v``). It is plain
+  Python (``prange`` is ``range`` there): the benchmark's naive baseline runs it uncompiled, and the tests read it as
+  the readable form.
+- :func:`run_blend` (what the palette path runs): the lab's own order, ``sum_j w_j (M_j v)``, over **runs** of
+  consecutive vertices that the same joints move (:func:`blend_runs`; the sample's 5,211 vertices are 57 runs). In
+  a run every joint's matrix is one constant, so the loop over its vertices is a straight line over columns
+  (:attr:`SkinData.bind_columns <engine.skinning.skin_data.SkinData.bind_columns>`) that LLVM turns into SIMD: about
+  2.7 times the per-vertex form's speed on one core. Indices are unsigned, as LLVM vectorises no loop whose index
+  may be negative (numba's wrap-around of negative indices).
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 PARALLEL_FROM = 40_000  # GPU vertices from which the blend runs on every core (threads cost ~20 µs to start)
+RUN_LENGTH = 256  # vertices a run holds at most: its six result columns stay in L1 while its joints add to them
 
 
 def _linear_blend(skin, normal, joints, weights, bind, out):  # pragma: no cover - compiled below
@@ -67,7 +81,101 @@ linear_blend_serial = njit(cache=True, fastmath=True)(_linear_blend)
 linear_blend_parallel = njit(cache=True, fastmath=True, parallel=True)(_linear_blend)
 
 
-def linear_blend(skin, normal, joints, weights, bind, out) -> None:
-    """The palette blend, on every core for large meshes (see :data:`PARALLEL_FROM`)."""
-    kernel = linear_blend_parallel if len(bind) >= PARALLEL_FROM else linear_blend_serial
-    kernel(skin, normal, joints, weights, bind, out)
+class BlendRuns(NamedTuple):
+    """The palette blend's layout: runs of at most :data:`RUN_LENGTH` consecutive GPU vertices moved by the same
+    joints."""
+
+    runs: np.ndarray  # (R,4) int64: first vertex, end, first place in ``joints``, how many joints
+    joints: np.ndarray  # (S,) int64: each run's joints, run after run
+    weights: np.ndarray  # (K,G) float32: each vertex's weight for its run's k-th joint
+
+
+def blend_runs(joints: np.ndarray, weights: np.ndarray, run_length: int = RUN_LENGTH) -> BlendRuns:
+    """The runs of an influence table (``joints``/``weights`` (G,K), weight 0 pads)."""
+    count, k = joints.shape
+    key = np.sort(np.where(weights > 0, joints, -1), axis=1)
+    new = np.ones(count, bool)
+    new[1:] = (key[1:] != key[:-1]).any(axis=1)
+    starts = np.flatnonzero(new)
+    ends = np.append(starts[1:], count)
+    runs, run_joints = [], []
+    run_weights = np.zeros((k, count), np.float32)
+    for start, end in zip(starts.tolist(), ends.tolist(), strict=True):
+        used = [int(j) for j in key[start] if j >= 0]
+        for slot, joint in enumerate(used):
+            run_weights[slot, start:end] = np.where(joints[start:end] == joint, weights[start:end], 0).sum(axis=1)
+        for first in range(start, end, run_length):
+            runs.append((first, min(first + run_length, end), len(run_joints), len(used)))
+            run_joints.extend(used)
+    return BlendRuns(np.array(runs, np.int64).reshape(-1, 4), np.array(run_joints, np.int64),
+                     run_weights)
+
+
+@njit(fastmath=True, inline="always")
+def _row(column, a, b, c, w, x, y, z, u, start, n, add):  # pragma: no cover - compiled
+    """``column[q] (=|+=) w[g] (x a[g] + y b[g] + z c[g] + u)`` for the run's ``n`` vertices ``g = start + q``."""
+    if add:
+        for q in range(n):
+            g = start + q
+            column[q] += w[g] * (x * a[g] + y * b[g] + z * c[g] + u)
+    else:
+        for q in range(n):
+            g = start + q
+            column[q] = w[g] * (x * a[g] + y * b[g] + z * c[g] + u)
+
+
+@njit(fastmath=True, inline="always")
+def _unit(x, y, z, n):  # pragma: no cover - compiled
+    """Normalise the normals (x, y, z) of a run in place (a zero one stays zero)."""
+    for q in range(n):
+        length = np.sqrt(x[q] * x[q] + y[q] * y[q] + z[q] * z[q])
+        inv = np.float32(1.0) / length if length > 0.0 else np.float32(0.0)
+        x[q], y[q], z[q] = x[q] * inv, y[q] * inv, z[q] * inv
+
+
+@njit(fastmath=True, inline="always")
+def _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, result):  # pragma: no cover
+    """Run ``r``: each of its joints adds ``w (M v, N n)`` to the six ``result`` columns, then they go to ``out``."""
+    zero = np.float32(0.0)
+    start, n = np.uint64(runs[r, 0]), np.uint64(runs[r, 1] - runs[r, 0])
+    bx, by, bz, nx, ny, nz = columns[0], columns[1], columns[2], columns[3], columns[4], columns[5]
+    for k in range(runs[r, 3]):
+        j = np.uint64(run_joints[runs[r, 2] + k])
+        m, v, w, add = skin[j], normal[j], run_weights[np.uint64(k)], k > 0
+        _row(result[0], bx, by, bz, w, m[0], m[1], m[2], m[3], start, n, add)
+        _row(result[1], bx, by, bz, w, m[4], m[5], m[6], m[7], start, n, add)
+        _row(result[2], bx, by, bz, w, m[8], m[9], m[10], m[11], start, n, add)
+        _row(result[3], nx, ny, nz, w, v[0], v[1], v[2], zero, start, n, add)
+        _row(result[4], nx, ny, nz, w, v[4], v[5], v[6], zero, start, n, add)
+        _row(result[5], nx, ny, nz, w, v[8], v[9], v[10], zero, start, n, add)
+    _unit(result[3], result[4], result[5], n)
+    for q in range(n):
+        g = start + q
+        out[g, 0], out[g, 1], out[g, 2] = result[0, q], result[1, q], result[2, q]
+        out[g, 3], out[g, 4], out[g, 5] = result[3, q], result[4, q], result[5, q]
+
+
+@njit(cache=True, fastmath=True)
+def run_blend_serial(skin, normal, runs, run_joints, run_weights, columns, out):  # pragma: no cover - compiled
+    """The palette blend run by run (:func:`blend_runs`): ``v'_g = sum_j w_gj (M_j v_g)``, ``n'_g`` the normalised
+    ``sum_j w_gj (N_j n_g)``, into columns 0-5 of ``out`` (G,8) (uv stays in 6-7); ``columns`` (6,G) is the bind
+    position and normal by component."""
+    result = np.empty((6, RUN_LENGTH), np.float32)
+    for r in range(runs.shape[0]):
+        _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, result)
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def run_blend_parallel(skin, normal, runs, run_joints, run_weights, columns, out):  # pragma: no cover - compiled
+    """:func:`run_blend_serial` with the runs spread across the cores (each block of runs has its own columns)."""
+    blocks = 64
+    for b in prange(blocks):
+        result = np.empty((6, RUN_LENGTH), np.float32)
+        for r in range(b * runs.shape[0] // blocks, (b + 1) * runs.shape[0] // blocks):
+            _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, result)
+
+
+def run_blend(skin, normal, layout: BlendRuns, columns, out) -> None:
+    """The palette blend (:func:`run_blend_serial`), on every core for large meshes (see :data:`PARALLEL_FROM`)."""
+    kernel = run_blend_parallel if columns.shape[1] >= PARALLEL_FROM else run_blend_serial
+    kernel(skin, normal, layout.runs, layout.joints, layout.weights, columns, out)

@@ -20,6 +20,7 @@ from engine.formats.obj import OBJMesh
 from engine.formats.weights import SkinWeights, influence_table
 from engine.skinning.binding import SkinBinding
 from engine.skinning.dq_kernels import WORK_ROWS
+from engine.skinning.kernels import BlendRuns, blend_runs
 
 VERTEX_FLOATS = 8  # position, normal, uv
 
@@ -120,8 +121,13 @@ class SkinData:
 
     @cached_property
     def bind_columns(self) -> np.ndarray:
-        """(6,G) float32: the same by component (what the vectorised dual-quaternion pass reads)."""
+        """(6,G) float32: the same by component (what the vectorised passes read)."""
         return np.ascontiguousarray(self.bind_rows.T)
+
+    @cached_property
+    def blend_runs(self) -> BlendRuns:
+        """The palette blend's runs of vertices moved by the same joints (:func:`~engine.skinning.kernels.blend_runs`)."""
+        return blend_runs(self.joints, self.weights)
 
 
 def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray, joints: np.ndarray) -> TreeLayout:

@@ -10,7 +10,7 @@ skins the mesh:
   (:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves into its slice of the
   character's :class:`~engine.skinning.tree_accumulator.TreeAccumulator`; the root sums them per vertex,
   renormalises the normals and writes the result into the interleaved float32 vertex array;
-- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.linear_blend`, or
+- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.run_blend`, or
   :mod:`~engine.skinning.dq_kernels` for dual quaternions) writing the same array;
 - ``"gpu"``: nothing is skinned on the CPU; the renderer uploads the joint palette and the shader skins.
 
@@ -39,7 +39,7 @@ from engine.scene.game_object import GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
-from engine.skinning.kernels import linear_blend
+from engine.skinning.kernels import run_blend
 from engine.skinning.skin_data import SkinData
 from engine.skinning.tree_accumulator import TreeAccumulator
 
@@ -426,7 +426,7 @@ class SkinnedGameObject(GameObject):
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method = self.computed_pose(), self.data, self.skinning_method
         if method != "dq":
-            linear_blend(pose.skin, pose.normal, data.joints, data.weights, data.bind_rows, self.vertices)
+            run_blend(pose.skin, pose.normal, data.blend_runs, data.bind_columns, self.vertices)
         if method != "linear":
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
             dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, data.bind_columns,
