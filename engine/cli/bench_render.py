@@ -42,7 +42,8 @@ def run_render(frames: int) -> None:
     print("(frame = skinning + upload + draw + reading the pixels back; draw includes glFinish; on the gpu path")
     print(" 'skin' is the pose and palette alone and the skinning itself runs inside 'draw', on llvmpipe's CPU;")
     print(" scene = the game's playable scene: the player walking and 8 NPCs, animators, ground, props, shadows;")
-    print(" crowd = 100 sample characters as one Crowd batch: palette, 100 uploads and draws; gpu, one instanced draw)")
+    print(" crowd = 100 sample characters as one Crowd batch: palette, one mapped buffer, one multi-draw; gpu, one "
+          "instanced draw)")
 
 
 def scene_row(path: str, frames: int) -> None:
@@ -72,14 +73,15 @@ def scene_row(path: str, frames: int) -> None:
 
 
 def crowd_row(path: str, frames: int, count: int = 100) -> None:
-    """A crowd of ``count`` drawn: the batch's update, then on the palette path each member's upload and draw, on
-    the gpu path every palette in one upload and every member in one instanced draw."""
+    """A crowd of ``count`` drawn: the batch's update, then on the palette path every member skinned into one mapped
+    buffer and drawn with one multi-draw, on the gpu path every palette in one upload and every member in one
+    instanced draw."""
     from pyglet import gl
 
     from engine.cli.bench_crowd import sample_instances
     from engine.rendering.camera import OrbitCamera
+    from engine.rendering.crowd_mesh_renderer import CrowdMeshRenderer
     from engine.rendering.crowd_renderer import CrowdRenderer
-    from engine.rendering.mesh_renderer import MeshRenderer
     from engine.rendering.offscreen import Offscreen
     from engine.skinning.crowd import Crowd
     from engine.skinning.sample import load_sample
@@ -87,14 +89,7 @@ def crowd_row(path: str, frames: int, count: int = 100) -> None:
     crowd = Crowd(data)
     crowd.extend(sample_instances(data, count, path))
     texture = crowd.members[0].bind_mesh.texture_path
-    if path == "gpu":
-        renderers = [CrowdRenderer(crowd, texture)]
-    else:
-        renderers = []
-        for member in crowd.members:
-            renderer = MeshRenderer(member.vertices, data.indices, texture, materials=member.bind_mesh)
-            member.mesh_listeners.append(renderer.upload)
-            renderers.append(renderer)
+    renderers = [CrowdRenderer(crowd, texture) if path == "gpu" else CrowdMeshRenderer(crowd, texture)]
     camera = OrbitCamera(target=np.array([1960.0, 90.0, 40.0]), yaw=0.0, pitch=40.0, distance=2600.0)
     camera.aspect = SIZE[0] / SIZE[1]
     target, rows = Offscreen(*SIZE), []

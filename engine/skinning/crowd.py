@@ -90,6 +90,7 @@ class Crowd(GameObject):
         self.palette = np.zeros((n, 2, joints + 1, 12), np.float32)  # per instance: skin rows, then normal rows
         self.vertices = self.storage.allocate((n, vertices, 8))
         self.roots = np.zeros((n, 4, 4))
+        self._root_sources: list = [None] * n  # the world matrix each root row was copied from
         for name in ("clip", "fade_clip"):
             setattr(self, name, np.full(n, -1, np.int64))
         self.times, self.fade_times, self.fade_weight = np.zeros(n), np.zeros(n), np.ones(n)
@@ -134,25 +135,40 @@ class Crowd(GameObject):
 
     # -- the frame ------------------------------------------------------------------------------------
     def gather(self) -> int:
-        """Each member's clip, time and crossfade, where its Animator left the sampling to the batch; how many."""
-        index = self._clip_index
+        """Each member's clip, time and crossfade, where its Animator left the sampling to the batch; how many.
+
+        The requests are collected into lists and written into the batch's arrays once each (a numpy element
+        assignment per field and member cost more than the rest of the frame); a member's root matrix is copied
+        only when it is a new one (a root that did not move keeps its cached array)."""
+        index, none = self._clip_index, (None, 0.0, True, None, 0.0, True, 1.0)
+        requests, active = [], []
         for k, character in enumerate(self.members):
             animator = character.animator
             request = animator.deferred
-            self.active[k] = request is not None and id(request[0]) in index and \
-                (request[3] is None or id(request[3]) in index)
             if request is None:
+                requests.append(none)
+                active.append(False)
                 continue
             animator.deferred = None
-            if not self.active[k]:  # a clip that is not the data's: posed on its own
-                animator.apply_pose()
+            if id(request[0]) not in index or (request[3] is not None and id(request[3]) not in index):
+                animator.apply_pose()  # a clip that is not the data's: posed on its own
+                requests.append(none)
+                active.append(False)
                 continue
-            clip, self.times[k], self.loop[k], fade, self.fade_times[k], self.fade_loop[k], \
-                self.fade_weight[k] = request
-            self.clip[k] = index[id(clip)]
-            self.fade_clip[k] = -1 if fade is None else index[id(fade)]
-            self.roots[k] = character.world_matrix
-        return int(self.active.sum())
+            requests.append(request)
+            active.append(True)
+            world = character.world_matrix
+            if world is not self._root_sources[k]:
+                self.roots[k], self._root_sources[k] = world, world
+        if not requests:
+            return 0
+        clips, times, loops, fades, fade_times, fade_loops, fade_weights = zip(*requests, strict=True)
+        self.active[:] = active
+        self.clip[:] = [-1 if c is None else index[id(c)] for c in clips]
+        self.fade_clip[:] = [-1 if f is None else index[id(f)] for f in fades]
+        self.times[:], self.loop[:], self.fade_times[:] = times, loops, fade_times
+        self.fade_loop[:], self.fade_weight[:] = fade_loops, fade_weights
+        return sum(active)
 
     def pose_all(self) -> None:
         """Sample, crossfade and compute the matrices of every member the batch poses, in one call."""
@@ -169,11 +185,14 @@ class Crowd(GameObject):
 
     def skin_all(self) -> None:
         """The palette blend of every member on the palette path with the linear blend, in one call."""
-        for k, character in enumerate(self.members):
-            pose = character.computed_pose()  # (posed by the batch, or on its own this frame)
-            self.skinned[k] = character.skinning_path == "palette" and character.skinning_method == "linear" and \
-                pose is character.pose
-        if not self.skinned.any():
+        flags = []
+        for character in self.members:
+            palette = character.skinning_path == "palette" and character.skinning_method == "linear"
+            if palette:
+                character.computed_pose()  # (posed by the batch, or on its own this frame)
+            flags.append(palette)
+        self.skinned[:] = flags
+        if not any(flags):
             return
         data = self.data
         self.storage.wait()  # (the GPU done reading the last frame's vertices)
@@ -200,8 +219,13 @@ class Crowd(GameObject):
             done = getattr(member, "batch_skinned", False) or (
                 getattr(member, "skinning_path", "") == "gpu" and member.skinning_method == "linear"
                 and not member.pose.dirty and not member._root_moved)  # the shader skins it from the batch's palette
-            if done and not member.mesh_listeners and not member._extras_list() and \
-                    all(isinstance(c, Animator) for c in member.components):
+            if done and not member.mesh_listeners and not member._extras_list() and _only_an_animator(member):
                 member.batch_skinned = False
                 continue
             member.draw()
+
+
+def _only_an_animator(member) -> bool:
+    """Whether the member's components are its Animator alone (or none)."""
+    components = member.components
+    return not components or (len(components) == 1 and isinstance(components[0], Animator))
