@@ -83,11 +83,29 @@ def test_the_members_stay_the_labs_characters_under_the_crowd(data):
     np.testing.assert_allclose(member.find("Hips").world_matrix, member.pose.world[0])
 
 
+def crowd_picture():
+    """A camera on the test crowd, and a function drawing into a 400x240 picture: ``(view_projection, eye, frame)``."""
+    from pyglet import gl
+
+    from engine.rendering.camera import OrbitCamera
+    from engine.rendering.offscreen import Offscreen
+    camera = OrbitCamera(target=np.array([180.0, 90.0, -25.0]), yaw=10.0, pitch=15.0, distance=650.0)
+    camera.aspect = 400 / 240
+    target = Offscreen(400, 240)
+
+    def frame(draw) -> np.ndarray:
+        target.bind()
+        gl.glClearColor(0.2, 0.25, 0.3, 1.0)
+        gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        draw()
+        return target.read().astype(int)
+    return camera.view_projection(), camera.eye, frame
+
+
 @pytest.mark.render
 def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
-    from engine.rendering.camera import OrbitCamera
     from engine.rendering.context import headless_context
-    from engine.rendering.offscreen import Offscreen
     window = headless_context()
     try:
         from engine.rendering.crowd_renderer import CrowdRenderer
@@ -99,27 +117,16 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
             crowd.draw()
         tints = [(1.0, 1.0, 1.0), (1.0, 0.6, 0.5), (0.5, 0.8, 1.0), (0.6, 1.0, 0.6), (1.0, 0.9, 0.4),
                  (0.8, 0.6, 1.0), (0.6, 1.0, 0.9)]
-        camera = OrbitCamera(target=np.array([180.0, 90.0, -25.0]), yaw=10.0, pitch=15.0, distance=650.0)
-        camera.aspect = 400 / 240
-        vp, target = camera.view_projection(), Offscreen(400, 240)
-
-        def frame(draw) -> np.ndarray:
-            target.bind()
-            from pyglet import gl
-            gl.glClearColor(0.2, 0.25, 0.3, 1.0)
-            gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
-            gl.glEnable(gl.GL_DEPTH_TEST)
-            draw()
-            return target.read().astype(int)
+        vp, eye, frame = crowd_picture()
         single = GpuMeshRenderer(members[0], members[0].bind_mesh.texture_path)
 
         def one_by_one():
             for member, tint in zip(members, tints, strict=True):
                 single.character, single.tint = member, tint
-                single.draw(vp, camera.eye)
+                single.draw(vp, eye)
         instanced = CrowdRenderer(crowd, members[0].bind_mesh.texture_path)
         instanced.set_tints(tints)
-        apart, together = frame(one_by_one), frame(lambda: instanced.draw(vp, camera.eye))
+        apart, together = frame(one_by_one), frame(lambda: instanced.draw(vp, eye))
         drawn = (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean()
         assert drawn > 0.05  # the crowd is in the picture
         assert np.array_equal(apart, together), int((apart != together).any(axis=2).sum())
@@ -133,13 +140,9 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
 def test_a_palette_crowd_skinned_into_one_mapped_buffer_draws_the_pixels_of_each_members_own(data, mapped):
     """The batch skins straight into a persistently mapped GL buffer (or, unmapped, one upload), drawn with one
     multi-draw: the same pixels as every member's own buffer and draw, and still after the crowd grows."""
-    from pyglet import gl
-
-    from engine.rendering.camera import OrbitCamera
     from engine.rendering.context import headless_context
     from engine.rendering.crowd_mesh_renderer import CrowdMeshRenderer
     from engine.rendering.mesh_renderer import MeshRenderer
-    from engine.rendering.offscreen import Offscreen
     window = headless_context()
     try:
         crowd = Crowd(data)
@@ -147,24 +150,14 @@ def test_a_palette_crowd_skinned_into_one_mapped_buffer_draws_the_pixels_of_each
         together = CrowdMeshRenderer(crowd, crowd.members[0].bind_mesh.texture_path, mapped=mapped)
         assert together.storage.mapped == mapped
         crowd.extend([instance(data, i) for i in range(5, 7)])  # grows into a new buffer
-        camera = OrbitCamera(target=np.array([180.0, 90.0, -25.0]), yaw=10.0, pitch=15.0, distance=650.0)
-        camera.aspect = 400 / 240
-        vp, target = camera.view_projection(), Offscreen(400, 240)
-
-        def frame(draw) -> np.ndarray:
-            target.bind()
-            gl.glClearColor(0.2, 0.25, 0.3, 1.0)
-            gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
-            gl.glEnable(gl.GL_DEPTH_TEST)
-            draw()
-            return target.read().astype(int)
+        vp, eye, frame = crowd_picture()
         for step in range(3):
             crowd.update(1 / 30)
             crowd.draw()
             own = [MeshRenderer(m.vertices.copy(), data.indices, m.bind_mesh.texture_path, materials=m.bind_mesh)
                    for m in crowd.members]
-            apart = frame(lambda: [r.draw(vp, camera.eye) for r in own])  # noqa: B023
-            batched = frame(lambda: together.draw(vp, camera.eye))
+            apart = frame(lambda: [r.draw(vp, eye) for r in own])  # noqa: B023
+            batched = frame(lambda: together.draw(vp, eye))
             assert (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean() > 0.05  # the crowd is in the picture
             assert np.array_equal(apart, batched), (step, int((apart != batched).any(axis=2).sum()))
         assert np.shares_memory(crowd.members[6].vertices, crowd.vertices)
