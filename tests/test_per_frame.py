@@ -125,6 +125,11 @@ def test_blend_runs_cover_every_vertex_once_with_its_own_weights():
     assert layout.runs.tolist() == [[0, 2, 0, 1], [2, 4, 1, 2], [4, 5, 3, 1], [5, 6, 4, 1]]
     assert layout.joints.tolist() == [0, 1, 2, 1, 3]
     np.testing.assert_array_equal(layout.weights[:, 2:4], [[0.25, 0.5], [0.75, 0.5], [0, 0]])  # joint 1, then 2
+    bare = blend_runs(np.zeros((2, 1), np.int32), np.zeros((2, 1), np.float32))  # no weight at all: the origin
+    out = np.full((2, 8), 7.0, np.float32)
+    skin = np.tile(np.eye(4, dtype=np.float32)[:3].ravel(), (1, 1))
+    run_blend_serial(skin, skin, bare.runs, bare.joints, bare.weights, np.ones((6, 2), np.float32), out)
+    np.testing.assert_array_equal(out[:, :6], 0.0)
 
 
 def test_instances_share_bind_data_and_keep_their_own_pose_and_vertices(guy):

@@ -139,6 +139,8 @@ def _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, res
     zero = np.float32(0.0)
     start, n = np.uint64(runs[r, 0]), np.uint64(runs[r, 1] - runs[r, 0])
     bx, by, bz, nx, ny, nz = columns[0], columns[1], columns[2], columns[3], columns[4], columns[5]
+    if runs[r, 3] == 0:  # vertices no weight moves (SkinData gives them the root's slot; a bare table may not)
+        result[:, :n] = zero
     for k in range(runs[r, 3]):
         j = np.uint64(run_joints[runs[r, 2] + k])
         m, v, w, add = skin[j], normal[j], run_weights[np.uint64(k)], k > 0
