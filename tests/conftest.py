@@ -88,3 +88,21 @@ def _warnings_are_visible():
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         yield
+
+
+def picture_from_above(game, pitch: float, length: float, steps: int, size: tuple[int, int], step: float = 1 / 60):
+    """A playable scene run ``steps`` steps with its view attached and its spring arm set (no smoothing), then drawn
+    offscreen: ``(view, image)``, the image as ints (H,W,3). A GL context must be current."""
+    from engine.gameplay.playable import attach_view
+    from engine.rendering.offscreen import Offscreen
+    view = attach_view(game, game.player.bind_mesh.texture_path)
+    game.follow.set_arm(pitch=pitch, length=length)
+    game.follow.smoothing = 0.0
+    for _ in range(steps):
+        game.scene.advance(step)
+    target = Offscreen(*size)
+    game.camera.aspect = size[0] / size[1]
+    target.bind()
+    game.scene.draw()
+    view.render()
+    return view, target.read().astype(int)

@@ -12,6 +12,7 @@ from engine.gameplay.collision import CollisionWorld, Shape, capsule_distance, c
 from engine.gameplay.input import ClickOrDrag, parse_script
 from engine.gameplay.playable import NPC_TINTS, build_scene, frame_record
 from game.scenes import SAMPLE_SCENE
+from tests.conftest import picture_from_above
 
 STEP = 1 / 60
 PLAYER = '[camera]\nyaw = 180\n[[character]]\nrole = "player"\nmodel = "sample"\nposition = [0, 0, 0]\n'
@@ -354,23 +355,11 @@ if __name__ == "__main__":  # the README's table of measured figures: python -m 
 
 @pytest.mark.render
 def test_in_a_screenshot_the_player_has_its_gold_disc_and_the_npcs_their_colours():
-    from engine.gameplay.playable import attach_view
     from engine.rendering.context import headless_context
-    from engine.rendering.offscreen import Offscreen
     window = headless_context()
     try:
         game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("wait 1"))
-        view = attach_view(game, game.player.bind_mesh.texture_path)
-        game.follow.set_arm(pitch=55.0, length=1300.0)
-        game.follow.smoothing = 0.0
-        for _ in range(30):
-            game.scene.advance(STEP)
-        target = Offscreen(480, 360)
-        game.camera.aspect = 480 / 360
-        target.bind()
-        game.scene.draw()
-        view.render()
-        image = target.read().astype(int)
+        view, image = picture_from_above(game, pitch=55.0, length=1300.0, steps=30, size=(480, 360), step=STEP)
 
         def gold(point) -> int:
             x, y = (int(v) for v in view.pixel_of(point, (480, 360)))

@@ -14,13 +14,13 @@ from engine.animation.animator import Animator
 from engine.animation.layers import joint_mask
 from engine.errors import EngineError
 from engine.gameplay.input import InputState, ScriptedInput, parse_script
-from engine.gameplay.playable import attach_view, build_scene, frame_record
+from engine.gameplay.playable import build_scene, frame_record
 from engine.gameplay.wander import WanderingController
 from engine.maths import quat_multiply
 from engine.rendering.camera import ground_axes
 from engine.scene.scene import Scene
 from game.scenes import SAMPLE_SCENE
-from tests.conftest import ROOT
+from tests.conftest import ROOT, picture_from_above
 
 STEP = 1 / 60
 
@@ -200,21 +200,10 @@ def test_the_scene_renders_the_player_and_npcs_moving_into_a_screenshot_gif_and_
 @pytest.mark.render
 def test_every_npc_in_view_is_drawn_where_it_stands():
     from engine.rendering.context import headless_context
-    from engine.rendering.offscreen import Offscreen
     window = headless_context()
     try:
         game = build(npcs=8, script=parse_script("wait 2"))
-        view = attach_view(game, game.player.bind_mesh.texture_path)
-        game.follow.set_arm(pitch=60.0, length=1500.0)
-        game.follow.smoothing = 0.0
-        for _ in range(60):
-            game.scene.advance(STEP)
-        target = Offscreen(640, 480)
-        game.camera.aspect = 640 / 480
-        target.bind()
-        game.scene.draw()
-        view.render()
-        image = target.read().astype(int)
+        view, image = picture_from_above(game, pitch=60.0, length=1500.0, steps=60, size=(640, 480), step=STEP)
         ground = np.median(image.reshape(-1, 3), axis=0)
         seen = 0
         for character in [game.player, *game.npcs]:
