@@ -40,14 +40,20 @@ def test_world_matrices_level_by_level_equal_the_joint_by_joint_product():
     np.testing.assert_allclose(world_from_local(skeleton.bind_local, skeleton.parents), expected, atol=1e-12)
 
 
-def test_the_pose_kernel_equals_the_numpy_reference():
+@pytest.mark.parametrize("scaled", ["joints scaled anyhow", "joints as scaled as in the bind pose"])
+def test_the_pose_kernel_equals_the_numpy_reference(scaled):
+    """Both ways the normal rows' det^(2/3) is taken: a cube root of each joint's own, and, for joints within 1% of
+    the root's, a series about the root's (the root is scaled 1.5 here)."""
     rng = np.random.default_rng(2)
     skeleton = random_skeleton(rng)
     pose = Pose(skeleton)
     n = len(skeleton)
     pose.translations[:] = rng.normal(0, 10, (n, 3))
     pose.rotations[:] = euler_to_quat(rng.uniform(-90, 90, (n, 3)))
-    pose.scales[:] = rng.uniform(0.5, 2.0, (n, 3))
+    if scaled == "joints scaled anyhow":
+        pose.scales[:] = rng.uniform(0.5, 2.0, (n, 3))
+    else:  # the bind pose's stretch, within 0.02% per axis: every skinning matrix's det within 1% of the root's
+        pose.scales[:] *= rng.uniform(0.9998, 1.0002, (n, 3))
     root = compose([3.0, -1.0, 2.0], euler_to_quat([10, 70, -20]), 1.5)
     pose.compute(root)
     local = compose(pose.translations, pose.rotations, pose.scales)

@@ -25,12 +25,13 @@ def interpolate_trs(a, b, alpha, out):  # pragma: no cover - compiled
             sign, dot = -1.0, -dot
         if dot > 1.0:
             dot = 1.0
-        theta = np.arccos(dot)
-        sin_theta = np.sin(theta)
+        sin_theta = np.sqrt((1.0 - dot) * (1.0 + dot))
         if sin_theta < 1e-6:
             wa, wb = 1.0 - alpha, alpha
-        else:
-            wa, wb = np.sin((1.0 - alpha) * theta) / sin_theta, np.sin(alpha * theta) / sin_theta
+        else:  # sin((1-a)θ)/sinθ = cos(aθ) - cosθ·sin(aθ)/sinθ: one sine and cosine of one angle (a sincos)
+            theta = np.arctan2(sin_theta, dot)
+            wb = np.sin(alpha * theta) / sin_theta
+            wa = np.cos(alpha * theta) - dot * wb
         wb *= sign
         norm = 0.0
         for c in range(3, 7):
@@ -76,6 +77,8 @@ def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):
     matrix (its inverse bind is the identity), which carries the vertices no joint moves.
     """
     n = trs.shape[0]
+    root_det = _det3(root)  # the normal rows' det^(2/3), taken relative to the root's (one cube root a character)
+    root_cbrt = np.cbrt(root_det)
     for j in range(n):
         x, y, z, w = trs[j, 3], trs[j, 4], trs[j, 5], trs[j, 6]
         inv = 1.0 / np.sqrt(x * x + y * y + z * z + w * w)
@@ -98,8 +101,8 @@ def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):
         m[3, 0], m[3, 1], m[3, 2], m[3, 3] = 0.0, 0.0, 0.0, 1.0
         parent = root if parents[j] < 0 else world[parents[j]]
         _affine_product(parent, m, world[j])
-        _skin_rows(world[j], inverse_bind[j], skin[j], normal[j])
-    _skin_rows(root, inverse_bind[n], skin[n], normal[n])
+        _skin_rows(world[j], inverse_bind[j], skin[j], normal[j], root_det, root_cbrt)
+    _skin_rows(root, inverse_bind[n], skin[n], normal[n], root_det, root_cbrt)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -111,8 +114,27 @@ def _affine_product(a, b, out):  # pragma: no cover - compiled
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
+@njit(cache=True)
+def _det3(m):  # pragma: no cover - compiled
+    """The determinant of ``m``'s upper 3x3."""
+    return m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]) - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0]) \
+        + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
+
+
+@njit(cache=True)
+def _inverse_det_two_thirds(det, root_det, root_cbrt):  # pragma: no cover - compiled
+    """``det^(-2/3)``, in strict floating point (no fastmath: the same bits wherever it is compiled in). Where ``det``
+    is within 1% of ``root_det`` (a joint no more scaled than the character's root: nearly always), ``(1+e)^(-2/3)``
+    to the fourth power of ``e = det/root_det - 1`` (error below 5e-11, far under the float32 it is stored in) over
+    the root's cube root squared; else a cube root of its own (a libm call, 30 ns, most of the pose's cost)."""
+    e = det / root_det - 1.0 if root_det != 0.0 else 1.0
+    if -0.01 < e < 0.01:
+        return (1.0 + e * (-2.0 / 3.0 + e * (5.0 / 9.0 + e * (-40.0 / 81.0 + e * (110.0 / 243.0))))) / (root_cbrt * root_cbrt)
+    return 1.0 / np.cbrt(det) ** 2
+
+
 @njit(cache=True, fastmath=True, inline="always")
-def _skin_rows(world, inverse_bind, skin_row, normal_row):  # pragma: no cover - compiled
+def _skin_rows(world, inverse_bind, skin_row, normal_row, root_det, root_cbrt):  # pragma: no cover - compiled
     """``M = world · inverse_bind`` as 12 floats, and its normal rotation (cofactors / det^(2/3)) as three rows of
     four (the fourth entries stay 0)."""
     for r in range(3):
@@ -124,7 +146,7 @@ def _skin_rows(world, inverse_bind, skin_row, normal_row):  # pragma: no cover -
     c10, c11, c12 = a[9] * a[2] - a[10] * a[1], a[10] * a[0] - a[8] * a[2], a[8] * a[1] - a[9] * a[0]
     c20, c21, c22 = a[1] * a[6] - a[2] * a[5], a[2] * a[4] - a[0] * a[6], a[0] * a[5] - a[1] * a[4]
     det = a[0] * c00 + a[1] * c01 + a[2] * c02
-    k = 1.0 / np.cbrt(det) ** 2
+    k = _inverse_det_two_thirds(det, root_det, root_cbrt)
     normal_row[0], normal_row[1], normal_row[2] = c00 * k, c01 * k, c02 * k  # three rows of four (the GPU's vec4s)
     normal_row[4], normal_row[5], normal_row[6] = c10 * k, c11 * k, c12 * k
     normal_row[8], normal_row[9], normal_row[10] = c20 * k, c21 * k, c22 * k
