@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from engine.scene.component import Component
 from engine.skinning import SkinnedGameObject
 from engine.skinning.crowd import Crowd
 from engine.skinning.sample import load_sample
@@ -104,19 +105,24 @@ def crowd_picture():
 
 
 @pytest.mark.render
-def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
+@pytest.mark.parametrize("mapped", [True, False])
+def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data, mapped):
+    """The batch poses straight into the persistently mapped buffer the instanced draw reads (or, unmapped, one
+    upload): the same pixels as each member drawn with its own palette, and still after the crowd grows."""
     from engine.rendering.context import headless_context
     window = headless_context()
     try:
         from engine.rendering.crowd_renderer import CrowdRenderer
         from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
         crowd = Crowd(data)
-        members = [crowd.add(instance(data, i, "gpu")) for i in range(7)]
-        for _ in range(5):
-            crowd.update(1 / 60)
-            crowd.draw()
+        crowd.extend([instance(data, i, "gpu") for i in range(5)])
+        instanced = CrowdRenderer(crowd, crowd.members[0].bind_mesh.texture_path, mapped=mapped)
+        assert instanced.storage.mapped == mapped
+        crowd.extend([instance(data, i, "gpu") for i in range(5, 7)])  # grows into a new buffer
+        members = crowd.members
         tints = [(1.0, 1.0, 1.0), (1.0, 0.6, 0.5), (0.5, 0.8, 1.0), (0.6, 1.0, 0.6), (1.0, 0.9, 0.4),
                  (0.8, 0.6, 1.0), (0.6, 1.0, 0.9)]
+        instanced.set_tints(tints)
         vp, eye, frame = crowd_picture()
         single = GpuMeshRenderer(members[0], members[0].bind_mesh.texture_path)
 
@@ -124,13 +130,16 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data):
             for member, tint in zip(members, tints, strict=True):
                 single.character, single.tint = member, tint
                 single.draw(vp, eye)
-        instanced = CrowdRenderer(crowd, members[0].bind_mesh.texture_path)
-        instanced.set_tints(tints)
-        apart, together = frame(one_by_one), frame(lambda: instanced.draw(vp, eye))
-        drawn = (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean()
-        assert drawn > 0.05  # the crowd is in the picture
-        assert np.array_equal(apart, together), int((apart != together).any(axis=2).sum())
-        assert instanced.uploads == 1  # every palette in one upload, every member in one draw call
+        for step in range(3):
+            crowd.update(1 / 30)
+            crowd.draw()
+            assert crowd.steady.all()  # nothing but a clip plays: no member is updated or drawn on its own
+            together, apart = frame(lambda: instanced.draw(vp, eye)), frame(one_by_one)
+            drawn = (np.abs(apart - [51, 64, 76]).sum(axis=2) > 30).mean()
+            assert drawn > 0.05  # the crowd is in the picture
+            assert np.array_equal(apart, together), (step, int((apart != together).any(axis=2).sum()))
+        assert instanced.uploads == 3  # every palette in one upload (none when mapped) a frame, one draw call
+        assert np.shares_memory(members[6].pose.palette_rows, crowd.palette)
     finally:
         window.close()
 
@@ -191,3 +200,116 @@ def test_the_crowd_bench_prints_the_largest_crowds_the_peers_and_the_bounds(monk
     assert result["peers"] == {"raylib": None, "panda3d": None} and "not installed" in result["peer_notes"]["raylib"]
     assert set(result) >= {"palette_scaling_ms", "influences_per_second_per_thread", "bound_fma_per_second_per_thread",
                            "bound_copy_bytes_per_second"}
+
+
+class Nudge(Component):
+    """A controller: moves its character a little every update (a component: the member is no longer steady)."""
+
+    def update(self, dt: float) -> None:
+        self.owner.position = self.owner.position + [dt * 30.0, 0.0, 0.0]
+
+
+def _events(data):
+    """At a step, before the update and between the update and the draw: what is done to member i (alone and in the
+    crowd alike). Each one takes the member out of the batch's steady rows, or changes a row the batch keeps."""
+    turn = np.array([0.96592583, 0.0, 0.25881905, 0.0])
+    clips = len(data.clips)
+    return {
+        (2, "before"): [(1, lambda c: setattr(c.animator.playback, "speed", 1.7)),  # a bound row's field
+                        (2, lambda c: c.animator.playback.toggle())],  # paused
+        (4, "before"): [(3, lambda c: c.animator.play(c.animator.names[(3 + 1) % clips], fade=0.1)),
+                        (0, lambda c: setattr(c.animator.playback, "mode", "lab"))],
+        (6, "between"): [(4, lambda c: setattr(c.joints[5], "rotation", turn)),  # a joint set by hand
+                         (5, lambda c: setattr(c, "position", c.position + [0.0, 0.0, 7.0]))],  # moved after update
+        (7, "before"): [(6, lambda c: setattr(c.animator, "enabled", False)),
+                        (7, lambda c: c.add_component(Nudge())),
+                        (8, lambda c: setattr(c.animator.playback, "loop", False)),
+                        (2, lambda c: c.animator.playback.toggle())],  # playing again
+        (9, "between"): [(9, lambda c: setattr(c, "skinning_path", "palette" if c.skinning_path == "gpu" else "gpu"))],
+        (10, "before"): [(6, lambda c: setattr(c.animator, "enabled", True)),
+                         (10, lambda c: c.animator.seek(frame=3)),
+                         (1, lambda c: c.animator.trigger("upper", c.animator.names[1]))],
+        (12, "before"): [(0, lambda c: setattr(c.animator.playback, "mode", "interpolated"))],
+    }
+
+
+@pytest.mark.parametrize("path", ["palette", "gpu"])
+def test_steady_members_leave_the_batch_when_anything_changes_and_stay_what_they_are_alone(data, path):
+    """Members that only play a clip are advanced as rows of arrays and not updated one by one; a paused or sped-up
+    row, a new clip, lab mode, a joint set by hand, a move, a disabled Animator, a controller, another path, a seek
+    and a layer each make the batch look again, and every frame is still, bit for bit, what each gives alone."""
+    from engine.animation.animator import Animator
+    alone = [instance(data, i, path) for i in range(11)]
+    crowd = Crowd(data)
+    batched = [crowd.add(instance(data, i, path)) for i in range(11)]
+    for character in (alone[1], batched[1]):  # an idle layer: steady until it is triggered
+        character.animator.add_layer("upper", "Spine1")
+    events = _events(data)
+    updates, real_update = [], Animator.update
+
+    def counted(self, dt):
+        updates.append(self.owner)
+        real_update(self, dt)
+    Animator.update = counted
+    try:
+        for step in range(24):
+            for when in ("before", "between"):
+                for i, change in events.get((step, when), []):
+                    change(alone[i])
+                    change(batched[i])
+                if when == "before":
+                    updates.clear()
+                    for character in alone:
+                        character.update(1 / 60)
+                    crowd.update(1 / 60)
+            for character in alone:
+                character.draw()
+            crowd.draw()
+            one_by_one = {id(c) for c in updates} & {id(c) for c in batched}
+            steady = [c for c, s in zip(batched, crowd.steady, strict=True) if s]
+            assert not one_by_one & {id(c) for c in steady}, step  # a steady member is not updated on its own
+            if step == 1:
+                assert len(steady) == 11  # at first, all are steady (one has a layer, idle)
+            for a, b in zip(alone, batched, strict=True):
+                assert np.array_equal(a.pose.trs, b.pose.trs), (step, a.name)
+                assert np.array_equal(a.pose.world, b.pose.world), (step, a.name)
+                assert np.array_equal(a.pose.palette_rows, b.pose.palette_rows), (step, a.name)
+                if a.skinning_path == "palette":
+                    assert np.array_equal(a.vertices, b.vertices), (step, a.name)
+                assert a.animator.time == b.animator.time and a.animator.playback.time == b.animator.playback.time
+        left = {c.name for c, s in zip(batched, crowd.steady, strict=True) if not s}
+        layered = {"npc1"} if batched[1].animator.layers[0].playing else set()
+        assert left == {"npc7"} | layered, left  # a controller keeps it out; the rest came back once only a clip played
+    finally:
+        Animator.update = real_update
+
+
+def test_a_playback_bound_to_a_batch_row_reads_and_writes_it_and_advances_as_alone():
+    """:class:`PlaybackBatch.advance` is :meth:`Playback.advance` (interpolated) for every row, bit for bit:
+    looping or not, paused, backwards, any speed; a bound playback's fields are its row's, and carry over when
+    it is unbound."""
+    from engine.animation.playback import Playback
+    from engine.animation.playback_batch import PlaybackBatch
+    rng = np.random.default_rng(7)
+    n = 64
+    alone = [Playback(int(rng.integers(2, 90)), float(rng.choice([24.0, 30.0, 29.97, 60.0])),
+                      time=float(rng.uniform(0, 3)), speed=float(rng.uniform(-2.5, 2.5)), loop=bool(rng.random() < 0.7),
+                      playing=bool(rng.random() < 0.9)) for _ in range(n)]
+    batch = PlaybackBatch(n)
+    rows = [Playback(p.num_frames, p.fps, p.time, p.speed, p.loop, p.playing) for p in alone]
+    for k, p in enumerate(rows):
+        p.bind(batch, k)
+    assert rows[3].bound and batch.time[3] == alone[3].time
+    every = np.ones(n, np.bool_)
+    for step in range(200):
+        dt = float(rng.choice([1 / 60, 1 / 30, 0.37, 1e-4]))
+        for p in alone:
+            p.advance(dt)
+        batch.advance(dt, every)
+        for a, b in zip(alone, rows, strict=True):
+            assert a.time == b.time and a.frame_position == b.frame_position, step
+    rows[5].speed, rows[5].loop = -1.25, False
+    assert batch.speed[5] == -1.25 and not batch.loop[5]
+    rows[5].unbind()
+    batch.speed[5] = 9.0
+    assert rows[5].speed == -1.25 and not rows[5].bound and rows[5].time == batch.time[5]

@@ -17,6 +17,7 @@ from engine.animation.blend_space import BlendPoint, BlendSpace1D
 from engine.animation.clip import AnimationClip
 from engine.animation.layers import Event, Layer, joint_mask
 from engine.animation.playback import Playback
+from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose import Pose
 from engine.errors import EngineError
 from engine.scene.component import Component
@@ -55,9 +56,59 @@ class Animator(Component):
         self.layers: list[Layer] = []
         self.listeners: list[Callable[[str], None]] = []
         self.fired: list[tuple[float, str]] = []
-        self.time = 0.0
+        self._time = 0.0
+        self._batch: PlaybackBatch | None = None  # where the clock and playback live while a Crowd advances them
+        self._row = -1
+        self.on_change: Callable[[], None] | None = None  # told when what plays changes (a Crowd listens)
+        self._enabled = True
         self.batched = False  # a Crowd samples this character with the others (engine/skinning/crowd.py)
         self.deferred: tuple | None = None  # what the Crowd is to sample this frame, left to it by update()
+
+    # -- the clock, kept here or in a batch's row --------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Seconds this Animator has been updated for (the time of the events it fires)."""
+        return self._time if self._batch is None else float(self._batch.clock[self._row])
+
+    @time.setter
+    def time(self, value: float) -> None:
+        if self._batch is None:
+            self._time = value
+        else:
+            self._batch.clock[self._row] = value
+
+    @property
+    def enabled(self) -> bool:
+        return self._enabled
+
+    @enabled.setter
+    def enabled(self, value: bool) -> None:
+        self._enabled = value
+        self._changed()
+
+    def bind(self, batch: PlaybackBatch, row: int) -> None:
+        """Keep the clock and the base clip's playback in ``batch``'s row ``row``: a Crowd advances them with the
+        others', in one step (:meth:`PlaybackBatch.advance`), while nothing but the clip plays."""
+        time = self.time
+        self.unbind()
+        self.playback.bind(batch, row)
+        batch.clock[row] = time
+        self._batch, self._row = batch, row
+
+    def unbind(self) -> None:
+        """The clock and playback back on this object, as the batch's row has them."""
+        if self._batch is None:
+            return
+        time, self._batch, self._row = self.time, None, -1
+        self._time = time
+        if self.playback is not None:
+            self.playback.unbind()
+
+    def _changed(self) -> None:
+        """What plays is about to change: leave the batch (a Crowd takes it back once only a clip plays)."""
+        self.unbind()
+        if self.on_change is not None:
+            self.on_change()
 
     def clip(self, name: str) -> AnimationClip:
         if name not in self.clips:
@@ -86,17 +137,20 @@ class Animator(Component):
 
     def set_clips(self, clips: dict[str, AnimationClip]) -> None:
         """Another set of named clips (nothing plays until :meth:`play` or :meth:`set_locomotion`)."""
+        self._changed()
         self.clips, self.state, self.playback, self.fade = dict(clips), None, None, None
 
     # -- configuration ---------------------------------------------------------------------------
     def set_locomotion(self, points: list[tuple[str, float]]) -> BlendSpace1D:
         """A blend space of named clips at parameter values (e.g. ``[("idle", 0), ("walk", 75), ("run", 190)]``)."""
+        self._changed()
         self.locomotion = BlendSpace1D([BlendPoint(name, self.clip(name), value) for name, value in points])
         self.state = None
         return self.locomotion
 
     def add_layer(self, name: str, top_joint: str, ramp: int = 1, fade: float = 0.2) -> Layer:
         """A layer over ``top_joint`` and everything below it (``ramp`` joints above it blend halfway)."""
+        self._changed()
         layer = Layer(name, joint_mask(self.owner.skeleton, top_joint, ramp), fade)
         self.layers.append(layer)
         return layer
@@ -117,6 +171,7 @@ class Animator(Component):
         playback's settings (speed, pause, loop, lab mode) carry over to the new clip."""
         if name == self.state and (name is not None or self.locomotion is not None):
             return
+        self._changed()
         if name is not None:
             clip = self.clip(name)
         old = self._base_sampler()
@@ -151,6 +206,7 @@ class Animator(Component):
 
     def trigger(self, layer: str, clip: str) -> None:
         """Play ``clip`` once on ``layer`` (ignored while the layer is still playing)."""
+        self._changed()
         self.layer(layer).play(self.clip(clip))
 
     def _base_sampler(self) -> tuple[AnimationClip, Playback] | None:
@@ -208,6 +264,7 @@ class Animator(Component):
 
     def apply_pose(self) -> None:
         """Pose the character where everything stands now (no time passes): the base, its crossfade, the layers."""
+        self._changed()
         pose = self.owner.pose
         if self.state is not None:
             pose.sample(self.clips[self.state], self.playback.frame_position, self.playback.loop)

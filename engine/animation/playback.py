@@ -1,11 +1,38 @@
-"""Playback of a clip: a clock in seconds, frame-rate independent, or the lab's one-frame-per-update mode."""
+"""Playback of a clip: a clock in seconds, frame-rate independent, or the lab's one-frame-per-update mode.
+
+A playback may be *bound* to a row of a :class:`~engine.animation.playback_batch.PlaybackBatch`: its time, speed,
+loop and pause then live in the batch's arrays (a crowd advances thousands in one numpy step), and reading or
+setting them on the object reads or sets that row, so nothing that holds the object sees a difference.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from engine.animation.playback_batch import PlaybackBatch
+
+MODES = ("interpolated", "lab")
 
 
-@dataclass
+def _field(name: str, kind: type) -> property:
+    """A field kept on the object, or in the bound batch's array ``name`` (read back as ``kind``)."""
+    own = "_" + name
+
+    def get(self):
+        batch = self._batch
+        return getattr(self, own) if batch is None else kind(getattr(batch, name)[self._row])
+
+    def set_(self, value) -> None:
+        batch = self._batch
+        if batch is None:
+            setattr(self, own, kind(value))
+        else:
+            getattr(batch, name)[self._row] = value
+
+    return property(get, set_)
+
+
 class Playback:
     """Where a clip is: ``time`` in seconds; ``frame_position`` the fractional frame to sample.
 
@@ -13,18 +40,57 @@ class Playback:
     ``mode="lab"`` advances exactly one whole frame per update whatever ``dt`` is, as the lab's code did.
     """
 
-    num_frames: int
-    fps: float
-    time: float = 0.0
-    speed: float = 1.0
-    loop: bool = True
-    playing: bool = True
-    mode: str = "interpolated"
+    time = _field("time", float)
+    speed = _field("speed", float)
+    loop = _field("loop", bool)
+    playing = _field("playing", bool)
 
-    def __post_init__(self) -> None:
-        if self.mode not in ("interpolated", "lab"):
-            raise ValueError(f"unknown playback mode {self.mode!r}; expected 'interpolated' or 'lab'")
+    def __init__(self, num_frames: int, fps: float, time: float = 0.0, speed: float = 1.0, loop: bool = True,
+                 playing: bool = True, mode: str = "interpolated"):
+        self._batch: PlaybackBatch | None = None
+        self._row = -1
+        self.num_frames, self.fps = num_frames, fps
+        self.time, self.speed, self.loop, self.playing = time, speed, loop, playing
+        self.mode = mode
 
+    def __repr__(self) -> str:
+        return (f"Playback(num_frames={self.num_frames}, fps={self.fps}, time={self.time}, speed={self.speed}, "
+                f"loop={self.loop}, playing={self.playing}, mode={self.mode!r})")
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @mode.setter
+    def mode(self, value: str) -> None:
+        if value not in MODES:
+            raise ValueError(f"unknown playback mode {value!r}; expected 'interpolated' or 'lab'")
+        self._mode = value
+        if self._batch is not None:
+            self._batch.changed(self._row)  # the batch advances interpolated playbacks only
+
+    # -- a row of a batch ---------------------------------------------------------------------------
+    @property
+    def bound(self) -> bool:
+        return self._batch is not None
+
+    def bind(self, batch: PlaybackBatch, row: int) -> None:
+        """Keep time, speed, loop and pause in ``batch``'s row ``row`` (the values carry over)."""
+        values = self.time, self.speed, self.loop, self.playing
+        self.unbind()
+        batch.time[row], batch.speed[row], batch.loop[row], batch.playing[row] = values
+        batch.fps[row], batch.frames[row] = self.fps, self.num_frames
+        self._batch, self._row = batch, row
+
+    def unbind(self) -> None:
+        """Keep the fields on the object again, as the batch's row has them."""
+        if self._batch is None:
+            return
+        values = self.time, self.speed, self.loop, self.playing
+        self._batch, self._row = None, -1
+        self.time, self.speed, self.loop, self.playing = values
+
+    # -- the clock ----------------------------------------------------------------------------------
     @property
     def duration(self) -> float:
         return self.num_frames / self.fps
@@ -41,6 +107,7 @@ class Playback:
         return int(self.frame_position + 1e-9) % self.num_frames
 
     def advance(self, dt: float) -> None:
+        """Move by ``dt`` seconds (lab mode: one frame). :meth:`PlaybackBatch.advance` is the same step for many."""
         if not self.playing:
             return
         if self.mode == "lab":

@@ -6,7 +6,8 @@ Per frame, for N instances of the sample character on one ``SkinData``, each at 
 - ``palette``: one :class:`~engine.skinning.crowd.Crowd` (sampling, pose and palette in one call, the blend of all
   instances in another, straight into the persistently mapped vertex buffer that
   :class:`~engine.rendering.crowd_mesh_renderer.CrowdMeshRenderer` draws: no upload copies it);
-- ``gpu``: the crowd's pose call, then every palette uploaded in one call for the instanced draw (CPU side).
+- ``gpu``: the crowd's pose call, straight into the persistently mapped buffer the instanced draw reads its palettes
+  from (:class:`~engine.rendering.crowd_renderer.CrowdRenderer`; CPU side).
 
 The largest N within 16.7 ms is found by doubling, then halving the gap. Beside it: the palette crowd at 1 and 2
 threads (its scaling), the vertex-influences it blends per second per thread, and two bounds measured here: a
@@ -76,8 +77,8 @@ class CrowdFrame:
 
 
     def close(self) -> None:
-        """Free the palette crowd's mapped buffer (a search makes many crowds)."""
-        if self.path == "palette":
+        """Free the crowd's mapped buffer (a search makes many crowds)."""
+        if self.path != "tree":
             self.renderer.storage.release()
 
 

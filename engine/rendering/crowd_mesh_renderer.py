@@ -1,7 +1,7 @@
 """Drawing a :class:`~engine.skinning.crowd.Crowd` on the palette path: every member's skinned vertices in one
 buffer the batch skins straight into, drawn with one ``glMultiDrawElementsBaseVertex`` per material.
 
-The crowd's vertex array (N, G, 8) is handed a :class:`~engine.rendering.mapped_buffer.MappedVertexStorage`, so it
+The crowd's vertex array (N, G, 8) is handed a :class:`~engine.rendering.mapped_buffer.MappedStorage`, so it
 is the memory of one GL buffer: member ``i``'s vertices start at vertex ``i * G``, and the one index buffer is drawn
 N times with that base vertex. Nothing is uploaded per member (where the driver cannot map a buffer persistently,
 the whole array goes in one ``glBufferSubData``). Every member takes the renderer's one ``tint``.
@@ -15,7 +15,7 @@ from pathlib import Path
 from pyglet import gl
 
 from engine.rendering.gl_utils import attribute, check_gl, load_program
-from engine.rendering.mapped_buffer import MappedVertexStorage
+from engine.rendering.mapped_buffer import MappedStorage
 from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer, Part
 
 
@@ -29,7 +29,7 @@ class CrowdMeshRenderer(MeshRenderer):
         materials = crowd.members[0].bind_mesh if crowd.members else None
         self._setup(load_program("mesh"), data.vertices[:1], LAYOUT, data.indices, texture, base_colour,
                     gl.GL_STATIC_DRAW, materials, textures)
-        self.storage = MappedVertexStorage(mapped)
+        self.storage = MappedStorage(mapped)
         crowd.use_storage(self.storage)
         self._bound, self._calls = 0, {}
         check_gl("CrowdMeshRenderer init")

@@ -1,10 +1,13 @@
 """Instanced drawing of a :class:`~engine.skinning.crowd.Crowd` on the GPU path: one draw call for all of its members.
 
 The bind mesh is on the GPU once (as :class:`~engine.rendering.gpu_mesh_renderer.GpuMeshRenderer` has it); every
-member's palette, which the crowd's batch computes into one array, goes into one texture buffer in one upload per
-frame, and each member's tint into another; ``shaders/mesh_gpu_instanced.vert`` reads its own by
-``gl_InstanceID``. The skinning matrices already hold each member's root (world) matrix, so no model matrix is
-needed. The linear blend (dual quaternions stay with the per-character renderer).
+member's palette, which the crowd's batch computes into one array, is read from one texture buffer, and each
+member's tint from another; ``shaders/mesh_gpu_instanced.vert`` reads its own by ``gl_InstanceID``. The palette
+array is the memory of that buffer, persistently mapped (:class:`~engine.rendering.mapped_buffer.MappedStorage`), so
+the batch poses straight into what the shader reads and nothing is uploaded; where the driver cannot map a buffer
+persistently, the array goes in one ``glBufferSubData`` a frame. The skinning matrices already hold each member's
+root (world) matrix, so no model matrix is needed. The linear blend (dual quaternions stay with the per-character
+renderer).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 from pyglet import gl
 
 from engine.rendering.gl_utils import buffer, check_gl, load_program, update_buffer, upload_matrix
+from engine.rendering.mapped_buffer import MappedStorage
 from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer
 
 INFLUENCES = 4
@@ -26,21 +30,24 @@ from pyglet.graphics import shader as _pyglet_shader  # noqa: E402
 _pyglet_shader._uniform_setters.setdefault(gl.GL_SAMPLER_BUFFER, _pyglet_shader._uniform_setters[gl.GL_SAMPLER_2D])
 
 
-def _texture_buffer(data: np.ndarray) -> tuple[int, int]:
-    """A buffer and the RGBA32F buffer texture that reads it."""
-    name = buffer(gl.GL_TEXTURE_BUFFER, data, gl.GL_STREAM_DRAW)
-    texture = gl.GLuint()
-    gl.glGenTextures(1, ctypes.byref(texture))
+def _buffer_texture(name: int, texture: int = 0) -> int:
+    """An RGBA32F buffer texture (``texture``, or a new one) reading buffer ``name``."""
+    if not texture:
+        made = gl.GLuint()
+        gl.glGenTextures(1, ctypes.byref(made))
+        texture = made.value
     gl.glBindTexture(gl.GL_TEXTURE_BUFFER, texture)
     gl.glTexBuffer(gl.GL_TEXTURE_BUFFER, gl.GL_RGBA32F, name)
     gl.glBindTexture(gl.GL_TEXTURE_BUFFER, 0)
-    return name, texture.value
+    return texture
 
 
 class CrowdRenderer(MeshRenderer):
-    """Draws every member of ``crowd`` (their poses as the crowd's batch left them) in one instanced call."""
+    """Draws every member of ``crowd`` (their poses as the crowd's batch left them) in one instanced call.
+    ``mapped``: keep the palettes in a persistently mapped buffer (None: where the driver can)."""
 
-    def __init__(self, crowd, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64), textures: dict | None = None):
+    def __init__(self, crowd, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64), textures: dict | None = None,
+                 mapped: bool | None = None):
         self.crowd = crowd
         data = crowd.data
         joints, weights = data.top_influences(INFLUENCES)
@@ -49,10 +56,13 @@ class CrowdRenderer(MeshRenderer):
         self._setup(load_program("mesh_gpu_instanced", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES),
                     data.indices, texture, base_colour, gl.GL_STATIC_DRAW, materials, textures)
         self.joint_rows = len(data.skeleton) + 1
-        self.palette_buffer, self.palette_texture = _texture_buffer(crowd.palette)
-        self._palette_bytes = crowd.palette.nbytes
+        self.storage = MappedStorage(mapped)
+        crowd.use_palette_storage(self.storage)
+        self.palette_texture = _buffer_texture(self.storage.name)
+        self._bound = self.storage.name
         self.tints = np.ones((max(len(crowd.members), 1), 4), np.float32)
-        self.tint_buffer, self.tint_texture = _texture_buffer(self.tints)
+        self.tint_buffer = buffer(gl.GL_TEXTURE_BUFFER, self.tints, gl.GL_STREAM_DRAW)
+        self.tint_texture = _buffer_texture(self.tint_buffer)
         self.program.use()
         gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"joint_rows"), self.joint_rows)
         gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"palettes"), 1)
@@ -65,24 +75,27 @@ class CrowdRenderer(MeshRenderer):
 
     def set_tints(self, tints) -> None:
         """Each member's colour (N,3), 1 1 1 for none."""
+        self._grow_tints(len(tints))
         self.tints[: len(tints), :3] = np.asarray(tints, np.float32)
         update_buffer(gl.GL_TEXTURE_BUFFER, self.tint_buffer, self.tints)
 
+    def _grow_tints(self, count: int) -> None:
+        """Room for ``count`` tints (the new ones 1 1 1)."""
+        if len(self.tints) >= count:
+            return
+        self.tints = np.vstack([self.tints, np.ones((count - len(self.tints), 4), np.float32)])
+        gl.glBindBuffer(gl.GL_TEXTURE_BUFFER, self.tint_buffer)
+        gl.glBufferData(gl.GL_TEXTURE_BUFFER, self.tints.nbytes, self.tints.ctypes.data_as(ctypes.c_void_p),
+                        gl.GL_STREAM_DRAW)
+
     def upload_palettes(self) -> None:
-        """Every member's palette in one call (the crowd's batch array, as it is; regrown if members joined)."""
-        palette = self.crowd.palette
-        if palette.nbytes != self._palette_bytes:
-            gl.glBindBuffer(gl.GL_TEXTURE_BUFFER, self.palette_buffer)
-            gl.glBufferData(gl.GL_TEXTURE_BUFFER, palette.nbytes, palette.ctypes.data_as(ctypes.c_void_p),
-                            gl.GL_STREAM_DRAW)
-            self._palette_bytes = palette.nbytes
-            if len(self.tints) < len(self.crowd.members):
-                self.tints = np.vstack([self.tints, np.ones((len(self.crowd.members) - len(self.tints), 4), np.float32)])
-                gl.glBindBuffer(gl.GL_TEXTURE_BUFFER, self.tint_buffer)
-                gl.glBufferData(gl.GL_TEXTURE_BUFFER, self.tints.nbytes, self.tints.ctypes.data_as(ctypes.c_void_p),
-                                gl.GL_STREAM_DRAW)
-        else:
-            update_buffer(gl.GL_TEXTURE_BUFFER, self.palette_buffer, palette)
+        """Every member's palette where the shader reads it: nothing to copy when the buffer is mapped, else the
+        crowd's array in one call (the texture re-pointed if the crowd grew into a new buffer)."""
+        if self._bound != self.storage.name:
+            _buffer_texture(self.storage.name, self.palette_texture)
+            self._bound = self.storage.name
+        self._grow_tints(len(self.crowd.members))
+        self.storage.upload()
         self.uploads += 1
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
@@ -109,4 +122,5 @@ class CrowdRenderer(MeshRenderer):
                                        count)
         gl.glBindVertexArray(0)
         p.stop()
+        self.storage.fence()  # the crowd's next pose waits for this draw
         check_gl("CrowdRenderer draw")

@@ -1,12 +1,13 @@
-"""``MappedVertexStorage``: vertex arrays that live in a persistently mapped GL buffer, so skinning writes straight
-into what the GPU draws and no upload copies them.
+"""``MappedStorage``: float32 arrays that live in a persistently mapped GL buffer, so skinning writes straight
+into what the GPU draws (a crowd's vertices) or reads (its palettes, as a texture buffer) and no upload copies them.
 
 A buffer made with ``glBufferStorage`` (``GL_ARB_buffer_storage``, core in OpenGL 4.4) can stay mapped while it is
 drawn; with ``GL_MAP_COHERENT_BIT`` the GPU sees every write without a flush. Its memory is wrapped as a numpy array,
-which a :class:`~engine.skinning.crowd.Crowd` takes as its vertex array (it asks its storage for one). Writing while
-the GPU still reads the last frame would tear it, so :meth:`wait` (the crowd calls it before it skins) waits on the
-fence :meth:`fence` placed after the last draw. Where the driver has no ``glBufferStorage``, :attr:`mapped` is
-False, the arrays are ordinary ones and :meth:`upload` writes them with one ``glBufferSubData``.
+which a :class:`~engine.skinning.crowd.Crowd` takes as its vertex or palette array (it asks its storage for one).
+Writing while the GPU still reads the last frame would tear it, so :meth:`wait` (the crowd calls it before it skins,
+or before it poses for its palettes) waits on the fence :meth:`fence` placed after the last draw. Where the driver
+has no ``glBufferStorage``, :attr:`mapped` is False, the arrays are ordinary ones and :meth:`upload` writes them with
+one ``glBufferSubData``.
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ def buffer_storage_available() -> bool:
     return gl.gl_info.have_version(4, 4) or gl.gl_info.have_extension("GL_ARB_buffer_storage")
 
 
-class MappedVertexStorage:
-    """Makes vertex arrays of float32 for a crowd, each the memory of one GL array buffer (:attr:`name`)."""
+class MappedStorage:
+    """Makes float32 arrays for a crowd, each the memory of one GL buffer (:attr:`name`)."""
 
     def __init__(self, mapped: bool | None = None):
         self.mapped = buffer_storage_available() if mapped is None else mapped
@@ -51,7 +52,7 @@ class MappedVertexStorage:
             gl.glBufferStorage(gl.GL_ARRAY_BUFFER, nbytes, None, FLAGS)
             pointer = gl.glMapBufferRange(gl.GL_ARRAY_BUFFER, 0, nbytes, FLAGS)
             if not pointer:
-                raise RuntimeError("glMapBufferRange returned no memory for a persistent vertex buffer")
+                raise RuntimeError("glMapBufferRange returned no memory for a persistent buffer")
             memory = (ctypes.c_float * (nbytes // 4)).from_address(pointer)
             self.array = np.frombuffer(memory, np.float32)[: int(np.prod(shape))].reshape(shape)
             self.array[...] = 0.0
@@ -60,7 +61,7 @@ class MappedVertexStorage:
             gl.glBufferData(gl.GL_ARRAY_BUFFER, nbytes, None, gl.GL_STREAM_DRAW)
             self._upload = BufferUpload(gl.GL_ARRAY_BUFFER, self.name)
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, 0)
-        check_gl("MappedVertexStorage allocate")
+        check_gl("MappedStorage allocate")
         return self.array
 
     def wait(self) -> None:

@@ -105,6 +105,7 @@ class SkinnedGameObject(GameObject):
     # whether the tree path calls the lab's functions joint by joint (a handout's student code). The course kit
     # sets it from outside (``game``'s viewer, the grader): the core knows nothing of handouts
     lab_functions_default = False
+    crowd = None  # the Crowd whose batch updates and draws this character, if one does (engine/skinning/crowd.py)
 
     def __init__(self, name: str, character: SkinnedGameObject | None = None, joint_index: int = -1):
         super().__init__(name)
@@ -116,6 +117,32 @@ class SkinnedGameObject(GameObject):
     @property
     def is_root(self) -> bool:
         return self.character is self
+
+    def _tell_crowd(self) -> None:
+        """Something the crowd's batch relies on changed (a joint set by hand, a move, a component, the path)."""
+        crowd = self.character.crowd
+        if crowd is not None:
+            crowd.touch(self.character)
+
+    @property
+    def skinning_path(self) -> str:
+        """``tree``, ``palette`` or ``gpu`` (:data:`SKINNING_PATHS`)."""
+        return self._skinning_path
+
+    @skinning_path.setter
+    def skinning_path(self, value: str) -> None:
+        self._skinning_path = value
+        self._tell_crowd()
+
+    @property
+    def skinning_method(self) -> str:
+        """``linear``, ``dq`` or ``blend`` (:data:`SKINNING_METHODS`)."""
+        return self._skinning_method
+
+    @skinning_method.setter
+    def skinning_method(self, value: str) -> None:
+        self._skinning_method = value
+        self._tell_crowd()
 
     # -- building the character ------------------------------------------------------------------
     @classmethod
@@ -238,6 +265,7 @@ class SkinnedGameObject(GameObject):
         pose.scales[j] = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,))
         pose.dirty = True
         self._invalidate_world()
+        self._tell_crowd()
 
     @property
     def local_matrix(self) -> np.ndarray:
@@ -254,6 +282,7 @@ class SkinnedGameObject(GameObject):
     def _invalidate_world(self) -> None:
         if self.is_root:
             self._root_moved = True
+            self._tell_crowd()
             super()._invalidate_world()
         else:  # the joints' world matrices are recomputed as a batch; objects hanging from joints are told
             self.character._invalidate_attachments()
@@ -283,10 +312,12 @@ class SkinnedGameObject(GameObject):
 
     def add_component(self, component):
         self.character._joint_components = None
+        self._tell_crowd()
         return super().add_component(component)
 
     def remove_component(self, component) -> None:
         self.character._joint_components = None
+        self._tell_crowd()
         super().remove_component(component)
 
     def check_move(self, parent: GameObject | None) -> None:
@@ -301,10 +332,12 @@ class SkinnedGameObject(GameObject):
 
     def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
         self.character._attachments = self.character._extras = None
+        self._tell_crowd()
         return super().add_child(child, keep_world)
 
     def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
         self.character._attachments = self.character._extras = None
+        self._tell_crowd()
         return super().remove_child(child, keep_world)
 
     def computed_pose(self) -> Pose:
