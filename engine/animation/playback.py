@@ -15,24 +15,6 @@ if TYPE_CHECKING:
 MODES = ("interpolated", "lab")
 
 
-def _field(name: str, kind: type) -> property:
-    """A field kept on the object, or in the bound batch's array ``name`` (read back as ``kind``)."""
-    own = "_" + name
-
-    def get(self):
-        batch = self._batch
-        return getattr(self, own) if batch is None else kind(getattr(batch, name)[self._row])
-
-    def set_(self, value) -> None:
-        batch = self._batch
-        if batch is None:
-            setattr(self, own, kind(value))
-        else:
-            getattr(batch, name)[self._row] = value
-
-    return property(get, set_)
-
-
 class Playback:
     """Where a clip is: ``time`` in seconds; ``frame_position`` the fractional frame to sample.
 
@@ -40,55 +22,35 @@ class Playback:
     ``mode="lab"`` advances exactly one whole frame per update whatever ``dt`` is, as the lab's code did.
     """
 
-    time = _field("time", float)
-    speed = _field("speed", float)
-    loop = _field("loop", bool)
-    playing = _field("playing", bool)
-
     def __init__(self, num_frames: int, fps: float, time: float = 0.0, speed: float = 1.0, loop: bool = True,
                  playing: bool = True, mode: str = "interpolated"):
-        self._batch: PlaybackBatch | None = None
-        self._row = -1
+        if mode not in MODES:
+            raise ValueError(f"unknown playback mode {mode!r}; expected 'interpolated' or 'lab'")
         self.num_frames, self.fps = num_frames, fps
-        self.time, self.speed, self.loop, self.playing = time, speed, loop, playing
-        self.mode = mode
+        self.time, self.speed, self.loop, self.playing, self.mode = time, speed, loop, playing, mode
 
     def __repr__(self) -> str:
         return (f"Playback(num_frames={self.num_frames}, fps={self.fps}, time={self.time}, speed={self.speed}, "
                 f"loop={self.loop}, playing={self.playing}, mode={self.mode!r})")
 
-    @property
-    def mode(self) -> str:
-        return self._mode
-
-    @mode.setter
-    def mode(self, value: str) -> None:
-        if value not in MODES:
-            raise ValueError(f"unknown playback mode {value!r}; expected 'interpolated' or 'lab'")
-        self._mode = value
-        if self._batch is not None:
-            self._batch.changed(self._row)  # the batch advances interpolated playbacks only
-
     # -- a row of a batch ---------------------------------------------------------------------------
-    @property
-    def bound(self) -> bool:
-        return self._batch is not None
+    bound = False
 
     def bind(self, batch: PlaybackBatch, row: int) -> None:
-        """Keep time, speed, loop and pause in ``batch``'s row ``row`` (the values carry over)."""
-        values = self.time, self.speed, self.loop, self.playing
+        """Keep time, speed, loop and pause in ``batch``'s row ``row`` (the values carry over). The object becomes a
+        :class:`BoundPlayback`, whose fields read and write the row (an unbound playback keeps plain attributes, as
+        fast as ever)."""
         self.unbind()
-        batch.time[row], batch.speed[row], batch.loop[row], batch.playing[row] = values
+        batch.time[row], batch.speed[row], batch.loop[row], batch.playing[row] = \
+            self.time, self.speed, self.loop, self.playing
         batch.fps[row], batch.frames[row] = self.fps, self.num_frames
+        for name in ("time", "speed", "loop", "playing"):  # (the row has them now)
+            del self.__dict__[name]
         self._batch, self._row = batch, row
+        self.__class__ = BoundPlayback
 
     def unbind(self) -> None:
-        """Keep the fields on the object again, as the batch's row has them."""
-        if self._batch is None:
-            return
-        values = self.time, self.speed, self.loop, self.playing
-        self._batch, self._row = None, -1
-        self.time, self.speed, self.loop, self.playing = values
+        """Keep the fields on the object again, as the batch's row has them (nothing if it is not bound)."""
 
     # -- the clock ----------------------------------------------------------------------------------
     @property
@@ -138,3 +100,42 @@ class Playback:
 
     def toggle(self) -> None:
         self.playing = not self.playing
+
+
+def _row_field(name: str, kind: type) -> property:
+    """A bound playback's field: its batch's array ``name`` at its row (read back as ``kind``)."""
+
+    def get(self):
+        return kind(getattr(self._batch, name)[self._row])
+
+    def set_(self, value) -> None:
+        getattr(self._batch, name)[self._row] = value
+
+    return property(get, set_)
+
+
+class BoundPlayback(Playback):
+    """A :class:`Playback` bound to a row of a :class:`~engine.animation.playback_batch.PlaybackBatch`."""
+
+    bound = True
+    time = _row_field("time", float)
+    speed = _row_field("speed", float)
+    loop = _row_field("loop", bool)
+    playing = _row_field("playing", bool)
+
+    @property
+    def mode(self) -> str:
+        return self.__dict__["mode"]
+
+    @mode.setter
+    def mode(self, value: str) -> None:
+        if value not in MODES:
+            raise ValueError(f"unknown playback mode {value!r}; expected 'interpolated' or 'lab'")
+        self.__dict__["mode"] = value
+        self._batch.changed(self._row)  # the batch advances interpolated playbacks only
+
+    def unbind(self) -> None:
+        values = self.time, self.speed, self.loop, self.playing
+        self.__class__ = Playback
+        del self._batch, self._row
+        self.time, self.speed, self.loop, self.playing = values
