@@ -313,3 +313,40 @@ def test_a_playback_bound_to_a_batch_row_reads_and_writes_it_and_advances_as_alo
     rows[5].unbind()
     batch.speed[5] = 9.0
     assert rows[5].speed == -1.25 and not rows[5].bound and rows[5].time == batch.time[5]
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("path", ["palette", "gpu"])
+def test_a_scene_view_draws_a_crowd_in_one_call_as_it_draws_each_member(data, path):
+    """SceneView.add_crowd (one multi-draw or one instanced draw, the shadows under every member) gives the pixels of
+    the same crowd added member by member, each with its own renderer."""
+    from engine.rendering import OrbitCamera, box
+    from engine.rendering.context import headless_context
+    from engine.rendering.offscreen import Offscreen
+    from engine.rendering.scene_view import SceneView
+    window = headless_context()
+    try:
+        crowd = Crowd(data)
+        crowd.extend([instance(data, i, path) for i in range(6)])
+        camera = OrbitCamera(target=np.array([150.0, 80.0, -25.0]), yaw=20.0, pitch=25.0, distance=600.0)
+        camera.aspect = 320 / 200
+        views = [SceneView(camera, capacity=8), SceneView(camera, capacity=8)]
+        views[0].add_crowd(crowd)
+        for member in crowd.members:
+            views[1].add_character(member)
+        for view in views:
+            view.set_ground(*box((0.0, -1.0, 0.0), (2000.0, 2.0, 2000.0)))
+        target = Offscreen(320, 200)
+        for _ in range(3):
+            crowd.update(1 / 30)
+            crowd.draw()  # (the per-member renderers hear of their members' vertices, or read their palettes)
+            pictures = []
+            for view in views:
+                target.bind()
+                view.render()
+                pictures.append(target.read().astype(int))
+            shirt = (pictures[0][..., 0] > pictures[0][..., 1] + 50) & (pictures[0][..., 0] > pictures[0][..., 2] + 50)
+            assert shirt.sum() > 200  # the crowd is in the picture
+            assert np.array_equal(*pictures), int((pictures[0] != pictures[1]).any(axis=2).sum())
+    finally:
+        window.close()

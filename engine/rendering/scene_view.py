@@ -67,6 +67,7 @@ class SceneView:
         self.camera = camera or OrbitCamera()
         self.sky, self.light = tuple(sky), tuple(light)
         self.characters: list[tuple[object, MeshRenderer]] = []
+        self.crowds: list[tuple[object, MeshRenderer]] = []
         self.props: list[MeshRenderer] = []
         self.ground: MeshRenderer | None = None
         self.grid = LineRenderer(4000)
@@ -89,6 +90,18 @@ class SceneView:
                                     textures=self._textures)
         character.mesh_listeners.append(renderer.upload)
         self.characters.append((character, renderer))
+        return renderer
+
+    def add_crowd(self, crowd, texture: Path | None = None) -> MeshRenderer:
+        """Draw every member of ``crowd`` (a :class:`~engine.skinning.crowd.Crowd`) in one call: instanced from the
+        batch's palettes when its members are on the gpu path, else one multi-draw of the batch's skinned vertices."""
+        if crowd.members and crowd.members[0].skinning_path == "gpu":
+            from engine.rendering.crowd_renderer import CrowdRenderer
+            renderer: MeshRenderer = CrowdRenderer(crowd, texture, textures=self._textures)
+        else:
+            from engine.rendering.crowd_mesh_renderer import CrowdMeshRenderer
+            renderer = CrowdMeshRenderer(crowd, texture, textures=self._textures)
+        self.crowds.append((crowd, renderer))
         return renderer
 
     def add_prop(self, vertices: np.ndarray, indices: np.ndarray, colour=(0.55, 0.45, 0.35)) -> MeshRenderer:
@@ -132,10 +145,12 @@ class SceneView:
             character, marker, radius = self.marked
             marker.set(np.array([character.world_position]), radius)
             marker.draw(vp)
-        if self.characters:
-            self.shadows.set(np.array([c.world_position for c, _ in self.characters]), self.shadow_radius)
+        if self.characters or self.crowds:
+            centres = [np.array([c.world_position for c, _ in self.characters]).reshape(-1, 3)]
+            centres += [crowd.world_positions() for crowd, _ in self.crowds]
+            self.shadows.set(np.concatenate(centres), self.shadow_radius)
             self.shadows.draw(vp)
-        for _, renderer in self.characters:
+        for _, renderer in self.characters + self.crowds:
             renderer.draw(vp, cam.eye, self.light)
         gl.glFinish()
         self.timing["draw_ms"] = (time.perf_counter() - start) * 1000

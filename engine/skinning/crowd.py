@@ -243,6 +243,15 @@ class Crowd(GameObject):
         self._drawn = [c for c in self.children if id(c) not in gpu]
         self._lists_stale = False
 
+    def world_positions(self) -> np.ndarray:
+        """(N,3) every member's world position: the root rows the batch posed them under (a member posed on its own
+        reads its own)."""
+        out = self.roots[:, :3, 3].copy()
+        for k in self._loose_rows if not self._lists_stale else range(len(self.members)):
+            if not self.active[k]:
+                out[k] = self.members[k].world_position
+        return out
+
     # -- the frame ------------------------------------------------------------------------------------
     def gather(self) -> int:
         """The steady members' clip positions from :attr:`playbacks`; every other member's clip, time and crossfade,
