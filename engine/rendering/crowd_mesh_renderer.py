@@ -27,11 +27,11 @@ class CrowdMeshRenderer(MeshRenderer):
         self.crowd = crowd
         data = crowd.data
         materials = crowd.members[0].bind_mesh if crowd.members else None
-        self._setup(load_program("mesh"), data.vertices[:1], LAYOUT, data.indices, texture, base_colour,
-                    gl.GL_STATIC_DRAW, materials, textures)
         self.storage = MappedStorage(mapped)
         crowd.use_storage(self.storage)
-        self._bound, self._calls = 0, {}
+        self._setup(load_program("mesh"), self.storage.name, LAYOUT, data.indices, texture, base_colour,
+                    gl.GL_STREAM_DRAW, materials, textures)
+        self._bound, self._calls = self.storage.name, {}
         check_gl("CrowdMeshRenderer init")
 
     def upload(self, vertices=None) -> None:

@@ -43,14 +43,19 @@ class MeshRenderer:
         self._setup(load_program("mesh"), vertices, LAYOUT, indices, texture, base_colour, gl.GL_DYNAMIC_DRAW,
                     materials, textures)
 
-    def _setup(self, program, vertices: np.ndarray, layout: tuple[int, ...], indices: np.ndarray,
+    def _setup(self, program, vertices: np.ndarray | int, layout: tuple[int, ...], indices: np.ndarray,
                texture: Path | None, base_colour, usage: int, materials=None, textures: dict | None = None) -> None:
-        """Vertex array, buffers (``vertices`` interleaved by ``layout``), index buffer and texture, once."""
+        """Vertex array, buffers (``vertices`` interleaved by ``layout``, or the name of a GL buffer that already
+        holds them), index buffer and texture, once."""
         self.program = program
         self.count = len(indices)
         self.vao = vertex_array()
         gl.glBindVertexArray(self.vao)
-        self.vbo = buffer(gl.GL_ARRAY_BUFFER, vertices, usage)
+        if isinstance(vertices, int):
+            self.vbo = vertices
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo)
+        else:
+            self.vbo = buffer(gl.GL_ARRAY_BUFFER, vertices, usage)
         self._upload = BufferUpload(gl.GL_ARRAY_BUFFER, self.vbo)
         self.ibo = buffer(gl.GL_ELEMENT_ARRAY_BUFFER, indices.astype(np.uint32), gl.GL_STATIC_DRAW)
         stride, offset = sum(layout) * 4, 0
