@@ -4,12 +4,16 @@ The readable numpy forms of the same maths are the reference the tests compare w
 :meth:`engine.animation.clip.AnimationClip.sample`, :func:`engine.maths.compose`,
 :func:`engine.animation.clip.world_from_local` and :func:`engine.skinning.equation.normal_matrix`.
 numba compiles each kernel once per machine (``cache=True``).
+
+:func:`crowd_pose` runs the same steps for every instance of a :class:`~engine.skinning.crowd.Crowd`, in parallel.
+It lives here, beside the kernels it compiles in: numba's cache checks only the file a kernel is defined in, so a
+kernel cached in another file would go on running an old copy of these after they changed.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True, fastmath=True)
@@ -103,6 +107,27 @@ def pose_matrices(trs, parents, root, inverse_bind, local, world, skin, normal):
         _affine_product(parent, m, world[j])
         _skin_rows(world[j], inverse_bind[j], skin[j], normal[j], root_det, root_cbrt)
     _skin_rows(root, inverse_bind[n], skin[n], normal[n], root_det, root_cbrt)
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def crowd_pose(tracks, starts, clip, position, loop, fade_clip, fade_position, fade_loop, fade_weight, active,
+               parents, roots, inverse_bind, trs, scratch, local, world, palette):  # pragma: no cover - compiled
+    """Every active instance ``i``: its clip ``clip[i]`` (frames ``starts[c]`` to ``starts[c+1]`` of the packed
+    ``tracks``) sampled at ``position[i]``, crossfaded from ``fade_clip[i]`` (-1: none) by ``fade_weight[i]``, then
+    its local, world and skinning matrices under ``roots[i]`` (``palette[i]``: skin rows, then normal rows). Every
+    array a kernel is handed is a whole C-ordered block, as for one character, so the same code runs."""
+    for i in prange(clip.shape[0]):
+        if not active[i]:
+            continue
+        c = clip[i]
+        f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], position[i], loop[i])  # sample_clip's two steps
+        interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, trs[i])
+        f = fade_clip[i]
+        if f >= 0:
+            f0, f1, alpha = frame_pair(starts[f + 1] - starts[f], fade_position[i], fade_loop[i])
+            interpolate_trs(tracks[starts[f] + f0], tracks[starts[f] + f1], alpha, scratch[i])
+            interpolate_trs(scratch[i], trs[i], fade_weight[i], trs[i])
+        pose_matrices(trs[i], parents, roots[i], inverse_bind, local[i], world[i], palette[i, 0], palette[i, 1])
 
 
 @njit(cache=True, fastmath=True, inline="always")

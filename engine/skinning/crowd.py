@@ -29,42 +29,12 @@ from __future__ import annotations
 from functools import partial
 
 import numpy as np
-from numba import njit, prange
 
 from engine.animation.animator import Animator
 from engine.animation.playback_batch import PlaybackBatch
-from engine.animation.pose_kernels import frame_pair, interpolate_trs, pose_matrices
+from engine.animation.pose_kernels import crowd_pose
 from engine.scene.game_object import GameObject
-from engine.skinning.kernels import run_blend_serial
-
-
-@njit(cache=True, fastmath=True, parallel=True)
-def crowd_pose(tracks, starts, clip, position, loop, fade_clip, fade_position, fade_loop, fade_weight, active,
-               parents, roots, inverse_bind, trs, scratch, local, world, palette):  # pragma: no cover - compiled
-    """Every active instance ``i``: its clip ``clip[i]`` (frames ``starts[c]`` to ``starts[c+1]`` of the packed
-    ``tracks``) sampled at ``position[i]``, crossfaded from ``fade_clip[i]`` (-1: none) by ``fade_weight[i]``, then
-    its local, world and skinning matrices under ``roots[i]`` (``palette[i]``: skin rows, then normal rows). Every
-    array a kernel is handed is a whole C-ordered block, as for one character, so the same code runs."""
-    for i in prange(clip.shape[0]):
-        if not active[i]:
-            continue
-        c = clip[i]
-        f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], position[i], loop[i])  # sample_clip's two steps
-        interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, trs[i])
-        f = fade_clip[i]
-        if f >= 0:
-            f0, f1, alpha = frame_pair(starts[f + 1] - starts[f], fade_position[i], fade_loop[i])
-            interpolate_trs(tracks[starts[f] + f0], tracks[starts[f] + f1], alpha, scratch[i])
-            interpolate_trs(scratch[i], trs[i], fade_weight[i], trs[i])
-        pose_matrices(trs[i], parents, roots[i], inverse_bind, local[i], world[i], palette[i, 0], palette[i, 1])
-
-
-@njit(cache=True, fastmath=True, parallel=True)
-def crowd_blend(palette, runs, run_joints, run_weights, columns, out, active):  # pragma: no cover - compiled
-    """The palette blend of every active instance, instances spread across the cores."""
-    for i in prange(palette.shape[0]):
-        if active[i]:
-            run_blend_serial(palette[i, 0], palette[i, 1], runs, run_joints, run_weights, columns, out[i])
+from engine.skinning.kernels import crowd_blend
 
 
 class HostStorage:

@@ -14,6 +14,9 @@ Two forms of the same sum:
   (:attr:`SkinData.bind_columns <engine.skinning.skin_data.SkinData.bind_columns>`) that LLVM turns into SIMD: about
   2.7 times the per-vertex form's speed on one core. Indices are unsigned, as LLVM vectorises no loop whose index
   may be negative (numba's wrap-around of negative indices).
+
+:func:`crowd_blend` runs :func:`run_blend_serial` for every instance of a crowd, instances across the cores (here,
+beside it, so that numba's cache, which checks only a kernel's own file, sees it change).
 """
 
 from __future__ import annotations
@@ -181,3 +184,11 @@ def run_blend(skin, normal, layout: BlendRuns, columns, out) -> None:
     """The palette blend (:func:`run_blend_serial`), on every core for large meshes (see :data:`PARALLEL_FROM`)."""
     kernel = run_blend_parallel if columns.shape[1] >= PARALLEL_FROM else run_blend_serial
     kernel(skin, normal, layout.runs, layout.joints, layout.weights, columns, out)
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def crowd_blend(palette, runs, run_joints, run_weights, columns, out, active):  # pragma: no cover - compiled
+    """The palette blend of every active instance, instances spread across the cores."""
+    for i in prange(palette.shape[0]):
+        if active[i]:
+            run_blend_serial(palette[i, 0], palette[i, 1], runs, run_joints, run_weights, columns, out[i])
