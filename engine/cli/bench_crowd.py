@@ -75,11 +75,14 @@ class CrowdFrame:
         else:
             self.renderer.upload_palettes()
 
-
     def close(self) -> None:
-        """Free the crowd's mapped buffer (a search makes many crowds)."""
+        """Free the GL buffers: the members' own on the tree path, the crowd's mapped one else (a search makes many)."""
         if self.path != "tree":
             self.renderer.storage.release()
+            return
+        from pyglet import gl
+        names = (gl.GLuint * len(self.uploads))(*[upload.name for upload in self.uploads])
+        gl.glDeleteBuffers(len(self.uploads), names)
 
 
 def frame_ms(data, count: int, path: str, frames: int) -> float:
