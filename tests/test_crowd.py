@@ -253,6 +253,10 @@ def test_steady_members_leave_the_batch_when_anything_changes_and_stay_what_they
     Animator.update = counted
     try:
         for step in range(24):
+            if step == 14:  # the crowd grows into new arrays, its steady rows bound all along
+                alone += [instance(data, i, path) for i in (11, 12)]
+                batched += [instance(data, i, path) for i in (11, 12)]
+                crowd.extend(batched[11:])
             for when in ("before", "between"):
                 for i, change in events.get((step, when), []):
                     change(alone[i])

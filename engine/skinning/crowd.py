@@ -171,11 +171,12 @@ class Crowd(GameObject):
         """Look at member ``k`` again: steady or not (its playback bound to the batch's row or not), its skinning
         path, its root matrix. Whether it became or stopped being steady."""
         steady, animator = self._steady(member), member.animator
-        if steady and animator._batch is not self.playbacks:
-            animator.bind(self.playbacks, k)
+        if steady:
+            if animator._batch is not self.playbacks:
+                animator.bind(self.playbacks, k)
             self.clip[k], self.fade_clip[k] = self._clip_index[id(animator.clips[animator.state])], -1
-            self.fade_weight[k] = 1.0
-        elif not steady and animator is not None:
+            self.fade_weight[k] = 1.0  # (again after the crowd grew into new arrays)
+        elif animator is not None:
             animator.unbind()
         self._paths(k, member)
         self._copy_root(k, member)
