@@ -354,3 +354,30 @@ def test_a_scene_view_draws_a_crowd_in_one_call_as_it_draws_each_member(data, pa
             assert np.array_equal(*pictures), int((pictures[0] != pictures[1]).any(axis=2).sum())
     finally:
         window.close()
+
+
+def test_a_member_taken_out_of_the_crowd_goes_on_alone_and_the_rest_stay_right(data):
+    """Crowd.remove mid-run: the character keeps its pose and vertices in arrays of its own and is posed by its
+    Animator from then on; the members whose rows moved keep playing, bit for bit as alone."""
+    alone = [instance(data, i) for i in range(5)]
+    crowd = Crowd(data)
+    batched = [crowd.add(instance(data, i)) for i in range(5)]
+    for step in range(20):
+        if step == 6:
+            left = batched[1]
+            crowd.remove(left)
+            assert left.parent is None and left.crowd is None and len(crowd.members) == 4
+            assert not np.shares_memory(left.vertices, crowd.vertices) and not np.shares_memory(left.pose.trs, crowd.trs)
+            assert not left.animator.playback.bound
+        for character in alone:
+            character.update(1 / 60)
+            character.draw()
+        crowd.update(1 / 60)
+        crowd.draw()
+        if step >= 6:
+            left.update(1 / 60)
+            left.draw()
+        for a, b in zip(alone, batched, strict=True):
+            assert np.array_equal(a.pose.palette_rows, b.pose.palette_rows), (step, a.name)
+            assert np.array_equal(a.vertices, b.vertices), (step, a.name)
+    assert crowd.steady.all()

@@ -78,6 +78,9 @@ class Crowd(GameObject):
     # -- the batch's arrays, and the instances' views of them -------------------------------------------
     def _allocate(self, n: int) -> None:
         joints, vertices = len(self.data.skeleton), len(self.data.vertices)
+        for character in self.members:  # rows may move: every clock back on its objects until the members settle
+            if character.animator is not None:
+                character.animator.unbind()
         self.trs = np.zeros((n, joints, 13))
         self.scratch = np.zeros((n, joints, 13))
         self.local = np.zeros((n, joints, 4, 4))
@@ -143,13 +146,40 @@ class Crowd(GameObject):
         for character in characters:
             self.add_child(character)
 
+    def remove(self, character) -> None:
+        """Take ``character`` out of the batch and from under the crowd: it keeps its pose, palette and vertices, in
+        arrays of its own again, and its Animator poses it on its own from now on."""
+        self.remove_child(character)
+
     def add_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
         self._lists_stale = True
         return super().add_child(child, keep_world)
 
     def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+        """A child leaves; a member also leaves the batch (see :meth:`remove`)."""
+        removed = super().remove_child(child, keep_world)
         self._lists_stale = True
-        return super().remove_child(child, keep_world)
+        if any(m is child for m in self.members):
+            self._detach(child)
+        return removed
+
+    def _detach(self, character) -> None:
+        animator = character.animator
+        if animator is not None:
+            animator.unbind()
+            animator.batched, animator.on_change, animator.deferred = False, None, None
+        pose = character.pose
+        pose.trs, pose.local, pose.world = pose.trs.copy(), pose.local.copy(), pose.world.copy()
+        pose.palette_rows = np.array(pose.palette_rows)
+        pose._views()
+        pose._palette_views()
+        pose._pointers = None
+        character.vertices = np.array(character.vertices)
+        character.crowd, character.batch_skinned = None, False
+        self.members = [m for m in self.members if m is not character]
+        self._row = {id(m): k for k, m in enumerate(self.members)}
+        self._touched.pop(id(character), None)
+        self._allocate(len(self.members))
 
     # -- which members the batch carries ------------------------------------------------------------
     def touch(self, member) -> None:
@@ -221,6 +251,8 @@ class Crowd(GameObject):
         for k in self._loose_rows if not self._lists_stale else range(len(self.members)):
             if not self.active[k]:
                 out[k] = self.members[k].world_position
+        for member in self._touched.values():  # (moved since the batch posed it)
+            out[self._row[id(member)]] = member.world_position
         return out
 
     # -- the frame ------------------------------------------------------------------------------------
