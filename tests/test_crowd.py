@@ -139,6 +139,13 @@ def test_an_instanced_gpu_frame_has_the_pixels_of_the_per_instance_draws(data, m
             assert drawn > 0.05  # the crowd is in the picture
             assert np.array_equal(apart, together), (step, int((apart != together).any(axis=2).sum()))
         assert instanced.uploads == 3  # every palette in one upload (none when mapped) a frame, one draw call
+        again = CrowdRenderer(crowd, members[0].bind_mesh.texture_path, mapped=mapped)  # a second view of it
+        assert again.storage is instanced.storage
+        again.set_tints(tints)
+        crowd.update(1 / 30)
+        crowd.draw()
+        assert np.array_equal(frame(lambda: again.draw(vp, eye)), frame(lambda: instanced.draw(vp, eye)))
+        assert np.array_equal(frame(one_by_one), frame(lambda: again.draw(vp, eye)))
         assert np.shares_memory(members[6].pose.palette_rows, crowd.palette)
     finally:
         window.close()

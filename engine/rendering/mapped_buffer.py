@@ -19,12 +19,21 @@ from pyglet import gl
 
 from engine.rendering.gl_utils import BufferUpload, check_gl
 
-FLAGS = gl.GL_MAP_WRITE_BIT | gl.GL_MAP_PERSISTENT_BIT | gl.GL_MAP_COHERENT_BIT
+# read as well as write: the CPU reads these arrays back (the pose kernel its skin rows, for the normal rows; the
+# palette blend a gpu crowd's palettes; a member's own renderer), which a write-only mapping leaves undefined
+FLAGS = gl.GL_MAP_READ_BIT | gl.GL_MAP_WRITE_BIT | gl.GL_MAP_PERSISTENT_BIT | gl.GL_MAP_COHERENT_BIT
 
 
 def buffer_storage_available() -> bool:
     """Whether this context can map a buffer persistently."""
     return gl.gl_info.have_version(4, 4) or gl.gl_info.have_extension("GL_ARB_buffer_storage")
+
+
+def shared_storage(storage, mapped: bool | None) -> MappedStorage | None:
+    """``storage`` if it is already a :class:`MappedStorage` as ``mapped`` asks (None: either), else None."""
+    if isinstance(storage, MappedStorage) and storage.array is not None and mapped in (None, storage.mapped):
+        return storage
+    return None
 
 
 class MappedStorage:
@@ -89,4 +98,6 @@ class MappedStorage:
     def fence(self) -> None:
         """Mark the end of the commands that read the arrays (after the draw)."""
         if self.mapped:
+            if self._sync is not None:  # (a second renderer's draw: the newer fence comes after both)
+                gl.glDeleteSync(self._sync)
             self._sync = gl.glFenceSync(gl.GL_SYNC_GPU_COMMANDS_COMPLETE, 0)
