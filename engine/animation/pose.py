@@ -61,6 +61,13 @@ class Pose:
         pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
         return pose
 
+    def use_arrays(self, trs: np.ndarray, local: np.ndarray, world: np.ndarray, palette_rows: np.ndarray) -> None:
+        """Keep the pose in these arrays (a crowd's rows, or copies of its own again): the named views follow."""
+        self.trs, self.local, self.world, self.palette_rows = trs, local, world, palette_rows
+        self._views()
+        self._palette_views()
+        self._pointers = None
+
     def _views(self) -> None:
         self.translations, self.rotations, self.scales = self.trs[:, 0:3], self.trs[:, 3:7], self.trs[:, 7:10]
         self.shears, self.stretch = self.trs[:, 10:13], self.trs[:, 7:13]

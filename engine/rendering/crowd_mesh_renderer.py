@@ -15,7 +15,7 @@ from pathlib import Path
 from pyglet import gl
 
 from engine.rendering.gl_utils import attribute, check_gl, load_program
-from engine.rendering.mapped_buffer import MappedStorage, shared_storage
+from engine.rendering.mapped_buffer import crowd_storage
 from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer, Part
 
 
@@ -27,10 +27,7 @@ class CrowdMeshRenderer(MeshRenderer):
         self.crowd = crowd
         data = crowd.data
         materials = crowd.members[0].bind_mesh if crowd.members else None
-        self.storage = shared_storage(crowd.storage, mapped)  # a second renderer of the crowd draws from the same buffer
-        if self.storage is None:
-            self.storage = MappedStorage(mapped)
-            crowd.use_storage(self.storage)
+        self.storage = crowd_storage(crowd.storage, mapped, crowd.use_storage)
         self._setup(load_program("mesh"), self.storage.name, LAYOUT, data.indices, texture, base_colour,
                     gl.GL_STREAM_DRAW, materials, textures)
         self._bound, self._calls = self.storage.name, {}

@@ -19,7 +19,7 @@ import numpy as np
 from pyglet import gl
 
 from engine.rendering.gl_utils import buffer, check_gl, load_program, update_buffer, upload_matrix
-from engine.rendering.mapped_buffer import MappedStorage, shared_storage
+from engine.rendering.mapped_buffer import crowd_storage
 from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer
 
 INFLUENCES = 4
@@ -56,10 +56,7 @@ class CrowdRenderer(MeshRenderer):
         self._setup(load_program("mesh_gpu_instanced", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES),
                     data.indices, texture, base_colour, gl.GL_STATIC_DRAW, materials, textures)
         self.joint_rows = len(data.skeleton) + 1
-        self.storage = shared_storage(crowd.palette_storage, mapped)  # a second renderer of the crowd reads the same buffer
-        if self.storage is None:
-            self.storage = MappedStorage(mapped)
-            crowd.use_palette_storage(self.storage)
+        self.storage = crowd_storage(crowd.palette_storage, mapped, crowd.use_palette_storage)
         self.palette_texture = _buffer_texture(self.storage.name)
         self._bound = self.storage.name
         self.tints = np.ones((max(len(crowd.members), 1), 4), np.float32)

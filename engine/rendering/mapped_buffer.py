@@ -29,11 +29,14 @@ def buffer_storage_available() -> bool:
     return gl.gl_info.have_version(4, 4) or gl.gl_info.have_extension("GL_ARB_buffer_storage")
 
 
-def shared_storage(storage, mapped: bool | None) -> MappedStorage | None:
-    """``storage`` if it is already a :class:`MappedStorage` as ``mapped`` asks (None: either), else None."""
-    if isinstance(storage, MappedStorage) and storage.array is not None and mapped in (None, storage.mapped):
-        return storage
-    return None
+def crowd_storage(current, mapped: bool | None, use) -> MappedStorage:
+    """``current`` (a crowd's storage) if it is already a :class:`MappedStorage` as ``mapped`` asks (None: either),
+    so that a second renderer of one crowd shares its buffer; else a new one, handed to the crowd with ``use``."""
+    if isinstance(current, MappedStorage) and current.array is not None and mapped in (None, current.mapped):
+        return current
+    storage = MappedStorage(mapped)
+    use(storage)
+    return storage
 
 
 class MappedStorage:

@@ -105,12 +105,8 @@ class Crowd(GameObject):
             self._attach(k, character)
 
     def _attach(self, k: int, character) -> None:
-        pose = character.pose
-        pose.trs, pose.local, pose.world = self.trs[k], self.local[k], self.world[k]
-        pose.palette_rows = self.palette[k].reshape(-1, 12)  # a view: the GPU path still uploads it in one call
-        pose._views()
-        pose._palette_views()
-        pose._pointers = None
+        # views: a character on the gpu path still uploads its palette rows in one call
+        character.pose.use_arrays(self.trs[k], self.local[k], self.world[k], self.palette[k].reshape(-1, 12))
         character.vertices = self.vertices[k]
         self._row[id(character)] = k
         character.crowd = self
@@ -169,11 +165,7 @@ class Crowd(GameObject):
             animator.unbind()
             animator.batched, animator.on_change, animator.deferred = False, None, None
         pose = character.pose
-        pose.trs, pose.local, pose.world = pose.trs.copy(), pose.local.copy(), pose.world.copy()
-        pose.palette_rows = np.array(pose.palette_rows)
-        pose._views()
-        pose._palette_views()
-        pose._pointers = None
+        pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())
         character.vertices = np.array(character.vertices)
         character.crowd, character.batch_skinned = None, False
         self.members = [m for m in self.members if m is not character]
@@ -248,9 +240,8 @@ class Crowd(GameObject):
         """(N,3) every member's world position: the root rows the batch posed them under (a member posed on its own
         reads its own)."""
         out = self.roots[:, :3, 3].copy()
-        for k in self._loose_rows if not self._lists_stale else range(len(self.members)):
-            if not self.active[k]:
-                out[k] = self.members[k].world_position
+        for k in np.flatnonzero(~self.active):
+            out[k] = self.members[k].world_position
         for member in self._touched.values():  # (moved since the batch posed it)
             out[self._row[id(member)]] = member.world_position
         return out

@@ -23,6 +23,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable, Sequence
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +70,17 @@ def _pose_property(field: str, base: property) -> property:
         self.set_local(parts["translations"], parts["rotations"], parts["scales"])
 
     return property(get, set_)
+
+
+def _crowd_watched(name: str, doc: str) -> property:
+    """A character's setting its crowd's batch relies on: setting it tells the crowd."""
+    own = "_" + name
+
+    def set_(self, value: str) -> None:
+        setattr(self, own, value)
+        self._tell_crowd()
+
+    return property(attrgetter(own), set_, doc=doc)
 
 
 def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
@@ -124,25 +136,8 @@ class SkinnedGameObject(GameObject):
         if crowd is not None:
             crowd.touch(self.character)
 
-    @property
-    def skinning_path(self) -> str:
-        """``tree``, ``palette`` or ``gpu`` (:data:`SKINNING_PATHS`)."""
-        return self._skinning_path
-
-    @skinning_path.setter
-    def skinning_path(self, value: str) -> None:
-        self._skinning_path = value
-        self._tell_crowd()
-
-    @property
-    def skinning_method(self) -> str:
-        """``linear``, ``dq`` or ``blend`` (:data:`SKINNING_METHODS`)."""
-        return self._skinning_method
-
-    @skinning_method.setter
-    def skinning_method(self, value: str) -> None:
-        self._skinning_method = value
-        self._tell_crowd()
+    skinning_path = _crowd_watched("skinning_path", "``tree``, ``palette`` or ``gpu`` (:data:`SKINNING_PATHS`).")
+    skinning_method = _crowd_watched("skinning_method", "``linear``, ``dq`` or ``blend`` (:data:`SKINNING_METHODS`).")
 
     # -- building the character ------------------------------------------------------------------
     @classmethod
