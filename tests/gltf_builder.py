@@ -102,7 +102,8 @@ def bar_rig(path, skinned=True, with_normals=True, uneven=False):
             t, r, s = rest[n]
             local = trs_matrix(t, r, s)
             world[n] = local if parent[n] is None else world[parent[n]] @ local
-        ibm = np.array([np.linalg.inv(arm @ world[n]) for n in names])
+        # rounded, so that the file is the same bytes whatever numpy and BLAS compute the last bits with
+        ibm = np.array([np.round(np.linalg.inv(arm @ world[n]), 6) + 0.0 for n in names])
         b.gltf.skins.append(g.Skin(joints=[idx[n] for n in names], inverseBindMatrices=b.accessor(
             ibm.transpose(0, 2, 1).reshape(-1, 16))))
         # clip "steps": STEP rotations on Mid and Tip
