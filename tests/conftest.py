@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -31,9 +32,48 @@ def pytest_report_header(config) -> str:
             "holding lab/, gltf/ and fbx/)")
 
 
+SHARED_FIXTURES = {"lab", "fbx_dir", "greenman"}
+SHARED_NAMES = ("SHARED", "LAB", "FBX", "GREENMAN", "DQ_FILE")
+
+
+def _needs_shared(item) -> bool:
+    """Whether a test reads the third-party files: it takes their fixture, names them, or skips without them."""
+    import inspect
+    if SHARED_FIXTURES & set(getattr(item, "fixturenames", ())):
+        return True
+    if any("shared" in str(m.kwargs.get("reason", "")).lower() for m in item.iter_markers("skipif")):
+        return True
+    try:
+        source = inspect.getsource(item.function)
+    except (AttributeError, OSError, TypeError):
+        return False
+    return any(re.search(rf"\b{name}\b", source) for name in SHARED_NAMES)
+
+
+def pytest_collection_finish(session) -> None:
+    """The run's first line when the third-party files are missing: how many tests skip, and how to give them."""
+    if (LAB / "jab.HTR").exists():
+        return
+    count = sum(_needs_shared(item) for item in session.items)
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None and count:
+        reporter.write_line(f"third-party files: not found at {SHARED}; up to {count} of the {len(session.items)} "
+                            "tests read them and will skip (set SKINNING_SHARED to the folder holding lab/, gltf/ "
+                            "and fbx/)")
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     """The same line at the end, where ``-q`` (which hides the header) still shows it: it explains the skips."""
     terminalreporter.write_line(pytest_report_header(config))
+
+
+@pytest.fixture(scope="session")
+def clean_handout(tmp_path_factory) -> Path:
+    """The skinning lab's handout, made once for the run (tests copy it before they change it)."""
+    from engine.cli import main
+    out = tmp_path_factory.mktemp("hostile") / "lab"
+    assert main(["handout", "skinning", "--out", str(out)]) == 0
+    return out
 
 
 @pytest.fixture

@@ -1,5 +1,5 @@
-"""The grader against students' code that fights it (issue #22): a forged report, a loop, a 2 GiB allocation, a
-process that ends itself, NaN, and answers of the wrong kind. Every verdict is the grader's own."""
+"""The grader against students' code that fights it: a forged report, a loop, a 2 GiB allocation, a process that
+ends itself, NaN, and answers of the wrong kind. Every verdict is the grader's own."""
 
 from __future__ import annotations
 
@@ -17,13 +17,6 @@ from tests.conftest import ROOT
 
 SOLUTION = (ROOT / "engine/skinning/equation.py").read_text()
 SIGNED = "# Name: Ada Student\n# Student number: 1234567\n"
-
-
-@pytest.fixture(scope="module")
-def clean_handout(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("hostile") / "lab"
-    assert main(["handout", "skinning", "--out", str(out)]) == 0
-    return out
 
 
 def submission(clean_handout: Path, tmp_path: Path, function: str, body: str) -> Path:
@@ -58,12 +51,13 @@ def test_a_forged_all_pass_report_ending_the_process_scores_nothing(clean_handou
     assert "score: 4/15 checks" in run.stdout  # the other four pieces are right; normals fail, and so does the character
 
 
+@pytest.mark.slow
 def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_handout, tmp_path):
     run = grade(submission(clean_handout, tmp_path, "joint_term", "while True:\n    pass"))
     assert run.returncode == 1
-    assert "joint_term did not return within 10 s" in run.stdout
+    assert "joint_term took more than 2.0 s of CPU time (the least any call is allowed" in run.stdout
     # the character's first frame is stopped too, and the other frames are not waited for
-    assert "not run: drawing the character with your functions did not return within 10 s" in run.stdout
+    assert "not run: drawing the character with your functions took more than 2.0 s of CPU time" in run.stdout
     assert "score: 4/15 checks" in run.stdout
 
 
@@ -82,13 +76,14 @@ def test_hostile_or_broken_answers_fail_their_check_with_what_happened(clean_han
                                                                        message):
     folder = submission(clean_handout, tmp_path, function, body)
     reference = skinning_grader.reference_data()
-    with Sandbox(folder, time_limit=5.0) as student:
+    with Sandbox(folder) as student:
         checks = skinning_grader.run_checks(reference, student)
     failed = {c.piece: c.message for c in checks if not c.passed}
     assert function in failed and message in failed[function], failed
     assert len(checks) == 15
 
 
+@pytest.mark.slow
 def test_a_broken_reference_file_is_blamed_on_the_handout(clean_handout, tmp_path):
     folder = tmp_path / "student"
     shutil.copytree(clean_handout, folder)
@@ -152,6 +147,7 @@ def test_gradescope_output_has_the_documented_keys(clean_handout, tmp_path):
     assert any("normals not renormalised" in t["output"] for t in results["tests"])
 
 
+@pytest.mark.slow
 def test_a_whole_class_is_graded_in_parallel_with_a_csv_and_a_report_each(clean_handout, tmp_path):
     import csv
     import zipfile
@@ -191,7 +187,7 @@ def test_a_whole_class_is_graded_in_parallel_with_a_csv_and_a_report_each(clean_
     assert (rows["correct"]["score"], rows["correct"]["max"], rows["correct"]["number"]) == ("15", "15", "1001")
     assert rows["zipped.zip"]["score"] == "15" and rows["zipped.zip"]["student"] == "zipped"
     assert "weights applied twice" in rows["wrong"]["mistakes"] and rows["wrong"]["score"] != "15"
-    assert "joint_term did not return within 10 s" in rows["hanging"]["mistakes"]
+    assert "joint_term took more than 2.0 s of CPU time" in rows["hanging"]["mistakes"]
     assert "skinning_matrix ended the grader's process instead of returning (exit code 3)" in rows["crashing"]["mistakes"]
     assert rows["unsigned"]["number"] == "" and "add a comment at the top with your student number" in \
         rows["unsigned"]["mistakes"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from pathlib import Path
 
 from engine.errors import EngineError
@@ -12,14 +13,17 @@ from engine.errors import EngineError
 def add_parser(sub) -> None:
     p = sub.add_parser("handout", help="write a lab's student copy: the marked code replaced by stubs, with its grader")
     p.add_argument("lab", nargs="?", help="the lab (--list lists them)")
-    p.add_argument("--out", type=Path)
+    p.add_argument("--out", type=Path, help="the new folder to write the handout into")
     p.add_argument("--list", action="store_true", help="list the labs")
     p.set_defaults(run=run_handout)
     g = sub.add_parser("grade", help="run a lab's checks on a student's folder and print a table")
-    g.add_argument("folder", type=Path)
+    g.add_argument("folder", type=Path, help="a student's copy of the handout, or with --class a class's submissions")
     g.add_argument("--class", dest="whole_class", action="store_true",
                    help="FOLDER holds a class's submissions (folders or zips): grade each, write grades.csv and reports/")
-    g.add_argument("--jobs", type=int, default=2, help="with --class: submissions graded at once")
+    g.add_argument("--jobs", type=int, default=None,
+                   help="with --class: submissions graded at once (default: the idle cores, as memory allows)")
+    g.add_argument("--unsafe", action="store_true",
+                   help="with --class: grade even where bubblewrap cannot isolate the students' code")
     g.add_argument("--format", choices=("table", "gradescope"), default="table",
                    help="gradescope: print the results.json that Gradescope's autograder reads")
     g.set_defaults(run=run_grade)
@@ -56,12 +60,14 @@ def run_grade(args) -> int:
     child process (:class:`~engine.course.sandbox.Sandbox`), each call under a time and memory limit."""
     import importlib
 
+    from engine.course import confinement
     from engine.course.labs import LABS
+    from engine.course.reference_timing import reference_limits
     from engine.course.sandbox import Sandbox
     folder = args.folder
     if args.whole_class:
         from engine.course.classroom import grade_class
-        results = grade_class(folder, jobs=args.jobs)
+        results = grade_class(folder, jobs=args.jobs, unsafe=args.unsafe)
         for r in results:
             print(f"{r.entry:<24} {r.student or '(no name)':<20} {r.number or '(no number)':<12} {r.score:>2}/{r.total:<2} "
                   f"{r.mistakes[0] if r.mistakes else ''}")
@@ -76,7 +82,11 @@ def run_grade(args) -> int:
     lab = LABS[named.group(1)]
     grader = importlib.import_module(lab.grader)
     reference = grader.reference_data()  # made here, by this engine: the student's copy cannot change it
-    with Sandbox(folder) as student:
+    confine = confinement.unavailable() is None
+    if not confine and args.format == "table":
+        print(f"note: {confinement.unavailable()}; grading without isolation", file=sys.stderr)
+    limits = reference_limits(grader, reference, confine)
+    with Sandbox(folder, limits=limits, confine=confine) as student:
         checks = grader.run_checks(reference, student)
     submission = grader.signature_checks(folder, lab.files)
     if not checks:
@@ -92,4 +102,6 @@ def run_grade(args) -> int:
     print(f"\nscore: {passed}/{len(checks)} checks")
     for c in submission:
         print(f"submission rules, {c.case}: {'ok' if c.passed else c.message}")
+    for line in student.refused:
+        print(f"sandbox: {line}")
     return 0 if passed == len(checks) else 1

@@ -3,15 +3,18 @@
 Each entry of the folder is one student's submission, a folder or a zip as students hand them in, holding the
 lab's files at their handout paths (``engine/skinning/equation.py``) or flat (``equation.py``). Each is laid
 over a fresh copy of the handout (made by this engine) and graded there by the sandbox (every call of the
-student's code in a child process, under a time and a memory limit), several at once. A submission that
-hangs, crashes, ends the interpreter or allocates without bound gets a line that says so; it never stops the run.
-The names and student numbers come from the files' header comments (the lab's rule).
+student's code in a child process, inside bubblewrap, under a CPU time and a memory limit), several at once.
+The limits are multiples of the project's own solution's CPU time, measured first in the same run. A
+submission that hangs, crashes, ends the interpreter or allocates without bound gets a line that says so; it
+never stops the run. One that tries to get out of its folder gets a line for each kind of thing refused. The
+names and student numbers come from the files' header comments (the lab's rule).
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import os
 import re
 import shutil
 import sys
@@ -23,9 +26,8 @@ from pathlib import Path
 
 from engine.errors import EngineError
 
-NAME = re.compile(r"#.*\bname\s*[:=]\s*([^,#\n]+)", re.I)
-NUMBER = re.compile(r"#.*\bstudent\s*(?:number|no\.?|id|#)\s*[:=#]?\s*([A-Za-z]?\d[\w-]*)", re.I)
 MAX_FILE = 1 << 20  # bytes of one submitted source file
+MEASURED = re.compile(r" \(\d+(?:\.\d+)? s\)")
 
 
 @dataclass
@@ -66,16 +68,33 @@ def submitted_files(entry: Path, files: tuple[str, ...]) -> dict[str, bytes]:
 
 
 def who(files: dict[str, bytes]) -> tuple[str, str]:
-    """The student's name and number from the first file's header comments (the first 15 lines)."""
+    """The student's name and number from the first file's header comments that give either."""
+    from engine.course.signature import name_and_number
     for data in files.values():
-        head = "\n".join(data.decode("utf-8", "replace").splitlines()[:15])
-        name, number = NAME.search(head), NUMBER.search(head)
+        name, number = name_and_number(data.decode("utf-8", "replace"))
         if name or number:
-            return (name.group(1).strip() if name else ""), (number.group(1) if number else "")
+            return name, number
     return "", ""
 
 
-def grade_one(entry: Path, handout: Path, lab, grader, reference, work: Path) -> Graded:
+def default_jobs() -> int:
+    """Submissions at once that this machine can run without starving one: its idle cores, and the memory for a
+    worker each."""
+    from engine.course.sandbox import MEMORY_LIMIT
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    try:
+        idle = cores - os.getloadavg()[0]
+    except OSError:
+        idle = cores
+    try:
+        memory = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // MEMORY_LIMIT
+    except (ValueError, OSError, AttributeError):
+        memory = cores
+    return max(1, min(cores, round(idle), memory))
+
+
+def grade_one(entry: Path, handout: Path, lab, grader, reference, work: Path, limits=None, confine: bool = True,
+              hidden: list[Path] | None = None) -> Graded:
     """Grade one submission in a copy of the handout; every failure is said in the result, never raised."""
     from engine.course.sandbox import Sandbox
     result = Graded(entry.name)
@@ -88,32 +107,43 @@ def grade_one(entry: Path, handout: Path, lab, grader, reference, work: Path) ->
         shutil.copytree(handout, copy)
         for target, data in files.items():
             (copy / target).write_bytes(data)
-        with Sandbox(copy) as student:
+        with Sandbox(copy, limits=limits, confine=confine, hidden=hidden) as student:
             checks = grader.run_checks(reference, student)
+        refused = [f"sandbox: {line}" for line in student.refused]
         submission = grader.signature_checks(copy, lab.files)
     except (EngineError, OSError, zipfile.BadZipFile, ValueError) as exc:
         result.report = [f"not graded: {exc}"]
         result.mistakes = [f"not graded: {exc}"]
         return result
     result.total, result.score = len(checks), sum(c.passed for c in checks)
-    result.mistakes = list(dict.fromkeys(f"{c.piece}: {c.message}" for c in checks if not c.passed))
-    result.mistakes += [f"submission rule: {c.message}" for c in submission if not c.passed]
+    # the table holds no measured seconds, so that a class graded twice gets the same grades.csv (the reports do)
+    result.mistakes = list(dict.fromkeys(MEASURED.sub("", f"{c.piece}: {c.message}") for c in checks if not c.passed))
+    result.mistakes += [f"submission rule: {c.message}" for c in submission if not c.passed] + refused
     result.report = [f"{'pass' if c.passed else 'FAIL'}  {c.piece:<16} {c.case:<40} {c.message}" for c in checks]
     result.report += [f"score: {result.score}/{result.total} checks"]
     result.report += [f"submission rules, {c.case}: {'ok' if c.passed else c.message}" for c in submission]
+    result.report += refused
     return result
 
 
-def grade_class(folder: Path, lab_name: str = "skinning", jobs: int = 2, out: Path | None = None) -> list[Graded]:
+def grade_class(folder: Path, lab_name: str = "skinning", jobs: int | None = None, out: Path | None = None,
+                unsafe: bool = False) -> list[Graded]:
     """Grade every submission in ``folder``; write ``grades.csv`` and ``reports/<entry>.txt`` into ``out``
-    (default: ``folder``), showing progress on stderr."""
+    (default: ``folder``), showing progress on stderr. Each student's code runs inside bubblewrap; without it the
+    class is refused unless ``unsafe``."""
     import importlib
 
+    from engine.course import confinement
     from engine.course.handout import make_handout
     from engine.course.labs import LABS
+    from engine.course.reference_timing import reference_limits
     from engine.formats.files import atomic_write_text
     if not folder.is_dir():
         raise EngineError(f"{folder}: no such folder" if not folder.exists() else f"{folder}: not a folder")
+    why = confinement.unavailable()
+    if why is not None and not unsafe:
+        raise EngineError(f"{why}. Without it a student's code could read and change the other submissions: "
+                          "give --unsafe to grade anyway, without isolation")
     out = folder if out is None else out
     entries = sorted(p for p in folder.iterdir() if (p.is_dir() and p.name != "reports") or p.suffix == ".zip")
     if not entries:
@@ -121,12 +151,18 @@ def grade_class(folder: Path, lab_name: str = "skinning", jobs: int = 2, out: Pa
     lab = LABS[lab_name]
     grader = importlib.import_module(lab.grader)
     reference = grader.reference_data()
+    jobs = default_jobs() if jobs is None else max(1, jobs)
     results: list[Graded] = []
     with tempfile.TemporaryDirectory(prefix="class_") as tmp:
+        hidden = [folder.resolve(), out.resolve(), Path(tmp).resolve()]
+        print("timing the project's own solution on this machine (the limits are multiples of it)...",
+              file=sys.stderr, flush=True)
+        limits = reference_limits(grader, reference, why is None, hidden)
         handout = Path(tmp) / "handout"
         make_handout(lab_name, handout)
-        with ThreadPoolExecutor(max(1, jobs)) as pool:
-            futures = [pool.submit(grade_one, e, handout, lab, grader, reference, Path(tmp)) for e in entries]
+        with ThreadPoolExecutor(jobs) as pool:
+            futures = [pool.submit(grade_one, e, handout, lab, grader, reference, Path(tmp), limits, why is None,
+                                   hidden) for e in entries]
             for done, future in enumerate(futures, 1):
                 results.append(future.result())
                 bar = "#" * (20 * done // len(futures))

@@ -25,9 +25,6 @@ from pathlib import Path
 import numpy as np
 
 TOLERANCE = 1e-4
-# the lab's rule, in the forms students write it: "# Name: Ada", "# Student number: 123", "# Ada, student no. 123"
-SIGNATURE = (re.compile(r"#.*\bname\s*[:=]\s*\S", re.I),
-             re.compile(r"#.*\bstudent\s*(?:number|no\.?|id|#)\s*(?::\s*\S|[=#]?\s*\d)", re.I))
 
 
 @dataclass
@@ -310,7 +307,8 @@ def check_character(ref, student=None) -> list[Check]:
             piece = re.search(r"\.py (\w+):", check.message)
             if check.message.startswith("not implemented yet") and piece:
                 check.message = f"waits for {piece.group(1)}"
-            elif "did not return" in check.message or "ended the grader" in check.message:
+            elif any(w in check.message for w in ("did not return", "ended the grader", "took more than",
+                                                  "waited without computing")):
                 stopped = check.message
             continue
         expected = ref[f"character_{clip}_{frame}"]
@@ -359,11 +357,11 @@ def run_checks(ref: dict[str, np.ndarray], student=None) -> list[Check]:
 
 def signature_checks(root: Path, files: tuple[str, ...]) -> list[Check]:
     """The lab's submission rule: a name and a student number in a comment at the top of each file edited."""
+    from engine.course.signature import name_and_number
     out = []
     for name in files:
-        head = "\n".join((root / name).read_text().splitlines()[:15]) if (root / name).exists() else ""
-        missing = [what for what, pattern in zip(("name", "student number"), SIGNATURE, strict=True)
-                   if not pattern.search(head)]
+        said = name_and_number((root / name).read_text() if (root / name).exists() else "")
+        missing = [what for what, value in zip(("name", "student number"), said, strict=True) if not value]
         out.append(Check("submission", name, not missing,
                          "" if not missing else f"add a comment at the top with your {' and '.join(missing)}"))
     return out
