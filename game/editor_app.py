@@ -46,5 +46,6 @@ def run_editor_headless(character, args, edits) -> int:
             images.append(target.read())
         write_outputs(args, character, images[-1], images, f"frame {editor.frame} of {editor.keyed.base.name}")
     window.close()
-    print(f"{len(editor.keyed.keys)} joints keyed, at frames {editor.keyed.key_frames()}", file=sys.stderr)
+    keyed = len(editor.keyed.keys)
+    print(f"{keyed} joint{'s' if keyed != 1 else ''} keyed, at frames {editor.keyed.key_frames()}", file=sys.stderr)
     return 0

@@ -70,10 +70,10 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
     p.add_argument("--screenshot", type=image_path(".png"), help="headless: save the last frame as PNG")
     p.add_argument("--record", type=image_path(".gif"), help="headless: save all frames as an animated GIF")
     p.add_argument("--size", type=size, default=(800, 600), help="WIDTHxHEIGHT")
-    p.add_argument("--no-texture", action="store_true")
+    p.add_argument("--no-texture", action="store_true", help="draw the materials in their colours only (T toggles)")
     p.add_argument("--bones", action="store_true", help="draw the joints as lines")
     p.add_argument("--xray", action="store_true", help="draw the joints over the mesh")
-    p.add_argument("--no-mesh", action="store_true")
+    p.add_argument("--no-mesh", action="store_true", help="hide the mesh (M toggles): the joints alone")
     p.add_argument("--camera-yaw", type=bounded_float(-360.0, 360.0),
                    help="degrees (viewer default 25, scene: behind the player)")
     p.add_argument("--camera-pitch", type=bounded_float(-89.0, 89.0), help="degrees above the horizon (viewer default 10)")
@@ -103,8 +103,10 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
     scene.add_argument("--npcs", type=count, help=hidden or "NPC characters around the player (default: the scene's)")
     scripted = scene.add_mutually_exclusive_group()
     scripted.add_argument("--script", type=Path,
-                          help=hidden or "input script file: hold KEYS SECONDS / tap KEYS / wait SECONDS")
-    scripted.add_argument("--input", help=hidden or 'input script inline, e.g. "hold W 2.0; tap J; hold W+Shift 1.5"')
+                          help=hidden or "input script file, a command a line: hold KEYS SECONDS / tap KEYS / wait SECONDS / "
+                               "walk-to X Z [SECONDS] / run-to X Z [SECONDS]")
+    scripted.add_argument("--input", help=hidden or 'input script inline, the --script commands separated by ";", e.g. '
+                          '"hold W 2.0; tap J; hold W+Shift 1.5; walk-to 300 -200"')
     scene.add_argument("--log", type=log_path, help=hidden or "write one JSON object per frame (player position, "
                        "speed, blend weights, feet)")
     return p

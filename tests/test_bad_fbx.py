@@ -85,6 +85,7 @@ def test_an_fbx_whose_skinned_mesh_object_was_deleted_says_so(fbx_dir, tmp_path)
     assert sorted(p.suffix for p in (tmp_path / "out").iterdir()) == [".htr"]
 
 
+@pytest.mark.slow
 def test_the_fuzzed_files_stay_one_line_in_the_viewer_too(fbx_dir):
     files = sorted((fbx_dir / "fuzz").glob("*.fbx"))[:12]
     for f in files:

@@ -74,6 +74,17 @@ def test_a_full_disk_while_pose_writes_leaves_no_file(tmp_path):
     assert list(tmp_path.iterdir()) == []  # no OBJ, no MTL, no temporary file
 
 
+def test_a_full_disk_while_convert_writes_names_the_users_folder_not_its_staging_one(tmp_path):
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (2_000, 2_000))
+    out = tmp_path / "out"
+    convert = run("engine", "convert", str(bar_rig(tmp_path / "bar.glb")), "--out", str(out), preexec_fn=small_files)
+    assert convert.returncode == 1
+    message = convert.stderr.strip()
+    assert message.startswith(f"error: {out}/") and message.endswith("cannot write the file (File too large)"), message
+    assert ".part" not in message and not out.exists()
+
+
 def test_every_output_of_a_run_is_checked_before_anything_is_written(tmp_path):
     log = tmp_path / "frames.jsonl"
     game = run("game", "--headless", "--frames", "3", "--log", str(log), "--screenshot", "/proc/shot.png")

@@ -122,3 +122,26 @@ def test_the_game_modules_import_each_other_without_a_cycle():
         return any(n == goal or (n not in seen and reaches(n, goal, seen | {n})) for n in graph.get(start, ()))
     cycles = [m for m in graph if reaches(m, m, {m})]
     assert cycles == [], cycles
+
+
+def test_info_joints_lists_the_joint_tree_under_each_parent(capsys):
+    from engine.cli import main
+    assert main(["info", "--joints", str(ROOT / "assets" / "guy_walk.htr"), "--json"]) == 0
+    joints = json.loads(capsys.readouterr().out)["joints"]
+    assert joints[0] == {"name": "Hips", "parent": None, "depth": 0, "position": [0.0, 95.0, 0.0]}
+    by_name = {j["name"]: j for j in joints}
+    assert all(j["depth"] == by_name[j["parent"]]["depth"] + 1 for j in joints if j["parent"])
+    assert main(["info", "--joints", str(ROOT / "assets" / "guy_walk.htr")]) == 0
+    text = capsys.readouterr().out.splitlines()
+    assert text[0].endswith(": 27 joints") and text[1] == "  Hips  (0.0, 95.0, 0.0)" and text[2].startswith("    Spine  (")
+
+
+def test_export_grid_help_gives_the_range_its_refusal_gives(capsys):
+    import re
+
+    from engine.cli import build_parser
+    sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
+    help_text = " ".join(sub.choices["export"].format_help().split())
+    low, high = re.search(r"grid of N vertices, ([\d,]*\d) to ([\d,]*\d)", help_text).groups()
+    assert main(["export", f"grid:{int(high.replace(',', '')) + 1}", "--gltf", "x.glb"]) == 1
+    assert f"from {low} to {high}" in capsys.readouterr().err

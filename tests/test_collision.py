@@ -142,6 +142,7 @@ def circling_among_npcs(seconds: float = 60.0) -> dict:
     return out
 
 
+@pytest.mark.slow
 def test_eight_npcs_and_the_player_circling_for_60_s_never_overlap_nor_enter_props_and_the_eye_stays_outside():
     figures = circling_among_npcs(60.0)
     first = figures["records"][0]

@@ -56,6 +56,7 @@ def test_a_region_without_its_end_is_refused():
         stubbed("def f():\n    # lab-solution: begin skinning/joint_term\n    return 1\n", SKINNING, "x.py")
 
 
+@pytest.mark.slow
 def test_the_handouts_own_readme_commands_install_and_test_in_a_fresh_venv(tmp_path):
     """The README's install line run as written, in a venv with nothing in it; its test step then runs the checks:
     every stub fails, and with the project's solution in place every check passes."""
@@ -187,6 +188,7 @@ def test_each_usual_mistake_gets_the_message_that_names_it(reference, expected):
     assert len(failed) == 1 and expected in failed[0].message, [(c.piece, c.message) for c in failed]
 
 
+@pytest.mark.slow
 def test_the_projects_own_solution_gets_full_marks_and_the_demo_runs_before_and_after(handout, tmp_path):
     before = in_handout(handout, "-m", "game", "view", "--headless", "--frames", "2", "--size", "160x160",
                         "--screenshot", str(tmp_path / "before.png"), "--gpu")

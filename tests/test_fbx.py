@@ -115,6 +115,7 @@ def test_the_half_skinned_plane_keeps_its_unweighted_vertices(converted):
     assert len(weights.points) == 4 and len(np.unique(np.concatenate([j.indices for j in weights.joints]))) == 2
 
 
+@pytest.mark.slow
 def test_every_fuzzed_fbx_is_one_line_naming_it(fbx_dir):
     files = sorted((fbx_dir / "fuzz").glob("*.fbx"))
     assert len(files) > 50

@@ -27,6 +27,8 @@ from tests.test_htr import SMALL as HTR
 from tests.test_obj import CUBE_PIECES as OBJ
 from tests.test_weights import SMALL as XML
 
+pytestmark = pytest.mark.slow  # fuzzing: run by .ci/run
+
 
 def reads_or_format_error(parse, data):
     with warnings.catch_warnings():

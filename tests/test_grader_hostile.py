@@ -67,10 +67,11 @@ def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_h
     ("skinning_matrix", "import os\nos.kill(os.getpid(), 9)", "skinning_matrix ended the grader's process instead of "
                                                               "returning (signal 9)"),
     ("normal_matrix", "return np.full((3, 3), np.nan)", "normal_matrix returned NaN (9 of 9 values)"),
-    ("normal_matrix", "return 'a rotation'", "normal_matrix returned a str, expected a 3x3 array"),
-    ("skinning_matrix", "return [[1, 2], [3]]", "skinning_matrix returned a ragged list, expected a 4x4 array"),
-    ("normalize_rows", "return None", "normalize_rows returned None, expected a 40x3 array"),
-    ("skinning_matrix", "raise ValueError('no')", "raised ValueError: no (equation.py line"),
+    *[pytest.param(*case, marks=pytest.mark.slow) for case in [
+        ("normal_matrix", "return 'a rotation'", "normal_matrix returned a str, expected a 3x3 array"),
+        ("skinning_matrix", "return [[1, 2], [3]]", "skinning_matrix returned a ragged list, expected a 4x4 array"),
+        ("normalize_rows", "return None", "normalize_rows returned None, expected a 40x3 array"),
+        ("skinning_matrix", "raise ValueError('no')", "raised ValueError: no (equation.py line")]],
 ])
 def test_hostile_or_broken_answers_fail_their_check_with_what_happened(clean_handout, tmp_path, function, body,
                                                                        message):
@@ -131,6 +132,7 @@ def test_the_handout_readme_lists_what_to_write(clean_handout):
     assert "pip install -e '.[test]'" in text and 'test = ["pytest>=7"]' in (clean_handout / "pyproject.toml").read_text()
 
 
+@pytest.mark.slow
 def test_gradescope_output_has_the_documented_keys(clean_handout, tmp_path):
     import json
     folder = submission(clean_handout, tmp_path, "normalize_rows", "return v")

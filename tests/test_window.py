@@ -18,7 +18,7 @@ import pytest
 
 from tests.conftest import ROOT
 
-pytestmark = [pytest.mark.render,
+pytestmark = [pytest.mark.slow, pytest.mark.render,
               pytest.mark.skipif(not (shutil.which("Xvfb") and shutil.which("xdotool")), reason="needs Xvfb and xdotool")]
 SIZE = (320, 240)
 

@@ -26,7 +26,8 @@ INFLUENCES = 4
 
 def add_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmark skinning, OBJ loading and headless rendering (prints tables)")
-    p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000])
+    p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000],
+                   help="with --only skinning: the synthetic meshes' vertex counts")
     p.add_argument("--repeat", type=int, default=20, help="frames timed per path (the naive loop runs once)")
     p.add_argument("--only", choices=["skinning", "obj", "render"], action="append",
                    help="run only these tables (default: all)")
@@ -41,8 +42,10 @@ def add_parser(sub) -> None:
     p.add_argument("--crowd-max", action="store_true", help="the largest crowd each path fits in 16.7 ms, the "
                    "palette crowd's scaling from 1 thread to all, and this machine's FMA and memory-copy bounds")
     p.add_argument("--scaling", action="store_true", help="ms per frame against vertices and joints")
-    p.add_argument("--scaling-vertices", type=int, nargs="+", default=[1_000, 5_000, 20_000, 50_000, 100_000, 200_000])
-    p.add_argument("--scaling-joints", type=int, nargs="+", default=[20, 50, 100, 200])
+    p.add_argument("--scaling-vertices", type=int, nargs="+", default=[1_000, 5_000, 20_000, 50_000, 100_000, 200_000],
+                   help="with --scaling: the vertex counts measured")
+    p.add_argument("--scaling-joints", type=int, nargs="+", default=[20, 50, 100, 200],
+                   help="with --scaling: the joint counts measured (at 10,000 vertices)")
     p.add_argument("--frames", type=int, default=300, help="frames timed for --peer, --crowd and --scaling")
     p.set_defaults(run=run)
 

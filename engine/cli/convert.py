@@ -10,8 +10,8 @@ from engine.convert.rig_files import is_fbx
 
 def add_parser(sub) -> None:
     p = sub.add_parser("convert", help="convert a rigged glTF/GLB or FBX into OBJ + weights XML + HTR clips")
-    p.add_argument("model", type=Path)
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("model", type=Path, help="a rigged glTF/GLB or FBX file")
+    p.add_argument("--out", type=Path, required=True, help="the folder to write the lab's files into")
     p.add_argument("--clip", nargs="+", action="extend", help="only these clips (default: all)")
     p.add_argument("--fps", type=frame_rate, default=30.0, help="sampling rate of the clips (at most 1000)")
     p.add_argument("--strip-namespace", action="store_true", help="FBX: mixamorig:Hips becomes Hips")

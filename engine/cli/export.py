@@ -17,8 +17,9 @@ def add_parser(sub) -> None:
     p.add_argument("character", type=Path,
                    help="the character's OBJ; its weights and clips are <stem>_weights.xml and <stem>_*.htr beside it "
                         "unless --weights/--htr say otherwise ('sample' for the project's sample character, "
-                        "'grid:N' for the benchmark's synthetic grid of N vertices, 4 influences each)")
-    p.add_argument("--weights", type=Path)
+                        f"'grid:N' for the benchmark's synthetic grid of N vertices, {GRID_VERTICES[0]:,} to "
+                        f"{GRID_VERTICES[1]:,}, 4 influences each)")
+    p.add_argument("--weights", type=Path, help="the skin weights (default: <stem>_weights.xml beside the OBJ)")
     p.add_argument("--htr", type=Path, action="append", help="a clip (repeat for several)")
     p.add_argument("--gltf", type=Path, required=True, help="the .glb file to write")
     p.set_defaults(run=run)

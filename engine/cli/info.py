@@ -14,8 +14,11 @@ from engine.formats import read_htr, read_obj, read_weights
 
 def add_parser(sub) -> None:
     p = sub.add_parser("info", help="summarise an OBJ, HTR, weights XML, FBX, glTF, MTL or image file")
-    p.add_argument("file", type=Path)
+    p.add_argument("file", type=Path, help="the file to describe")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--joints", action="store_true",
+                   help="list the joint tree of an HTR, FBX, glTF or the lab's OBJ (with its HTR beside it) instead: "
+                        "each joint under its parent, with its bind-pose position in cm, as a retarget map needs them")
     p.set_defaults(run=run)
 
 
@@ -138,7 +141,29 @@ def summarise_gltf(path: Path) -> dict:
             "materials": [m.name or f"material{k}" for k, m in enumerate(gltf.materials)], "animations": durations}
 
 
+def joint_tree(path: Path) -> list[dict]:
+    """Every joint of the rig in ``path``: name, parent, depth and bind-pose world position (cm), parents first."""
+    from engine.convert.rig_files import load_bind_skeleton
+    skeleton = load_bind_skeleton(path)
+    depth: list[int] = []
+    for parent in skeleton.parents:
+        depth.append(0 if parent < 0 else depth[parent] + 1)
+    return [{"name": name, "parent": skeleton.names[p] if p >= 0 else None, "depth": d,
+             "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]]}
+            for j, (name, p, d) in enumerate(zip(skeleton.names, skeleton.parents, depth, strict=True))]
+
+
 def run(args) -> int:
+    if args.joints:
+        joints = joint_tree(args.file)
+        if args.json:
+            print(json.dumps({"joints": joints}, indent=2))
+            return 0
+        print(f"{args.file}: {len(joints)} joint{'s' if len(joints) != 1 else ''}")
+        for joint in joints:
+            x, y, z = joint["position"]
+            print(f"  {'  ' * joint['depth']}{joint['name']}  ({x:.1f}, {y:.1f}, {z:.1f})")
+        return 0
     summary = summarise(args.file)
     if args.json:
         print(json.dumps(_finite(summary), indent=2, allow_nan=False))

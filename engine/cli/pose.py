@@ -39,9 +39,9 @@ def bind_pose_of(args):
 
 def add_parser(sub) -> None:
     p = sub.add_parser("pose", help="write the skinned mesh at a frame or time as an OBJ")
-    p.add_argument("--obj", type=Path)
-    p.add_argument("--weights", type=Path)
-    p.add_argument("--htr", type=Path)
+    p.add_argument("--obj", type=Path, help="the bind-pose mesh (OBJ)")
+    p.add_argument("--weights", type=Path, help="the skin weights (Maya deformerWeights XML)")
+    p.add_argument("--htr", type=Path, help="the clip to pose (HTR; its base pose is the bind pose)")
     p.add_argument("--fbx", type=Path, help="pose straight from an FBX (exact: every joint's scale and inheritance)")
     p.add_argument("--gltf", type=Path, help="pose straight from a glTF/GLB")
     p.add_argument("--anim", help="with --fbx/--gltf: the animation stack or clip (default: the first)")
@@ -49,7 +49,7 @@ def add_parser(sub) -> None:
     when = p.add_mutually_exclusive_group(required=True)
     when.add_argument("--frame", type=int, help="frame index, 0 for the first frame in the file")
     when.add_argument("--time", type=float, help="seconds from the first frame (interpolated)")
-    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--out", type=Path, required=True, help="the posed mesh to write (OBJ)")
     p.add_argument("--method", choices=["linear", "dq", "blend"],
                    help="skinning method (default: the weights file's: blend if it has blendWeights, else linear)")
     add_bind_options(p)

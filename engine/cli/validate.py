@@ -14,9 +14,9 @@ from engine.skinning.validation import validate
 def add_parser(sub) -> None:
     p = sub.add_parser("validate", help="check that an OBJ, a weights XML and an HTR file fit together")
     mesh = p.add_mutually_exclusive_group(required=True)
-    mesh.add_argument("--obj", type=Path)
+    mesh.add_argument("--obj", type=Path, help="the bind-pose mesh (OBJ)")
     mesh.add_argument("--weights-points", action="store_true", help="use the weights file's own shape points")
-    p.add_argument("--weights", type=Path, required=True)
+    p.add_argument("--weights", type=Path, required=True, help="the skin weights (Maya deformerWeights XML)")
     p.add_argument("--htr", type=Path, required=True, action="append", help="one or more clips")
     add_bind_options(p)
     p.set_defaults(run=run)

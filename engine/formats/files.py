@@ -121,7 +121,13 @@ def staged_folder(target: str | PathLike) -> Iterator[StagedFolder]:
     except OSError as exc:
         raise FormatError(target, None, f"cannot write into this folder ({exc.strerror or exc})") from None
     try:
-        yield stage
+        try:
+            yield stage
+        except FormatError as exc:  # a file of the stage: named where the user will look for it, under the target
+            inside = Path(exc.path)
+            if stage.path == inside or stage.path in inside.parents:
+                raise FormatError(target / inside.relative_to(stage.path), exc.where, exc.expected) from None
+            raise
         order = {name: i for i, name in reversed(list(enumerate(stage.asked)))}
         staged_files = sorted(stage.path.iterdir(), key=lambda p: (order.get(p.name, len(order)), p.name))
         for staged in staged_files:  # every place checked before anything moves
