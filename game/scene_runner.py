@@ -39,6 +39,8 @@ def make_game(args):
                        path="tree" if HANDOUT else ("gpu" if args.gpu else "palette"))
     if game.player is None:
         raise EngineError(f"{args.scene}: the scene has no player (role = \"player\") to play")
+    for note in game.notes:  # what the scene found for itself: which clip plays which role
+        print(note, file=sys.stderr)
     if args.skinning is not None:
         for character in [game.player, *game.npcs]:
             character.skinning_method = args.skinning

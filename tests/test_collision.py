@@ -179,13 +179,25 @@ def test_the_spring_arm_shortens_at_a_prop_behind_and_lengthens_back_smoothly(tm
     assert np.diff(arm).max() < 20  # and not in one jump
 
 
-def test_the_arm_rises_over_a_character_right_behind_the_player(tmp_path):
+def test_a_character_right_behind_the_player_does_not_shorten_the_arm(tmp_path):
+    """Characters are masked out of the arm's probe: it passes the one behind the player at its full length."""
     extra = '[[character]]\nrole = "idle"\nmodel = "sample"\nposition = [0, 0, -40]\n'
     scene = scene_file(tmp_path, extra=extra)
     game, records = run(scene, "wait 0.5", 0.5)
     other = game.others[0]
     eye = np.array(records[-1]["camera"]["eye"])
     radius, height = capsule_of(other.data)
+    assert capsule_distance(eye[None], other.world_position, radius, height)[0] > 0
+    assert game.camera.distance > 0.95 * game.follow.length and game.camera.pitch == pytest.approx(game.follow.pitch)
+
+
+def test_the_arm_rises_over_a_character_where_the_eye_would_be(tmp_path):
+    extra = '[[character]]\nrole = "idle"\nmodel = "sample"\nposition = [0, 0, -509]\nscale = 2.0\n'  # the eye in its chest
+    scene = scene_file(tmp_path, extra=extra)
+    game, records = run(scene, "wait 0.5", 0.5)
+    other = game.others[0]
+    eye = np.array(records[-1]["camera"]["eye"])
+    radius, height = capsule_of(other.data, 2.0)
     assert capsule_distance(eye[None], other.world_position, radius, height)[0] > 0
     assert game.camera.pitch > game.follow.pitch  # over it, not through it
 

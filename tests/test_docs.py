@@ -12,7 +12,7 @@ import pytest
 from tests.conftest import ROOT
 
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-ISSUE_NUMBER = re.compile(r"(?<![\w/&])#\d+\b")
+ISSUE_NUMBER = re.compile(r"(?<!\]\] )(?<![\w/&])#\d+\b")  # "[[character]] #1" is how a scene error names a table
 OPTION = re.compile(r"(?<![\w-])--[a-z][\w-]*")
 
 

@@ -98,6 +98,8 @@ def test_a_scene_of_a_gltf_player_and_fbx_and_lab_characters_plays_and_w_moves_t
     ('[[prop]]\ncenter = [0, 0, 0]\n[[character]]\nrole = "player"\n', "line 1 [[prop]] #1", "a prop needs size"),
     ('[[character]]\nrole = "player"\nclips = { idle = "sleep", walk = "walk" }\n', "line 3 [[character]] #1 clips",
      "the model has no clip 'sleep'"),
+    ('[[character]]\nrole = "player"\nmodel = "guy.obj"\n', "line 3 [[character]] #1 model",
+     'a character of the lab\'s three files takes obj = "guy.obj", weights = "guy_weights.xml", htr = ['),
 ])
 def test_a_bad_scene_file_is_one_line_naming_the_file_the_key_and_its_line(tmp_path, text, where, expected):
     path = scene(tmp_path, text)

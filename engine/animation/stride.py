@@ -15,7 +15,8 @@ import numpy as np
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.pose import Pose
 
-CONTACT_HEIGHT = 1.0  # cm above the foot's lowest point: still touching the ground
+CONTACT_HEIGHT = 1.0  # cm above the foot's lowest point: still touching the ground ...
+CONTACT_SHARE = 0.04  # ... or this share of how high the feet lift, if more (a mocap foot rolls as it plants)
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,8 @@ def stride_speed(clip: AnimationClip, skeleton: Skeleton, feet: tuple[str, str] 
     paths = foot_paths(clip, skeleton, feet)
     planted = np.argmin(paths[:, :, 1], axis=1)  # the lower foot, when it is on the ground (a run has flights)
     height = paths[np.arange(clip.num_frames), planted, 1]
-    grounded = height <= paths[:, :, 1].min() + CONTACT_HEIGHT
+    contact = max(CONTACT_HEIGHT, CONTACT_SHARE * float(np.ptp(paths[:, :, 1])))
+    grounded = height <= paths[:, :, 1].min() + contact
     step = (np.roll(paths, -1, axis=0) - paths) * clip.fps  # velocity, frame to next (the cycle wraps)
     frames = np.arange(clip.num_frames)
     same = (planted == np.roll(planted, -1)) & grounded & np.roll(grounded, -1)  # and not where it changes

@@ -46,5 +46,6 @@ def run(args) -> int:
         character, stem = SkinnedGameObject.load(obj, weights, clips), obj.stem
     path = export_glb(character.data, args.gltf, stem)
     print(f"wrote {path} ({character.data.drawn:,} vertices, {len(character.joints)} joints, "
-          f"{len(character.clips)} clips: {', '.join(c.name for c in character.clips)})")
+          f"{len(character.clips)} clip{'s' if len(character.clips) != 1 else ''}: "
+          f"{', '.join(c.name for c in character.clips)})")
     return 0

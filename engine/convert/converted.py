@@ -99,7 +99,8 @@ def playable(character: ConvertedCharacter, path):
         warnings.warn(f"{path}: {note.removeprefix('warning: ')}", stacklevel=3)
     if character.mesh is None:
         raise FormatError(path, None, "the file holds animation only (no mesh); give it to a character with --anim")
-    if character.textures:  # the renderer reads them once; the folder goes when the character does (or at exit)
+    if character.textures:  # the renderer reads them once; the folder goes when the character's shared data does
+        # (every instance of it, as a scene's characters are, keeps that data), or at exit
         folder = Path(tempfile.mkdtemp(prefix="converted_textures_"))
         for file_name, data in character.textures.items():
             (folder / file_name).write_bytes(data)
@@ -113,7 +114,7 @@ def playable(character: ConvertedCharacter, path):
         clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
     playing = SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name)
     if character.textures:
-        weakref.finalize(playing, shutil.rmtree, folder, True)
+        weakref.finalize(playing.data, shutil.rmtree, folder, True)
     return playing
 
 

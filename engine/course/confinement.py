@@ -81,8 +81,11 @@ def confined(command: list[str], where: Confinement, keep_fds: tuple[int, ...] =
     hidden = where.hidden_folders()
     readable = where.readable()
     broad = [h for h in hidden if h not in where.hidden]
-    for folder in broad:
-        args += ["--tmpfs", str(folder)]
+    scratch = Path(SCRATCH)
+    if scratch not in broad:
+        broad.append(scratch)
+    for folder in broad:  # the scratch folder is one of them, size-limited; all before what is bound back
+        args += (["--size", str(SCRATCH_SIZE)] if folder == scratch else []) + ["--tmpfs", str(folder)]
     for folder in readable:  # the interpreter may live under home (pyenv, a venv): bound back read-only
         if any(_inside(folder, h) for h in broad):
             args += ["--ro-bind", str(folder), str(folder)]
@@ -92,7 +95,6 @@ def confined(command: list[str], where: Confinement, keep_fds: tuple[int, ...] =
     for folder in readable:  # ... and back again if a named folder held it
         if any(_inside(folder, Path(os.path.realpath(h))) for h in where.hidden):
             args += ["--ro-bind", str(folder), str(folder)]
-    args += ["--size", str(SCRATCH_SIZE), "--tmpfs", SCRATCH]
     copy = Path(os.path.realpath(where.copy))
     args += ["--ro-bind", str(copy), str(copy), "--chdir", str(copy)]
     args += ["--unshare-all", "--unshare-user", "--uid", "65534", "--gid", "65534", "--disable-userns",

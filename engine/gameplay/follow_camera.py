@@ -1,9 +1,10 @@
 """``FollowCamera``: a third-person orbit camera on a spring arm that follows a target object.
 
 The arm (``distance``) points from the aim, above the target, back to the eye at the orbit's yaw and pitch. With a
-collision world, as Unreal's spring arm, it shortens at once so that the eye is never inside a prop, a capsule or
-the floor, and lengthens back smoothly once the way is clear; when even a short arm has no room (a character
-right behind), the arm rises over it instead.
+collision world, as Unreal's spring arm, it shortens at once so that the eye is never inside a prop or the floor,
+and lengthens back smoothly once the way is clear. Characters do not shorten it (as a game camera's probe masks
+them out): the arm passes through the space between, and where the eye itself would be inside a character, or
+even a short arm has no room, the arm rises over it instead.
 """
 
 from __future__ import annotations
@@ -58,16 +59,17 @@ class FollowCamera(Component):
         self.camera.distance = float(max(min(wanted, clear), 1.0))
 
     def clear_length(self, pitch: float, length: float) -> float:
-        """How far the arm can reach at ``pitch`` before the eye would come within ``MARGIN`` of something. What
-        holds the aim itself (the target's own capsule; a prop the lagging aim is in) does not stop the arm, but
-        the eye may not end in it: then there is no room at this pitch (0)."""
+        """How far the arm can reach at ``pitch`` before the eye would come within ``MARGIN`` of a prop or the floor.
+        What holds the aim itself (the target's own capsule; a prop the lagging aim is in) and the characters do not
+        stop the arm, but the eye may not end in any of them: then there is no room at this pitch (0)."""
         yaw, p = np.radians(self.camera.yaw), np.radians(pitch)
         direction = np.array([np.sin(yaw) * np.cos(p), np.sin(p), np.cos(yaw) * np.cos(p)])
         steps = np.arange(0.0, length + SAMPLE, SAMPLE)
         steps[-1] = length
         each = self.world.inside_each(self.camera.target + steps[:, None] * direction, MARGIN)
         holding = each[:, 0]
-        blocked = each[~holding].any(axis=0)
+        static = np.arange(len(each)) <= len(self.world.shapes)  # the floor and the props, not the characters
+        blocked = each[~holding & static].any(axis=0)
         hits = np.flatnonzero(blocked)
         reach = len(steps) - 1 if not len(hits) else int(hits[0]) - 1
         if reach < 0 or each[:, reach].any():  # no room, or the eye would still be in what holds the aim

@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.animator import Animator
+from engine.animation.clip_roles import ROLE_WORDS, find_roles
 from engine.animation.foot_ik import FootIK
+from engine.animation.legs import Legs, find_legs
 from engine.animation.look_at import LookAt
-from engine.animation.retarget import leg_chains
 from engine.animation.stride import stride_speed
 from engine.gameplay.collision import CollisionWorld, Shape, capsule_of
 from engine.gameplay.controller import CharacterController
@@ -36,6 +37,8 @@ LIGHT = {"direction": [0.4, 0.9, 0.6], "sky": [0.55, 0.62, 0.70]}
 NPC_TINTS = [(1.0, 0.62, 0.55), (0.55, 0.78, 1.0), (0.62, 1.0, 0.6), (1.0, 0.9, 0.45), (0.85, 0.6, 1.0),
              (0.5, 1.0, 0.95), (1.0, 0.65, 0.9), (0.75, 0.75, 0.75)]  # the player keeps its own colours
 QUEUE = 3           # upper-body actions that wait their turn
+ARM_PER_HEIGHT = 3.0   # the follow camera's arm, and ...
+AIM_PER_HEIGHT = 0.52  # ... the height it aims at, per cm of the player's height (unless the scene sets them)
 LOOK_RANGE = 350.0  # cm: NPCs look at the player, and the player at the nearest NPC, within this
 
 
@@ -86,6 +89,7 @@ class Playable:
     light: dict = field(default_factory=lambda: dict(LIGHT))
     tints: dict[int, tuple] = field(default_factory=dict)  # id(character) → colour
     world: CollisionWorld = field(default_factory=CollisionWorld)
+    notes: list[str] = field(default_factory=list)  # what the scene found for itself (clips by role), to be said
 
     @property
     def characters(self) -> list[SkinnedGameObject]:
@@ -116,37 +120,65 @@ def _model(spec: SceneSpec, entry: dict, cache: dict):
     return cache[key]
 
 
-def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data) -> dict[str, object]:
-    """The entry's roles for clips (idle, walk, run, jab, wave, and its own ``clip``) → the model's clips."""
+def _same_name(name: str, wanted: str) -> bool:
+    """A clip named as the scene file says: exactly, in another case, as the converter sanitises it (``mixamo.com``
+    is ``mixamo_com``), or as the end of the name after ``_``."""
+    def plain(text: str) -> str:
+        return "".join(ch if ch.isalnum() else "_" for ch in text).lower()
+    return name == wanted or plain(name) == plain(wanted) or plain(name).endswith("_" + plain(wanted))
+
+
+def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data, notes: list[str] | None = None,
+                said: set | None = None) -> dict[str, object]:
+    """The entry's roles for clips (idle, walk, run, jab, wave, and its own ``clip``) → the model's clips: those the
+    file names, the rest found by what the clips are called (:func:`engine.animation.clip_roles.find_roles`)."""
     names = [c.name for c in data.clips]
+    model = entry.get("model", entry.get("obj", "sample"))
 
     def find(wanted: str, key: str):
-        match = [c for c in data.clips if c.name == wanted or c.name.endswith("_" + wanted)]
+        match = [c for c in data.clips if _same_name(c.name, wanted)]
         if not match:
             raise scene_error(spec, table, index, key, f"the model has no clip {wanted!r}; it has {', '.join(names)}")
         return match[0]
-    wanted = {"idle": "idle", "walk": "walk", "run": "run", "jab": "jab", "wave": "wave"}
     given = {**entry.get("clips", {}), **entry.get("actions", {})}
-    out = {}
-    for role, name in {**wanted, **given}.items():
-        if role in given or any(c.name == name or c.name.endswith("_" + name) for c in data.clips):
-            out[role] = find(str(name), "clips" if role in entry.get("clips", {}) else "actions")
+    out = {role: find(str(name), "clips" if role in entry.get("clips", {}) else "actions")
+           for role, name in given.items()}
+    found = find_roles(data.clips, tuple(r for r in ROLE_WORDS if r not in out))
+    out.update(found)
     if "clip" in entry:
         out["clip"] = find(entry["clip"], "clip")
-    if entry.get("role", "npc") in ("player", "npc") and ("idle" not in out or "walk" not in out):
-        raise scene_error(spec, table, index, "clips", "a player or an NPC needs idle and walk clips: clips = "
-                          f"{{ idle = \"...\", walk = \"...\" }} (the model has {', '.join(names)})")
+    role = entry.get("role", "npc")
+    if notes is not None and said is not None and model not in said and role in ("player", "npc"):
+        said.add(model)
+        if not data.clips:
+            notes.append(f"{model}: no clips: it stands in its bind pose")
+        elif found:
+            notes.append(f"{model}: " + ", ".join(f"{r} = {c.name}" for r, c in out.items() if r in ROLE_WORDS))
+    if role in ("player", "npc") and data.clips and ("idle" not in out or "walk" not in out):
+        looked = "; ".join(f"{r}: {', '.join(ROLE_WORDS[r][:4])}…" for r in ("idle", "walk") if r not in out)
+        raise scene_error(spec, table, index, "clips", f"no clip of the model is called as an idle or a walk is "
+                          f"(looked for {looked}); it has {', '.join(names)}: give clips = "
+                          "{ idle = \"...\", walk = \"...\" }")
     return out
 
 
+def legs_of(data) -> Legs:
+    """The legs of a character's rig: named, or found from the joints that move its skin (its bind mesh's floor and
+    height give the scale)."""
+    joints = len(data.skeleton)
+    deforming = np.unique(data.joints[(data.weights > 0) & (data.joints >= 0) & (data.joints < joints)])
+    y = np.asarray(data.vertices[:, 1], float)
+    return find_legs(data.skeleton, deforming if len(deforming) else None, float(y.min()), float(np.ptp(y)))
+
+
 def _speeds(spec: SceneSpec, table: str, index: int, entry: dict, data, clips: dict, scale: float,
-            chains: list) -> tuple[float, float]:
-    """Walk and run speeds (cm/s): from the file, or measured from the clips' strides (the planted foot; ``chains``:
-    the model's leg chains)."""
+            legs: Legs) -> tuple[float, float]:
+    """Walk and run speeds (cm/s): from the file, or measured from the clips' strides (the planted foot of the
+    model's legs, or of the file's ``feet``)."""
     given = entry.get("speeds", {})
     feet = tuple(entry["feet"]) if "feet" in entry else None
     if feet is None:
-        feet = tuple(data.skeleton.names[c[2]] for c in chains) if len(chains) == 2 else None
+        feet = tuple(data.skeleton.names[j] for j in legs.feet[:2]) if len(legs.feet) >= 2 else None
     out = []
     for gait in ("walk", "run"):
         if gait in given:
@@ -154,8 +186,10 @@ def _speeds(spec: SceneSpec, table: str, index: int, entry: dict, data, clips: d
         elif gait not in clips:
             out.append(out[-1] * 2.0 if out else 0.0)
         elif feet is None or any(f not in data.skeleton for f in feet):
-            raise scene_error(spec, table, index, "feet", "the model's feet are not found by name: give feet = "
-                              "[\"left ankle\", \"right ankle\"] or speeds = { walk = CM_PER_S }")
+            where = "names no joint of the model" if "feet" in entry else "are not found: no two joints that move " \
+                "the skin stand low, apart from the body's middle"
+            raise scene_error(spec, table, index, "feet", f"the model's feet {where}; give feet = [\"left ankle\", "
+                              "\"right ankle\"] or speeds = { walk = CM_PER_S }")
         else:
             out.append(stride_speed(clips[gait], data.skeleton, feet).speed * scale)
     return out[0], out[1]
@@ -192,6 +226,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
     scripted = scene.root.add_component(ScriptedInput(state, script)) if script is not None else None
     rng = np.random.default_rng(int(spec.get("scene", "seed", 7)))
     cache: dict = {}
+    said: set = set()
     game = Playable(scene, None, [], state, camera, None, 0.0, 0.0, scripted,
                     props=list(spec.tables.get("prop", [])), ground={**GROUND, **spec.tables.get("ground", {})},
                     light={**LIGHT, **spec.tables.get("light", {})})
@@ -208,9 +243,9 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
     for table, index, entry in entries:
         data = _model(spec, entry, cache)
         role = entry.get("role", "npc")
-        clips = _clip_names(spec, table, index, entry, data)
+        clips = _clip_names(spec, table, index, entry, data, game.notes, said)
         scale = float(entry.get("scale", 1.0))
-        legs = leg_chains(data.skeleton)
+        legs = legs_of(data)
         walk, run = _speeds(spec, table, index, entry, data, clips, scale, legs) if role in ("player", "npc") \
             else (0.0, 0.0)
         name = entry.get("_name") or ("player" if role == "player" else f"{role}{len(game.characters)}")
@@ -225,8 +260,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             controller = character.add_component(CharacterController(state, lambda: camera.yaw, walk, run))
             actions.animator = configure_animator(character, clips, walk, run, entry.get("upper", "Spine1"))
             game.player, game.walk_speed, game.run_speed = character, walk, run
-            feet = [j[2] for j in legs]
-            game.feet = (feet[0], feet[1]) if len(feet) == 2 else (0, 0)
+            game.feet = (legs.feet[0], legs.feet[1]) if len(legs.feet) >= 2 else (0, 0)
         elif role == "npc":
             controller = character.add_component(WanderingController(
                 character.position, np.random.default_rng(rng.integers(1 << 31)), walk, run,
@@ -240,8 +274,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         if controller is not None:
             controller.use_world(game.world, *capsule_of(data, scale))
             character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
-            if len(legs) == 2:
-                character.add_component(FootIK(game.world.ground_height, legs))
+            if len(legs.chains) == 2:
+                character.add_component(FootIK(game.world.ground_height, legs.chains))
             if role == "npc" and entry.get("tint") is None:
                 game.tints[id(character)] = NPC_TINTS[len(game.npcs) % len(NPC_TINTS)]
         else:  # idle and clip characters stand where they are: obstacles to the others and to the camera
@@ -256,8 +290,11 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         scene.add(character)
     if game.player is not None:
         rig = scene.add(GameObject("camera"))  # after the characters: the arm is placed where they have moved to
+        size = capsule_of(game.player.data, float(game.player.scale[0]))[1]  # the camera fits the player
+        if "distance" not in camera_spec:
+            camera.distance = ARM_PER_HEIGHT * size
         game.follow = rig.add_component(FollowCamera(camera, game.player, height=float(camera_spec.get(
-            "height", 90.0)), smoothing=float(camera_spec.get("smoothing", 0.2)), world=game.world))
+            "height", AIM_PER_HEIGHT * size)), smoothing=float(camera_spec.get("smoothing", 0.2)), world=game.world))
         game.follow.update(0.0)  # the arm as it starts: already clear of what stands behind
         add_looks(game)
     return game

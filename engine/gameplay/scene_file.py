@@ -161,7 +161,14 @@ def _check_entry(spec: SceneSpec, table: str, index: int | None, entry: dict) ->
         if lab and len(lab) < 3:
             missing = next(k for k in ("obj", "weights", "htr") if k not in entry)
             raise _fail(path, text, table, index, lab[0], f"obj, weights and htr go together ({missing} is missing)")
-        files = [entry["model"]] if entry.get("model", "sample") != "sample" else []
+        model = str(entry.get("model", "sample"))
+        if model != "sample" and not model.lower().endswith((".glb", ".gltf", ".fbx")):
+            stem = Path(model).stem
+            lab_keys = (f'obj = "{model}", weights = "{stem}_weights.xml", htr = ["{stem}_walk.htr", ...]'
+                        if model.lower().endswith(".obj") else "obj = ..., weights = ..., htr = [...]")
+            raise _fail(path, text, table, index, "model", f"expected \"sample\" or a .glb, .gltf or .fbx file, got "
+                        f"{model!r}; a character of the lab's three files takes {lab_keys}")
+        files = [model] if model != "sample" else []
         files += [entry[k] for k in ("obj", "weights") if k in entry]
         htr = entry.get("htr", [])
         files += [htr] if isinstance(htr, str) else list(htr)
