@@ -171,7 +171,8 @@ def run_editor_window(character, args) -> int:
         imgui.same_line()
         last = editor.keyed.num_frames - 1
         imgui.set_next_item_width(window.width - 160)
-        changed, frame = imgui.slider_int("##frame", editor.frame, 0, last)
+        shown = editor.playing_frame() if ui["playing"] else editor.frame  # the slider follows playback
+        changed, frame = imgui.slider_int("##frame", shown, 0, last)
         low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
         if changed and not ui["playing"]:
             editor.set_frame(frame)
@@ -185,7 +186,7 @@ def run_editor_window(character, args) -> int:
             colour = imgui.get_color_u32((1.0, 0.8, 0.1, 1.0) if f in chosen else (0.7, 0.7, 0.7, 1.0))
             draw.add_rect_filled((x - 3, bar.y + 1), (x + 3, bar.y + 11), colour)
         imgui.dummy((high.x - low.x, 12))
-        imgui.text(f"frame {editor.frame}/{last}   keys at {editor.keyed.key_frames()[:12]}")
+        imgui.text(f"frame {shown}/{last}   keys at {editor.keyed.key_frames()[:12]}")
         imgui.end()
 
     def manipulate() -> None:

@@ -254,3 +254,30 @@ def test_pinning_a_joint_without_a_limb_above_it_changes_nothing_when_others_mov
     run_edits(editor, parse_edits("pin Hips; pin Spine; select LeftArm; rotate z 30"))
     np.testing.assert_allclose(editor.world()[editor.skeleton.index("Spine")], editor.skeleton.bind_world[
         editor.skeleton.index("Spine")], atol=1e-9)
+
+
+def test_an_ik_solve_selects_what_it_moved_so_that_key_keeps_the_arms_pose(editor, tmp_path):
+    from engine.animation.fk import world_matrices
+    out = tmp_path / "reach.htr"
+    hand = editor.skeleton.index("RightHand")
+    start = editor.world()[hand, :3, 3]
+    target = start + np.array([10.0, 15.0, 12.0])
+    run_edits(editor, parse_edits(f"select RightHand; ik RightHand to {target[0]:.3f} {target[1]:.3f} {target[2]:.3f}; "
+                                  f"key; save {out}"))
+    assert {"RightArm", "RightForeArm"} <= {editor.skeleton.names[j] for j in editor.selected}
+    skeleton, clip = AnimationClip.load(out)
+    frame = editor.frame
+    local = clip.local_matrices(float(frame), loop=False)
+    world = world_matrices(local, skeleton.parents)
+    assert np.linalg.norm(world[skeleton.index("RightHand"), :3, 3] - target) < 0.1
+
+
+def test_the_timeline_follows_playback_and_stopping_keeps_the_frame_it_reached(editor):
+    editor.play(loop=True)
+    seen = []
+    for _ in range(12):
+        editor.character.update(1 / 30)
+        seen.append(editor.playing_frame())
+    assert seen[-1] > seen[0] and len(set(seen)) > 5
+    editor.stop()
+    assert editor.frame == seen[-1]

@@ -1,4 +1,4 @@
-"""Files as people have them (issue #20): a mesh in its file twice, v lines in another order than the weights, a base
+"""Files as people have them: a mesh in its file twice, v lines in another order than the weights, a base
 pose that is no bind pose, FBX and glTF joints that scale unevenly, rigid parts animated by their nodes, instances.
 
 The odd files are made at test time from the project's own sample character or by editing a shared FBX."""
@@ -78,6 +78,7 @@ def test_validate_names_the_duplicated_shell_and_what_still_has_no_weight(tmp_pa
     assert main(["validate", "--obj", str(obj), "--weights", str(WEIGHTS), "--htr", str(WALK), "--bind", "index"]) == 0
     out = capsys.readouterr().out
     assert f"{n} vertices have no weight (they follow the character's root): v {n + 1}, {n + 2}" in out
+    assert f"v {n + 1}–{2 * n} repeat v 1–{n}: the mesh is in the file twice" in out  # from the v lines alone
 
 
 def shuffled(tmp_path):

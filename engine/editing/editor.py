@@ -222,6 +222,8 @@ class Editor:
             self.pending[joint] = (pose.rotations[joint].copy(), pose.translations[joint].copy())
         self.pose()
         self._hold_pins(exclude=joints)
+        # what the solve moved joins the selection, so that the next key keys the limb's new pose
+        self.selected = list(dict.fromkeys([*self.selected, *joints, *self.pending]))
         return float(np.linalg.norm(self.world()[tip, :3, 3] - target))
 
     def pin(self, name: str, pinned: bool = True) -> None:
@@ -321,8 +323,16 @@ class Editor:
         self._applied = data.clips[places[0]]
         return name
 
+    def playing_frame(self) -> int:
+        """The frame the played clip is at (what the timeline shows during playback)."""
+        playback = self.character.animator.playback
+        return min(int(playback.frame), self.keyed.num_frames - 1)
+
     def stop(self) -> None:
+        """Stop playback where it is: editing goes on at that frame."""
+        frame = self.playing_frame() if self.character.animator.enabled else self.frame
         self.character.animator.enabled = False
+        self.frame, self.pending = frame, {}
         self.pose()
 
     def save(self, path: str | Path) -> Path:

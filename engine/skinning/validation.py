@@ -11,7 +11,7 @@ from engine.errors import MismatchError, listed
 from engine.formats.weights import SkinWeights
 from engine.skinning.bind_fit import check_fit
 from engine.skinning.binding import SUM_TOLERANCE, rows_of, weight_table, weighted_rows
-from engine.skinning.vertex_match import duplicate_shell, match_vertices
+from engine.skinning.vertex_match import duplicate_shell, match_vertices, repeated_half
 
 __all__ = ["Report", "validate", "listed"]
 
@@ -69,13 +69,16 @@ def validate(positions: np.ndarray, weights: SkinWeights, skeleton: Skeleton, me
         r.errors.append(f"the weights name vertex {weights.max_index} but {mesh_name} has only {n} vertices")
     if match.mode == "position":
         r.notes.append("the v lines are in another order than the weights' <points>: bound by position")
+    twice = repeated_half(np.asarray(positions, float))
     if len(match.filled):
-        shell = duplicate_shell(match.filled, match.donors)
+        shell = duplicate_shell(match.filled, match.donors) or twice
         if shell:
             r.warnings.append(f"{shell}; the copy's {len(match.filled)} unweighted vertices take the weights of the "
                               "vertices they stand on")
         else:
             r.notes.append(f"{len(match.filled)} unweighted vertices coincide with weighted ones and take their weights")
+    elif twice:
+        r.warnings.append(f"{twice}: every vertex is drawn twice, on the same spot")
     matrix = rows_of(table, match.source)
     sums = np.asarray(matrix.sum(axis=1)).ravel()
     off = (sums > 0) & (np.abs(sums - 1) > SUM_TOLERANCE)

@@ -62,6 +62,19 @@ def duplicate_shell(filled: np.ndarray, donors: np.ndarray) -> str | None:
     return f"v {f[0] + 1}–{f[-1] + 1} repeat v {d[0] + 1}–{d[-1] + 1}: the mesh is in the file twice"
 
 
+def repeated_half(positions: np.ndarray, tolerance: float = 1e-5) -> str | None:
+    """``"v 2375–4748 repeat v 1–2374: the mesh is in the file twice"`` when the second half of the ``v`` lines
+    repeats the first, in order, within ``tolerance`` of the mesh's size (whatever the faces and the weights do),
+    else None."""
+    n = len(positions)
+    if n < 6 or n % 2:
+        return None
+    half = n // 2
+    if np.abs(positions[half:] - positions[:half]).max() > tolerance * max(mesh_size(positions), 1e-12):
+        return None
+    return f"v {half + 1}–{n} repeat v 1–{half}: the mesh is in the file twice"
+
+
 def position_rows(positions: np.ndarray, points: np.ndarray, tolerance: float) -> tuple[np.ndarray, float, int]:
     """For each ``v`` line the nearest weights point, the worst distance, and the ``v`` line that has it."""
     distance, rows = cKDTree(points).query(positions)
