@@ -1,4 +1,4 @@
-"""``python -m engine``: info, pose, validate, bench, convert, export, retarget, handout, grade, docs."""
+"""``python -m engine``: info, pose, validate, bench, convert, export, retarget, weights, handout, grade, docs."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ from engine.cli.report import OneLineParser, run_reporting
 
 
 def build_parser() -> OneLineParser:
-    from engine.cli import bench, convert, docs, export, handout, info, pose, retarget, validate
+    from engine.cli import bench, convert, docs, export, handout, info, pose, retarget, validate, weights
 
     parser = OneLineParser(prog="python -m engine", description=__doc__)
     parser.add_argument("--debug", action="store_true", help="print the traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (info, pose, validate, bench, convert, export, retarget, handout, docs):
+    for module in (info, pose, validate, bench, convert, export, retarget, weights, handout, docs):
         module.add_parser(sub)
     return parser
 

@@ -1,0 +1,120 @@
+"""Automatic skin weights: any mesh and skeleton to the lab's weights file, every vertex weighted, close to an
+artist's weights where a file has them, whatever the scale, loose parts or doubled shells."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from engine.animation.clip import AnimationClip, Skeleton
+from engine.errors import MismatchError
+from engine.formats import read_htr, read_obj, read_weights
+from engine.skinning.auto_weights import compute_weights
+from engine.skinning.weights_error import weight_table, weights_error
+from tests.conftest import ASSETS, ROOT, SHARED
+
+OBJ, WEIGHTS = ASSETS / "guy.obj", ASSETS / "guy_weights.xml"
+CLIPS = [ASSETS / "guy_jab.htr", ASSETS / "guy_walk.htr", ASSETS / "guy_wave.htr"]
+
+
+@pytest.fixture(scope="module")
+def sample():
+    mesh = read_obj(OBJ)
+    skeleton = Skeleton.from_htr(read_htr(CLIPS[0]))
+    faces = mesh.corners[:, 0][mesh.triangles]
+    return mesh.positions.astype(float), faces, skeleton
+
+
+def clips():
+    return [AnimationClip.from_htr(read_htr(c)) for c in CLIPS]
+
+
+def test_the_samples_weights_computed_from_scratch_pose_it_as_its_own_do(sample):
+    points, faces, skeleton = sample
+    ours = compute_weights(points, faces, skeleton)
+    assert np.allclose(ours.sum(axis=1), 1.0) and ((ours > 0).sum(axis=1) <= 4).all() and (ours.sum(axis=1) > 0).all()
+    error = weights_error(points, ours, weight_table(read_weights(WEIGHTS), skeleton, len(points)), skeleton, clips())
+    assert error.mean <= 1.0 and error.p95 <= 3.0, error.line()
+    end_sites = [j for j, n in enumerate(skeleton.names) if n.endswith("_End")]
+    assert end_sites and not ours[:, end_sites].any()  # end sites deform nothing
+
+
+def test_a_shared_maya_characters_weights_computed_pose_it_as_its_artists_do():
+    path = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
+    if not path.exists():
+        pytest.skip("no shared FBX files (set SKINNING_SHARED)")
+    from engine.convert.fbx import convert_fbx
+    character = convert_fbx(path)
+    points, skeleton = character.mesh.positions.astype(float), character.skeleton
+    ours = compute_weights(points, character.mesh.corners[:, 0][character.mesh.triangles], skeleton)
+    theirs = weight_table(character.weights, skeleton, len(points))
+    error = weights_error(points, ours, theirs, skeleton, list(character.exact.values()))
+    assert error.mean <= 1.0 and error.p95 <= 3.0, error.line()
+
+
+def box(center, size):
+    c, s = np.asarray(center, float), np.asarray(size, float) / 2
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s + c
+    f = np.array([(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6),
+                  (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)])
+    return v, f
+
+
+def test_loose_pieces_are_weighted_and_move_with_their_nearest_bone(sample):
+    points, faces, skeleton = sample
+    world = skeleton.bind_world[:, :3, 3]
+    head, hand = world[skeleton.index("Head")], world[skeleton.index("RightHand")]
+    hat_v, hat_f = box(head + [0, 22, 0], [30, 8, 30])
+    sword_v, sword_f = box(hand + [-25, 0, 0], [50, 3, 3])
+    all_v = np.concatenate([points, hat_v, sword_v])
+    all_f = np.concatenate([faces, hat_f + len(points), sword_f + len(points) + 8])
+    weights = compute_weights(all_v, all_f, skeleton)
+    assert (weights.sum(axis=1) > 0.999).all()
+    hat, sword = weights[len(points):len(points) + 8], weights[len(points) + 8:]
+    assert {skeleton.names[j] for j in hat.argmax(axis=1)} <= {"Head", "HeadTop_End", "Neck"}
+    assert {skeleton.names[j] for j in sword.argmax(axis=1)} <= {"RightHand", "RightForeArm"}
+
+
+def test_a_mesh_in_two_shells_weights_both_alike_and_the_result_is_scale_free(sample):
+    points, faces, skeleton = sample
+    doubled = compute_weights(np.concatenate([points, points]), np.concatenate([faces, faces + len(points)]), skeleton)
+    np.testing.assert_allclose(doubled[:len(points)], doubled[len(points):])
+    small = Skeleton(skeleton.names, skeleton.parents, skeleton.bind_local.copy())
+    small.bind_local[:, :3, 3] *= 0.0012  # a 0.2 m character
+    small = Skeleton(small.names, small.parents, small.bind_local)
+    np.testing.assert_allclose(compute_weights(points * 0.0012, faces, small), compute_weights(points, faces, skeleton),
+                               atol=1e-6)
+
+
+def test_bad_inputs_are_refused_or_said_in_one_line(sample):
+    points, faces, skeleton = sample
+    with pytest.raises(MismatchError, match=r"the mesh and the skeleton do not overlap: the mesh spans .* a scale of"):
+        compute_weights(points * 100.0, faces, skeleton, where="big.obj")
+    one = Skeleton(["Only"], np.array([-1]), np.eye(4)[None])
+    assert (compute_weights(points, faces, one) == 1.0).all()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cloud = compute_weights(points[::7], None, skeleton)
+    assert any("no faces: weighted on its points as a cloud" in str(w.message) for w in caught)
+    assert (cloud.sum(axis=1) > 0.999).all()
+
+
+def test_the_written_file_validates_with_the_mesh_and_the_rig_and_plays_in_the_viewer(tmp_path):
+    out = tmp_path / "auto_weights.xml"
+    run = subprocess.run([sys.executable, "-m", "engine", "weights", "--obj", str(OBJ), "--htr", str(CLIPS[0]), "--out",
+                          str(out), "--compare", str(WEIGHTS)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "every one weighted" in run.stdout and "mean " in run.stdout
+    assert read_weights(out).points is not None
+    check = subprocess.run([sys.executable, "-m", "engine", "validate", "--obj", str(OBJ), "--weights", str(out),
+                            "--htr", str(CLIPS[0])], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert check.returncode == 0 and "0 errors" in check.stdout, check.stdout + check.stderr
+    shot = tmp_path / "auto.png"
+    view = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--obj", str(OBJ), "--weights", str(out),
+                           "--htr", str(CLIPS[0]), "--frames", "10", "--size", "96x96", "--screenshot", str(shot)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert view.returncode == 0 and shot.exists(), view.stderr
