@@ -270,6 +270,7 @@ def test_look_at_turns_the_head_to_a_target_within_its_limits_and_no_further():
             assert abs(abs(yaw) - expected) < 1.0
 
 
+@pytest.mark.slow
 def test_an_npc_the_player_comes_near_waves_and_looks_at_the_player():
     game, records = run(SAMPLE_SCENE, "walk-to 390 110 20; wait 2", 10.0)
     npc = min(game.npcs, key=lambda n: np.linalg.norm((n.world_position - game.player.world_position)[[0, 2]]))

@@ -88,6 +88,7 @@ def test_the_handouts_own_readme_commands_install_and_test_in_a_fresh_venv(tmp_p
     assert solved.returncode == 0 and f"{count} passed" in solved.stdout, solved.stdout[-2000:]
 
 
+@pytest.mark.slow
 def test_the_grader_fails_every_stub_with_not_implemented(handout, capsys):
     assert main(["grade", str(handout)]) == 1
     out = capsys.readouterr().out

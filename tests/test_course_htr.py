@@ -36,6 +36,7 @@ def test_the_labs_are_listed(capsys):
     assert out.startswith("skinning ") and "\nhtr " in out and "segment_trs, local_matrices, world_matrices" in out
 
 
+@pytest.mark.slow
 def test_the_stubs_fail_the_viewer_says_so_and_the_solution_gets_full_marks(handout, tmp_path):
     grade = subprocess.run([sys.executable, "-m", "engine", "grade", str(handout)], capture_output=True, text=True,
                            cwd=ROOT, timeout=600)

@@ -143,6 +143,7 @@ def test_info_summarises_fbx_and_gltf(fbx_dir, capsys):
     assert set(json.loads(capsys.readouterr().out)["stacks"]) == {"Default Take", "Base", "Spin", "Wiggle"}
 
 
+@pytest.mark.slow
 def test_the_demo_plays_an_fbx_and_refuses_clips_of_a_rig_it_cannot_match(fbx_dir, tmp_path):
     from PIL import Image
     images = []

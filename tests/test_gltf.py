@@ -127,6 +127,7 @@ def greenman():
     return GREENMAN
 
 
+@pytest.mark.slow
 def test_greenman_all_clips_match_the_gltf_skinning(greenman, tmp_path):
     written = check_against_reference(greenman, tmp_path / "out", every=3)
     assert len([p for p in written if p.suffix == ".htr"]) == 4

@@ -39,6 +39,7 @@ def grade(folder: Path) -> subprocess.CompletedProcess:
                           cwd=ROOT, timeout=600)
 
 
+@pytest.mark.slow
 def test_a_forged_all_pass_report_ending_the_process_scores_nothing(clean_handout, tmp_path):
     forged = ('import json, os, sys\n'
               'print(json.dumps({"checks": [], "submission": []}), flush=True)\n'
@@ -104,6 +105,7 @@ def test_grade_names_a_missing_folder(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'nowhere'}: no such folder"
 
 
+@pytest.mark.slow
 def test_a_normals_only_mistake_is_not_blamed_on_the_positions(clean_handout, tmp_path):
     folder = submission(clean_handout, tmp_path, "normalize_rows", "return v")
     with Sandbox(folder) as student:

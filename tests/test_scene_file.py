@@ -59,6 +59,7 @@ def play(*args) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
+@pytest.mark.slow
 def test_a_scene_of_a_gltf_player_and_fbx_and_lab_characters_plays_and_w_moves_the_player(tmp_path):
     from engine.cli import main
     assert main(["export", "sample", "--gltf", str(tmp_path / "guy.glb")]) == 0

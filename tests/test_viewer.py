@@ -128,6 +128,7 @@ def test_the_wave_framed_keeps_the_whole_character_in_every_frame(tmp_path):
 
 
 @pytest.mark.render
+@pytest.mark.slow
 def test_b_alone_draws_the_joints_over_the_mesh_and_x_alone_shows_them_through_it(tmp_path):
     common = ["--clip", "idle", "--size", "240x240", "--no-texture"]
     plain, bones, xray = (render(tmp_path, n, *common, *extra) for n, extra in
