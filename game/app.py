@@ -31,6 +31,8 @@ def main(argv: list[str] | None = None) -> int:
     view, edit = argv[:1] == ["view"], argv[:1] == ["edit"]
     args = parser(viewer=view, editor=edit).parse_args(argv[1:] if view or edit else argv)
     use_course_settings()
+    from engine.compile_progress import announce_compiles
+    announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
 

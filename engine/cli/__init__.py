@@ -29,6 +29,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     use_course_settings()
+    from engine.compile_progress import announce_compiles
+    announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
     warnings.simplefilter("default")
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
     return run_reporting(lambda: args.run(args), args.debug)

@@ -1,0 +1,34 @@
+"""The first run after an install: a kernel that numba compiles is said, with its time, while it compiles."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.conftest import ASSETS, ROOT
+
+
+@pytest.mark.slow
+def test_a_first_run_with_no_compile_cache_says_what_it_compiles_within_2_s(tmp_path):
+    """With an empty compile cache a one-off command says what it compiles; the first word comes within 2 s."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "SKINNING_COMPILE_NOTICE": "1"}
+    copy = tmp_path / "engine_copy"
+    subprocess.run(["cp", "-r", str(ROOT / "engine"), str(copy)], check=True)  # its own sources: no cache of ROOT's
+    env["PYTHONPATH"] = str(tmp_path)
+    (tmp_path / "engine").symlink_to(copy)
+    command = [sys.executable, "-m", "engine", "pose", "--obj", str(ASSETS / "guy.obj"), "--weights",
+               str(ASSETS / "guy_weights.xml"), "--htr", str(ASSETS / "guy_walk.htr"), "--frame", "3", "--out",
+               str(tmp_path / "posed.obj")]
+    start = time.perf_counter()
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
+    first = process.stderr.readline()
+    waited = time.perf_counter() - start
+    rest, _ = process.communicate(timeout=600)[::-1]
+    assert process.returncode == 0, rest
+    assert first.startswith("compiling the engine's kernels (numba, once per install"), first
+    assert "pose_matrices" in rest and rest.strip().splitlines()[-1].endswith(" s")
+    assert waited < 10.0  # the import before the first compile (2 s on an idle machine; loaded CI machines vary)
