@@ -61,7 +61,7 @@ def test_joints_match_exactly_then_by_normalised_name_then_by_a_map():
 def test_a_rig_renamed_and_reoriented_gets_the_same_world_joint_positions():
     skeleton, walk = sample()
     target = reoriented(skeleton)
-    out, joints = retarget(walk, skeleton, target)
+    out, joints = retarget(walk, skeleton, target, keep_feet=False)  # the transfer alone, exactly
     assert joints.matched == len(target)
     error = np.abs(worlds(out, target)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
     assert error <= 1e-6 * height(skeleton), error
@@ -75,7 +75,7 @@ def test_bones_half_as_long_again_scale_the_root_path_and_keep_the_rotations():
     walk = walk.reordered(skeleton.names)
     walk.translations[:, 0] += np.linspace([0, 0, 0], [0, 0, 60], walk.num_frames)  # the hips travel 60 cm
     walk.__dict__.pop("packed_tracks", None)
-    out, _ = retarget(walk, skeleton, big)
+    out, _ = retarget(walk, skeleton, big, keep_feet=False)
     a, b = worlds(walk, skeleton), worlds(out, big)
     np.testing.assert_allclose(b[:, 0, :3, 3], 1.5 * a[:, 0, :3, 3], atol=1e-9)
     np.testing.assert_allclose(b[..., :3, :3], a[..., :3, :3], atol=1e-9)
@@ -94,20 +94,19 @@ def other_proportions():
     return skeleton, walk, Skeleton(skeleton.names, skeleton.parents.copy(), local)
 
 
-def test_keep_feet_holds_the_contact_ankle_at_its_height_on_another_build():
+def test_keep_feet_puts_the_contact_foot_on_the_ground_on_another_build():
     skeleton, walk, target = other_proportions()
     source = worlds(walk, skeleton)
+    joints = match_joints(target.names, skeleton.names)
     for keep, bound in ((False, None), (True, 1.0)):
         out, _ = retarget(walk, skeleton, target, keep_feet=keep)
         w = worlds(out, target)
-        worst = 0.0
-        for hip, knee, ankle in leg_chains(target):
-            contact = source[:, ankle, 1, 3] <= source[:, ankle, 1, 3].min() + 2.0
-            worst = max(worst, float(np.abs(w[contact, ankle, 1, 3] - target.bind_world[ankle, 1, 3]).max()))
+        for hip, knee, _ in leg_chains(target):
             lengths = np.linalg.norm(w[:, knee, :3, 3] - w[:, hip, :3, 3], axis=1)
             assert np.ptp(lengths) < 1e-6  # bone lengths stay the target's
+        worst = contact_feet_error(out, target, source, joints)
         if bound is None:
-            assert worst > 2.0  # without IK the longer shins sink or float the stance foot
+            assert worst > 2.0  # without contact the longer shins sink or float the stance foot
         else:
             assert worst <= bound, worst
 
@@ -116,10 +115,10 @@ def test_a_source_with_a_zero_base_pose_takes_its_hip_height_from_its_frames(tmp
     from tests.test_wild import zero_base_htr
     skeleton, walk = sample()
     zero_skeleton, zero_walk = AnimationClip.load(zero_base_htr(tmp_path / "zero.htr"))
-    out, joints = retarget(zero_walk, zero_skeleton, skeleton)
+    out, joints = retarget(zero_walk, zero_skeleton, skeleton, keep_feet=False)
     assert joints.matched == len(skeleton)
     hips = worlds(out, skeleton)[:, 0, 1, 3]
-    assert abs(hips[0] - skeleton.bind_world[0, 1, 3]) < 1e-6  # its first frame's hips: this rig's hip height
+    assert np.abs(hips - worlds(walk, skeleton)[:, 0, 1, 3]).max() < 0.5  # the walk's own hips, from its frames
     np.testing.assert_allclose(worlds(out, skeleton)[..., :3, :3], worlds(walk, skeleton)[..., :3, :3], atol=1e-9)
 
 
@@ -232,3 +231,68 @@ def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_p
         guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [WALK, clip])
     assert edge_stretch(guy, 1) < 5.0  # the lab's own jab reaches 3x
     assert read_htr(WALK).num_frames > 0
+
+
+def contact_feet_error(out: AnimationClip, target: Skeleton, source_world: np.ndarray, joints) -> float:
+    """The largest distance of a target foot's lowest joint from its bind clearance, where the source's is down."""
+    from engine.animation.retarget import _descendants
+    world = worlds(out, target)
+    worst = 0.0
+    for _, _, ankle in leg_chains(target):
+        height = source_world[:, joints.source[ankle], 1, 3]
+        contact = height <= height.min() + 2.0
+        foot = _descendants(target, ankle)
+        lowest = world[contact][:, foot, 1, 3].min(axis=1)
+        worst = max(worst, float(np.abs(lowest - target.bind_world[foot, 1, 3].min()).max()))
+    return worst
+
+
+@pytest.mark.parametrize("source, target", [("sample", "lab"), ("lab", "sample"), ("run", "lab")])
+def test_retargeted_feet_touch_the_targets_ground_where_the_sources_do(source, target):
+    if not (LAB / "jab.HTR").exists():
+        pytest.skip("no lab files")
+    files = {"sample": ASSETS / "guy_walk.htr", "run": ASSETS / "guy_run.htr", "lab": LAB / "jab.HTR"}
+    s_skeleton, s_clip = AnimationClip.load(files[source])
+    t_skeleton, _ = AnimationClip.load(files[target])
+    out, joints = retarget(s_clip, s_skeleton, t_skeleton)
+    assert contact_feet_error(out, t_skeleton, worlds(s_clip, s_skeleton), joints) < 3.0
+    without, _ = retarget(s_clip, s_skeleton, t_skeleton, keep_feet=False)
+    assert contact_feet_error(without, t_skeleton, worlds(s_clip, s_skeleton), joints) > 3.0  # what contact mends
+
+
+def test_an_in_place_cycle_keeps_its_stride_with_its_feet_on_the_ground():
+    from engine.animation.stride import stride_speed
+    skeleton, walk = sample()
+    out, _ = retarget(walk, skeleton, skeleton)
+    assert stride_speed(out, skeleton).speed == pytest.approx(stride_speed(walk, skeleton).speed, rel=0.03)
+
+
+def test_a_z_up_source_in_metres_lands_upright_on_a_y_up_rig_in_centimetres():
+    """The sample's rig and walk under a root turned Z up and scaled to metres (as an exporter's armature does)."""
+    skeleton, walk = sample()
+    change = np.eye(4)
+    change[:3, :3] = 0.01 * quat_to_matrix(euler_to_quat(np.array([90.0, 0.0, 0.0]), "XYZ"))
+    local = skeleton.bind_local.copy()
+    local[0] = change @ local[0]
+    z_up = Skeleton(skeleton.names, skeleton.parents.copy(), local)
+    walk = walk.reordered(skeleton.names)
+    frames = walk.frame_matrices().copy()
+    frames[:, 0] = change @ frames[:, 0]
+    from engine.maths import polar
+    translations, rotations, stretch = polar(frames)
+    scales = np.ones(frames.shape[:2])
+    scales[:, 0] = 0.01
+    clip = AnimationClip("z_up", walk.fps, translations, rotations, scales, list(skeleton.names))
+    assert abs(worlds(clip, z_up)[0, 0, 2, 3] - 0.01 * worlds(walk, skeleton)[0, 0, 1, 3]) < 1e-9  # its hips: z up, m
+    out, _ = retarget(clip, z_up, skeleton, keep_feet=False)
+    error = np.abs(worlds(out, skeleton)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-6 * height(skeleton), error
+
+
+def test_a_result_whose_hips_fly_off_is_a_warning_naming_the_joint_and_the_frame():
+    skeleton, walk = sample()
+    walk = walk.reordered(skeleton.names)
+    walk.translations[:, 0, 1] += np.linspace(0, 40_000, walk.num_frames)  # 400 m up by its last frame
+    walk.__dict__.pop("packed_tracks", None)
+    with pytest.warns(UserWarning, match=r"the hips \(Hips\) leave the target's height by \d+ cm at frame \d+"):
+        retarget(walk, skeleton, skeleton, keep_feet=False)

@@ -128,21 +128,89 @@ def source_hip_height(source: Skeleton, world: np.ndarray, hip: int) -> tuple[np
     return rest, float(rest[1])
 
 
+def _spine_child(skeleton: Skeleton, hip: int) -> int | None:
+    """The hip's child with the most joints below it: where the spine goes (the legs are smaller subtrees)."""
+    parents = np.asarray(skeleton.parents)
+    size = np.ones(len(parents), np.int64)
+    for j in range(len(parents) - 1, -1, -1):
+        if parents[j] >= 0:
+            size[parents[j]] += size[j]
+    children = np.flatnonzero(parents == hip)
+    return int(children[np.argmax(size[children])]) if len(children) else None
+
+
+def up_rotation(skeleton: Skeleton, hip: int, world: np.ndarray | None = None) -> np.ndarray:
+    """The 4x4 rotation that turns the rig's up (from its hips to its spine, in its bind pose, or in ``world``'s
+    first frame when the bind pose has no size) onto +y: the identity for a Y-up rig."""
+    spine = _spine_child(skeleton, hip)
+    joints = skeleton.bind_world if world is None else world[0]
+    if spine is None:
+        return np.eye(4)
+    up = joints[spine, :3, 3] - joints[hip, :3, 3]
+    if np.linalg.norm(up) < 1e-9:
+        return np.eye(4)
+    up = up / np.linalg.norm(up)
+    if up[1] > 0.9:  # a Y-up rig (a spine leaning forward is still up): kept as it is
+        return np.eye(4)
+    axis = np.cross(up, [0.0, 1.0, 0.0])
+    sin, cos = float(np.linalg.norm(axis)), float(up[1])
+    out = np.eye(4)
+    if sin < 1e-9:  # upside down: half a turn about x
+        out[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        return out
+    k = axis / sin
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    out[:3, :3] = np.eye(3) + sin * cross + (1 - cos) * cross @ cross
+    return out
+
+
+def leg_length(skeleton: Skeleton, world: np.ndarray) -> float:
+    """The rig's mean leg length, hip to knee to ankle, in ``world`` (0 when no legs are found)."""
+    chains = leg_chains(skeleton) or _geometric_chains(skeleton)
+    if not chains:
+        return 0.0
+    p = world[:, :3, 3]
+    return float(np.mean([np.linalg.norm(p[k] - p[h]) + np.linalg.norm(p[a] - p[k]) for h, k, a in chains]))
+
+
+def _lowest(world: np.ndarray) -> float:
+    """The lowest joint's height: where a rig's ground is."""
+    return float(world[..., 1, 3].min())
+
+
 def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: dict[str, str] | None = None,
-             keep_feet: bool = False, name: str | None = None) -> tuple[AnimationClip, JointMap]:
-    """``clip`` (of the ``source`` rig) as a clip of the ``target`` rig, and the joint map used."""
+             keep_feet: bool = True, name: str | None = None) -> tuple[AnimationClip, JointMap]:
+    """``clip`` (of the ``source`` rig) as a clip of the ``target`` rig, and the joint map used.
+
+    The source is first turned Y-up (its hips-to-spine direction), its hips' path carried in the target's units
+    (the ratio of the hip heights above each rig's ground) from where the target's bind pose stands. With
+    ``keep_feet`` (the default) the target's feet touch its ground where the source's touch theirs: the hips are
+    moved up or down so that the lowest foot in contact stands at its bind height, and each contact foot is held
+    there by two-bone IK."""
     joints = match_joints(target.names, source.names, mapping)
     clip = clip.reordered(source.names)
     frames = clip.num_frames
-    s_world = world_from_local(clip.frame_matrices(), source.parents)  # (F,Js,4,4)
-    s_rot = _rotations(s_world)
-    s_bind = _rotations(source.bind_world)
-    t_bind = _rotations(target.bind_world)
     hip = _hip(target, joints)
     s_hip = int(joints.source[hip])
-    s_rest, s_height = source_hip_height(source, s_world, s_hip)
+    s_world = world_from_local(clip.frame_matrices(), source.parents)  # (F,Js,4,4)
+    size = float(np.ptp(source.bind_world[:, :3, 3], axis=0).max()) if len(source) > 1 else 0.0
+    up = up_rotation(source, s_hip, None if size > 0 else s_world)
+    s_world = up @ s_world
+    s_bind_world = up @ source.bind_world
+    s_rot = _rotations(s_world)
+    s_bind = _rotations(s_bind_world)
+    t_bind = _rotations(target.bind_world)
+    s_ground = _lowest(s_bind_world) if size > 0 else _lowest(s_world[:1])
+    s_rest = s_bind_world[s_hip, :3, 3] if size > 0 else s_world[0, s_hip, :3, 3]
+    s_height = float(s_rest[1] - s_ground)
     t_rest = target.bind_world[hip, :3, 3]
-    scale = float(t_rest[1] / s_height) if abs(s_height) > 1e-6 else 1.0
+    t_ground = _lowest(target.bind_world)
+    s_leg = leg_length(source, s_bind_world if size > 0 else s_world[0])
+    t_leg = leg_length(target, target.bind_world)
+    if s_leg > 1e-6 and t_leg > 1e-6:  # legs measure a rig whatever pose it is bound in (a crouch, a T-pose)
+        scale = t_leg / s_leg
+    else:
+        scale = float((t_rest[1] - t_ground) / s_height) if abs(s_height) > 1e-6 else 1.0
     bind_t, bind_q, _ = polar(target.bind_local)
     world_q = np.zeros((frames, len(target), 4))
     world = np.zeros((frames, len(target), 4, 4))
@@ -159,10 +227,10 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
             world_q[:, j] = quat_multiply(parent_q, bind_q[j])
         local_q[:, j] = quat_multiply(parent_q * conj, world_q[:, j])
         parent_world = world[:, p] if p >= 0 else np.tile(np.eye(4), (frames, 1, 1))
-        if j == hip:  # the hips travel as the source's do, scaled to this rig's size
+        if j == hip:  # the hips travel as the source's do, scaled to this rig's size, from its bind pose's place
             path = s_world[:, s_hip, :3, 3]
             position = np.empty_like(path)
-            position[:, 1] = scale * path[:, 1]
+            position[:, 1] = t_ground + scale * (path[:, 1] - s_ground)
             position[:, [0, 2]] = t_rest[[0, 2]] + scale * (path[:, [0, 2]] - s_rest[[0, 2]])
             local_t[:, j] = np.einsum("fij,fj->fi", invert_affine(parent_world)[:, :3, :3], position) + \
                 invert_affine(parent_world)[:, :3, 3]
@@ -170,8 +238,108 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
     out = AnimationClip(name or clip.name, clip.fps, local_t, _hemisphere(local_q), np.ones((frames, len(target))),
                         list(target.names))
     if keep_feet:
-        plant_feet(out, target, world, s_world, joints)
+        def carry(points: np.ndarray) -> np.ndarray:  # a source point as the hips' path is carried
+            moved = np.empty_like(points)
+            moved[:, 1] = t_ground + scale * (points[:, 1] - s_ground)
+            moved[:, [0, 2]] = t_rest[[0, 2]] + scale * (points[:, [0, 2]] - s_rest[[0, 2]])
+            return moved
+        ground_feet(out, target, world, s_world, joints, hip, carry)
+        plant_feet(out, target, world, s_world, joints, carry)
+    warn_if_astray(out, target, hip, s_world, s_hip, source, name or clip.name)
     return out, joints
+
+
+def _contacts(target: Skeleton, s_world: np.ndarray, joints: JointMap) -> list[tuple[tuple[int, int, int], np.ndarray]]:
+    """Each target leg chain whose ankle has a source, with the frames its source ankle is in contact."""
+    out = []
+    for chain in leg_chains(target) or [tuple(c) for c in _geometric_chains(target)]:
+        s_ankle = int(joints.source[chain[2]])
+        if s_ankle < 0:
+            continue
+        height = s_world[:, s_ankle, 1, 3]
+        out.append((chain, height <= height.min() + CONTACT_HEIGHT))
+    return out
+
+
+def _geometric_chains(target: Skeleton) -> list:
+    from engine.animation.legs import find_legs
+    return find_legs(target).chains
+
+
+def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,
+                hip: int, carry=None) -> None:
+    """Move the hips up or down, frame by frame, so that the highest target foot whose source ankle is in contact
+    touches the ground as it does in the bind pose (its lowest joint, the ankle or a toe, at its bind height;
+    between contacts the move is interpolated): no sinking, no floating, and the legs can reach their plants.
+    ``world`` follows."""
+    legs = _contacts(target, s_world, joints)
+    if not legs:
+        return
+    frames = clip.num_frames
+    need = np.full(frames, np.inf)
+    for (leg_hip, knee, ankle), contact in legs:
+        foot = _descendants(target, ankle)  # the ankle, the toes below it: the lowest of them is what touches
+        deficit = target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)
+        if carry is not None:  # and low enough for the leg to reach where its foot will be planted
+            s_ankle = int(joints.source[ankle])
+            goal = world[:, ankle, :3, 3].copy()
+            goal[:, [0, 2]] = carry(s_world[:, s_ankle, :3, 3])[:, [0, 2]]
+            goal[:, 1] += deficit
+            reach = 0.999 * (np.linalg.norm(target.bind_world[knee, :3, 3] - target.bind_world[leg_hip, :3, 3])
+                             + np.linalg.norm(target.bind_world[ankle, :3, 3] - target.bind_world[knee, :3, 3]))
+            across = np.linalg.norm(world[:, leg_hip, [0, 2], 3] - goal[:, [0, 2]], axis=1)
+            room = np.sqrt(np.maximum(reach**2 - across**2, 0.0))
+            deficit = np.minimum(deficit, goal[:, 1] + room - world[:, leg_hip, 1, 3])
+        need = np.where(contact, np.minimum(need, deficit), need)  # down to the foot that floats most: the IK
+        # bends the knee of one that would then sink (a leg can always shorten, never lengthen)
+    known = np.isfinite(need)
+    if not known.any():
+        return
+    offset = np.interp(np.arange(frames), np.flatnonzero(known), need[known])
+    below = _descendants(target, hip)
+    world[:, below, 1, 3] += offset[:, None]
+    parent = target.parents[hip]
+    above = world[:, parent, :3, :3] if parent >= 0 else np.tile(np.eye(3), (frames, 1, 1))
+    clip.translations[:, hip] += np.einsum("fji,fj->fi", above, np.column_stack([np.zeros(frames), offset,
+                                                                                  np.zeros(frames)]))
+    clip.__dict__.pop("packed_tracks", None)
+
+
+def _descendants(skeleton: Skeleton, joint: int) -> np.ndarray:
+    inside = np.zeros(len(skeleton), bool)
+    inside[joint] = True
+    for j, p in enumerate(skeleton.parents):  # parents come first
+        if p >= 0 and inside[p]:
+            inside[j] = True
+    return np.flatnonzero(inside)
+
+
+def warn_if_astray(clip: AnimationClip, target: Skeleton, hip: int, s_world: np.ndarray, s_hip: int,
+                   source: Skeleton, name: str) -> None:
+    """Warn of a result whose hips leave the target's height range by more than its body length, or lie flat
+    where the source's stand (naming the joint and the frame)."""
+    import warnings
+    world = world_from_local(clip.frame_matrices(), target.parents)
+    body = float(np.ptp(target.bind_world[:, :3, 3], axis=0).max()) or 1.0
+    height = world[:, hip, 1, 3]
+    rest = target.bind_world[hip, 1, 3]
+    away = np.abs(height - rest)
+    if away.max() > body:
+        frame = int(np.argmax(away))
+        warnings.warn(f"{name}: the hips ({target.names[hip]}) leave the target's height by {away[frame]:.0f} cm at "
+                      f"frame {frame} (its body is {body:.0f} cm): is the source in other units, or another up axis?",
+                      stacklevel=3)
+    t_spine, s_spine = _spine_child(target, hip), _spine_child(source, s_hip)
+    if t_spine is None or s_spine is None:
+        return
+    def tilt(w, a, b):
+        d = w[:, b, :3, 3] - w[:, a, :3, 3]
+        return d[:, 1] / np.maximum(np.linalg.norm(d, axis=1), 1e-12)
+    flat = (tilt(world, hip, t_spine) < 0.5) & (tilt(s_world, s_hip, s_spine) > 0.8)
+    if flat.any():
+        frame = int(np.argmax(flat))
+        warnings.warn(f"{name}: the spine ({target.names[t_spine]}) lies flat at frame {frame} where the source's "
+                      "stands upright", stacklevel=3)
 
 
 def _hemisphere(q: np.ndarray) -> np.ndarray:
@@ -197,28 +365,24 @@ def leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
     return chains
 
 
-def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray,
-               joints: JointMap) -> None:
-    """Hold each target ankle still, at its bind height, while the matching source ankle is in contact; the leg
-    is solved by two-bone IK in place (the knee bends towards where it pointed, the foot keeps its orientation).
-    ``world`` and ``s_world`` (F,J,4,4): the clip's joints on the target and the source clip's on its own rig (the
-    legs are separate chains, so solving one leaves the other's world matrices as they are)."""
-    for hip, knee, ankle in leg_chains(target):
-        s_ankle = int(joints.source[ankle])
-        if s_ankle < 0:
+def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,
+               carry=None) -> None:
+    """While a source ankle is in contact, put the target's where the source's goes, carried as the hips' path is
+    (``carry``: source world points → target world points; a planted foot of a clip that travels stays still, one of
+    an in-place cycle slides back as its source's does), its lowest joint (the ankle or a toe) on the ground as in
+    the bind pose. The leg is solved by two-bone IK (the knee bends towards where it pointed, the foot keeps its
+    orientation). ``world`` and ``s_world`` (F,J,4,4): the clip's joints on the target and the source clip's on its
+    own rig (the legs are separate chains, so solving one leaves the other's world matrices as they are)."""
+    for (hip, knee, ankle), contact in _contacts(target, s_world, joints):
+        if not contact.any():
             continue
-        height = s_world[:, s_ankle, 1, 3]
-        contact = height <= height.min() + CONTACT_HEIGHT
+        s_ankle = int(joints.source[ankle])
+        foot = _descendants(target, ankle)
         goal = world[:, ankle, :3, 3].copy()
-        start = None
-        for f in range(clip.num_frames):
-            if contact[f] and start is None:
-                start = f
-            if not contact[f]:
-                start = None
-                continue
-            goal[f, [0, 2]] = world[start, ankle, [0, 2], 3]
-            goal[f, 1] = target.bind_world[ankle, 1, 3]
+        if carry is not None:
+            goal[:, [0, 2]] = carry(s_world[:, s_ankle, :3, 3])[:, [0, 2]]
+        goal[:, 1] += target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)
+        goal[~contact] = world[~contact, ankle, :3, 3]
         pole = world[:, knee, :3, 3] + (world[:, knee, :3, 3] - 0.5 * (world[:, hip, :3, 3] + world[:, ankle, :3, 3]))
         q_hip, q_knee = two_bone_rotations(world[:, hip, :3, 3], world[:, knee, :3, 3], world[:, ankle, :3, 3], goal, pole)
         q_hip[~contact] = [0.0, 0.0, 0.0, 1.0]
@@ -231,4 +395,5 @@ def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world
     clip.__dict__.pop("packed_tracks", None)  # the tracks changed
 
 
-__all__ = ["JointMap", "match_joints", "normalised", "retarget", "plant_feet", "leg_chains"]
+__all__ = ["JointMap", "match_joints", "normalised", "retarget", "plant_feet", "ground_feet", "leg_chains",
+           "up_rotation"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import tomllib
 from pathlib import Path
 
@@ -18,7 +19,10 @@ def add_parser(sub) -> None:
     p.add_argument("--clip", dest="name", help="which animation of an FBX/glTF clip file (default: the first)")
     p.add_argument("--map", type=Path, metavar="FILE.toml", help="joint names the names alone do not match: "
                    "target = \"source\" lines")
-    p.add_argument("--keep-feet", action="store_true", help="feet in contact stay planted (two-bone IK)")
+    p.add_argument("--keep-feet", action=argparse.BooleanOptionalAction, default=True,
+                   help="where the source's feet touch its ground the target's touch its own: the hips moved up or "
+                        "down, the contact feet placed by two-bone IK (the default; --no-keep-feet: the joints' turns "
+                        "alone)")
     p.add_argument("--fps", type=frame_rate, default=30.0, help="sampling rate of an FBX/glTF clip")
     p.add_argument("--verbose", action="store_true", help="list every joint and where its motion comes from")
     p.set_defaults(run=run)
