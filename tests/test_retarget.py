@@ -157,7 +157,7 @@ def test_retarget_writes_an_htr_that_plays_the_same_poses(tmp_path, capsys):
                                                  np.ones((1, len(target))), target.names)), tmp_path / "rig.htr")
     (tmp_path / "map.toml").write_text('"mixamorig:LeftToeEnd" = "LeftToe_End"\n')
     assert main(["retarget", str(WALK), "--to", str(tmp_path / "rig.htr"), "--out", str(tmp_path / "walk.htr"),
-                 "--map", str(tmp_path / "map.toml"), "--verbose"]) == 0
+                 "--map", str(tmp_path / "map.toml"), "--verbose", "--no-keep-feet"]) == 0
     out = capsys.readouterr().out
     assert "retargeted: 27 of 27 joints matched (" in out and "1 map" in out
     assert "  mixamorig:Hips ← Hips (name)" in out
