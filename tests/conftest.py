@@ -10,12 +10,15 @@ from pathlib import Path
 import numpy as np
 import pyglet
 import pytest
+from hypothesis import settings
 
 from engine.formats.htr import HTRFile
 from engine.formats.obj import OBJMesh
 from engine.formats.weights import JointWeights, SkinWeights
 
 pyglet.options["headless"] = True  # in-process renders use EGL; windowed runs are child processes
+settings.register_profile("project", database=None)  # hypothesis keeps no example database in the repository
+settings.load_profile("project")
 
 ROOT = Path(__file__).resolve().parents[1]
 # the third-party files (lab/, gltf/, fbx/): ../shared beside the project, or wherever SKINNING_SHARED says

@@ -15,7 +15,7 @@ def test_the_api_pages_build_with_no_warnings(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "warning" not in out and (tmp_path / "api" / "index.html").exists()
     for package in PACKAGES:
-        page = tmp_path / "api" / (package.replace(".", "/") + (".html" if "." in package else ".html"))
+        page = tmp_path / "api" / (package.replace(".", "/") + ".html")
         assert page.exists() or (tmp_path / "api" / package.replace(".", "/") / "index.html").exists(), package
 
 

@@ -14,7 +14,7 @@ import pytest
 from engine.animation import fk
 from engine.cli import main
 from engine.course import htr_grader
-from engine.maths import euler_to_quat, quat_multiply, quat_to_matrix
+from engine.maths import euler_to_quat, quat_multiply
 from tests.conftest import ROOT
 
 
@@ -105,4 +105,3 @@ def test_each_usual_mistake_is_named(reference, expected):
               htr_grader.check_world_matrices(htr_grader._student(student), reference)]
     failed = [c for c in checks if not c.passed]
     assert len(failed) == 1 and expected in failed[0].message, [(c.piece, c.message) for c in failed]
-    assert quat_to_matrix is not None

@@ -57,9 +57,19 @@ def test_rigid_cases_are_the_same_for_both_methods():
     same = np.repeat(m[:1], 3, axis=0)  # every joint moved by the same transform
     joints, weights = np.tile([0, 1, 2], (50, 1)), rng.dirichlet([1, 1, 1], 50)
     assert np.abs(dq.skin(p, n, joints, weights, same)[0] - (p @ m[0, :3, :3].T + m[0, :3, 3])).max() < 1e-9
-    character, _ = tube([0, 0, 0])  # the character's paths, in float32
+    character, _ = tube([0, 0, 0])  # the character's paths, in float32, the whole tube turned and moved as one
+    bind = character.data.bind_rows[:, :3].astype(np.float64)
     for path in ("tree", "palette"):
-        assert np.abs(posed(character, "dq", path) - posed(character, "linear", path)).max() < 1e-4
+        out = {}
+        for method in ("dq", "linear"):
+            character.skinning_method, character.skinning_path = method, path
+            character.animator.apply_pose()
+            character.joints[0].rotation = euler_to_quat(np.array([70.0, -40.0, 25.0]), "ZYX")
+            character.joints[0].position = (12.0, -4.0, 30.0)
+            character.draw()
+            out[method] = character.vertices[:, :3].astype(np.float64)
+        assert np.abs(out["linear"] - bind).max() > 10.0  # far from the rest pose, where the two agree by definition
+        assert np.abs(out["dq"] - out["linear"]).max() < 1e-3, path
 
 
 def test_a_scaled_joint_goes_through_phase_one_on_the_tree_and_palette_paths():

@@ -156,3 +156,6 @@ def test_greenman_round_trip_renders(greenman, tmp_path):
     run = subprocess.run([sys.executable, "-m", "game", "--headless", "--gltf", str(greenman), "--size", "160x120",
                           "--screenshot", str(direct)], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert run.returncode == 0, run.stderr
+    straight = np.asarray(Image.open(direct).convert("RGB")).astype(int)  # the file itself, not its lab files
+    green = (straight[..., 1] > straight[..., 0] + 30) & (straight[..., 1] > straight[..., 2] + 30)
+    assert green.mean() > 0.05

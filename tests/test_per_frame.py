@@ -88,8 +88,9 @@ def test_sampling_and_crossfading_equal_the_numpy_slerp():
     np.testing.assert_allclose(pose.translations, 0.75 * clip.translations[1] + 0.25 * clip.translations[3], atol=1e-12)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def guy():
+    """A fresh sample character for each test: the tests change its clip and its path."""
     return load_sample()
 
 
@@ -269,7 +270,7 @@ def raylib_command(*args):
     try:
         import pyray  # noqa: F401
     except ImportError:
-        pytest.skip("raylib (pyray) is not installed: pip install -e '.[bench]'")
+        pytest.fail("raylib (pyray) is not installed, though .[test] installs it: pip install -e '.[test]'")
     command = [sys.executable, "-m", "engine.cli.raylib_peer", *args]
     if not os.environ.get("DISPLAY"):
         if shutil.which("xvfb-run") is None:

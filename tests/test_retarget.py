@@ -11,7 +11,6 @@ from engine.animation.clip import AnimationClip, Skeleton, world_from_local
 from engine.animation.ik import rotate, two_bone_rotations
 from engine.animation.retarget import leg_chains, match_joints, normalised, retarget
 from engine.cli import main
-from engine.formats.htr import read_htr
 from engine.maths import euler_to_quat, quat_to_matrix
 from tests.conftest import ASSETS, LAB, SHARED
 
@@ -230,7 +229,6 @@ def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_p
         warnings.simplefilter("ignore")
         guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [WALK, clip])
     assert edge_stretch(guy, 1) < 5.0  # the lab's own jab reaches 3x
-    assert read_htr(WALK).num_frames > 0
 
 
 def contact_feet_error(out: AnimationClip, target: Skeleton, source_world: np.ndarray, joints) -> float:

@@ -18,7 +18,11 @@ def largest_within(frame_ms: Callable[[int], float], start: int = 4, limit: int 
             high = n
             break
         low, low_ms, n = n, ms, n * 2
-    high = high or limit
+    if high is None:  # every doubling fitted: the limit itself, if it fits too, is the answer
+        ms = frame_ms(limit)
+        if ms <= budget:
+            return limit, ms
+        high = limit
     while high - low > max(1, low // 32):
         mid = (low + high) // 2
         ms = frame_ms(mid)
