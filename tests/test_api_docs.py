@@ -1,4 +1,4 @@
-"""The API reference (issue #24): the pages build with pdoc with no warnings, and every public name has a docstring."""
+"""The API reference: the pages build with pdoc with no warnings, and every public name has a docstring."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""FBX files broken the ways people's files are (issue #22), made at test time by editing the shared ASCII FBX files:
+"""FBX files broken the ways people's files are, made at test time by editing the shared ASCII FBX files:
 each is one line naming the file and what is wrong, exit 1, nothing written; or read, with a warning saying what
 was left out."""
 

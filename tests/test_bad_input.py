@@ -1,4 +1,4 @@
-"""Bad input, round 3 (issue #22): names an HTR cannot hold, output paths that cannot be written, files from the
+"""Bad input, round 3: names an HTR cannot hold, output paths that cannot be written, files from the
 wild that are read with a warning, messages that name the right file, and the viewer's keys on files that lack a
 texture or a mesh."""
 
@@ -137,7 +137,7 @@ def test_a_clip_for_another_skeleton_is_named_whatever_the_order_of_the_flags(tm
     if order == "foreign first":
         clips.reverse()
     view = run("game", "view", "--headless", *SAMPLE, "--htr", clips[0], "--htr", clips[1], "--frames", "1")
-    assert view.returncode == 0, view.stderr  # the foreign clip is retargeted (#21), and the line names its file
+    assert view.returncode == 0, view.stderr  # the foreign clip is retargeted, and the line names its file
     assert f"warning: {tmp_path / 'foreign.htr'}: a clip for another rig (25 joints): retargeted: 25 of 27" in view.stderr
     alone = run("game", "view", "--headless", *SAMPLE, "--htr", str(tmp_path / "foreign.htr"), "--frames", "1")
     assert alone.returncode == 1 and alone.stderr.strip().startswith(

@@ -1,4 +1,4 @@
-"""The scene as a player meets it (issue #23): capsules against boxes, steps and ramps; NPCs that steer; a spring-arm
+"""The scene as a player meets it: capsules against boxes, steps and ramps; NPCs that steer; a spring-arm
 camera; feet on uneven ground; a head that looks; input that does not fight; all checked from the ``--log``."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Last week's lab as a handout (issue #25): forward kinematics from HTR. Its stubs fail, each usual mistake is
+"""Last week's lab as a handout: forward kinematics from HTR. Its stubs fail, each usual mistake is
 named, the project's own solution scores full marks; the lab list names both labs."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Crowds (issue #27): instances of one SkinData posed and skinned as one batch give, bit for bit, what each gives
+"""Crowds: instances of one SkinData posed and skinned as one batch give, bit for bit, what each gives
 alone: on different clips, at different times, and fading from one clip to another."""
 
 from __future__ import annotations

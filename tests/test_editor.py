@@ -1,4 +1,4 @@
-"""The animation editor (issue #26): keys over a clip, undo bit for bit, IK that keeps bone lengths, saved HTR and glTF
+"""The animation editor: keys over a clip, undo bit for bit, IK that keeps bone lengths, saved HTR and glTF
 that play back the keyed poses, scripted edits from the command line."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The examples (issue #24): each runs headless for 30 frames, and its screenshot shows a character, not the
+"""The examples: each runs headless for 30 frames, and its screenshot shows a character, not the
 background alone."""
 
 from __future__ import annotations

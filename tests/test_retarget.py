@@ -1,4 +1,4 @@
-"""Retargeting (issue #21): joint mapping, the transfer relative to bind poses, hips scaled by hip height, feet kept
+"""Retargeting: joint mapping, the transfer relative to bind poses, hips scaled by leg length, feet kept
 by two-bone IK, the command, and clips for another rig in pose and the viewer. Rigs are made at test time from the
 sample (renamed, reoriented, rescaled) and taken from the shared files."""
 

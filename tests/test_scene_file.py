@@ -1,4 +1,4 @@
-"""Scenes as data (issue #24): the demo's scene file plays as the scene built in code did, frame for frame; scene files
+"""Scenes as data: the demo's scene file plays as the scene built in code did, frame for frame; scene files
 with glTF and FBX characters play; bad files are one line naming the file, the key and its line."""
 
 from __future__ import annotations
@@ -38,9 +38,10 @@ def sample_log(frames: int = 300) -> list[dict]:
 
 
 def test_the_sample_scene_file_gives_the_log_it_was_recorded_with():
-    # tests/data/sample_scene_log.jsonl: first recorded from the scene built in code, before its content moved to
-    # game/scenes/sample.toml (#24), then re-recorded once when collision, the hill and the spring arm came in (#23);
-    # re-record with: python -m tests.test_scene_file
+    """A regression check, not a reference: tests/data/sample_scene_log.jsonl is this engine's own log of the sample
+    scene, recorded when its behaviour last changed on purpose (re-record with: python -m tests.test_scene_file). It
+    catches an unintended change in any logged field; what is right is checked by the collision, game and stride
+    tests against their own measures."""
     expected = [json.loads(line) for line in (ROOT / "tests" / "data" / "sample_scene_log.jsonl").read_text().splitlines()]
     for i, (got, record) in enumerate(zip(sample_log(len(expected)), expected, strict=True)):
         assert got["events"] == record["events"] and got["player"]["blend"].keys() == record["player"]["blend"].keys()

@@ -1,4 +1,4 @@
-"""The scene graph, tested as the library it is (issue #24): a hypothesis state machine adds, removes and reparents
+"""The scene graph, tested as the library it is: a hypothesis state machine adds, removes and reparents
 objects (keeping the world transform or not, under scaled and rotated parents), moves them, and adds, removes,
 enables and disables components; after every step the world matrices, the traversal order, ``find`` by name and by
 path, and every component's lifecycle calls are checked against a naive model written here. A skinned character

@@ -134,7 +134,7 @@ def test_k_switches_the_viewer_to_dual_quaternions(display):
 
 
 def test_in_the_game_a_drag_orbits_without_jabbing_a_click_jabs_and_j_then_e_plays_both(display, tmp_path):
-    """Real pointer and key events (#23): the log the window writes when Esc closes it says what played."""
+    """Real pointer and key events: the log the window writes when Esc closes it says what played."""
     log = tmp_path / "window.jsonl"
     window = Window(display, "--npcs", "0", "--no-texture", "--log", str(log))
     try:
