@@ -168,7 +168,7 @@ def test_in_the_game_a_drag_orbits_without_jabbing_a_click_jabs_and_j_then_e_pla
 
 
 def test_the_editor_selects_by_click_turns_by_gizmo_keys_with_k_and_undoes_with_ctrl_z(display, tmp_path):
-    """#26 in a real window: the state the editor writes after every action says what each input did."""
+    """The editor in a real window: the state the editor writes after every action says what each input did."""
     import types
 
     from engine.editing.picking import project
