@@ -102,7 +102,7 @@ def test_pose_writes_the_skinned_mesh_with_the_input_topology(tmp_path):
 def test_bench_prints_the_skinning_table(capsys):
     assert main(["bench", "--only", "skinning", "--sizes", "300", "--repeat", "1"]) == 0
     out = capsys.readouterr().out
-    for label in ("(a) naive loop", "(b) per-joint tree", "(c) palette", "(d) pose only (gpu)", "ms/frame"):
+    for label in ("(a) naive loop", "(b) per-joint tree", "(c) palette", "(d) gpu: CPU side (pose)", "ms/frame"):
         assert label in out
 
 

@@ -129,8 +129,9 @@ def run(args) -> int:
 def run_skinning(args) -> None:
     print("skinning per frame (update + draw, no GL), best of", args.repeat, "frames; 41 joints, 4 influences")
     print("(a) the palette blend's loop run as plain Python (the compiled kernel's source, uncompiled);")
-    print("(b) the lab's tree walk, per-joint numpy; (c) the compiled palette blend; (d) the pose alone, for")
-    print("the GPU path. (b) and (c) write the interleaved float32 vertex array that is uploaded.\n")
+    print("(b) the lab's tree walk, per-joint numpy; (c) the compiled palette blend; (d) the GPU path's CPU side,")
+    print("the pose alone (its skinning is the vertex shader's, not timed here). (b) and (c) write the interleaved")
+    print("float32 vertex array that is uploaded.\n")
     header = f"{'vertices':>9} | {'path':<28} | {'ms/frame':>10} | {'Minfl/s':>9} | {'vs (a)':>8}"
     print(header)
     print("-" * len(header))
@@ -138,8 +139,11 @@ def run_skinning(args) -> None:
         r = measure(v, args.repeat)
         influences = v * INFLUENCES
         for key, label in (("naive", "(a) naive loop"), ("tree", "(b) per-joint tree"),
-                           ("palette", "(c) palette"), ("gpu", "(d) pose only (gpu)")):
+                           ("palette", "(c) palette"), ("gpu", "(d) gpu: CPU side (pose)")):
             ms = r[key] * 1000
+            if key == "gpu":  # it blends no influence (the shader does): no rate, no ratio to set beside the others
+                print(f"{v:>9,} | {label:<28} | {ms:>10.3f} | {'—':>9} | {'—':>8}")
+                continue
             print(f"{v:>9,} | {label:<28} | {ms:>10.3f} | {influences / r[key] / 1e6:>9.1f} | "
                   f"{r['naive'] / r[key]:>7.0f}x")
     print()
