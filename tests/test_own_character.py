@@ -120,3 +120,9 @@ def test_a_textured_model_in_a_scene_is_drawn_textured_and_no_line_names_a_tempo
         shots[name] = np.asarray(Image.open(shot).convert("RGB"), float)
     difference = np.abs(shots["textured"] - shots["untextured"]).sum(axis=2)
     assert (difference > 30).sum() > 200, "the texture changes no pixel of the character"
+
+
+def test_a_clip_named_as_in_the_file_or_as_converted_is_found():
+    from engine.gameplay.playable import _same_name
+    assert _same_name("mixamo_com", "mixamo.com") and _same_name("mixamo.com", "mixamo_com")
+    assert _same_name("guy_walk", "walk") and _same_name("Walk", "walk") and not _same_name("guy_walk", "run")
