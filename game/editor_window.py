@@ -125,6 +125,9 @@ def run_editor_window(character, args) -> int:
         smooth = editor.interpolation == "catmull-rom"
         if imgui.checkbox("smooth keys (Catmull-Rom)", smooth)[0]:
             editor.interpolation = "linear" if smooth else "catmull-rom"
+        if imgui.checkbox("its weights as a heat map", view.options.heat)[0]:  # the lab's w_ji, on the mesh
+            view.options.heat = not view.options.heat
+            act("heat on" if view.options.heat else "heat off")
         if imgui.button("Key (K)"):
             key_selection(False)
         imgui.same_line()

@@ -35,7 +35,7 @@ def state_path(text: str) -> Path:
     return path
 
 
-VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose")
+VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose", "heat")
 SCENE_ONLY = ("scene", "npcs", "script", "input", "log")
 
 
@@ -74,6 +74,9 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
     p.add_argument("--bones", action="store_true", help="draw the joints as lines")
     p.add_argument("--xray", action="store_true", help="draw the joints over the mesh")
     p.add_argument("--no-mesh", action="store_true", help="hide the mesh (M toggles): the joints alone")
+    p.add_argument("--heat", metavar="JOINT",
+                   help="show JOINT's skin weights as a heat map on the mesh, blue 0 to red 1 (G toggles it for the "
+                        "joint Tab selects)")
     p.add_argument("--camera-yaw", type=bounded_float(-360.0, 360.0),
                    help="degrees (viewer default 25, scene: behind the player)")
     p.add_argument("--camera-pitch", type=bounded_float(-89.0, 89.0), help="degrees above the horizon (viewer default 10)")

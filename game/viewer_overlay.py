@@ -21,6 +21,7 @@ N P  next / previous clip
 T  texture    B  joints    X  x-ray    M  mesh
 Tab  next joint    F  frame the whole clip
 K  linear / dual-quaternion skinning
+G  the selected joint's weights as a heat map
 mouse: left orbit, right/middle pan, wheel zoom
 W A S D Q E  move the camera
 Shift + arrows  move the character

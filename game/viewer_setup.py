@@ -7,7 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from engine.course.settings import HANDOUT
-from engine.errors import EngineError
+from engine.errors import EngineError, listed
 from engine.skinning.sample import SAMPLE
 
 
@@ -124,6 +124,13 @@ def configure(view, character, args) -> None:
     view.camera.pitch = 10.0 if args.camera_pitch is None else args.camera_pitch
     view.camera.aspect = args.size[0] / args.size[1]
     character.skinning_path = "gpu" if args.gpu else ("palette" if args.palette else "tree")
+    if getattr(args, "heat", None):
+        if args.heat not in character.skeleton:
+            raise EngineError(f"--heat {args.heat}: no such joint; the character's joints are "
+                              f"{listed(character.skeleton.names)}")
+        if args.gpu:
+            raise EngineError("--heat draws the weights on the CPU paths; leave out --gpu")
+        o.selected, o.heat = character.skeleton.index(args.heat), True
     if HANDOUT:  # a student's copy draws with the student's code: the tree path, one call per joint
         if args.gpu or args.palette:
             warnings.warn("this handout draws with your code only: the tree path (--palette and --gpu are off)",
@@ -170,6 +177,19 @@ def toggle_joints(view) -> None:
     o.bones = not o.bones
     if getattr(view, "skeleton_only", False):
         o.mesh = True
+
+
+def toggle_heat(view, character, notify) -> None:
+    """The G key: the selected joint's skin weights as a heat map on the mesh (the first joint if none is), or off."""
+    o = view.options
+    if character.skinning_path == "gpu":
+        notify("the weights heat map is drawn on the CPU paths (the demo without --gpu)")
+        return
+    o.heat = not o.heat
+    if o.heat and o.selected is None:
+        o.selected = 0
+    if o.heat:
+        notify(f"weights of {character.skeleton.names[o.selected]} (Tab: the next joint)")
 
 
 def change_clip(view, character, step: int) -> None:

@@ -36,6 +36,7 @@ def run_window(character, args) -> int:
         configure,
         texture_for,
         toggle_dual_quaternions,
+        toggle_heat,
         toggle_joints,
         toggle_texture,
     )
@@ -85,7 +86,8 @@ def run_window(character, args) -> int:
                    key.N: lambda: change_clip(view, character, 1),
                    key.P: lambda: change_clip(view, character, -1),
                    key.F: view.frame_clip,
-                   key.K: lambda: toggle_dual_quaternions([character])}
+                   key.K: lambda: toggle_dual_quaternions([character]),
+                   key.G: lambda: toggle_heat(view, character, notify)}
         if symbol in actions:
             actions[symbol]()
         elif symbol in (key.PLUS, key.EQUAL, key.NUM_ADD, key.MINUS, key.NUM_SUBTRACT):

@@ -118,3 +118,27 @@ def test_the_written_file_validates_with_the_mesh_and_the_rig_and_plays_in_the_v
                            "--htr", str(CLIPS[0]), "--frames", "10", "--size", "96x96", "--screenshot", str(shot)],
                           capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert view.returncode == 0 and shot.exists(), view.stderr
+
+
+def heat_picture(tmp_path, joint: str):
+    from PIL import Image
+    shot = tmp_path / f"heat_{joint}.png"
+    run = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--heat", joint, "--size", "160x120",
+                          "--frames", "2", "--screenshot", str(shot)], capture_output=True, text=True, cwd=ROOT,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    red = (image[..., 0] > 150) & (image[..., 1] < 90) & (image[..., 2] < 90)
+    blue = (image[..., 2] > 90) & (image[..., 0] < 60) & (image[..., 1] < 90)
+    return red, blue
+
+
+def test_the_viewer_shows_a_joints_weights_as_a_heat_map(tmp_path):
+    head_red, head_blue = heat_picture(tmp_path, "Head")
+    foot_red, _ = heat_picture(tmp_path, "LeftFoot")
+    assert head_red.sum() > 20 and foot_red.sum() > 5 and head_blue.sum() > 5 * head_red.sum()
+    rows = np.flatnonzero(head_red.any(axis=1)).mean(), np.flatnonzero(foot_red.any(axis=1)).mean()
+    assert rows[0] < rows[1] - 30  # the head's weights are drawn at the top of the picture, the foot's low
+    bad = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--heat", "Tail", "--frames", "1"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert bad.returncode == 1 and "--heat Tail: no such joint" in bad.stderr and bad.stderr.count("\n") == 1

@@ -33,6 +33,7 @@ class ViewOptions:
     mesh: bool = True
     grid: bool = True
     selected: int | None = None
+    heat: bool = False  # the selected joint's weights as a heat map (the CPU paths)
 
     @property
     def joints_shown(self) -> bool:
@@ -93,9 +94,20 @@ class CharacterView(Component):
             self.grid.draw(vp)
         if o.mesh:
             self.mesh.use_texture = o.texture
+            self._heat()
             self.mesh.draw(vp, cam.eye, opacity=XRAY_OPACITY if o.xray else 1.0)
         if o.joints_shown:
             self._draw_bones(vp)
+
+    def _heat(self) -> None:
+        """Show (or stop showing) the selected joint's weights; the map reaches the buffer with the next upload."""
+        wanted = self.options.selected if self.options.heat and self.character.skinning_path != "gpu" else None
+        if wanted == getattr(self, "_heat_joint", None):
+            return
+        from engine.rendering.heat_map import joint_weights
+        self._heat_joint = wanted
+        self.mesh.heat = None if wanted is None else joint_weights(self.character.data, wanted)
+        self.mesh.upload(self.character.vertices)
 
     def _draw_bones(self, vp: np.ndarray) -> None:
         """The joints as lines and points, drawn over everything (they sit inside the mesh)."""

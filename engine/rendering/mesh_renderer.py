@@ -119,14 +119,29 @@ class MeshRenderer:
         gl.glTexParameteri(gl.GL_TEXTURE_2D, gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR)
         return name.value
 
+    heat: np.ndarray | None = None  # (G,) weights shown as a heat map instead of the materials (set to show one)
+    _heat_texture: int | None = None
+
     def upload(self, vertices: np.ndarray) -> None:
-        """Once per frame: overwrite the vertex buffer with the newly skinned (G,8) float32 vertices."""
+        """Once per frame: overwrite the vertex buffer with the newly skinned (G,8) float32 vertices (with a heat
+        map shown, each vertex's weight in its texture coordinate)."""
+        if self.heat is not None:
+            vertices = vertices.copy()
+            vertices[:, 6], vertices[:, 7] = self.heat, 0.5
         self._upload(vertices)
         self.uploads += 1
         check_gl("MeshRenderer upload")
 
     def set_part(self, part: Part) -> None:
-        """The program's colour and texture for one part (its texture bound on unit 0)."""
+        """The program's colour and texture for one part (its texture bound on unit 0; the gradient for a heat map)."""
+        if self.heat is not None:
+            if self._heat_texture is None:
+                from engine.rendering.heat_map import gradient_texture
+                self._heat_texture = gradient_texture()
+            self.program["base_colour"] = (1.0, 1.0, 1.0)
+            self.program["use_texture"] = 1
+            gl.glBindTexture(gl.GL_TEXTURE_2D, self._heat_texture)
+            return
         textured = self.use_texture and part.texture is not None
         self.program["base_colour"] = part.colour
         self.program["use_texture"] = 1 if textured else 0
