@@ -18,3 +18,30 @@ def test_the_crowd_search_returns_the_limit_when_everything_fits_and_the_edge_wh
     assert largest_within(lambda n: 100.0) == (0, 0.0)  # not even the first size fits
     off_by_one = largest_within(lambda n: 16.0 if n <= 1_000 else 17.0, limit=40_000)
     assert 970 <= off_by_one[0] <= 1_000
+
+
+def weights_rows(capsys) -> dict[int, float]:
+    from engine.cli.bench_weights import run_weights
+    run_weights(levels=1)
+    rows = {}
+    for line in capsys.readouterr().out.splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) == 3 and cells[0].replace(",", "").isdigit():
+            rows[int(cells[0].replace(",", ""))] = float(cells[2])
+    return rows
+
+
+def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, monkeypatch):
+    import time
+
+    import engine.skinning.auto_weights as auto_weights
+    rows = weights_rows(capsys)
+    assert set(rows) == {4_930, 19_690} and all(seconds > 0 for seconds in rows.values())
+    solve = auto_weights.compute_weights
+
+    def slowed(*args, **kw):
+        time.sleep(0.3)
+        return solve(*args, **kw)
+    monkeypatch.setattr(auto_weights, "compute_weights", slowed)
+    slow = weights_rows(capsys)
+    assert all(slow[n] >= rows[n] + 0.25 for n in rows), (rows, slow)

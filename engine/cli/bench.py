@@ -29,8 +29,8 @@ def add_parser(sub) -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000],
                    help="with --only skinning: the synthetic meshes' vertex counts")
     p.add_argument("--repeat", type=int, default=20, help="frames timed per path (the naive loop runs once)")
-    p.add_argument("--only", choices=["skinning", "obj", "render"], action="append",
-                   help="run only these tables (default: all)")
+    p.add_argument("--only", choices=["skinning", "obj", "render", "weights"], action="append",
+                   help="run only these tables (default: skinning, obj and render; weights: automatic weights' time)")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
     p.add_argument("--peer", choices=["raylib", "panda3d"], action="append",
                    help="compare with raylib's UpdateModelAnimation on MODEL; with --crowd-max, run each peer's own "
@@ -117,6 +117,9 @@ def run(args) -> int:
     tables = args.only or ["skinning", "obj", "render"]
     if "skinning" in tables:
         run_skinning(args)
+    if "weights" in tables:
+        from engine.cli.bench_weights import run_weights
+        run_weights()
     if "obj" in tables:
         from engine.cli.bench_obj import run_obj
         run_obj(args.obj_triangles)
