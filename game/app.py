@@ -34,6 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     from engine.compile_progress import announce_compiles
     announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
     warnings.simplefilter("default")
+    for kind in (DeprecationWarning, PendingDeprecationWarning, SyntaxWarning):  # a library's, not the user's to see
+        warnings.filterwarnings("ignore", category=kind)
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
 
     def run() -> int:
