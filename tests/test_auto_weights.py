@@ -103,6 +103,7 @@ def test_bad_inputs_are_refused_or_said_in_one_line(sample):
     assert (cloud.sum(axis=1) > 0.999).all()
 
 
+@pytest.mark.slow
 def test_the_written_file_validates_with_the_mesh_and_the_rig_and_plays_in_the_viewer(tmp_path):
     out = tmp_path / "auto_weights.xml"
     run = subprocess.run([sys.executable, "-m", "engine", "weights", "--obj", str(OBJ), "--htr", str(CLIPS[0]), "--out",

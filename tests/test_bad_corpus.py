@@ -53,6 +53,7 @@ def test_the_corpus_is_what_its_script_writes():
 
 
 @pytest.mark.parametrize("index", range(len(CASES)), ids=[case_id(c) for c in CASES])
+@pytest.mark.slow
 def test_a_bad_file_is_one_line_naming_it(results, index):
     case = CASES[index]
     run, left = results[index]

@@ -60,6 +60,7 @@ def run(module: str, *args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("name", CASES)
+@pytest.mark.slow
 def test_a_broken_fbx_is_one_line_naming_it_in_convert_and_the_viewer(fbx_dir, tmp_path, name):
     source, edit, phrase = CASES[name]
     model = tmp_path / f"{name}.fbx"

@@ -124,7 +124,7 @@ def test_text_after_end_of_file_is_ignored_with_a_warning(tmp_path):
 
 
 # -- messages -------------------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("order", ["foreign last", "foreign first"])
+@pytest.mark.parametrize("order", ["foreign last", pytest.param("foreign first", marks=pytest.mark.slow)])
 def test_a_clip_for_another_skeleton_is_named_whatever_the_order_of_the_flags(tmp_path, order):
     htr = read_htr(WALK)
     keep = [k for k, s in enumerate(htr.segments) if s not in ("LeftHandEnd", "RightHandEnd")]

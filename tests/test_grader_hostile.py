@@ -65,10 +65,10 @@ def test_a_function_that_loops_forever_is_stopped_at_its_limit_and_named(clean_h
 @pytest.mark.parametrize("function, body, message", [
     ("skinning_matrix", "block = bytearray(2 << 30)\nreturn world @ np.linalg.inv(bind)",
      "skinning_matrix ran out of memory (the limit is 1536 MB)"),
-    ("skinning_matrix", "import os\nos.kill(os.getpid(), 9)", "skinning_matrix ended the grader's process instead of "
-                                                              "returning (signal 9)"),
-    ("normal_matrix", "return np.full((3, 3), np.nan)", "normal_matrix returned NaN (9 of 9 values)"),
     *[pytest.param(*case, marks=pytest.mark.slow) for case in [
+        ("skinning_matrix", "import os\nos.kill(os.getpid(), 9)", "skinning_matrix ended the grader's process instead "
+                                                                  "of returning (signal 9)"),
+        ("normal_matrix", "return np.full((3, 3), np.nan)", "normal_matrix returned NaN (9 of 9 values)"),
         ("normal_matrix", "return 'a rotation'", "normal_matrix returned a str, expected a 3x3 array"),
         ("skinning_matrix", "return [[1, 2], [3]]", "skinning_matrix returned a ragged list, expected a 4x4 array"),
         ("normalize_rows", "return None", "normalize_rows returned None, expected a 40x3 array"),

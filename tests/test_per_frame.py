@@ -109,6 +109,7 @@ def test_palette_kernel_equals_the_lab_tree_path_on_every_clip(guy):
             np.testing.assert_array_equal(guy.vertices[:, 6:], tree[:, 6:])  # uv untouched
 
 
+@pytest.mark.slow
 def test_the_compiled_blend_is_its_python_source_compiled(guy):
     guy.animator.set_clip(1)
     guy.pose_mesh(frame=5)

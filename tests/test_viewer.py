@@ -139,7 +139,7 @@ def test_b_alone_draws_the_joints_over_the_mesh_and_x_alone_shows_them_through_i
 
 
 @pytest.mark.render
-@pytest.mark.parametrize("htr", ["sample", "lab"])
+@pytest.mark.parametrize("htr", ["sample", pytest.param("lab", marks=pytest.mark.slow)])
 def test_an_htr_alone_shows_its_skeleton_moving(tmp_path, htr):
     if htr == "lab" and not (LAB / "jab.HTR").exists():
         pytest.skip("../shared/lab is not here")

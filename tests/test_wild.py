@@ -147,7 +147,7 @@ def test_a_skeleton_that_does_not_fit_the_mesh_is_refused(tmp_path, capsys):
     assert "does not fit" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("bind_pose", ["htr", "glb"])
+@pytest.mark.parametrize("bind_pose", ["htr", pytest.param("glb", marks=pytest.mark.slow)])
 def test_with_bind_pose_the_clip_poses_as_the_one_written_with_proper_base_positions(tmp_path, bind_pose):
     htr = zero_base_htr(tmp_path / "zero.htr")
     if bind_pose == "htr":
