@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from engine.cli.crowd_search import largest_within
 
 
@@ -45,3 +47,12 @@ def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, 
     monkeypatch.setattr(auto_weights, "compute_weights", slowed)
     slow = weights_rows(capsys)
     assert all(slow[n] >= rows[n] + 0.25 for n in rows), (rows, slow)
+
+
+@pytest.mark.slow
+def test_each_deliberate_fault_is_caught_by_the_tests_that_guard_it(tmp_path):
+    """Five faults (tests/mutations.py), each applied to a copy of the project: its guarding tests must fail."""
+    from tests.mutations import MUTATIONS, caught
+    for k, mutation in enumerate(MUTATIONS):
+        failed, tail = caught(mutation, tmp_path / str(k))
+        assert failed, f"{mutation.name}: the tests passed with the fault in\n{tail}"
