@@ -130,7 +130,13 @@ def run_scene_window(args) -> int:
     names.update({key.LSHIFT: "SHIFT", key.RSHIFT: "SHIFT"})
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=560, font_size=10, anchor_y="bottom")
     help_label = pyglet.text.Label(CONTROLS, multiline=True, width=420, font_size=10, anchor_y="top")
-    state = {"help": True, "fps": 0.0}
+    state = {"help": True, "fps": 0.0, "notice": "", "notice_until": 0.0}
+    from engine.skinning.warm_up import KernelWarmUp, PendingSwitch
+    switch = PendingSwitch(KernelWarmUp().start())  # K's kernels compile while the game runs
+
+    def say(text: str | None) -> None:
+        if text:
+            state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
     pointer, log = ClickOrDrag(), []
     log.append(frame_record(game, first=True))
 
@@ -153,7 +159,8 @@ def run_scene_window(args) -> int:
         record = log[-1]["player"]
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
         hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
-        hud.text = (f"speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
+        notice = state["notice"] + "\n" if time.perf_counter() < state["notice_until"] else ""
+        hud.text = (f"{notice}speed {record['speed']:.0f} cm/s   {blend}   upper layer {record['layer']:.2f}\n"
                     f"fps {state['fps']:.0f}   characters {len(game.characters)}   skinning {game.player.skinning_path}, "
                     f"{game.player.skinning_method}   H: help")
         hud.draw()
@@ -170,7 +177,7 @@ def run_scene_window(args) -> int:
         elif symbol == key.E:
             game.input.press("wave")
         elif symbol == key.K:
-            toggle_dual_quaternions([game.player, *game.npcs])
+            say(switch.ask(lambda: toggle_dual_quaternions([game.player, *game.npcs])))
 
     @window.event
     def on_mouse_press(x, y, button, modifiers):
@@ -193,6 +200,7 @@ def run_scene_window(args) -> int:
 
     def tick(dt):
         state["fps"] = 0.9 * state["fps"] + 0.1 / max(dt, 1e-6)
+        say(switch.poll())
         poll_keys()
         game.scene.advance(dt)
 

@@ -53,6 +53,9 @@ def run_window(character, args) -> int:
     overlay = ViewerOverlay(character, view.options)
     state = {"fps": 0.0, "notice": "", "notice_until": 0.0}
 
+    from engine.skinning.warm_up import KernelWarmUp, PendingSwitch
+    switch = PendingSwitch(KernelWarmUp().start())  # K's kernels compile while the window runs
+
     def notify(text: str | None) -> None:
         if text:
             state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
@@ -71,6 +74,7 @@ def run_window(character, args) -> int:
     @window.event
     def on_draw():
         window.clear()
+        notify(switch.poll())
         view.camera.aspect = window.width / max(window.height, 1)
         character.draw()
         overlay.layout(window.width, window.height, hud_text())
@@ -86,7 +90,7 @@ def run_window(character, args) -> int:
                    key.N: lambda: change_clip(view, character, 1),
                    key.P: lambda: change_clip(view, character, -1),
                    key.F: view.frame_clip,
-                   key.K: lambda: toggle_dual_quaternions([character]),
+                   key.K: lambda: notify(switch.ask(lambda: toggle_dual_quaternions([character]))),
                    key.G: lambda: toggle_heat(view, character, notify)}
         if symbol in actions:
             actions[symbol]()

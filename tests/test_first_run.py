@@ -32,3 +32,31 @@ def test_a_first_run_with_no_compile_cache_says_what_it_compiles_within_2_s(tmp_
     assert first.startswith("compiling the engine's kernels (numba, once per install"), first
     assert "pose_matrices" in rest and rest.strip().splitlines()[-1].endswith(" s")
     assert waited < 10.0  # the import before the first compile (2 s on an idle machine; loaded CI machines vary)
+
+
+def test_a_switch_waits_for_the_kernels_and_happens_once_they_are_ready():
+    import threading
+
+    from engine.skinning.warm_up import PendingSwitch
+
+    class Pending:
+        ready = threading.Event()
+    done = []
+    switch = PendingSwitch(Pending())
+    assert "compiling dual-quaternion skinning" in switch.ask(lambda: done.append(1)) and not done
+    assert switch.poll() is None and not done  # still compiling
+    Pending.ready.set()
+    assert switch.poll() == "dual-quaternion skinning is ready" and done == [1]
+    assert switch.poll() is None and done == [1]  # once
+    assert switch.ask(lambda: done.append(2)) is None and done == [1, 2]  # ready: at once
+
+
+def test_the_warm_up_compiles_the_dual_quaternion_kernels_in_its_thread():
+    script = ("from engine.skinning.warm_up import KernelWarmUp\n"
+              "from engine.skinning import dq_kernels\n"
+              "w = KernelWarmUp().start()\n"
+              "assert w.ready.wait(600)\n"
+              "print(w.error, bool(dq_kernels.dual_quaternion_palette.signatures), w.thread.name)\n")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["None", "True", "kernel", "warm-up"]

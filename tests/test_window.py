@@ -122,9 +122,14 @@ def test_k_switches_the_viewer_to_dual_quaternions(display):
         window.key("space")  # paused in the jab: only K changes the picture now
         linear = window.pixels()
         window.key("k")
-        dq = window.pixels()
         body = (slice(0, SIZE[1] - 40), slice(0, SIZE[0]))  # above the HUD, whose fps figure moves on its own
-        changed = (np.abs(dq[body] - linear[body]).sum(axis=2) > 30).sum()
+        deadline = time.monotonic() + 120  # on a first run K waits for its kernels, compiled in the background
+        while True:
+            dq = window.pixels()
+            changed = (np.abs(dq[body] - linear[body]).sum(axis=2) > 30).sum()
+            if changed > 20 or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
         assert 20 < changed < 0.1 * silhouette(linear) * SIZE[0] * SIZE[1], changed  # near the joints, not the whole body
         window.key("k")
         again = window.pixels()

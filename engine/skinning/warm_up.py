@@ -1,0 +1,65 @@
+"""The skinning kernels a key may ask for, compiled before it is pressed: in a background thread from the start.
+
+The first time a machine skins with dual quaternions numba compiles their kernels, which took about 12 s on a
+2-core machine: done in the frame loop, the window froze. :class:`KernelWarmUp` compiles them on a small tube
+character (the same array layouts as any character's, so the same compiled signatures) while the window runs;
+``ready`` tells when a switch can be made at once. (The compiler's heavy part runs in LLVM, outside Python's
+lock, so the frames go on meanwhile.)
+"""
+
+from __future__ import annotations
+
+import threading
+
+METHODS = ("dq",)
+PATHS = ("palette", "tree")
+
+
+class KernelWarmUp:
+    """Compiles the dual-quaternion kernels of the CPU paths in a daemon thread; ``ready`` is set when done (or
+    failed: ``error`` says how, and the first use compiles as before)."""
+
+    def __init__(self) -> None:
+        self.ready = threading.Event()
+        self.error: str | None = None
+        self.thread = threading.Thread(target=self._run, name="kernel warm-up", daemon=True)
+
+    def start(self) -> KernelWarmUp:
+        self.thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            from engine.authoring.twist import tube
+            character, _ = tube([0.0, 90.0, 0.0])
+            for method in METHODS:
+                for path in PATHS:
+                    character.skinning_method, character.skinning_path = method, path
+                    character.draw()
+        except Exception as exc:  # noqa: BLE001 - a warm-up that fails leaves the first use to compile
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.ready.set()
+
+
+class PendingSwitch:
+    """A key's change held until the kernels are ready: ``ask(change)`` does it now when they are, else keeps it for
+    :meth:`poll` (called each frame), which does it once they are; returns what to say on the HUD."""
+
+    def __init__(self, warm_up: KernelWarmUp) -> None:
+        self.warm_up, self.waiting = warm_up, None
+
+    def ask(self, change) -> str | None:
+        if self.warm_up.ready.is_set():
+            self.waiting = None
+            change()
+            return None
+        self.waiting = change
+        return "compiling dual-quaternion skinning (once per install): it comes on when it is ready"
+
+    def poll(self) -> str | None:
+        if self.waiting is not None and self.warm_up.ready.is_set():
+            change, self.waiting = self.waiting, None
+            change()
+            return "dual-quaternion skinning is ready"
+        return None
