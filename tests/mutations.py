@@ -25,7 +25,10 @@ class Mutation:
 
 
 MUTATIONS = (
-    Mutation("the inverse bind not inverted", "engine/skinning/equation.py",
+    Mutation("the inverse bind not inverted", "engine/animation/clip.py",
+             "        self.inverse_bind = invert_affine(self.bind_world)", "        self.inverse_bind = self.bind_world.copy()",
+             ("tests/test_skinning.py",)),
+    Mutation("the lab's skinning matrix without the inverse", "engine/skinning/equation.py",
              "    return world @ np.linalg.inv(bind)", "    return world @ bind",
              ("tests/test_skinning.py",)),
     Mutation("one crowd member's time frozen", "engine/animation/playback_batch.py",

@@ -246,3 +246,17 @@ def test_objects_attached_to_the_character_are_drawn_on_every_path(path):
     root.draw()
     assert counter.draws == 1
     assert root.stats["mesh_handoffs"] == (0 if path == "gpu" else 1)  # the shader path hands no mesh over
+
+
+def test_the_labs_skinning_matrix_takes_the_bind_pose_to_the_world_pose():
+    """``T_j^W · (T_j^Bind)^-1``: a point of the bind mesh, as the joint's bind frame holds it, goes to where the joint's
+    world frame holds it; the bind pose itself gives the identity."""
+    from engine.maths import compose
+    from engine.skinning.equation import skinning_matrix
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        world = compose(rng.normal(0, 20, 3), euler_to_quat(rng.uniform(-180, 180, 3), "ZYX"), 1.0)
+        bind = compose(rng.normal(0, 20, 3), euler_to_quat(rng.uniform(-180, 180, 3), "ZYX"), 1.0)
+        local = np.append(rng.normal(0, 5, 3), 1.0)  # a point in the joint's own frame
+        np.testing.assert_allclose(skinning_matrix(world, bind) @ (bind @ local), world @ local, atol=1e-9)
+        np.testing.assert_allclose(skinning_matrix(bind, bind), np.eye(4), atol=1e-9)

@@ -256,7 +256,10 @@ def test_the_editor_selects_by_click_turns_by_gizmo_keys_with_k_and_undoes_with_
             time.sleep(0.05)
         xdotool("mouseup", "1")
         time.sleep(0.6)
-        assert state()["selected"] == ["RightHand"] and state()["actions"][-1] == "ik (gizmo)", state()["actions"][-3:]
+        # the hand stays selected first, and the joints the solve moved join it (so that K keys the arm's new pose)
+        selected = state()["selected"]
+        assert selected[0] == "RightHand" and {"RightArm", "RightForeArm"} <= set(selected), selected
+        assert state()["actions"][-1] == "ik (gizmo)", state()["actions"][-3:]
         xdotool("key", "Escape")
         process.communicate(timeout=60)
         assert process.returncode == 0
