@@ -101,8 +101,15 @@ def frame_ms(data, count: int, path: str, frames: int) -> float:
 
 def crowd_max(data, path: str, frames: int, start: int = 16, limit: int = 40_000) -> tuple[int, float]:
     """The largest N whose frame fits in 16.7 ms, and its ms."""
+    import sys
+
     from engine.cli.crowd_search import largest_within
-    return largest_within(lambda n: frame_ms(data, n, path, frames), start, limit)
+
+    def measured(n: int) -> float:  # each trial said as it ends: a search of many crowds is no silent wait
+        ms = frame_ms(data, n, path, frames)
+        print(f"  {path}: {n:,} characters, {ms:.1f} ms a frame", file=sys.stderr, flush=True)
+        return ms
+    return largest_within(measured, start, limit)
 
 
 def fma_bound(seconds: float = 0.3) -> float:
