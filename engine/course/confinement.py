@@ -35,8 +35,9 @@ class Confinement:
     hidden: list[Path] = field(default_factory=list)
 
     def readable(self) -> list[Path]:
-        """The folders the worker needs: the interpreter's prefixes, its import path and this engine's source."""
-        here = Path(__file__).resolve().parents[2]  # the grader's own engine (the worker script lives in it)
+        """The folders the worker needs: the interpreter's prefixes and its import path (which holds the grader's own
+        project when it is installed editable: read-only, and behind the student's copy on the path)."""
+        here = Path(__file__).resolve().parents[2]
         wanted = {Path(sys.prefix), Path(sys.base_prefix), Path(sys.exec_prefix), here}
         wanted |= {Path(p) for p in sys.path if p and Path(p).is_dir()}
         wanted.add(Path(os.path.realpath(sys.executable)).parent)
