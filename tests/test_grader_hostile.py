@@ -181,7 +181,9 @@ def test_a_whole_class_is_graded_in_parallel_with_a_csv_and_a_report_each(clean_
     hand_in("crashing", "import os\nos._exit(3)", function="skinning_matrix", number="1004")
     hand_in("zipped", None, number="1005", zipped=True)
     hand_in("unsigned", None, sign=False)
-    run = subprocess.run([sys.executable, "-m", "engine", "grade", str(room), "--class", "--jobs", "3"],
+    from engine.course import confinement
+    isolation = [] if confinement.unavailable() is None else ["--unsafe"]  # (a machine without bubblewrap)
+    run = subprocess.run([sys.executable, "-m", "engine", "grade", str(room), "--class", "--jobs", "3", *isolation],
                          capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert run.returncode == 0, run.stderr
     assert "grading [####################] 6/6" in run.stderr
