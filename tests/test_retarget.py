@@ -233,13 +233,13 @@ def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_p
 
 def contact_feet_error(out: AnimationClip, target: Skeleton, source_world: np.ndarray, joints) -> float:
     """The largest distance of a target foot's lowest joint from its bind clearance, where the source's is down."""
-    from engine.animation.retarget import _descendants
+    from engine.animation.clip import descendants
     world = worlds(out, target)
     worst = 0.0
     for _, _, ankle in leg_chains(target):
         height = source_world[:, joints.source[ankle], 1, 3]
         contact = height <= height.min() + 2.0
-        foot = _descendants(target, ankle)
+        foot = descendants(target.parents, ankle)
         lowest = world[contact][:, foot, 1, 3].min(axis=1)
         worst = max(worst, float(np.abs(lowest - target.bind_world[foot, 1, 3].min()).max()))
     return worst

@@ -28,11 +28,27 @@ def base_pose(htr: HTRFile) -> tuple[np.ndarray, np.ndarray]:
     return t[0], q[0]
 
 
+def joint_depths(parents: np.ndarray) -> np.ndarray:
+    """Each joint's depth in the hierarchy (0 for a root); parents come before children."""
+    depth = np.zeros(len(parents), np.int64)
+    for j, p in enumerate(parents):
+        depth[j] = 0 if p < 0 else depth[p] + 1
+    return depth
+
+
+def descendants(parents: np.ndarray, joint: int) -> np.ndarray:
+    """``joint`` and every joint below it, in skeleton order; parents come before children."""
+    inside = np.zeros(len(parents), bool)
+    inside[joint] = True
+    for j, p in enumerate(parents):
+        if p >= 0 and inside[p]:
+            inside[j] = True
+    return np.flatnonzero(inside)
+
+
 def hierarchy_levels(parents: np.ndarray) -> list[np.ndarray]:
     """Joint indices grouped by depth (roots first): every joint's parent is in an earlier group."""
-    depth = np.zeros(len(parents), np.int64)
-    for j, p in enumerate(parents):  # parents come before children
-        depth[j] = 0 if p < 0 else depth[p] + 1
+    depth = joint_depths(parents)
     return [np.nonzero(depth == d)[0] for d in range(int(depth.max(initial=-1)) + 1)]
 
 

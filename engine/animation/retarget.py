@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.animation.clip import AnimationClip, Skeleton, world_from_local
+from engine.animation.clip import AnimationClip, Skeleton, descendants, joint_depths, world_from_local
 from engine.animation.ik import chain_locals, two_bone_rotations
 from engine.errors import EngineError, listed
 from engine.maths import compose, invert_affine, polar, quat_multiply
@@ -109,9 +109,7 @@ def _rotations(world: np.ndarray) -> np.ndarray:
 
 def _hip(skeleton: Skeleton, joints: JointMap) -> int:
     """The target joint whose translation travels: the shallowest matched joint (the hips, usually the root)."""
-    depth = np.zeros(len(skeleton), np.int64)
-    for j, p in enumerate(skeleton.parents):
-        depth[j] = 0 if p < 0 else depth[p] + 1
+    depth = joint_depths(skeleton.parents)
     matched = np.nonzero(joints.source >= 0)[0]
     if not len(matched):
         raise EngineError(f"no joint of the clip's rig ({listed(joints.source_names, 4)}) matches one of the target's "
@@ -278,7 +276,7 @@ def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_worl
     frames = clip.num_frames
     need = np.full(frames, np.inf)
     for (leg_hip, knee, ankle), contact in legs:
-        foot = _descendants(target, ankle)  # the ankle, the toes below it: the lowest of them is what touches
+        foot = descendants(target.parents, ankle)  # the ankle, the toes below it: the lowest of them is what touches
         deficit = target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)
         if carry is not None:  # and low enough for the leg to reach where its foot will be planted
             s_ankle = int(joints.source[ankle])
@@ -296,22 +294,13 @@ def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_worl
     if not known.any():
         return
     offset = np.interp(np.arange(frames), np.flatnonzero(known), need[known])
-    below = _descendants(target, hip)
+    below = descendants(target.parents, hip)
     world[:, below, 1, 3] += offset[:, None]
     parent = target.parents[hip]
     above = world[:, parent, :3, :3] if parent >= 0 else np.tile(np.eye(3), (frames, 1, 1))
     clip.translations[:, hip] += np.einsum("fji,fj->fi", above, np.column_stack([np.zeros(frames), offset,
                                                                                   np.zeros(frames)]))
     clip.__dict__.pop("packed_tracks", None)
-
-
-def _descendants(skeleton: Skeleton, joint: int) -> np.ndarray:
-    inside = np.zeros(len(skeleton), bool)
-    inside[joint] = True
-    for j, p in enumerate(skeleton.parents):  # parents come first
-        if p >= 0 and inside[p]:
-            inside[j] = True
-    return np.flatnonzero(inside)
 
 
 def warn_if_astray(clip: AnimationClip, target: Skeleton, hip: int, s_world: np.ndarray, s_hip: int,
@@ -377,7 +366,7 @@ def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world
         if not contact.any():
             continue
         s_ankle = int(joints.source[ankle])
-        foot = _descendants(target, ankle)
+        foot = descendants(target.parents, ankle)
         goal = world[:, ankle, :3, 3].copy()
         if carry is not None:
             goal[:, [0, 2]] = carry(s_world[:, s_ankle, :3, 3])[:, [0, 2]]

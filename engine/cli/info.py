@@ -143,11 +143,10 @@ def summarise_gltf(path: Path) -> dict:
 
 def joint_tree(path: Path) -> list[dict]:
     """Every joint of the rig in ``path``: name, parent, depth and bind-pose world position (cm), parents first."""
+    from engine.animation.clip import joint_depths
     from engine.convert.rig_files import load_bind_skeleton
     skeleton = load_bind_skeleton(path)
-    depth: list[int] = []
-    for parent in skeleton.parents:
-        depth.append(0 if parent < 0 else depth[parent] + 1)
+    depth = [int(d) for d in joint_depths(skeleton.parents)]
     return [{"name": name, "parent": skeleton.names[p] if p >= 0 else None, "depth": d,
              "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]]}
             for j, (name, p, d) in enumerate(zip(skeleton.names, skeleton.parents, depth, strict=True))]
