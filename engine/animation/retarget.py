@@ -164,7 +164,7 @@ def up_rotation(skeleton: Skeleton, hip: int, world: np.ndarray | None = None) -
 
 def leg_length(skeleton: Skeleton, world: np.ndarray) -> float:
     """The rig's mean leg length, hip to knee to ankle, in ``world`` (0 when no legs are found)."""
-    chains = leg_chains(skeleton) or _geometric_chains(skeleton)
+    chains = _any_leg_chains(skeleton)
     if not chains:
         return 0.0
     p = world[:, :3, 3]
@@ -250,7 +250,7 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
 def _contacts(target: Skeleton, s_world: np.ndarray, joints: JointMap) -> list[tuple[tuple[int, int, int], np.ndarray]]:
     """Each target leg chain whose ankle has a source, with the frames its source ankle is in contact."""
     out = []
-    for chain in leg_chains(target) or [tuple(c) for c in _geometric_chains(target)]:
+    for chain in _any_leg_chains(target):
         s_ankle = int(joints.source[chain[2]])
         if s_ankle < 0:
             continue
@@ -259,9 +259,10 @@ def _contacts(target: Skeleton, s_world: np.ndarray, joints: JointMap) -> list[t
     return out
 
 
-def _geometric_chains(target: Skeleton) -> list:
+def _any_leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
+    """The legs by name, else as :func:`engine.animation.legs.find_legs` finds them from the bind pose."""
     from engine.animation.legs import find_legs
-    return find_legs(target).chains
+    return leg_chains(skeleton) or [tuple(c) for c in find_legs(skeleton).chains]
 
 
 def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,

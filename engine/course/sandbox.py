@@ -117,7 +117,8 @@ class Sandbox:
         self.used: dict[str, float] = {}
         self.refused: list[str] = []
 
-    def _command(self, write: int) -> list[str]:
+    def _command(self, write: int) -> tuple[list[str], str]:
+        """The worker's command line, and its scratch folder as the worker sees it."""
         source = Path(student_worker.__file__).read_text()
         where = confinement.Confinement(self.folder, self.hidden)
         if self.confine:
@@ -129,15 +130,13 @@ class Sandbox:
                     "secret": [str(h) for h in self.hidden],
                     "readable": [str(r) for r in where.readable()]}
         command = [sys.executable, "-I", "-c", source, str(write), str(self.folder), json.dumps(settings)]
-        return confinement.confined(command, where) if self.confine else command
+        return (confinement.confined(command, where) if self.confine else command), scratch
 
     def _start(self) -> None:
         read, write = os.pipe()
-        scratch_env = confinement.SCRATCH if self.confine else None
-        command = self._command(write)
-        scratch_env = scratch_env or os.path.realpath(self.scratch.name)
+        command, scratch = self._command(write)
         env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "NUMBA"))}
-        env.update({"HOME": scratch_env, "TMPDIR": scratch_env, "NUMBA_CACHE_DIR": f"{scratch_env}/numba",
+        env.update({"HOME": scratch, "TMPDIR": scratch, "NUMBA_CACHE_DIR": f"{scratch}/numba",
                     "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                     "NUMBA_NUM_THREADS": "1", "PYTHONDONTWRITEBYTECODE": "1"})
         limit = self.memory_limit

@@ -227,6 +227,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
     rng = np.random.default_rng(int(spec.get("scene", "seed", 7)))
     cache: dict = {}
     said: set = set()
+    legs_found: dict[int, Legs] = {}
     game = Playable(scene, None, [], state, camera, None, 0.0, 0.0, scripted,
                     props=list(spec.tables.get("prop", [])), ground={**GROUND, **spec.tables.get("ground", {})},
                     light={**LIGHT, **spec.tables.get("light", {})})
@@ -245,7 +246,9 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         role = entry.get("role", "npc")
         clips = _clip_names(spec, table, index, entry, data, game.notes, said)
         scale = float(entry.get("scale", 1.0))
-        legs = legs_of(data)
+        if id(data) not in legs_found:  # once per model: its instances share the rig
+            legs_found[id(data)] = legs_of(data)
+        legs = legs_found[id(data)]
         walk, run = _speeds(spec, table, index, entry, data, clips, scale, legs) if role in ("player", "npc") \
             else (0.0, 0.0)
         name = entry.get("_name") or ("player" if role == "player" else f"{role}{len(game.characters)}")

@@ -57,6 +57,7 @@ class CharacterView(Component):
             self.mesh = MeshRenderer(character.vertices, character.data.indices, texture, materials=character.bind_mesh)
         self.mesh_has_texture = self.mesh.use_texture  # whether any material (or --texture) has an image
         self.options.texture = self.mesh.use_texture
+        self._heat_joint: int | None = None  # the joint whose weights the mesh shows
         character.mesh_listeners.append(self.upload)
         n_joints = len(character.joints)
         self.bones = LineRenderer(2 * n_joints + n_joints + 1)
@@ -102,7 +103,7 @@ class CharacterView(Component):
     def _heat(self) -> None:
         """Show (or stop showing) the selected joint's weights; the map reaches the buffer with the next upload."""
         wanted = self.options.selected if self.options.heat and self.character.skinning_path != "gpu" else None
-        if wanted == getattr(self, "_heat_joint", None):
+        if wanted == self._heat_joint:
             return
         from engine.rendering.heat_map import joint_weights
         self._heat_joint = wanted
