@@ -6,6 +6,9 @@ its motion at a limited rate, and the Animator's ``speed`` parameter is the resu
 :class:`~engine.gameplay.collision.Body` in a :class:`~engine.gameplay.collision.CollisionWorld` (``body``), the
 move is swept and slid there (walls stop it, steps and ramps lift it, edges drop it), and the speed is what the
 character really covered. ``InputState.goal`` (``walk-to``/``run-to``) steers it to a point on the ground instead.
+
+Its numbers live in :class:`~engine.scene.rows.Rows` (``velocity``, ``heading``, the speeds and rates): a
+:class:`~engine.gameplay.movement.MovementSystem` steps every controller of a scene at once over them.
 """
 
 from __future__ import annotations
@@ -18,20 +21,28 @@ from engine.gameplay.input import InputState
 from engine.maths.rotation import axis_quat
 from engine.rendering.camera import ground_axes
 from engine.scene.component import Component
+from engine.scene.rows import RowComponent, RowField
 
 ARRIVED = 10.0  # cm: a walk-to goal is reached (the issue asks for 20)
 
 
-class CharacterController(Component):
+class CharacterController(RowComponent, Component):
     """Moves its owner (a character's root) on the ground; ``heading`` is the facing in degrees about +y."""
+
+    velocity = RowField((3,))
+    heading = RowField()
+    walk_speed = RowField()
+    run_speed = RowField()
+    acceleration = RowField()
+    turn_rate = RowField()
+    covered_speed = RowField()  # the ground speed the last move covered (cm/s): the clips play at it
 
     def __init__(self, state: InputState, camera_yaw: Callable[[], float], walk_speed: float, run_speed: float,
                  acceleration: float = 500.0, turn_rate: float = 540.0):
+        self._own_rows()
         self.state, self.camera_yaw = state, camera_yaw
         self.walk_speed, self.run_speed = walk_speed, run_speed
         self.acceleration, self.turn_rate = acceleration, turn_rate
-        self.velocity = np.zeros(3)
-        self.heading = 0.0
         self.animator = None
         self.world, self.body = None, None
 
@@ -63,6 +74,19 @@ class CharacterController(Component):
         return direction / norm * speed
 
     def update(self, dt: float) -> None:
+        """Think (an NPC's brain; nothing for the player), then move."""
+        self.think(dt)
+        self.move(dt)
+
+    def think(self, dt: float) -> None:
+        """Decide where to go this step (a subclass's brain), before any controller moves."""
+
+    def walking_to(self) -> bool:
+        """Whether a walk-to goal steers the move (near it, the body turns on the spot before it moves)."""
+        return self.state.goal is not None and self.world is not None
+
+    def move(self, dt: float) -> None:
+        """The desired velocity, reached with limited acceleration; the body turned; the move swept and slid."""
         change = self.desired_velocity() - self.velocity
         limit = self.acceleration * dt
         size = float(np.linalg.norm(change))
@@ -76,7 +100,7 @@ class CharacterController(Component):
             # move along the facing, so the body never slides sideways while it turns
             facing = np.array([np.sin(np.radians(self.heading)), 0.0, np.cos(np.radians(self.heading))])
             # near a goal, move straight at it (turning on the spot), so that the last centimetres are not circled
-            if self.state.goal is not None and self.world is not None:
+            if self.walking_to():
                 facing = facing if abs(turn) < 60 else np.zeros(3)
             motion = facing * speed * dt
         else:
@@ -89,9 +113,15 @@ class CharacterController(Component):
             speed = float(np.linalg.norm(covered)) / dt if dt > 0 else 0.0
         elif speed > 1.0:
             self.owner.position = self.owner.position + motion
+        self.covered_speed = speed
+        self.show_move()
+
+    def show_move(self) -> None:
+        """The owner turned to ``heading``; the Animator's ``speed`` set to the covered speed."""
         self.owner.rotation = axis_quat(1, np.radians(self.heading))
         if self.animator is None:
             from engine.animation.animator import Animator
             self.animator = self.owner.get_component(Animator)
         if self.animator is not None:
+            speed = self.covered_speed
             self.animator.parameters["speed"] = speed if speed > 1.0 else 0.0

@@ -21,6 +21,7 @@ from engine.gameplay.collision import CollisionWorld, Shape, capsule_of
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.follow_camera import FollowCamera
 from engine.gameplay.input import Command, InputState, ScriptedInput
+from engine.gameplay.movement import MovementSystem
 from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
 from engine.gameplay.wander import WanderingController
 from engine.rendering.camera import OrbitCamera
@@ -233,6 +234,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
                     light={**LIGHT, **spec.tables.get("light", {})})
     game.world = CollisionWorld([Shape.of(p.get("kind", "box"), p["center"], p["size"]) for p in game.props],
                                 half_size=(game.ground["size"][0] / 2, game.ground["size"][1] / 2))
+    scene.add_system(MovementSystem(game.world))
     entries = [("character", k, c) for k, c in enumerate(spec.tables.get("character", []))]
     for k, crowd in enumerate(spec.tables.get("crowd", [])):
         count = crowd.get("count", 8) if not (npcs is not None and k == 0) else npcs

@@ -2,17 +2,27 @@
 
 from __future__ import annotations
 
+import sys
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from engine.scene.game_object import GameObject
 
+STRUCTURE = [0]
+"""Bumped whenever a component or a child is added or removed anywhere: systems look at the scene again."""
+
+
+def structure_changed() -> None:
+    STRUCTURE[0] += 1
+
 
 class Component:
-    """A behaviour with its own ``update(dt)`` and ``draw()``; ``owner`` is the GameObject it is on."""
+    """A behaviour with its own ``update(dt)`` and ``draw()``; ``owner`` is the GameObject it is on. ``system``: the
+    :class:`~engine.scene.system.System` that steps it with the others of its kind (None: its owner updates it)."""
 
     owner: GameObject | None = None
     enabled: bool = True
+    system = None
 
     def on_attach(self, owner: GameObject) -> None:
         """Called when the component is added to ``owner``."""
@@ -25,3 +35,19 @@ class Component:
 
     def draw(self) -> None:
         """Draw, if the component has anything to draw."""
+
+
+def run_update(component: Component, dt: float) -> None:
+    """``component.update(dt)``; a user's component (not the engine's own) that raises is reported once, with its
+    object's name, and taken off its object, so that the rest of the scene goes on."""
+    try:
+        component.update(dt)
+    except Exception as exc:
+        if type(component).__module__.startswith("engine."):
+            raise
+        owner = component.owner
+        name = owner.name if owner is not None else "(no object)"
+        print(f"warning: {name}: component {type(component).__name__} raised {type(exc).__name__}: {exc}; "
+              "taken off the object", file=sys.stderr)
+        if owner is not None:
+            owner.remove_component(component)

@@ -9,7 +9,7 @@ import numpy as np
 
 from engine.errors import EngineError
 from engine.maths import compose, decompose, invert_affine
-from engine.scene.component import Component
+from engine.scene.component import Component, run_update, structure_changed
 
 C = TypeVar("C", bound=Component)
 
@@ -123,6 +123,7 @@ class GameObject:
             child.parent.children.remove(child)
         child.parent = self
         self.children.append(child)
+        structure_changed()
         if world is not None:
             child.set_local_matrix(invert_affine(self.world_matrix) @ world)
         else:
@@ -137,6 +138,7 @@ class GameObject:
         world = child.world_matrix.copy() if keep_world else None
         self.children.remove(child)
         child.parent = None
+        structure_changed()
         if world is not None:
             child.set_local_matrix(world)
         else:
@@ -183,11 +185,13 @@ class GameObject:
     def add_component(self, component: C) -> C:
         component.owner = self
         self.components.append(component)
+        structure_changed()
         component.on_attach(self)
         return component
 
     def remove_component(self, component: Component) -> None:
         self.components.remove(component)
+        structure_changed()
         component.on_detach()
         component.owner = None
 
@@ -196,10 +200,10 @@ class GameObject:
 
     # -- per-frame -------------------------------------------------------------------------------
     def update(self, dt: float) -> None:
-        """Update this object's components, then its children."""
-        for component in self.components:
-            if component.enabled:
-                component.update(dt)
+        """Update this object's components (those no system steps), then its children."""
+        for component in list(self.components):
+            if component.enabled and component.system is None:
+                run_update(component, dt)
         for child in list(self.children):
             child.update(dt)
 

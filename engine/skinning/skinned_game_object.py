@@ -36,6 +36,7 @@ from engine.animation.retarget import retarget
 from engine.errors import MismatchError, listed
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
+from engine.scene.component import run_update
 from engine.scene.game_object import GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
@@ -373,14 +374,14 @@ class SkinnedGameObject(GameObject):
         if not self.is_root:
             super().update(dt)
             return
-        for component in self.components:
-            if component.enabled:
-                component.update(dt)
+        for component in list(self.components):
+            if component.enabled and component.system is None:
+                run_update(component, dt)
         for child in self._extras_list():
             child.update(dt)
         for component in self._joint_component_list():  # a flat walk, parents first, instead of the recursion
-            if component.enabled:
-                component.update(dt)
+            if component.enabled and component.system is None:
+                run_update(component, dt)
         for attached in self._attachment_list():
             attached.update(dt)
 

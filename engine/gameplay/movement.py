@@ -1,0 +1,137 @@
+"""``MovementSystem``: every character controller of a scene's collision world, stepped at once.
+
+Each step it first lets every :class:`~engine.gameplay.wander.WanderingController` think (the quiet ones, with
+nothing to decide, in a few numpy lines over all of them; the others through their own
+:meth:`~engine.gameplay.wander.WanderingController.think`), then moves every controller in one compiled call
+(:func:`~engine.gameplay.movement_kernels.step_controllers`): velocity, turn, and the swept move against the
+props and the other capsules, which are looked up in a grid, not compared pair by pair. The controllers' numbers
+live in the system's :class:`~engine.scene.rows.Rows`; each stays a component one can read and write.
+
+The reference (``Scene.batched = False``) is the same two passes one controller at a time: every ``think``, then
+every ``move``. A subclass of a controller (a user's own) is not claimed: it updates on its own object.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.gameplay.collision import CollisionWorld
+from engine.gameplay.controller import CharacterController
+from engine.gameplay.movement_kernels import step_controllers
+from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
+from engine.scene.rows import Rows, row_spec
+from engine.scene.system import System
+
+GRID_MARGIN = 100.0  # cm a capsule may move in one step beyond what the grid's cells allow for
+
+
+class MovementSystem(System):
+    """Thinks for and moves every :class:`CharacterController` and :class:`WanderingController` in ``world``."""
+
+    kind = CharacterController
+    name = "movement"
+
+    def __init__(self, world: CollisionWorld):
+        super().__init__()
+        self.world = world
+        self.rows = Rows(row_spec(WanderingController))
+
+    def claims(self, component) -> bool:
+        return type(component) in (CharacterController, WanderingController) and component.world is self.world
+
+    def adopt(self, members: list) -> None:
+        from engine.animation.animator import Animator
+        for old in self.members:
+            if not any(old is m for m in members):
+                old.move_home()
+        rows = Rows(row_spec(WanderingController), capacity=len(members))
+        for controller in members:
+            controller.move_to(rows)
+            if controller.animator is None:
+                controller.animator = controller.owner.get_component(Animator)
+        self.rows, self.members = rows, members
+        self.wander = np.array([isinstance(c, WanderingController) for c in members], bool)
+        self._bodies_known = -1
+
+    def _know_bodies(self) -> None:
+        """Each member's body's index in the world, and the bodies' sizes (again when bodies came or went)."""
+        bodies = self.world.bodies
+        index = {id(b): k for k, b in enumerate(bodies)}
+        self.body = np.array([index[id(c.body)] for c in self.members], np.int64)
+        self.radius = np.array([b.radius for b in bodies], float)
+        self.height = np.array([b.height for b in bodies], float)
+        self.cell = max(LOOK_AHEAD, 2.0 * float(self.radius.max(initial=0.0))) + GRID_MARGIN
+        self._bodies_known = len(bodies)
+
+    def step_each(self, members: list, dt: float) -> None:
+        for controller in members:
+            controller.think(dt)
+        for controller in members:
+            controller.move(dt)
+
+    def step_batch(self, members: list, dt: float) -> None:
+        if len(members) != len(self.members):  # some are disabled: they are stepped as the reference steps them
+            self.step_each(members, dt)
+            return
+        if self._bodies_known != len(self.world.bodies):
+            self._know_bodies()
+        bodies = self.world.bodies
+        pos = np.array([b.owner._position for b in bodies], float).reshape(-1, 3)
+        self._think(dt, pos[self.body])
+        rows, count = self.rows, len(members)
+        desired, walk_to = np.zeros((count, 3)), np.zeros(count, bool)
+        for m in np.flatnonzero(~self.wander):
+            controller = members[m]
+            desired[m] = controller.desired_velocity()
+            walk_to[m] = controller.walking_to()
+        grounded = np.array([b.grounded for b in bodies], bool)
+        vspeed = np.array([b.vertical_speed for b in bodies], float)
+        rested_set = np.array([b._rested is not None for b in bodies], bool)
+        rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
+        world = self.world
+        lo, hi, ramp, walkable, depth = world._arrays()[:5] if world.shapes else (
+            np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, bool), np.zeros(0, bool), np.ones(0))
+        step_controllers(dt, self.body, rows.velocity, rows.heading, rows.walk_speed, rows.acceleration,
+                         rows.turn_rate, rows.covered_speed, self.wander, rows.goal, rows.goal_set, desired, walk_to,
+                         pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
+                         lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
+                         float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE)
+        for m, controller in enumerate(members):
+            k = self.body[m]
+            body = bodies[k]
+            controller.owner.position = pos[k]
+            body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
+            body._rested = pos[k].copy() if rested_set[k] else None
+            controller.show_move()
+
+    def _think(self, dt: float, here: np.ndarray) -> None:
+        """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
+        (timers counted, progress noted), through ``think`` itself for the others."""
+        rows, members, wander = self.rows, self.members, self.wander
+        if not wander.any():
+            return
+        greet_wait = rows.greet_wait - dt
+        greeting = np.zeros(len(members), bool)
+        for m in np.flatnonzero(wander & (greet_wait <= 0)):
+            c = members[m]
+            if c.greet is not None and c.animator is not None:
+                greeting[m] = np.linalg.norm((c.greet.world_position - here[m])[[0, 2]]) < GREET
+        goal_set = rows.goal_set
+        flat = np.array([1.0, 0.0, 1.0])
+        reached = goal_set & (np.linalg.norm((rows.goal - here) * flat, axis=1) < ARRIVE)
+        progressed = goal_set & ~reached & (np.linalg.norm((here - rows.where) * flat, axis=1) > PROGRESS)
+        since = rows.since + dt
+        stuck = goal_set & ~reached & ~progressed & (since > STUCK_AFTER)
+        wait = rows.wait - dt
+        ready = ~goal_set & (wait <= 0)
+        deciding = wander & (greeting | reached | stuck | ready)
+        quiet = wander & ~deciding
+        rows.greet_wait[quiet] = greet_wait[quiet]
+        renewed = quiet & progressed
+        rows.since[renewed], rows.where[renewed] = 0.0, here[renewed]
+        going = quiet & goal_set & ~progressed
+        rows.since[going] = since[going]
+        waiting = quiet & ~goal_set
+        rows.wait[waiting] = wait[waiting]
+        for m in np.flatnonzero(deciding):
+            members[m].think(dt)

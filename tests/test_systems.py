@@ -1,0 +1,170 @@
+"""Systems over arrays: each system's batch gives, step for step, what its components give stepped one by one (the
+reference, ``Scene.batched = False``), on random scenes, including characters that enter and leave a batch mid-run;
+a user's component that raises is reported once and taken off while the rest goes on."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from engine.gameplay.controller import CharacterController
+from engine.gameplay.input import parse_script
+from engine.gameplay.playable import build_scene
+from engine.gameplay.scene_file import read_scene
+from engine.gameplay.wander import WanderingController
+from engine.scene import Component, GameObject, Scene
+from engine.scene.rows import RowComponent, RowField, Rows
+
+CM = 1e-5  # the agreement asked for, in cm
+
+SCRIPTS = ["hold W 1.5", "hold W+Shift 0.8; hold D 0.6", "walk-to 300 -200; wait 0.5", "hold A+W 1.0; tap J",
+           "wait 1.5"]
+
+
+def scene_text(seed: int, npcs: int, props: list[tuple[str, float, float, float]], ring: float) -> str:
+    lines = [f"[scene]\nseed = {seed}\n", "[[character]]\nrole = \"player\"\nmodel = \"sample\"\n",
+             f"[[crowd]]\nrole = \"npc\"\nmodel = \"sample\"\ncount = {npcs}\nring = [{ring}, {ring + 120}]\n"
+             "radius = 300\n"]
+    for kind, x, z, size in props:
+        height = {"box": 90.0, "step": 20.0, "ramp": 60.0}[kind]
+        lines.append(f"[[prop]]\nkind = \"{kind}\"\ncenter = [{x}, {height / 2}, {z}]\n"
+                     f"size = [{size}, {height}, {size * 1.5}]\n")
+    return "\n".join(lines)
+
+
+def read_scene_text(text: str):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "scene.toml"
+        path.write_text(text)
+        return read_scene(path)
+
+
+def twin_scenes(text: str, script: str):
+    """The same scene twice: stepped by the systems, and stepped one component at a time."""
+    batched = build_scene(read_scene_text(text), script=parse_script(script))
+    alone = build_scene(read_scene_text(text), script=parse_script(script))
+    alone.scene.batched = False
+    return batched, alone
+
+
+def assert_same(a, b, step: int) -> None:
+    for x, y in zip(a.characters, b.characters, strict=True):
+        np.testing.assert_allclose(x.world_position, y.world_position, rtol=0, atol=CM, err_msg=f"step {step}")
+        np.testing.assert_allclose(x.computed_pose().world[:, :3, 3], y.computed_pose().world[:, :3, 3], rtol=0,
+                                   atol=CM, err_msg=f"{x.name}'s joints, step {step}")
+
+
+props = st.lists(st.tuples(st.sampled_from(["box", "step", "ramp"]), st.floats(-700, 700), st.floats(-700, 700),
+                           st.floats(40, 160)), max_size=6)
+
+
+@settings(max_examples=6, deadline=None, database=None)
+@given(seed=st.integers(0, 10_000), npcs=st.integers(1, 24), props=props, ring=st.floats(80, 500),
+       script=st.sampled_from(SCRIPTS))
+def test_the_movement_system_moves_every_controller_as_each_moves_alone(seed, npcs, props, ring, script):
+    a, b = twin_scenes(scene_text(seed, npcs, props, ring), script)
+    for _ in range(90):
+        a.scene.update(1 / 60)
+        b.scene.update(1 / 60)
+    assert_same(a, b, 90)
+    for x, y in zip(a.npcs, b.npcs, strict=True):
+        p, q = x.get_component(WanderingController), y.get_component(WanderingController)
+        assert (p.goal is None) == (q.goal is None) and p.waves == q.waves
+        assert p.wait == pytest.approx(q.wait, abs=1e-12) and p.heading == pytest.approx(q.heading, abs=1e-9)
+
+
+class Tag(Component):
+    """A user's component: counts its updates."""
+
+    def __init__(self):
+        self.updates = 0
+
+    def update(self, dt: float) -> None:
+        self.updates += 1
+
+
+def test_characters_entering_and_leaving_the_batch_keep_their_state():
+    """A component added and removed, a controller disabled and enabled again, an NPC taken out of the scene and put
+    back: the systems look at the scene again, and the batch still gives the reference's steps."""
+    text = scene_text(3, 10, [("box", 200.0, -150.0, 90.0), ("ramp", -300.0, 200.0, 120.0)], 150.0)
+    a, b = twin_scenes(text, "hold W 1.0; hold D 1.0; hold W 1.0")
+    for step in range(180):
+        for game in (a, b):
+            if step == 20:
+                game.npcs[2].add_component(Tag())
+            if step == 50:
+                game.npcs[2].remove_component(game.npcs[2].get_component(Tag))
+            if step == 70:
+                game.npcs[4].get_component(WanderingController).enabled = False
+            if step == 100:
+                game.npcs[4].get_component(WanderingController).enabled = True
+            if step == 110:
+                game.scene.root.remove_child(game.npcs[6])
+            if step == 130:
+                game.scene.add(game.npcs[6])
+        a.scene.update(1 / 60)
+        b.scene.update(1 / 60)
+        if step % 30 == 29:
+            assert_same(a, b, step)
+    assert a.npcs[6].get_component(WanderingController).system is not None  # back in the batch
+
+
+def test_a_controller_keeps_its_numbers_in_and_out_of_the_systems_rows():
+    game = build_scene(read_scene_text(scene_text(1, 3, [], 200.0)), script=parse_script("hold W 1"))
+    for _ in range(30):
+        game.scene.update(1 / 60)
+    controller = game.player.get_component(CharacterController)
+    assert controller.system is not None and controller._rows is controller.system.rows
+    velocity, heading = controller.velocity.copy(), controller.heading
+    assert np.linalg.norm(velocity) > 10.0  # it walked
+    game.scene.root.remove_child(game.player)
+    game.scene.update(1 / 60)  # the system lets it go: its own rows again, with its numbers
+    assert controller.system is None and controller._rows is not game.scene.systems[0].rows
+    np.testing.assert_array_equal(controller.velocity, velocity)
+    assert controller.heading == heading
+
+
+def test_rows_hold_each_components_fields():
+    class Spin(RowComponent, Component):
+        rate = RowField()
+        axis = RowField((3,))
+
+        def __init__(self, rate):
+            self._own_rows()
+            self.rate, self.axis = rate, (0.0, 1.0, 0.0)
+
+    spins = [Spin(float(k)) for k in range(5)]
+    shared = Rows({"rate": ((), np.float64), "axis": ((3,), np.float64)})
+    for spin in spins:
+        spin.move_to(shared)
+    np.testing.assert_array_equal(shared.rate, [0, 1, 2, 3, 4])
+    shared.rate[:] *= 2  # the system writes all at once; each component reads its own
+    assert spins[3].rate == 6.0 and isinstance(spins[3].rate, float)
+    spins[1].axis[0] = 5.0  # a view into the shared rows
+    assert shared.axis[1, 0] == 5.0
+    spins[2].move_home()
+    shared.rate[2] = -1.0
+    assert spins[2].rate == 4.0
+
+
+class Broken(Component):
+    def update(self, dt: float) -> None:
+        raise ValueError("this is a user's bug")
+
+
+def test_a_users_component_that_raises_is_reported_once_and_taken_off(capsys):
+    scene = Scene()
+    good, bad = scene.add(GameObject("good")), scene.add(GameObject("lamp"))
+    tag = good.add_component(Tag())
+    bad.add_component(Broken())
+    for _ in range(5):
+        scene.advance(1 / 60)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "lamp: component Broken raised ValueError: this is a user's bug; taken off the object" in err
+    assert tag.updates == 5 and not bad.components
