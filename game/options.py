@@ -9,15 +9,17 @@ from engine.cli.arguments import bounded_float, image_path, positive_float, posi
 from engine.cli.pose import add_bind_options
 from engine.cli.report import OneLineParser
 
+MOST_NPCS = 100_000  # beyond the memory check's own refusal, a typing slip
+
 
 def count(text: str) -> int:
-    """A whole number from 0 to 200."""
+    """A whole number from 0 to ``MOST_NPCS`` (a scene that would not fit in memory is refused when it is built)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if not 0 <= value <= 200:
-        raise argparse.ArgumentTypeError(f"must be 0 to 200, got {value}")
+    if not 0 <= value <= MOST_NPCS:
+        raise argparse.ArgumentTypeError(f"must be 0 to {MOST_NPCS:,}, got {value}")
     return value
 
 
@@ -36,7 +38,7 @@ def state_path(text: str) -> Path:
 
 
 VIEWER_ONLY = ("clip", "bones", "xray", "no_mesh", "lab_playback", "distance", "bind_pose", "heat")
-SCENE_ONLY = ("scene", "npcs", "script", "input", "log")
+SCENE_ONLY = ("scene", "npcs", "script", "input", "log", "profile")
 
 
 def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParser:
@@ -112,4 +114,7 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
                           '"hold W 2.0; tap J; hold W+Shift 1.5; walk-to 300 -200"')
     scene.add_argument("--log", type=log_path, help=hidden or "write one JSON object per frame (player position, "
                        "speed, blend weights, feet)")
+    scene.add_argument("--profile", action="store_true", help=hidden or "headless: print the frame's milliseconds "
+                       "by system (movement, animation, foot IK, look at, the other components, skinning and "
+                       "upload, GL draw)")
     return p

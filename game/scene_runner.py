@@ -74,12 +74,16 @@ def run_scene_headless(args) -> int:
     untextured(view, args)
     target = Offscreen(*args.size)
     game.camera.aspect = args.size[0] / args.size[1]
-    images, log, last, draw_ms, update_ms = [], [], None, [], []
+    images, log, last, draw_ms, update_ms, profiled = [], [], None, [], [], []
     for i in range(args.frames):
         if i:
             start = time.perf_counter()
+            game.scene.profile = {} if args.profile else None
             game.scene.advance(1.0 / args.fps)
             update_ms.append((time.perf_counter() - start) * 1000)
+            if args.profile:
+                profiled.append(profile_frame(game, view, target, update_ms[-1]))
+                draw_ms.append(profiled[-1]["skinning and upload"] + profiled[-1]["GL draw"])
         log.append(frame_record(game, first=not log))
         if args.record is not None or i == args.frames - 1:
             start = time.perf_counter()
@@ -95,8 +99,40 @@ def run_scene_headless(args) -> int:
         print(f"wrote {args.log} ({len(log)} frames)")
     write_outputs(args, game.player, last, images, f"t {game.scene.time:.2f} s, {len(game.characters)} characters")
     print(frame_costs(update_ms, draw_ms, len(game.characters)))
+    if profiled:
+        print(profile_table(profiled, len(game.npcs), args.fps))
     window.close()
     return 0
+
+
+def profile_frame(game, view, target, update_ms: float) -> dict[str, float]:
+    """--profile: this frame's update by system (its steps' sum), then its skinning and upload, then its GL draw."""
+    from engine.gameplay.frame_budget import SYSTEMS
+    profile = game.scene.profile or {}
+    parts = {name: profile.get(name, 0.0) for name in SYSTEMS}
+    parts["other components"] = max(update_ms - sum(parts.values()), 0.0)
+    start = time.perf_counter()
+    target.bind()
+    game.scene.draw()
+    middle = time.perf_counter()
+    view.render()
+    target.read()
+    end = time.perf_counter()
+    parts["skinning and upload"] = (middle - start) * 1000
+    parts["frame"] = update_ms + parts["skinning and upload"]
+    parts["GL draw"] = (end - middle) * 1000
+    game.scene.profile = None
+    return parts
+
+
+def profile_table(frames: list[dict[str, float]], npcs: int, fps: float) -> str:
+    from engine.gameplay.frame_budget import budget_table, medians
+    column = f"{npcs} NPCs"
+    middle = medians(frames)
+    gl = middle.pop("GL draw")
+    return (f"median of {len(frames)} frames at {fps:g} fps (each frame's fixed 60 Hz steps):\n"
+            + budget_table({column: middle})
+            + f"\nGL draw (not in the frame; llvmpipe draws on the CPU here): {gl:.2f} ms")
 
 
 def frame_costs(update_ms: list[float], draw_ms: list[float], characters: int) -> str:

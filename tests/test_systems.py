@@ -168,3 +168,47 @@ def test_a_users_component_that_raises_is_reported_once_and_taken_off(capsys):
     assert err.count("\n") == 1
     assert "lamp: component Broken raised ValueError: this is a user's bug; taken off the object" in err
     assert tag.updates == 5 and not bad.components
+
+
+def test_the_foot_look_and_skin_systems_give_each_characters_own_pose_and_vertices():
+    """A walk over the ramp and the steps near the NPCs (the foot IK and the looks at work): every joint and every
+    skinned vertex as each character gives them on its own, after the draws too."""
+    text = scene_text(5, 12, [("ramp", 0.0, 300.0, 200.0), ("step", 250.0, 150.0, 120.0)], 120.0)
+    a, b = twin_scenes(text, "hold W 2.0; hold D 0.8; hold W+Shift 1.0")
+    worked = {"feet": 0, "looks": 0}
+    from engine.animation.foot_ik import FootIK
+    from engine.animation.look_at import LookAt
+    for step in range(230):
+        a.scene.update(1 / 60)
+        b.scene.update(1 / 60)
+        worked["feet"] += sum(c.get_component(FootIK).hips_drop > 0 for c in a.characters)
+        worked["looks"] += sum(c.get_component(LookAt).weight > 0 for c in a.characters)
+        if step % 23 == 0:
+            a.scene.draw()
+            b.scene.draw()
+            assert_same(a, b, step)
+            for x, y in zip(a.characters, b.characters, strict=True):
+                np.testing.assert_allclose(x.vertices, y.vertices, rtol=0, atol=CM)
+    assert worked["feet"] > 0 and worked["looks"] > 0  # the systems had something to do
+
+
+def test_a_crowd_too_big_for_memory_is_refused_in_one_line():
+    from engine.errors import EngineError
+    from engine.gameplay.crowd_layout import check_memory
+    with pytest.raises(EngineError) as caught:
+        check_memory("--npcs 90000", 90_000, 5211, 41, free=8 * 10**9)
+    line = str(caught.value)
+    assert "\n" not in line and line.startswith("--npcs 90000: 90,000 characters would take") and "GB free" in line
+    check_memory("--npcs 100", 100, 5211, 41, free=8 * 10**9)  # fits
+
+
+def test_a_big_crowd_stands_on_rings_apart_and_eight_stand_as_they_always_did():
+    from engine.gameplay.crowd_layout import crowd_homes
+    eight = crowd_homes(8, 450.0, 600.0, 0.3, 1600.0)
+    angles = 2 * np.pi * np.arange(8) / 8 + 0.3
+    radii = np.where(np.arange(8) % 2, 600.0, 450.0)
+    np.testing.assert_allclose(eight[:, [0, 2]], np.column_stack([np.cos(angles), np.sin(angles)]) * radii[:, None])
+    many = crowd_homes(1000, 450.0, 600.0, 0.3, 1600.0)
+    assert len(many) == 1000 and np.abs(many[:, [0, 2]]).max() < 1500.0
+    gaps = np.linalg.norm(many[:, None, [0, 2]] - many[None, :, [0, 2]], axis=2) + np.eye(1000) * 1e9
+    assert gaps.min() > 30.0  # no two homes on top of each other

@@ -19,6 +19,20 @@ from engine.scene.component import Component
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
+class Nearby:
+    """A :class:`LookAt` target: ``point()`` (world cm) while ``whom`` is within ``within`` cm of ``looker`` on the
+    ground, else None. As data, the look system tells who is in range for all lookers at once."""
+
+    def __init__(self, looker, whom, point: Callable[[], np.ndarray], within: float):
+        self.looker, self.whom, self.point, self.within = looker, whom, point, float(within)
+
+    def in_range(self) -> bool:
+        return bool(np.linalg.norm((self.whom.world_position - self.looker.world_position)[[0, 2]]) < self.within)
+
+    def __call__(self) -> np.ndarray | None:
+        return self.point() if self.in_range() else None
+
+
 class LookAt(Component):
     """Turns ``joints`` (names, neck first, head last) toward ``target()`` (world cm, or None: look ahead)."""
 

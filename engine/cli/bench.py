@@ -3,12 +3,14 @@
 Default: the skinning paths on synthetic meshes, OBJ loading and headless rendering. ``--peer raylib
 MODEL.glb`` compares each path with raylib on the same file, ``--crowd N`` runs N sample characters,
 ``--crowd-max [--json] [--peer raylib --peer panda3d]`` finds the largest crowd each path fits in a frame
-(:mod:`engine.cli.bench_crowd`), ``--scaling`` tabulates the cost against vertices and joints.
+(:mod:`engine.cli.bench_crowd`), ``--scene-max`` the largest playable scene (:mod:`engine.cli.bench_scene`),
+``--scaling`` tabulates the cost against vertices and joints.
 """
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -41,6 +43,12 @@ def add_parser(sub) -> None:
     p.add_argument("--crowd", type=int, metavar="N", help="N instances of the sample character")
     p.add_argument("--crowd-max", action="store_true", help="the largest crowd each path fits in 16.7 ms, the "
                    "palette crowd's scaling from 1 thread to all, and this machine's FMA and memory-copy bounds")
+    p.add_argument("--scene-max", action="store_true", help="the largest number of NPCs the playable scene holds "
+                   "within 16.7 ms a frame (update, skinning and upload), on the palette path and the gpu path's CPU "
+                   "side, and the frame's parts by system at --scene-counts NPCs; --peer raylib: its crowd beside it")
+    p.add_argument("--scene", type=Path, help="with --scene-max: this scene file instead of the sample scene")
+    p.add_argument("--scene-counts", type=int, nargs="+", default=[8, 100, 1000],
+                   help="with --scene-max: the NPC counts whose frame is shown by system")
     p.add_argument("--scaling", action="store_true", help="ms per frame against vertices and joints")
     p.add_argument("--scaling-vertices", type=int, nargs="+", default=[1_000, 5_000, 20_000, 50_000, 100_000, 200_000],
                    help="with --scaling: the vertex counts measured")
@@ -101,6 +109,10 @@ def measure(vertices: int, repeat: int) -> dict[str, float]:
 
 
 def run(args) -> int:
+    if args.scene_max:
+        from engine.cli.bench_scene import run_scene_max
+        run_scene_max(args)
+        return 0
     if args.crowd_max:
         from engine.cli.bench_crowd import run_crowd_max
         run_crowd_max(args)

@@ -147,6 +147,15 @@ class CollisionWorld:
             under &= tops <= feet + self.step_height
         return float(max(0.0, tops[under].max())) if under.any() else 0.0
 
+    def ground_heights(self, x: np.ndarray, z: np.ndarray, feet: np.ndarray) -> np.ndarray:
+        """:meth:`ground_height` at many points at once, each with its own ``feet`` (compiled)."""
+        from engine.gameplay.movement_kernels import ground_heights
+        x, z, feet = (np.ascontiguousarray(v, dtype=float) for v in (x, z, feet))
+        if not self.shapes:
+            return np.zeros(len(x))
+        lo, hi, ramp, walkable, depth = self._arrays()[:5]
+        return ground_heights(x, z, feet, lo, hi, ramp, walkable, depth, float(self.step_height))
+
     # -- moving a capsule ---------------------------------------------------------------------------
     def _push_out_of_shapes(self, body: Body, c: np.ndarray, feet: float) -> np.ndarray:
         if not self.shapes:
@@ -252,8 +261,13 @@ class CollisionWorld:
         (the floor: below ``margin``)."""
         p = np.atleast_2d(np.asarray(points, float))
         rows = [p[:, 1] < margin] + [shape.inside(p, margin) for shape in self.shapes]
-        rows += [capsule_distance(p, b.position, b.radius, b.height) <= margin for b in self.bodies]
-        return np.array(rows)
+        if not self.bodies:
+            return np.array(rows)
+        feet = np.array([b.position for b in self.bodies])
+        radius = np.array([b.radius for b in self.bodies])
+        height = np.array([b.height for b in self.bodies])
+        capsules = capsules_distance(p, feet, radius, height) <= margin
+        return np.concatenate([np.array(rows).reshape(-1, len(p)), capsules])
 
     def inside(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N,) whether each point is within ``margin`` of a shape, a capsule or below the floor."""
@@ -274,6 +288,15 @@ class CollisionWorld:
         low, high = lo[walls][:, [0, 2]] - radius, hi[walls][:, [0, 2]] + radius
         inside = np.all((samples[:, None] >= low[None]) & (samples[:, None] <= high[None]), axis=2)
         return not inside.any()
+
+
+def capsules_distance(points: np.ndarray, feet: np.ndarray, radius: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """(K, N) distance from each point (N,3) to each of K upright capsules (feet (K,3)), as :func:`capsule_distance`."""
+    low = feet[:, 1:2] + radius[:, None]
+    high = np.maximum(low, feet[:, 1:2] + height[:, None] - radius[:, None])
+    axis_y = np.clip(points[None, :, 1], low, high)
+    return np.sqrt((points[None, :, 0] - feet[:, 0:1]) ** 2 + (points[None, :, 1] - axis_y) ** 2
+                   + (points[None, :, 2] - feet[:, 2:3]) ** 2) - radius[:, None]
 
 
 def capsule_distance(points: np.ndarray, feet: np.ndarray, radius: float, height: float) -> np.ndarray:

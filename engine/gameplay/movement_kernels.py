@@ -273,3 +273,12 @@ def step_controllers(dt, body, velocity, heading, walk_speed, acceleration, turn
                   lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity)
         ox, oz = pos[i, 0] - bx, pos[i, 2] - bz
         covered[m] = math.sqrt(ox * ox + oz * oz) / dt if dt > 0 else 0.0
+
+
+@njit(cache=True)
+def ground_heights(x, z, feet, lo, hi, ramp, walkable, depth, step_height):
+    """:func:`ground_height` at many points (each with its own feet)."""
+    out = np.empty(len(x))
+    for k in range(len(x)):
+        out[k] = ground_height(x[k], z[k], feet[k], True, lo, hi, ramp, walkable, depth, step_height)
+    return out

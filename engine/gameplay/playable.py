@@ -11,15 +11,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine.animation.animation_system import AnimationSystem
 from engine.animation.animator import Animator
 from engine.animation.clip_roles import ROLE_WORDS, find_roles
 from engine.animation.foot_ik import FootIK
 from engine.animation.legs import Legs, find_legs
-from engine.animation.look_at import LookAt
+from engine.animation.look_at import LookAt, Nearby
+from engine.animation.look_system import LookSystem
 from engine.animation.stride import stride_speed
 from engine.gameplay.collision import CollisionWorld, Shape, capsule_of
 from engine.gameplay.controller import CharacterController
+from engine.gameplay.crowd_layout import check_memory, crowd_homes
 from engine.gameplay.follow_camera import FollowCamera
+from engine.gameplay.foot_system import FootSystem
 from engine.gameplay.input import Command, InputState, ScriptedInput
 from engine.gameplay.movement import MovementSystem
 from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
@@ -29,6 +33,7 @@ from engine.scene.component import Component
 from engine.scene.game_object import GameObject
 from engine.scene.scene import Scene
 from engine.skinning import SkinnedGameObject
+from engine.skinning.skin_system import SkinSystem
 
 GROUND = {"size": [3200.0, 3200.0], "colour": [0.46, 0.52, 0.42], "grid": True, "grid_step": 100.0,
           "grid_colour": [0.36, 0.42, 0.36]}
@@ -234,14 +239,17 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
                     light={**LIGHT, **spec.tables.get("light", {})})
     game.world = CollisionWorld([Shape.of(p.get("kind", "box"), p["center"], p["size"]) for p in game.props],
                                 half_size=(game.ground["size"][0] / 2, game.ground["size"][1] / 2))
-    scene.add_system(MovementSystem(game.world))
+    for system in (MovementSystem(game.world), AnimationSystem(), FootSystem(game.world), LookSystem(), SkinSystem()):
+        scene.add_system(system)
     entries = [("character", k, c) for k, c in enumerate(spec.tables.get("character", []))]
     for k, crowd in enumerate(spec.tables.get("crowd", [])):
         count = crowd.get("count", 8) if not (npcs is not None and k == 0) else npcs
         inner, outer = crowd.get("ring", [450.0, 600.0])
-        for i in range(count):
-            angle = 2 * np.pi * i / max(count, 1) + float(crowd.get("start", 0.3))
-            home = np.array([np.cos(angle), 0.0, np.sin(angle)]) * (inner + (outer - inner) * (i % 2))
+        data = _model(spec, crowd, cache)
+        where = f"{spec.path}: [[crowd]] {k + 1}" if npcs is None or k else f"--npcs {count}"
+        check_memory(where, count, len(data.vertices), len(data.skeleton))
+        homes = crowd_homes(count, inner, outer, float(crowd.get("start", 0.3)), min(game.world.half_size))
+        for i, home in enumerate(homes):
             entries.append(("crowd", k, {**crowd, "position": home.tolist(), "_name": f"npc{len(game.npcs) + i}"}))
     for table, index, entry in entries:
         data = _model(spec, entry, cache)
@@ -261,7 +269,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         if scale != 1.0:
             character.scale = np.full(3, scale)
         if role == "player":
-            actions = character.add_component(PlayerActions(state, None))  # type: ignore[arg-type]
+            # on the scene's root, as the input: a jab or a wave reaches the Animator in the step it is pressed
+            actions = scene.root.add_component(PlayerActions(state, None))  # type: ignore[arg-type]
             controller = character.add_component(CharacterController(state, lambda: camera.yaw, walk, run))
             actions.animator = configure_animator(character, clips, walk, run, entry.get("upper", "Spine1"))
             game.player, game.walk_speed, game.run_speed = character, walk, run
@@ -321,21 +330,18 @@ def add_looks(game: Playable) -> None:
 
     for npc in game.npcs:
         if "Head" in npc.skeleton:
-            def near(npc=npc):
-                gap = np.linalg.norm((player.world_position - npc.world_position)[[0, 2]])
-                return player_head() if gap < LOOK_RANGE else None
-            npc.add_component(LookAt(near))
+            npc.add_component(LookAt(Nearby(npc, player, player_head, LOOK_RANGE)))
             npc.get_component(WanderingController).greet = player
     if "Head" in player.skeleton:
         def nearest():
+            if not game.npcs:
+                return None
             ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
-            best, where = LOOK_RANGE, None
-            for npc in game.npcs:
-                offset = (npc.world_position - player.world_position) * [1, 0, 1]
-                gap = float(np.linalg.norm(offset))
-                if gap < best and float(np.dot(offset, ahead)) > 0:
-                    best, where = gap, _head(npc)
-            return where
+            offsets = (np.array([npc.world_position for npc in game.npcs]) - player.world_position) * [1, 0, 1]
+            gaps = np.linalg.norm(offsets, axis=1)
+            gaps[~(offsets @ ahead > 0)] = np.inf
+            best = int(np.argmin(gaps))
+            return _head(game.npcs[best]) if gaps[best] < LOOK_RANGE else None
         player.add_component(LookAt(nearest))
 
 

@@ -72,6 +72,12 @@ class MeshRenderer:
         self.tint = (1.0, 1.0, 1.0)
         check_gl(f"{type(self).__name__} init")
 
+    def release(self) -> None:
+        """Free this renderer's vertex array and buffers (its textures are shared with the view's others)."""
+        names = (gl.GLuint * 2)(self.vbo, self.ibo)
+        gl.glDeleteBuffers(2, names)
+        gl.glDeleteVertexArrays(1, (gl.GLuint * 1)(self.vao))
+
     def _texture(self, path: Path) -> int | None:
         """The GL texture of an image file, loaded once per cache (None, with a warning, if unreadable)."""
         key = str(Path(path).resolve())

@@ -92,6 +92,14 @@ class SceneView:
         self.characters.append((character, renderer))
         return renderer
 
+    def release(self) -> None:
+        """Free every character's renderer (a benchmark makes many scenes in one context)."""
+        for character, renderer in self.characters:
+            renderer.release()
+            if renderer.upload in character.mesh_listeners:
+                character.mesh_listeners.remove(renderer.upload)
+        self.characters = []
+
     def add_crowd(self, crowd, texture: Path | None = None) -> MeshRenderer:
         """Draw every member of ``crowd`` (a :class:`~engine.skinning.crowd.Crowd`) in one call: instanced from the
         batch's palettes when its members are on the gpu path, else one multi-draw of the batch's skinned vertices."""

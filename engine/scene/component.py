@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -37,9 +38,15 @@ class Component:
         """Draw, if the component has anything to draw."""
 
 
+PROFILE: list[dict[str, float] | None] = [None]
+"""While a scene profiles its steps: milliseconds by component class, added up by :func:`run_update`."""
+
+
 def run_update(component: Component, dt: float) -> None:
     """``component.update(dt)``; a user's component (not the engine's own) that raises is reported once, with its
     object's name, and taken off its object, so that the rest of the scene goes on."""
+    profile = PROFILE[0]
+    start = time.perf_counter() if profile is not None else 0.0
     try:
         component.update(dt)
     except Exception as exc:
@@ -51,3 +58,6 @@ def run_update(component: Component, dt: float) -> None:
               "taken off the object", file=sys.stderr)
         if owner is not None:
             owner.remove_component(component)
+    if profile is not None:
+        name = type(component).__name__
+        profile[name] = profile.get(name, 0.0) + (time.perf_counter() - start) * 1000

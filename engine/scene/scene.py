@@ -7,7 +7,8 @@ pyglet's clock, a headless run with ``1 / fps`` per frame. ``step_listeners`` ru
 A step runs the root's own components (the input), then each :class:`~engine.scene.system.System` in
 :attr:`Scene.systems` over every component of its kind, then every object's other components, parents first.
 ``batched`` False steps the systems' components one by one (the reference). With :attr:`Scene.profile` a dict,
-each step adds its milliseconds by system and, for the rest, by component class.
+each step adds its milliseconds by system and, for the rest, by component class (a component's time includes
+what it makes compute, as a pose).
 """
 
 from __future__ import annotations
@@ -81,12 +82,12 @@ class Scene:
             system.step(dt, self.batched)
             if profile is not None:
                 profile[system.name] = profile.get(system.name, 0.0) + (time.perf_counter() - start) * 1000
-        start = time.perf_counter() if profile is not None else 0.0
-        for child in list(root.children):
-            child.update(dt)
-        if profile is not None:
-            profile["other components"] = profile.get("other components", 0.0) + \
-                (time.perf_counter() - start) * 1000
+        components.PROFILE[0] = profile
+        try:
+            for child in list(root.children):
+                child.update(dt)
+        finally:
+            components.PROFILE[0] = None
 
     def advance(self, elapsed: float) -> int:
         self._pending += elapsed
@@ -104,4 +105,7 @@ class Scene:
         return ran
 
     def draw(self) -> None:
+        """Each system's work before the draw (the skinning of all at once), then the objects' own draw."""
+        for system in self.systems:
+            system.before_draw(self.root, self.batched)
         self.root.draw()

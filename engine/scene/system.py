@@ -45,3 +45,7 @@ class System:
 
     def step_batch(self, members: list, dt: float) -> None:
         self.step_each(members, dt)
+
+    def before_draw(self, root, batched: bool = True) -> None:
+        """Called by :meth:`Scene.draw <engine.scene.scene.Scene.draw>` before the objects draw (a system that
+        skins everything at once does it here)."""

@@ -1,0 +1,80 @@
+"""``SkinSystem``: at draw time, every palette-path character of a scene skinned in one call, across the cores.
+
+Characters that share a :class:`~engine.skinning.skin_data.SkinData` are blended together by
+:func:`~engine.skinning.kernels.crowd_blend` (the very :func:`~engine.skinning.kernels.run_blend_serial` one
+character runs, one character per thread), into one array whose rows are the characters' own vertex arrays; each
+then only hands its vertices to its renderer. A character of a :class:`~engine.skinning.crowd.Crowd` is left to its
+crowd, and one on another path or method, or a handout's (the lab's functions), skins itself as ever.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.scene import component as components
+from engine.scene.system import System
+from engine.skinning.kernels import crowd_blend
+from engine.skinning.skinned_game_object import SkinnedGameObject
+
+
+class SkinGroup:
+    """The characters of one data, their vertices as rows of one array, and their palettes' rows."""
+
+    def __init__(self, characters: list):
+        self.characters = characters
+        self.data = characters[0].data
+        joints = len(self.data.skeleton)
+        self.vertices = np.array([c.vertices for c in characters], np.float32)
+        for k, character in enumerate(characters):
+            character.vertices = self.vertices[k]
+        self.palettes = np.zeros((len(characters), 2, joints + 1, 12), np.float32)
+        self.active = np.zeros(len(characters), np.bool_)
+
+    def release(self) -> None:
+        for character in self.characters:
+            character.vertices = np.array(character.vertices)
+
+    def skin(self) -> None:
+        for k, character in enumerate(self.characters):
+            ready = character.skinning_path == "palette" and character.skinning_method == "linear" and \
+                not character.lab_functions and not character.batch_skinned
+            self.active[k] = ready
+            if ready:
+                self.palettes[k] = character.computed_pose().palette_rows.reshape(self.palettes.shape[1:])
+        if not self.active.any():
+            return
+        layout = self.data.blend_runs
+        crowd_blend(self.palettes, layout.runs, layout.joints, layout.weights, self.data.bind_columns, self.vertices,
+                    self.active)
+        for k in np.flatnonzero(self.active):
+            self.characters[k].batch_skinned = True
+
+
+class SkinSystem(System):
+    name = "skinning"
+
+    def __init__(self):
+        super().__init__()
+        self.groups: list[SkinGroup] = []
+        self._structure = -1
+
+    def claims(self, component) -> bool:
+        return False
+
+    def _find(self, root) -> None:
+        for group in self.groups:
+            group.release()
+        by_data: dict[int, list] = {}
+        for node in root.traverse():
+            if isinstance(node, SkinnedGameObject) and node.is_root and node.crowd is None:
+                by_data.setdefault(id(node.data), []).append(node)
+        self.groups = [SkinGroup(characters) for characters in by_data.values()]
+        self._structure = components.STRUCTURE[0]
+
+    def before_draw(self, root, batched: bool = True) -> None:
+        if not batched:
+            return
+        if self._structure != components.STRUCTURE[0]:
+            self._find(root)
+        for group in self.groups:
+            group.skin()
