@@ -4,6 +4,7 @@ a user's component that raises is reported once and taken off while the rest goe
 
 from __future__ import annotations
 
+import copy
 import tempfile
 from pathlib import Path
 
@@ -90,7 +91,8 @@ class Tag(Component):
 
 def test_characters_entering_and_leaving_the_batch_keep_their_state():
     """A component added and removed, a controller disabled and enabled again, an NPC taken out of the scene and put
-    back: the systems look at the scene again, and the batch still gives the reference's steps."""
+    back, a crossfade into a clip and back to the blend space, a clip the batch does not hold, a layer triggered: the
+    systems look at the scene again, and the batch still gives the reference's steps."""
     text = scene_text(3, 10, [("box", 200.0, -150.0, 90.0), ("ramp", -300.0, 200.0, 120.0)], 150.0)
     a, b = twin_scenes(text, "hold W 1.0; hold D 1.0; hold W 1.0")
     for step in range(180):
@@ -107,6 +109,16 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
                 game.scene.root.remove_child(game.npcs[6])
             if step == 130:
                 game.scene.add(game.npcs[6])
+            if step == 40:  # a crossfade out of the blend space into a clip, and back
+                game.npcs[1].animator.play("wave", fade=0.3)
+            if step == 90:
+                game.npcs[1].animator.play(None, fade=0.3)
+            if step == 60:  # a clip that is not the data's: posed by its own Animator, beside the batch
+                animator = game.npcs[3].animator
+                animator.clips["own"] = copy.copy(animator.clips["jab"])
+                animator.play("own", fade=0.2)
+            if step == 75:
+                game.npcs[5].animator.trigger("upper", "jab")  # the upper-body layer over the walk
         a.scene.update(1 / 60)
         b.scene.update(1 / 60)
         if step % 30 == 29:

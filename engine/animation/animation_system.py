@@ -1,21 +1,129 @@
-"""``AnimationSystem``: every :class:`~engine.animation.animator.Animator` of a scene, stepped in the scene's order.
+"""``AnimationSystem``: every :class:`~engine.animation.animator.Animator` of a scene, posed in one compiled call.
 
 It runs after the movement (the controllers set each Animator's ``speed``) and before the foot IK and the looks,
-which read the poses it leaves. Each Animator still advances and samples its own clips, layers and crossfades: the
-batch here is the schedule, not yet one compiled call (the :class:`~engine.skinning.crowd.Crowd` poses steady
-members in one).
+which read the poses it leaves. Each Animator advances its own clocks (the base clip or the blend space's phase,
+the crossfade, the layers and their events: :meth:`~engine.animation.animator.Animator.advance`) and says what it
+would sample (:meth:`~engine.animation.animator.Animator.pose_steps`); then, for the characters of one
+:class:`~engine.skinning.skin_data.SkinData`, :func:`~engine.animation.pose_kernels.animate_poses` samples and blends
+them (a blend space's two clips, the crossfade, the upper-body layer under its mask) and computes every joint's
+matrices, characters across the cores, with the very kernels one character's pose uses. The characters' poses are
+views into the system's arrays. An Animator playing a clip that is not its data's is posed by its own
+``apply_pose``; the members of a :class:`~engine.skinning.crowd.Crowd` are left to the crowd.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from engine.animation.animator import Animator
+from engine.animation.pose_kernels import animate_poses
 from engine.scene.system import System
+
+LAYERS = 2  # layers per character the batch blends (more: that character is posed by its own Animator)
+
+
+class PoseGroup:
+    """The Animators of the characters of one data, and their poses as rows of the group's arrays."""
+
+    def __init__(self, animators: list):
+        self.animators = animators
+        characters = [a.owner for a in animators]
+        data = characters[0].data
+        clips = data.clips
+        self.clip_index = {id(c): k for k, c in enumerate(clips)}
+        joints = len(data.skeleton)
+        self.tracks = np.ascontiguousarray(np.concatenate([c.packed_tracks for c in clips])) if clips else \
+            np.zeros((1, joints, 13))
+        self.starts = np.cumsum([0] + [c.num_frames for c in clips]).astype(np.int64)
+        n = len(animators)
+        self.trs = np.array([c.pose.trs for c in characters])
+        self.scratch = np.zeros_like(self.trs)
+        self.local = np.array([c.pose.local for c in characters])
+        self.world = np.array([c.pose.world for c in characters])
+        self.palette = np.array([c.pose.palette_rows.reshape(2, joints + 1, 12) for c in characters], np.float32)
+        for k, character in enumerate(characters):
+            character.pose.use_arrays(self.trs[k], self.local[k], self.world[k], self.palette[k].reshape(-1, 12))
+        self.roots = np.zeros((n, 4, 4))
+        self.base = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_))
+        self.second = (np.full(n, -1, np.int64), np.zeros(n), np.zeros(n))
+        self.fade = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_), np.zeros(n))
+        self.layers = (np.full((n, LAYERS), -1, np.int64), np.zeros((n, LAYERS)), np.zeros((n, LAYERS, joints)))
+        self.active = np.zeros(n, np.bool_)
+        self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
+
+    def release(self) -> None:
+        """Every pose back in arrays of its own, as it stands."""
+        for animator in self.animators:
+            pose = animator.owner.pose
+            pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())
+
+    def _write(self, k: int, steps: tuple) -> bool:
+        """Row ``k``'s arrays from an Animator's :meth:`~Animator.pose_steps`; False if it has more layers than
+        the batch blends."""
+        base, second, fade, layers = steps
+        if len(layers) > LAYERS:
+            return False
+        for arrays, values, empty in ((self.base, base, (-1, 0.0, True)), (self.second, second, (-1, 0.0, 0.0)),
+                                      (self.fade, fade, (-1, 0.0, True, 0.0))):
+            for array, value in zip(arrays, values if values is not None else empty, strict=True):
+                array[k] = value
+        clip, position, weights = self.layers
+        clip[k] = -1
+        for slot, (c, frame, w) in enumerate(layers):
+            clip[k, slot], position[k, slot], weights[k, slot] = c, frame, w
+        return True
+
+    def step(self, dt: float) -> None:
+        for k, animator in enumerate(self.animators):
+            animator.advance(dt)
+            steps = animator.pose_steps(self.clip_index) if animator.enabled else None
+            self.active[k] = steps is not None and self._write(k, steps)
+            animator.deferred = None
+            if not self.active[k]:
+                animator.apply_pose()
+                animator.finish_fade()
+                continue
+            animator._changed()
+            self.roots[k] = animator.owner.world_matrix
+        if self.active.any():
+            animate_poses(self.tracks, self.starts, *self.base, *self.second, *self.fade, *self.layers, self.active,
+                          self.parents, self.roots, self.inverse_bind, self.trs, self.scratch, self.local, self.world,
+                          self.palette)
+        for k in np.flatnonzero(self.active):
+            animator = self.animators[k]
+            character = animator.owner
+            character.pose.dirty, character._root_moved = False, False
+            character._invalidate_attachments()
+            animator.finish_fade()
 
 
 class AnimationSystem(System):
     kind = Animator
     name = "animation"
 
+    def __init__(self):
+        super().__init__()
+        self.groups: list[PoseGroup] = []
+
     def claims(self, component) -> bool:
-        """Every Animator but those of a :class:`~engine.skinning.crowd.Crowd`'s members (the crowd steps them)."""
-        return type(component) is Animator and getattr(component.owner, "crowd", None) is None
+        """Every Animator on a character's root but those of a :class:`~engine.skinning.crowd.Crowd`'s members (the
+        crowd steps them)."""
+        owner = component.owner
+        return type(component) is Animator and getattr(owner, "is_root", False) and \
+            getattr(owner, "crowd", None) is None
+
+    def adopt(self, members: list) -> None:
+        for group in self.groups:
+            group.release()
+        by_data: dict[int, list] = {}
+        for animator in members:
+            by_data.setdefault(id(animator.owner.data), []).append(animator)
+        self.groups = [PoseGroup(animators) for animators in by_data.values()]
+        self.members = members
+
+    def step_batch(self, members: list, dt: float) -> None:
+        if len(members) != len(self.members):  # some are disabled: all stepped one by one this step
+            self.step_each(members, dt)
+            return
+        for group in self.groups:
+            group.step(dt)

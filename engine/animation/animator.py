@@ -229,6 +229,22 @@ class Animator(Component):
     # -- every update ----------------------------------------------------------------------------
     def update(self, dt: float) -> None:
         """Advance everything that plays by ``dt`` seconds, then pose the character."""
+        self.advance(dt)
+        if self.batched and self._batchable():
+            self.deferred = self._sample_request()  # the Crowd's batch poses it, with the others
+        else:
+            self.deferred = None
+            self.apply_pose()
+        self.finish_fade()
+
+    def finish_fade(self) -> None:
+        """A crossfade that has run its time is over (after the pose it ended in)."""
+        if self.fade is not None and self.fade.done:
+            self.fade = None
+
+    def advance(self, dt: float) -> None:
+        """Every clock by ``dt`` seconds (the base clip or the blend space, the crossfade, the layers and their
+        events), without posing."""
         self.time += dt
         speed = self.parameters["speed"]
         if self.state is not None:
@@ -240,13 +256,6 @@ class Animator(Component):
             self.fade.advance(dt * (self.playback.speed if self.playback is not None else 1.0) if playing else 0.0)
         for layer in self.layers:
             layer.advance(dt, self.emit)
-        if self.batched and self._batchable():
-            self.deferred = self._sample_request()  # the Crowd's batch poses it, with the others
-        else:
-            self.deferred = None
-            self.apply_pose()
-        if self.fade is not None and self.fade.done:
-            self.fade = None
 
     def _batchable(self) -> bool:
         """Whether the pose is a clip (crossfaded or not) alone: what a Crowd's batch samples."""
@@ -261,6 +270,37 @@ class Animator(Component):
         if fade is None:
             return (*base, None, 0.0, True, 1.0)
         return (*base, fade.clip, fade.playback.frame_position, fade.playback.loop, fade.weight)
+
+    def pose_steps(self, clip_index: dict[int, int]) -> tuple | None:
+        """What :meth:`apply_pose` samples now, as numbers for the animation system's batch (clips by their index in
+        ``clip_index``, keyed by ``id``): ``(base, second, fade, layers)`` with ``base`` (clip, frame position,
+        loop) or None, ``second`` (clip, frame position, weight kept of the base) or None (a blend space's second
+        point), ``fade`` (clip, frame position, loop, weight) or None, and ``layers`` [(clip, frame, mask × weight)].
+        None where a clip is not one of ``clip_index``'s (then :meth:`apply_pose` poses it)."""
+        def index(clip) -> int:
+            return clip_index.get(id(clip), -1)
+        base = second = fade = None
+        speed = self.parameters["speed"]
+        if self.state is not None:
+            base = (index(self.clips[self.state]), self.playback.frame_position, self.playback.loop)
+        elif self.locomotion is not None:
+            a, b, t = self.locomotion.neighbours(speed)
+            first, phase = self.locomotion.points[a].clip, self.locomotion.phase
+            base = (index(first), phase * first.num_frames, True)
+            if t > 0:
+                other = self.locomotion.points[b].clip
+                second = (index(other), phase * other.num_frames, 1.0 - t)
+        if self.fade is not None:
+            fade = (index(self.fade.clip), self.fade.playback.frame_position, self.fade.playback.loop, self.fade.weight)
+        layers = []
+        for layer in self.layers:
+            weight = layer.weight
+            if layer.clip is None or weight <= 0:
+                continue
+            frame = min(layer.time * layer.clip.fps, layer.clip.num_frames - 1)
+            layers.append((index(layer.clip), frame, layer.mask * weight))
+        clips = [x[0] for x in (base, second, fade) if x is not None] + [x[0] for x in layers]
+        return None if any(c < 0 for c in clips) else (base, second, fade, layers)
 
     def apply_pose(self) -> None:
         """Pose the character where everything stands now (no time passes): the base, its crossfade, the layers."""

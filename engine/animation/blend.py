@@ -11,7 +11,7 @@ import numpy as np
 
 from engine.animation.clip import AnimationClip
 from engine.animation.playback import Playback
-from engine.maths import slerp
+from engine.animation.pose_kernels import masked_blend
 
 
 def fade_weight(elapsed: float, duration: float) -> float:
@@ -46,8 +46,5 @@ class Crossfade:
 
 def blend_masked(pose, other, weights: np.ndarray) -> None:
     """Move ``pose`` towards ``other`` joint by joint: ``weights`` (J,) 0 keeps ``pose``, 1 takes ``other``."""
-    w = np.asarray(weights, dtype=np.float64)
-    pose.translations += (other.translations - pose.translations) * w[:, None]
-    pose.stretch += (other.stretch - pose.stretch) * w[:, None]
-    pose.rotations[:] = slerp(pose.rotations, other.rotations, w)
+    masked_blend(pose.trs, other.trs, np.ascontiguousarray(weights, dtype=np.float64))
     pose.dirty = True

@@ -175,3 +175,65 @@ def _skin_rows(world, inverse_bind, skin_row, normal_row, root_det, root_cbrt): 
     normal_row[0], normal_row[1], normal_row[2] = c00 * k, c01 * k, c02 * k  # three rows of four (the GPU's vec4s)
     normal_row[4], normal_row[5], normal_row[6] = c10 * k, c11 * k, c12 * k
     normal_row[8], normal_row[9], normal_row[10] = c20 * k, c21 * k, c22 * k
+
+
+@njit(cache=True, fastmath=True)
+def masked_blend(trs, other, weights):  # pragma: no cover - compiled
+    """``trs`` moved towards ``other`` joint by joint by ``weights`` (J,): translation and stretch lerped, rotation
+    slerped (shortest arc); 0 keeps ``trs``, 1 takes ``other`` (an upper-body layer over the base pose)."""
+    for j in range(trs.shape[0]):
+        t = weights[j]
+        for c in (0, 1, 2, 7, 8, 9, 10, 11, 12):
+            trs[j, c] += (other[j, c] - trs[j, c]) * t
+        dot = trs[j, 3] * other[j, 3] + trs[j, 4] * other[j, 4] + trs[j, 5] * other[j, 5] + trs[j, 6] * other[j, 6]
+        sign = 1.0
+        if dot < 0.0:
+            sign, dot = -1.0, -dot
+        theta = np.arccos(min(max(dot, -1.0), 1.0))
+        sin_theta = np.sin(theta)
+        if sin_theta < 1e-6:
+            wa, wb = 1.0 - t, t
+        else:
+            wa, wb = np.sin((1.0 - t) * theta) / sin_theta, np.sin(t * theta) / sin_theta
+        wb *= sign
+        norm = 0.0
+        for c in range(3, 7):
+            trs[j, c] = wa * trs[j, c] + wb * other[j, c]
+            norm += trs[j, c] * trs[j, c]
+        norm = np.sqrt(norm)
+        for c in range(3, 7):
+            trs[j, c] /= norm
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def animate_poses(tracks, starts, base_clip, base_position, base_loop, second_clip, second_position, second_weight,
+                  fade_clip, fade_position, fade_loop, fade_weight, layer_clip, layer_position, layer_weights, active,
+                  parents, roots, inverse_bind, trs, scratch, local, world, palette):  # pragma: no cover - compiled
+    """Every active character ``i`` posed as its Animator's ``apply_pose`` poses it, then its matrices: its base clip
+    (-1: the pose as it is), a blend space's second clip kept by ``second_weight`` of the base, the clip it fades
+    from, then each layer's clip (not looped) over it by ``layer_weights`` (mask × weight); then local, world and
+    skinning matrices under ``roots[i]``. Characters across the cores."""
+    for i in prange(base_clip.shape[0]):
+        if not active[i]:
+            continue
+        c = base_clip[i]
+        if c >= 0:
+            f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], base_position[i], base_loop[i])
+            interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, trs[i])
+        c = second_clip[i]
+        if c >= 0:
+            f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], second_position[i], True)
+            interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, scratch[i])
+            interpolate_trs(scratch[i], trs[i], second_weight[i], trs[i])
+        c = fade_clip[i]
+        if c >= 0:
+            f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], fade_position[i], fade_loop[i])
+            interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, scratch[i])
+            interpolate_trs(scratch[i], trs[i], fade_weight[i], trs[i])
+        for k in range(layer_clip.shape[1]):
+            c = layer_clip[i, k]
+            if c >= 0:
+                f0, f1, alpha = frame_pair(starts[c + 1] - starts[c], layer_position[i, k], False)
+                interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, scratch[i])
+                masked_blend(trs[i], scratch[i], layer_weights[i, k])
+        pose_matrices(trs[i], parents, roots[i], inverse_bind, local[i], world[i], palette[i, 0], palette[i, 1])
