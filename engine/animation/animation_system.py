@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.animator import Animator
-from engine.animation.pose_kernels import animate_poses
+from engine.animation.pose_kernels import advance_locomotion, animate_poses
+from engine.scene.game_object import world_matrices
 from engine.scene.system import System
 
 LAYERS = 2  # layers per character the batch blends (more: that character is posed by its own Animator)
@@ -49,7 +50,26 @@ class PoseGroup:
         self.fade = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_), np.zeros(n))
         self.layers = (np.full((n, LAYERS), -1, np.int64), np.zeros((n, LAYERS)), np.zeros((n, LAYERS, joints)))
         self.active = np.zeros(n, np.bool_)
+        self.speed, self.phase, self.known = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
+        self.values = np.zeros((n, 0))
         self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
+
+    def _step_quiet(self, dt: float, quiet: list[int]) -> None:
+        """Every blend space playing alone advanced and its two clips chosen in one compiled call; only each
+        Animator's clock and phase are written back."""
+        self._locomotion_rows(quiet)
+        rows = np.array(quiet, np.int64)
+        animators = [self.animators[k] for k in quiet]
+        self.speed[rows] = [a.parameters["speed"] for a in animators]
+        self.phase[rows] = [a.locomotion.phase for a in animators]
+        advance_locomotion(dt, rows, self.phase, self.speed, self.values, self.durations, self.loco_counts,
+                           self.loco_clips, self.loco_frames, self.base[0], self.base[1], *self.second)
+        self.base[2][rows], self.fade[0][rows], self.layers[0][rows] = True, -1, -1
+        self.active[rows] = True
+        for k, animator in zip(quiet, animators, strict=True):
+            animator._time += dt
+            animator.locomotion.phase = float(self.phase[k])
+            animator.deferred = None
 
     def release(self) -> None:
         """Every pose back in arrays of its own, as it stands."""
@@ -73,8 +93,44 @@ class PoseGroup:
             clip[k, slot], position[k, slot], weights[k, slot] = c, frame, w
         return True
 
+    def _locomotion_rows(self, rows: list[int]) -> None:
+        """The blend spaces of ``rows`` as arrays (their points' values, clips' durations, indices and frames), again
+        for a row whose blend space is a new one."""
+        widest = max(len(self.animators[k].locomotion.points) for k in rows)
+        if widest > self.values.shape[1]:
+            n = len(self.animators)
+            self.values, self.durations = np.zeros((n, widest)), np.ones((n, widest))
+            self.loco_clips, self.loco_frames = np.zeros((n, widest), np.int64), np.zeros((n, widest))
+            self.loco_counts, self.known[:] = np.zeros(n, np.int64), 0
+        for k in rows:
+            space = self.animators[k].locomotion
+            if self.known[k] == id(space):
+                continue
+            points = space.points
+            count = len(points)
+            self.values[k, :count] = space.values
+            self.durations[k, :count] = [p.duration for p in points]
+            self.loco_clips[k, :count] = [self.clip_index.get(id(p.clip), -1) for p in points]
+            self.loco_frames[k, :count] = [p.clip.num_frames for p in points]
+            self.loco_counts[k], self.known[k] = count, id(space)
+
+    def _quiet(self, animator) -> bool:
+        """Whether ``animator`` plays its blend space alone (no clip, crossfade or layer; nobody listening for
+        changes), on clips of this data: then its step is :func:`advance_locomotion`'s."""
+        space = animator.locomotion
+        return animator.state is None and space is not None and animator.fade is None and \
+            animator.on_change is None and animator._batch is None and \
+            not any(layer.clip is not None for layer in animator.layers) and \
+            all(id(p.clip) in self.clip_index for p in space.points)
+
     def step(self, dt: float) -> None:
+        quiet = [k for k, animator in enumerate(self.animators) if animator.enabled and self._quiet(animator)]
+        if quiet:
+            self._step_quiet(dt, quiet)
+        quiet_rows = set(quiet)
         for k, animator in enumerate(self.animators):
+            if k in quiet_rows:
+                continue
             animator.advance(dt)
             steps = animator.pose_steps(self.clip_index) if animator.enabled else None
             self.active[k] = steps is not None and self._write(k, steps)
@@ -84,7 +140,7 @@ class PoseGroup:
                 animator.finish_fade()
                 continue
             animator._changed()
-            self.roots[k] = animator.owner.world_matrix
+        self.roots[:] = world_matrices([a.owner for a in self.animators])
         if self.active.any():
             animate_poses(self.tracks, self.starts, *self.base, *self.second, *self.fade, *self.layers, self.active,
                           self.parents, self.roots, self.inverse_bind, self.trs, self.scratch, self.local, self.world,

@@ -237,3 +237,34 @@ def animate_poses(tracks, starts, base_clip, base_position, base_loop, second_cl
                 interpolate_trs(tracks[starts[c] + f0], tracks[starts[c] + f1], alpha, scratch[i])
                 masked_blend(trs[i], scratch[i], layer_weights[i, k])
         pose_matrices(trs[i], parents, roots[i], inverse_bind, local[i], world[i], palette[i, 0], palette[i, 1])
+
+
+@njit(cache=True)
+def advance_locomotion(dt, rows, phase, speed, values, durations, counts, clips, frames, base_clip, base_position,
+                       second_clip, second_position, second_weight):  # pragma: no cover - compiled
+    """For each row ``k`` of ``rows`` (a character playing its blend space alone, nothing over it): the
+    :class:`~engine.animation.blend_space.BlendSpace1D`'s phase advanced at the cycle rate of its two points around
+    ``speed[k]`` (``advance``), then the two clips' frames at that phase and the weight kept of the first
+    (what ``Animator.pose_steps`` gives), in the same floating-point steps as the objects take them."""
+    for q in range(len(rows)):
+        k = rows[q]
+        count, x = counts[k], speed[k]
+        if count == 1 or x <= values[k, 0]:
+            a, b, t = 0, 0, 0.0
+        elif x >= values[k, count - 1]:
+            a, b, t = count - 1, count - 1, 0.0
+        else:
+            b = 0
+            while b < count and values[k, b] <= x:
+                b += 1
+            a = b - 1
+            t = (x - values[k, a]) / (values[k, b] - values[k, a])
+        da, db = durations[k, a], durations[k, b]
+        if values[k, a] <= 0 < values[k, b]:  # from standing: the stepping clip's rate
+            da = db
+        phase[k] = (phase[k] + dt / ((1 - t) * da + t * db)) % 1.0
+        base_clip[k], base_position[k] = clips[k, a], phase[k] * frames[k, a]
+        if t > 0:
+            second_clip[k], second_position[k], second_weight[k] = clips[k, b], phase[k] * frames[k, b], 1.0 - t
+        else:
+            second_clip[k] = -1

@@ -19,6 +19,7 @@ from engine.gameplay.collision import CollisionWorld
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
+from engine.maths.rotation import axis_quat
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
@@ -96,13 +97,18 @@ class MovementSystem(System):
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
                          lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
                          float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE)
+        turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
+        turned /= np.linalg.norm(turned, axis=1, keepdims=True)
         for m, controller in enumerate(members):
             k = self.body[m]
-            body = bodies[k]
-            controller.owner.position = pos[k]
+            body, owner = bodies[k], controller.owner
+            owner.set_local(pos[k], turned[m], owner._scale)
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
-            controller.show_move()
+            animator = controller.animator
+            if animator is not None:
+                speed = float(rows.covered_speed[m])
+                animator.parameters["speed"] = speed if speed > 1.0 else 0.0
 
     def _think(self, dt: float, here: np.ndarray) -> None:
         """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
@@ -112,10 +118,12 @@ class MovementSystem(System):
             return
         greet_wait = rows.greet_wait - dt
         greeting = np.zeros(len(members), bool)
-        for m in np.flatnonzero(wander & (greet_wait <= 0)):
-            c = members[m]
-            if c.greet is not None and c.animator is not None:
-                greeting[m] = np.linalg.norm((c.greet.world_position - here[m])[[0, 2]]) < GREET
+        due = [m for m in np.flatnonzero(wander & (greet_wait <= 0))
+               if members[m].greet is not None and members[m].animator is not None]
+        if due:
+            places: dict[int, np.ndarray] = {}  # each one greeted (the player), where it is, asked once
+            whom = np.array([places.setdefault(id(members[m].greet), members[m].greet.world_position) for m in due])
+            greeting[due] = np.linalg.norm((whom - here[due])[:, [0, 2]], axis=1) < GREET
         goal_set = rows.goal_set
         flat = np.array([1.0, 0.0, 1.0])
         reached = goal_set & (np.linalg.norm((rows.goal - here) * flat, axis=1) < ARRIVE)

@@ -18,6 +18,19 @@ class SceneGraphError(EngineError):
     """An operation that would break the tree (a cycle, an unknown child)."""
 
 
+def world_matrices(objects: list) -> np.ndarray:
+    """(N,4,4) each object's :attr:`~GameObject.world_matrix`: those not cached composed in one numpy call (and
+    cached, as their own ``world_matrix`` would cache them)."""
+    stale = [o for o in objects if o._world is None]
+    if stale:
+        local = compose(np.array([o._position for o in stale]), np.array([o._rotation for o in stale]),
+                        np.array([o._scale for o in stale]))
+        for o, matrix in zip(stale, local, strict=True):
+            o._local = matrix
+            o._world = matrix if o.parent is None else o.parent.world_matrix @ matrix
+    return np.array([o._world for o in objects]).reshape(len(objects), 4, 4)
+
+
 class GameObject:
     """A node of the scene graph.
 

@@ -276,10 +276,13 @@ class SkinnedGameObject(GameObject):
         return self.character.computed_pose().world[self.joint_index]
 
     def _invalidate_world(self) -> None:
-        if self.is_root:
+        if self.is_root:  # the joints read the pose (no cache of their own): what hangs from them is told once
             self._root_moved = True
             self._tell_crowd()
-            super()._invalidate_world()
+            self._world = None
+            for child in self._extras_list():
+                child._invalidate_world()
+            self._invalidate_attachments()
         else:  # the joints' world matrices are recomputed as a batch; objects hanging from joints are told
             self.character._invalidate_attachments()
 
