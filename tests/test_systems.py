@@ -224,3 +224,56 @@ def test_a_big_crowd_stands_on_rings_apart_and_eight_stand_as_they_always_did():
     assert len(many) == 1000 and np.abs(many[:, [0, 2]]).max() < 1500.0
     gaps = np.linalg.norm(many[:, None, [0, 2]] - many[None, :, [0, 2]], axis=2) + np.eye(1000) * 1e9
     assert gaps.min() > 30.0  # no two homes on top of each other
+
+
+def look_turn_in_numpy(look_at, pose, root, target, weight):
+    """The look turn as numpy steps, one joint at a time (the reference :func:`look_turn` is held to)."""
+    from engine.animation.ik import orthonormal, rotation_between
+    from engine.maths import matrix_to_quat, quat_to_matrix, slerp
+    identity = np.array([0.0, 0.0, 0.0, 1.0])
+    joints = look_at._joints()
+    world = {j: orthonormal(pose.world[j, :3, :3]) for j in joints}
+    look = world[joints[-1]] @ look_at.forward_in_head
+    facing = root[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    facing = np.array([facing[0], 0.0, facing[2]]) / np.linalg.norm([facing[0], facing[2]])
+    wanted = look_at.clamped(target - pose.world[joints[-1], :3, 3], facing)
+    turn = slerp(identity, rotation_between(look, wanted), weight)
+    new = {j: quat_to_matrix(slerp(identity, turn, s)) @ world[j] for j, s in zip(joints, look_at.shares, strict=False)}
+    out = []
+    for j in joints:
+        parent = int(pose.parents[j])
+        above = new.get(parent, orthonormal(pose.world[parent, :3, :3]) if parent >= 0 else orthonormal(root[:3, :3]))
+        out.append(above.T @ new[j])
+    return matrix_to_quat(np.array(out))
+
+
+@settings(max_examples=40, deadline=None, database=None)
+@given(target=st.tuples(st.floats(-500, 500), st.floats(-100, 400), st.floats(-500, 500)), weight=st.floats(0.01, 1),
+       frame=st.integers(0, 20), heading=st.floats(-180, 180))
+def test_the_compiled_look_turn_is_the_numpy_steps(target, weight, frame, heading):
+    from engine.animation.look_at import LookAt
+    from engine.animation.look_kernels import look_turn
+    from engine.maths.rotation import axis_quat
+    from engine.skinning.sample import load_sample
+    guy = _sample_guy(load_sample)
+    guy.rotation = axis_quat(1, np.radians(heading))
+    guy.animator.seek(frame=frame)
+    guy.animator.apply_pose()
+    look = LookAt(lambda: None)
+    look.owner = guy
+    pose, root = guy.computed_pose(), guy.world_matrix
+    joints = look._joints()
+    got = np.empty((len(joints), 4))
+    look_turn(pose.world, np.ascontiguousarray(root), pose.parents, np.array(joints, np.int64),
+              np.array(look.shares, float), look.forward_in_head, np.array(target, float), True, weight,
+              look.yaw_limit, look.pitch_limit, got)
+    np.testing.assert_allclose(got, look_turn_in_numpy(look, pose, root, np.array(target, float), weight), atol=1e-9)
+
+
+_GUY = []
+
+
+def _sample_guy(load):
+    if not _GUY:
+        _GUY.append(load())
+    return _GUY[0]

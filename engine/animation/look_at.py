@@ -12,8 +12,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from engine.animation.ik import orthonormal, rotation_between
-from engine.maths import matrix_to_quat, quat_to_matrix, slerp
+from engine.animation.ik import orthonormal
+from engine.animation.look_kernels import look_turn
 from engine.scene.component import Component
 
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
@@ -76,24 +76,14 @@ class LookAt(Component):
             self.weight, self.looking = 0.0, np.zeros(3)
             return
         pose = character.computed_pose()
-        world = {j: orthonormal(pose.world[j, :3, :3]) for j in joints}
-        look = world[head] @ self.forward_in_head
-        if target is None:
-            target = pose.world[head, :3, 3] + look * 100.0
-        facing = character.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
-        facing = np.array([facing[0], 0.0, facing[2]])
-        facing /= max(float(np.linalg.norm(facing)), 1e-9)
-        wanted = self.clamped(np.asarray(target, float) - pose.world[head, :3, 3], facing)
-        turn = slerp(IDENTITY, rotation_between(look, wanted), self.weight)  # the turn, by the weight
-        new = {joint: quat_to_matrix(slerp(IDENTITY, turn, share)) @ world[joint]
-               for joint, share in zip(joints, self.shares, strict=False)}
-        locals_ = []
-        for joint in joints:
-            parent = int(pose.parents[joint])
-            above = new.get(parent, world.get(parent, orthonormal(pose.world[parent, :3, :3]) if parent >= 0 else
-                                              orthonormal(character.world_matrix[:3, :3])))
-            locals_.append(above.T @ new[joint])
-        pose.rotations[joints] = matrix_to_quat(np.array(locals_))
+        joints_array = np.array(joints, np.int64)
+        shares = np.array(self.shares[:len(joints)], float)
+        aim = np.zeros(3) if target is None else np.asarray(target, float)
+        rotations = np.empty((len(joints), 4))
+        look_turn(pose.world, np.ascontiguousarray(character.world_matrix), pose.parents, joints_array, shares,
+                  self.forward_in_head, aim, target is not None, float(self.weight), float(self.yaw_limit),
+                  float(self.pitch_limit), rotations)
+        pose.rotations[joints] = rotations
         pose.dirty = True
         pose = character.computed_pose()
         self.looking = orthonormal(pose.world[head, :3, :3]) @ self.forward_in_head

@@ -89,6 +89,7 @@ class MovementSystem(System):
         vspeed = np.array([b.vertical_speed for b in bodies], float)
         rested_set = np.array([b._rested is not None for b in bodies], bool)
         rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
+        before = grounded.copy(), vspeed.copy(), rested_set.copy()
         world = self.world
         lo, hi, ramp, walkable, depth = world._arrays()[:5] if world.shapes else (
             np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, bool), np.zeros(0, bool), np.ones(0))
@@ -99,12 +100,18 @@ class MovementSystem(System):
                          float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE)
         turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)
-        for m, controller in enumerate(members):
-            k = self.body[m]
-            body, owner = bodies[k], controller.owner
-            owner.set_local(pos[k], turned[m], owner._scale)
+        # the bodies whose state changed (most walk on, grounded, never resting), then every owner's place and turn
+        # (its arrays are rows of this step's own: nothing else holds them) and its Animator's speed
+        changed = (grounded != before[0]) | (vspeed != before[1]) | rested_set | before[2]
+        for k in np.flatnonzero(changed):
+            body = bodies[k]
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
+        for m, controller in enumerate(members):
+            k = self.body[m]
+            owner = controller.owner
+            owner._position, owner._rotation = pos[k], turned[m]
+            owner._invalidate()
             animator = controller.animator
             if animator is not None:
                 speed = float(rows.covered_speed[m])
