@@ -30,28 +30,26 @@ class FootSystem(System):
             getattr(ground, "__func__", None) is CollisionWorld.ground_height
 
     def step_batch(self, members: list, dt: float) -> None:
-        ankles, floors, rows = [], [], []
+        by_legs: dict[tuple, list[int]] = {}  # members of one rig's legs are looked at together
         for m, foot in enumerate(members):
-            character = foot.owner
-            pose = character.computed_pose()
-            legs = [a for _, _, a in foot.legs]
-            ankles.append(pose.world[legs, :3, 3])
-            floors.append(np.full(len(legs), float(character.world_position[1])))
-            rows.append(np.full(len(legs), m))
-        if not ankles:
-            return
-        ankles, floors, rows = np.concatenate(ankles), np.concatenate(floors), np.concatenate(rows)
-        ground = self.world.ground_heights(ankles[:, 0], ankles[:, 2], floors)
-        change = (ankles[:, 1] - floors + ground) - ankles[:, 1]
-        tolerance = np.array([members[m].tolerance for m in rows])
-        moving = np.zeros(len(members), bool)
-        np.logical_or.at(moving, rows, np.abs(change) >= tolerance)
-        start = 0
-        for m, foot in enumerate(members):
-            count = len(foot.legs)
-            if moving[m]:
+            by_legs.setdefault(tuple(a for _, _, a in foot.legs), []).append(m)
+        for ankles_of, rows in by_legs.items():
+            self._step_rig(members, rows, list(ankles_of), dt)
+
+    def _step_rig(self, members: list, rows: list[int], legs: list[int], dt: float) -> None:
+        feet = [members[m] for m in rows]
+        worlds = np.array([foot.owner.computed_pose().world for foot in feet])  # (N, J, 4, 4)
+        ankles = worlds[:, legs][:, :, :3, 3]  # (N, L, 3)
+        floors = np.array([foot.owner.world_matrix[1, 3] for foot in feet])
+        floor = np.repeat(floors, len(legs))
+        flat = ankles.reshape(-1, 3)
+        ground = self.world.ground_heights(flat[:, 0], flat[:, 2], floor).reshape(len(feet), len(legs))
+        change = (ankles[:, :, 1] - floors[:, None] + ground) - ankles[:, :, 1]
+        tolerance = np.array([foot.tolerance for foot in feet])
+        moving = (np.abs(change) >= tolerance[:, None]).any(axis=1) if len(legs) else np.zeros(len(feet), bool)
+        for k, foot in enumerate(feet):
+            if moving[k]:
                 foot.update(dt)
-            else:
-                foot.ground_under = [float(g) for g in ground[start:start + count]]
+            else:  # as its own update leaves it: the Animator's pose, the ground noted
+                foot.ground_under = ground[k].tolist()
                 foot.hips_drop = 0.0
-            start += count

@@ -220,6 +220,8 @@ class GameObject:
         for child in list(self.children):
             child.update(dt)
 
+    update.runs_components_only = True  # (a subclass's own update may do more: the scene never skips that one)
+
     def draw_components(self) -> None:
         """Draw this object's enabled components."""
         for component in self.components:

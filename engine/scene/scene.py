@@ -64,6 +64,7 @@ class Scene:
                 if id(component) not in seen:
                     component.system = None  # left the scene: its owner updates it again
             system.adopt(claimed[id(system)])
+        self._updated = [child for child in self.root.children if _has_own_updates(child)]
         self._structure = components.STRUCTURE[0]
 
     def update(self, dt: float) -> None:
@@ -84,7 +85,7 @@ class Scene:
                 profile[system.name] = profile.get(system.name, 0.0) + (time.perf_counter() - start) * 1000
         components.PROFILE[0] = profile
         try:
-            for child in list(root.children):
+            for child in self._updated:  # (an object whose components the systems all step has nothing left)
                 child.update(dt)
         finally:
             components.PROFILE[0] = None
@@ -109,3 +110,14 @@ class Scene:
         for system in self.systems:
             system.before_draw(self.root, self.batched)
         self.root.draw()
+
+
+def _has_own_updates(node: GameObject) -> bool:
+    """Whether updating ``node`` would do anything once the systems have stepped their components: a component no
+    system steps, or an object whose update does more than run components (a subclass's own), anywhere under it."""
+    for obj in node.traverse():
+        if not getattr(type(obj).update, "runs_components_only", False):
+            return True
+        if any(c.system is None for c in obj.components):
+            return True
+    return False

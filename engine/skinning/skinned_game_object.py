@@ -388,6 +388,8 @@ class SkinnedGameObject(GameObject):
         for attached in self._attachment_list():
             attached.update(dt)
 
+    update.runs_components_only = True
+
     # -- drawing: the lab's skinning pipeline ----------------------------------------------------
     def draw(self) -> None:
         if not self.is_root:
