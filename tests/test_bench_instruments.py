@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from engine.cli.crowd_search import largest_within
@@ -56,3 +57,68 @@ def test_each_deliberate_fault_is_caught_by_the_tests_that_guard_it(tmp_path):
     for k, mutation in enumerate(MUTATIONS):
         failed, tail = caught(mutation, tmp_path / str(k))
         assert failed, f"{mutation.name}: the tests passed with the fault in\n{tail}"
+
+
+def budget_rows(text: str) -> dict[str, float]:
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) == 2 and cells[1].replace(".", "").isdigit():
+            rows[cells[0]] = float(cells[1])
+    return rows
+
+
+@pytest.mark.render
+def test_the_games_profile_prints_the_frame_by_system_and_its_parts_add_up(tmp_path):
+    from tests.test_game import run_game
+    run = run_game(tmp_path, "--npcs", "6", "--frames", "40", "--fps", "60", "--input", "hold W 1", "--profile")
+    rows = budget_rows(run.stdout)
+    parts = ["movement", "animation", "foot IK", "look at", "other components", "skinning and upload"]
+    assert set(parts) <= set(rows) and "frame (the sum)" in rows, run.stdout
+    assert all(rows[p] >= 0 for p in parts) and rows["movement"] > 0 and rows["animation"] > 0
+    # the medians of the parts need not add up to the median of the sums, but they come near it
+    assert 0.5 * rows["frame (the sum)"] <= sum(rows[p] for p in parts) <= 1.5 * rows["frame (the sum)"]
+    assert "GL draw (not in the frame" in run.stdout
+
+
+def test_a_scene_frame_sees_a_slower_system(monkeypatch):
+    """The scene benchmark's frame is what the systems cost: a movement system made slower shows in its row and in
+    the frame."""
+    import time
+
+    from engine.gameplay.frame_budget import step_frame
+    from engine.gameplay.input import parse_script
+    from engine.gameplay.movement import MovementSystem
+    from engine.gameplay.playable import build_scene
+    from game.scenes import SAMPLE_SCENE
+
+    def frames(game, n=20):
+        return [step_frame(game) for _ in range(n)]
+
+    game = build_scene(SAMPLE_SCENE, npcs=4, script=parse_script("hold W 5"))
+    frames(game, 10)
+    quick = np.median([f["movement"] for f in frames(game)])
+    real = MovementSystem.step_batch
+    monkeypatch.setattr(MovementSystem, "step_batch", lambda self, m, dt: (time.sleep(0.004), real(self, m, dt)))
+    slowed = frames(game)
+    assert np.median([f["movement"] for f in slowed]) > quick + 3.5
+    assert all(abs(f["frame"] - sum(f[p] for p in f if p != "frame")) < 1e-9 for f in slowed)
+
+
+@pytest.mark.slow
+def test_the_scene_benchmark_finds_what_fits_on_both_paths_with_its_json(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+    run = subprocess.run([sys.executable, "-m", "engine", "bench", "--scene-max", "--scene-counts", "4", "--frames",
+                          "5", "--json"], capture_output=True, text=True, cwd=ROOT, timeout=1800)
+    if run.returncode != 0 and "headless OpenGL context" in run.stderr:
+        pytest.skip(run.stderr.strip())
+    assert run.returncode == 0, run.stderr
+    result = json.loads(run.stdout.strip().splitlines()[-1])
+    assert set(result["scene_max"]) == {"palette", "gpu"} and all(n >= 8 for n in result["scene_max"].values())
+    assert all(ms <= 1000 / 60 for ms in result["ms_at_max"].values())
+    assert set(result["parts_ms"]["palette"]["4 NPCs"]) >= {"movement", "animation", "frame"}
+    assert "NPCs, " in run.stderr  # each trial said as it ends

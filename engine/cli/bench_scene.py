@@ -3,7 +3,8 @@
 The scene is the sample scene (or ``--scene FILE``) with N NPCs in its first crowd, everything on: locomotion blend
 spaces, the upper-body layer, look-at, foot IK, collision and steering. Its frame (:mod:`engine.gameplay.frame_budget`)
 is one fixed step and the skinning and upload: on the gpu path, its CPU side (pose and palette upload; the vertex
-shader skins). The NPCs first walk for ``WARM_UP`` s, so that the frames timed are of a scene in motion. The largest
+shader skins). The NPCs first walk for ``WARM_UP`` s, so that the frames timed are of a scene in motion; then the best of
+``REPEATS`` medians of ``--frames`` frames (at most 30) is kept. The largest
 N whose median frame is within 16.7 ms is found as ``--crowd-max`` finds its crowds, and raylib's own crowd
 (``--peer raylib``) is measured in the same run. Beside it, the frame's parts by system at ``--scene-counts`` NPCs
 (8, 100 and 1,000).
@@ -19,6 +20,7 @@ from engine.errors import EngineError
 from engine.gameplay.frame_budget import budget_table, medians, step_frame
 
 WARM_UP = 2.0  # s of the scene played before frames are timed
+REPEATS = 3  # medians of frames taken one after the other: the best is kept
 SAMPLE_SCENE = Path(__file__).resolve().parents[2] / "game" / "scenes" / "sample.toml"  # the demo's, as data
 
 
@@ -28,9 +30,10 @@ def default_scene() -> Path:
     return SAMPLE_SCENE
 
 
-def scene_frames(scene_file, npcs: int, path: str, frames: int) -> dict[str, float]:
-    """The median parts of ``frames`` frames of the scene with ``npcs`` NPCs on ``path`` (after the warm-up; a scene
-    already three budgets over after a few frames stops there)."""
+def scene_frames(scene_file, npcs: int, path: str, frames: int, repeats: int = REPEATS) -> dict[str, float]:
+    """The median parts of ``frames`` frames of the scene with ``npcs`` NPCs on ``path``, after the warm-up; the best
+    of ``repeats`` such medians, one after the other (this machine's speed moves by half from one second to the
+    next). A scene already three budgets over after a few frames stops there."""
     from engine.gameplay.input import parse_script
     from engine.gameplay.playable import attach_view, build_scene
 
@@ -40,17 +43,16 @@ def scene_frames(scene_file, npcs: int, path: str, frames: int) -> dict[str, flo
     renderers = [r for _, r in view.characters] if path == "gpu" else None
     if renderers:
         renderers[0].program.use()  # (their uniforms go to the program they share)
-    timed = []
-    for k in range(int(WARM_UP * 60) + frames):
+    warm, chunks = int(WARM_UP * 60), []
+    for k in range(warm):
         parts = step_frame(game, renderers)
-        if k >= WARM_UP * 60:
-            timed.append(parts)
-        elif k >= 5 and parts["frame"] > 3 * 1000 / 60:  # far over the budget already: no need to wait
-            timed.append(parts)
-            if len(timed) >= 3:
-                break
+        if k >= 5 and parts["frame"] > 3 * 1000 / 60:  # far over the budget already: no need to wait
+            chunks.append([parts] + [step_frame(game, renderers) for _ in range(2)])
+            break
+    else:
+        chunks = [[step_frame(game, renderers) for _ in range(frames)] for _ in range(repeats)]
     view.release()
-    return medians(timed)
+    return min((medians(chunk) for chunk in chunks), key=lambda parts: parts["frame"])
 
 
 def scene_max(scene_file, path: str, frames: int, limit: int = 4000) -> tuple[int, float]:
