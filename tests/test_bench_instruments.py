@@ -68,6 +68,7 @@ def budget_rows(text: str) -> dict[str, float]:
     return rows
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_the_games_profile_prints_the_frame_by_system_and_its_parts_add_up(tmp_path):
     from tests.test_game import run_game

@@ -305,6 +305,7 @@ def bench(*args):
     return run.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_bench_peer_json_has_every_path_and_raylib(guy_glb):
     result = json.loads(bench("--peer", "raylib", str(guy_glb), "--clip", "1", "--frames", "20", "--json"))
@@ -319,6 +320,7 @@ def test_bench_peer_json_has_every_path_and_raylib(guy_glb):
         assert result["raylib_ms"] is None
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_bench_crowd_and_scaling_print_their_tables():
     out = bench("--crowd", "3", "--frames", "5")

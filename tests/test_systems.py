@@ -64,6 +64,7 @@ props = st.lists(st.tuples(st.sampled_from(["box", "step", "ramp"]), st.floats(-
                            st.floats(40, 160)), max_size=6)
 
 
+@pytest.mark.slow  # (the fixed scenes below hold the movement to its reference in the everyday run)
 @settings(max_examples=6, deadline=None, database=None)
 @given(seed=st.integers(0, 10_000), npcs=st.integers(1, 24), props=props, ring=st.floats(80, 500),
        script=st.sampled_from(SCRIPTS))
@@ -277,3 +278,37 @@ def _sample_guy(load):
     if not _GUY:
         _GUY.append(load())
     return _GUY[0]
+
+
+@pytest.mark.slow
+def test_twenty_seconds_of_the_sample_scene_with_200_npcs():
+    """No two capsules overlap by more than 2 cm, the camera's eye is never inside anything, and every character's
+    lower foot is on the ground under it (within 2 cm) whenever it stands still."""
+    from game.scenes import SAMPLE_SCENE
+    game = build_scene(SAMPLE_SCENE, npcs=200, script=parse_script("hold W 4; hold D 2; hold W+Shift 4; hold A 3; "
+                                                                   "hold W 7"))
+    world, worst, eye_inside, off_ground = game.world, 0.0, 0, []
+    feet = {id(c): [j for j, name in enumerate(c.skeleton.names) if name in ("LeftFoot", "RightFoot")]
+            for c in game.characters}
+    for step in range(20 * 60):
+        game.scene.update(1 / 60)
+        if step % 15:
+            continue
+        where = np.array([b.position for b in world.bodies])
+        radius = np.array([b.radius for b in world.bodies])
+        gaps = np.linalg.norm(where[:, None, [0, 2]] - where[None, :, [0, 2]], axis=2)
+        overlap = radius[:, None] + radius[None, :] - gaps - np.eye(len(where)) * 1e9
+        worst = max(worst, float(overlap.max()))
+        eye_inside += int(world.inside(game.camera.eye[None], 0.0)[0])
+        for character in game.characters:
+            if character.animator.parameters["speed"] > 0:
+                continue
+            ankles = character.computed_pose().world[feet[id(character)], :3, 3]
+            low = ankles[np.argmin(ankles[:, 1])]
+            floor = float(character.world_position[1])
+            ground = world.ground_height(low[0], low[2], floor)
+            off_ground.append((abs(ground - floor), low[1] - ground))  # stands on that ground; the ankle above it
+    assert worst <= 2.0, f"capsules overlap by {worst:.2f} cm"
+    assert eye_inside == 0
+    level, ankle = np.array(off_ground).T
+    assert len(level) > 100 and level.max() <= 2.0 and 0.0 <= ankle.min() and ankle.max() <= 20.0
