@@ -21,6 +21,7 @@ from engine.scene.game_object import world_matrices
 from engine.scene.system import System
 
 LAYERS = 2  # layers per character the batch blends (more: that character is posed by its own Animator)
+BATCH_FROM = 4  # characters of one data from which the batch pays for its arrays and threads (fewer: one by one)
 
 
 class PoseGroup:
@@ -182,4 +183,7 @@ class AnimationSystem(System):
             self.step_each(members, dt)
             return
         for group in self.groups:
-            group.step(dt)
+            if len(group.animators) >= BATCH_FROM:
+                group.step(dt)
+            else:
+                self.step_each(group.animators, dt)

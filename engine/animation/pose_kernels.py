@@ -21,29 +21,35 @@ def interpolate_trs(a, b, alpha, out):  # pragma: no cover - compiled
     """Per joint of packed TRS rows (J,13): lerp translation and stretch, slerp rotation (shortest arc), from
     ``a`` to ``b`` by ``alpha``. Sampling a clip between two frames and crossfading two clips are both this step."""
     for j in range(a.shape[0]):
-        for c in (0, 1, 2, 7, 8, 9, 10, 11, 12):
-            out[j, c] = (1.0 - alpha) * a[j, c] + alpha * b[j, c]
-        dot = a[j, 3] * b[j, 3] + a[j, 4] * b[j, 4] + a[j, 5] * b[j, 5] + a[j, 6] * b[j, 6]
-        sign = 1.0
-        if dot < 0.0:
-            sign, dot = -1.0, -dot
-        if dot > 1.0:
-            dot = 1.0
-        sin_theta = np.sqrt((1.0 - dot) * (1.0 + dot))
-        if sin_theta < 1e-6:
-            wa, wb = 1.0 - alpha, alpha
-        else:  # sin((1-a)θ)/sinθ = cos(aθ) - cosθ·sin(aθ)/sinθ: one sine and cosine of one angle (a sincos)
-            theta = np.arctan2(sin_theta, dot)
-            wb = np.sin(alpha * theta) / sin_theta
-            wa = np.cos(alpha * theta) - dot * wb
-        wb *= sign
-        norm = 0.0
-        for c in range(3, 7):
-            out[j, c] = wa * a[j, c] + wb * b[j, c]
-            norm += out[j, c] * out[j, c]
-        norm = np.sqrt(norm)
-        for c in range(3, 7):
-            out[j, c] /= norm
+        interpolate_joint(a, b, alpha, out, j)
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def interpolate_joint(a, b, alpha, out, j):  # pragma: no cover - compiled
+    """:func:`interpolate_trs` for joint ``j`` alone."""
+    for c in (0, 1, 2, 7, 8, 9, 10, 11, 12):
+        out[j, c] = (1.0 - alpha) * a[j, c] + alpha * b[j, c]
+    dot = a[j, 3] * b[j, 3] + a[j, 4] * b[j, 4] + a[j, 5] * b[j, 5] + a[j, 6] * b[j, 6]
+    sign = 1.0
+    if dot < 0.0:
+        sign, dot = -1.0, -dot
+    if dot > 1.0:
+        dot = 1.0
+    sin_theta = np.sqrt((1.0 - dot) * (1.0 + dot))
+    if sin_theta < 1e-6:
+        wa, wb = 1.0 - alpha, alpha
+    else:  # sin((1-a)θ)/sinθ = cos(aθ) - cosθ·sin(aθ)/sinθ: one sine and cosine of one angle (a sincos)
+        theta = np.arctan2(sin_theta, dot)
+        wb = np.sin(alpha * theta) / sin_theta
+        wa = np.cos(alpha * theta) - dot * wb
+    wb *= sign
+    norm = 0.0
+    for c in range(3, 7):
+        out[j, c] = wa * a[j, c] + wb * b[j, c]
+        norm += out[j, c] * out[j, c]
+    norm = np.sqrt(norm)
+    for c in range(3, 7):
+        out[j, c] /= norm
 
 
 @njit(cache=True)
@@ -179,30 +185,11 @@ def _skin_rows(world, inverse_bind, skin_row, normal_row, root_det, root_cbrt): 
 
 @njit(cache=True, fastmath=True)
 def masked_blend(trs, other, weights):  # pragma: no cover - compiled
-    """``trs`` moved towards ``other`` joint by joint by ``weights`` (J,): translation and stretch lerped, rotation
-    slerped (shortest arc); 0 keeps ``trs``, 1 takes ``other`` (an upper-body layer over the base pose)."""
+    """``trs`` moved towards ``other`` joint by joint by ``weights`` (J,), as :func:`interpolate_trs` moves a whole
+    pose: 0 keeps ``trs``, 1 takes ``other`` (an upper-body layer over the base pose)."""
     for j in range(trs.shape[0]):
-        t = weights[j]
-        for c in (0, 1, 2, 7, 8, 9, 10, 11, 12):
-            trs[j, c] += (other[j, c] - trs[j, c]) * t
-        dot = trs[j, 3] * other[j, 3] + trs[j, 4] * other[j, 4] + trs[j, 5] * other[j, 5] + trs[j, 6] * other[j, 6]
-        sign = 1.0
-        if dot < 0.0:
-            sign, dot = -1.0, -dot
-        theta = np.arccos(min(max(dot, -1.0), 1.0))
-        sin_theta = np.sin(theta)
-        if sin_theta < 1e-6:
-            wa, wb = 1.0 - t, t
-        else:
-            wa, wb = np.sin((1.0 - t) * theta) / sin_theta, np.sin(t * theta) / sin_theta
-        wb *= sign
-        norm = 0.0
-        for c in range(3, 7):
-            trs[j, c] = wa * trs[j, c] + wb * other[j, c]
-            norm += trs[j, c] * trs[j, c]
-        norm = np.sqrt(norm)
-        for c in range(3, 7):
-            trs[j, c] /= norm
+        if weights[j] != 0.0:
+            interpolate_joint(trs, other, weights[j], trs, j)
 
 
 @njit(cache=True, fastmath=True, parallel=True)

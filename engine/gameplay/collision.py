@@ -266,11 +266,14 @@ class CollisionWorld:
         feet = np.array([b.owner._position for b in self.bodies])
         radius = np.array([b.radius for b in self.bodies])
         height = np.array([b.height for b in self.bodies])
-        capsules = np.zeros((len(self.bodies), len(p)), bool)
-        reach = radius + margin  # a capsule beside the points' box by more than its reach holds none of them
-        near = np.all((feet[:, [0, 2]] >= p[:, [0, 2]].min(axis=0) - reach[:, None]) &
-                      (feet[:, [0, 2]] <= p[:, [0, 2]].max(axis=0) + reach[:, None]), axis=1)
-        capsules[near] = capsules_distance(p, feet[near], radius[near], height[near]) <= margin
+        if len(feet) <= 16:  # (few: all of them at once costs less than choosing)
+            capsules = capsules_distance(p, feet, radius, height) <= margin
+        else:
+            capsules = np.zeros((len(self.bodies), len(p)), bool)
+            reach = radius + margin  # a capsule beside the points' box by more than its reach holds none of them
+            near = np.all((feet[:, [0, 2]] >= p[:, [0, 2]].min(axis=0) - reach[:, None]) &
+                          (feet[:, [0, 2]] <= p[:, [0, 2]].max(axis=0) + reach[:, None]), axis=1)
+            capsules[near] = capsules_distance(p, feet[near], radius[near], height[near]) <= margin
         return np.concatenate([np.array(rows).reshape(-1, len(p)), capsules])
 
     def inside(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:

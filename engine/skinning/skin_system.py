@@ -16,6 +16,8 @@ from engine.scene.system import System
 from engine.skinning.kernels import crowd_blend
 from engine.skinning.skinned_game_object import SkinnedGameObject
 
+BATCH_FROM = 4  # characters of one data from which one parallel call pays for its threads (fewer: each skins itself)
+
 
 class SkinGroup:
     """The characters of one data, their vertices as rows of one array, and their palettes' rows."""
@@ -68,7 +70,7 @@ class SkinSystem(System):
         for node in root.traverse():
             if isinstance(node, SkinnedGameObject) and node.is_root and node.crowd is None:
                 by_data.setdefault(id(node.data), []).append(node)
-        self.groups = [SkinGroup(characters) for characters in by_data.values()]
+        self.groups = [SkinGroup(characters) for characters in by_data.values() if len(characters) >= BATCH_FROM]
         self._structure = components.STRUCTURE[0]
 
     def before_draw(self, root, batched: bool = True) -> None:
