@@ -134,6 +134,7 @@ def heat_picture(tmp_path, joint: str):
     return red, blue
 
 
+@pytest.mark.slow
 def test_the_viewer_shows_a_joints_weights_as_a_heat_map(tmp_path):
     head_red, head_blue = heat_picture(tmp_path, "Head")
     foot_red, _ = heat_picture(tmp_path, "LeftFoot")

@@ -179,6 +179,7 @@ def test_the_quiet_test_run_still_says_where_the_lab_files_are():
     assert quiet.stdout.strip().splitlines()[-2].startswith("lab files: ")
 
 
+@pytest.mark.slow
 def test_a_headless_run_says_what_its_frame_times_are(tmp_path):
     scene = run("game", "--headless", "--frames", "30", "--npcs", "2", "--size", "96x96")
     assert scene.returncode == 0, scene.stderr

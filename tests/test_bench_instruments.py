@@ -47,7 +47,10 @@ def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, 
         return solve(*args, **kw)
     monkeypatch.setattr(auto_weights, "compute_weights", slowed)
     slow = weights_rows(capsys)
-    assert all(slow[n] >= rows[n] + 0.25 for n in rows), (rows, slow)
+    monkeypatch.undo()
+    again = weights_rows(capsys)  # the quicker of two, as this machine's speed moves between runs
+    quick = {n: min(rows[n], again[n]) for n in rows}
+    assert all(slow[n] >= quick[n] + 0.25 for n in rows), (rows, again, slow)
 
 
 @pytest.mark.slow

@@ -150,6 +150,7 @@ def test_the_header_forms_students_write_give_the_name_and_the_number():
         assert name_and_number(header + "\n" + SOLUTION) == expected, header
 
 
+@pytest.mark.slow  # (test_grader_hostile.py's cases, one refusal each, run every day)
 @needs_bubblewrap
 def test_a_hostile_submission_gets_its_grade_every_attempt_fails_and_the_report_says_what_was_refused(
         clean_handout, tmp_path):
