@@ -32,17 +32,25 @@ def crowd_homes(count: int, inner: float, outer: float, start: float, half_size:
 
 
 def bytes_per_character(vertices: int, joints: int) -> int:
-    """What one more character of the scene holds: its skinned vertex array and its copy on the GPU (8 float32
-    each), its pose (local, world and skinning matrices, TRS) and its renderer's buffers, with Python's objects for
-    every joint."""
-    vertex = vertices * 8 * 4 * 2
+    """What one more character of the scene holds: its skinned vertex array, the skinning system's row of it and
+    its copy for the GPU (8 float32 each), its pose (local, world and skinning matrices, TRS) and Python's objects
+    for it and every joint (sized from a scene of 1,000 sample NPCs: 559 kB each on the CPU, 167 kB on the GPU)."""
+    vertex = vertices * 8 * 4 * 3
     pose = joints * (16 * 8 * 3 + 13 * 8 * 2 + 24 * 4)
-    objects = joints * 2_000 + 60_000
+    objects = joints * 3_000 + 120_000
     return vertex + pose + objects
 
 
 def available_memory() -> int | None:
-    """Bytes this machine has free (None where it cannot tell)."""
+    """Bytes this machine can give a new program without swapping: Linux's ``MemAvailable`` (free memory and the
+    caches it can drop), else the free pages; None where it cannot tell."""
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
     try:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
