@@ -92,8 +92,9 @@ class Tag(Component):
 
 def test_characters_entering_and_leaving_the_batch_keep_their_state():
     """A component added and removed, a controller disabled and enabled again, an NPC taken out of the scene and put
-    back, a crossfade into a clip and back to the blend space, a clip the batch does not hold, a layer triggered: the
-    systems look at the scene again, and the batch still gives the reference's steps."""
+    back, a crossfade into a clip and back to the blend space, a clip the batch does not hold, a layer triggered, an
+    NPC set down inside a box (and pushed out past where the grid had it): the systems look at the scene again, and
+    the batch still gives the reference's steps."""
     text = scene_text(3, 10, [("box", 200.0, -150.0, 90.0), ("ramp", -300.0, 200.0, 120.0)], 150.0)
     a, b = twin_scenes(text, "hold W 1.0; hold D 1.0; hold W 1.0")
     for step in range(180):
@@ -120,6 +121,9 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
                 animator.play("own", fade=0.2)
             if step == 75:
                 game.npcs[5].animator.trigger("upper", "jab")  # the upper-body layer over the walk
+            if step == 140:  # set down inside the box: pushed out through its side, further than the grid allows for
+                game.npcs[7].position = (200.0, 0.0, -150.0)
+                game.npcs[8].position = (200.0, 0.0, -95.0)
         a.scene.update(1 / 60)
         b.scene.update(1 / 60)
         if step % 30 == 29:

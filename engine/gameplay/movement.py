@@ -23,7 +23,7 @@ from engine.maths.rotation import axis_quat
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
-GRID_MARGIN = 100.0  # cm a capsule may move in one step beyond what the grid's cells allow for
+GRID_MARGIN = 100.0  # cm the grid's cells allow beyond what a capsule reaches: half for each of two moving bodies
 
 
 class MovementSystem(System):
@@ -97,7 +97,8 @@ class MovementSystem(System):
                          rows.turn_rate, rows.covered_speed, self.wander, rows.goal, rows.goal_set, desired, walk_to,
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
                          lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
-                         float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE)
+                         float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE,
+                         GRID_MARGIN / 2)
         turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)
         # the bodies whose state changed (most walk on, grounded, never resting), then every owner's place and turn

@@ -236,10 +236,13 @@ def move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rest
 @njit(cache=True)
 def step_controllers(dt, body, velocity, heading, walk_speed, acceleration, turn_rate, covered, wander, goal,
                      goal_set, desired, walk_to, pos, radius, height, grounded, vspeed, rested, rested_set, cell,
-                     lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity, look_ahead, arrive):
+                     lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity, look_ahead, arrive, slack):
     """Every controller ``m`` in order: its desired velocity (given, or its wander goal's with avoidance), the
-    velocity and heading changed within its limits, the move along its facing swept through the world."""
+    velocity and heading changed within its limits, the move along its facing swept through the world. A body that
+    moves more than ``slack`` cm from where the grid has it (pushed out of a prop through its far side) has the grid
+    made again, so that the bodies after it still find it."""
     cells, starts, items, nx, nz = make_grid(pos, cell, half_x, half_z)
+    gridded = pos.copy()
     near = np.empty(len(pos), np.int64)
     for m in range(len(body)):
         i = body[m]
@@ -273,6 +276,9 @@ def step_controllers(dt, body, velocity, heading, walk_speed, acceleration, turn
                   lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity)
         ox, oz = pos[i, 0] - bx, pos[i, 2] - bz
         covered[m] = math.sqrt(ox * ox + oz * oz) / dt if dt > 0 else 0.0
+        if math.hypot(pos[i, 0] - gridded[i, 0], pos[i, 2] - gridded[i, 2]) > slack:
+            cells, starts, items, nx, nz = make_grid(pos, cell, half_x, half_z)
+            gridded[:] = pos
 
 
 @njit(cache=True)
