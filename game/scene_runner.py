@@ -59,6 +59,8 @@ def untextured(view, args) -> None:
 
 
 def run_scene(args) -> int:
+    if args.profile and not args.headless:
+        raise EngineError("--profile times a headless run: add --headless (a window's frames wait for the display)")
     if args.headless:
         return run_scene_headless(args)
     return run_scene_window(args)

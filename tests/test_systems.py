@@ -316,3 +316,15 @@ def test_twenty_seconds_of_the_sample_scene_with_200_npcs():
     assert eye_inside == 0
     level, ankle = np.array(off_ground).T
     assert len(level) > 100 and level.max() <= 2.0 and 0.0 <= ankle.min() and ankle.max() <= 20.0
+
+
+def test_profile_without_headless_says_what_it_needs():
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+    run = subprocess.run([sys.executable, "-m", "game", "--profile"], capture_output=True, text=True, cwd=ROOT,
+                         timeout=120)
+    assert run.returncode != 0
+    assert run.stderr.strip() == ("error: --profile times a headless run: add --headless (a window's frames wait for "
+                                  "the display)")
