@@ -109,10 +109,7 @@ def run_scene_headless(args) -> int:
 
 def profile_frame(game, view, target, update_ms: float) -> dict[str, float]:
     """--profile: this frame's update by system (its steps' sum), then its skinning and upload, then its GL draw."""
-    from engine.gameplay.frame_budget import SYSTEMS
-    profile = game.scene.profile or {}
-    parts = {name: profile.get(name, 0.0) for name in SYSTEMS}
-    parts["other components"] = max(update_ms - sum(parts.values()), 0.0)
+    from engine.gameplay.frame_budget import frame_parts
     start = time.perf_counter()
     target.bind()
     game.scene.draw()
@@ -120,8 +117,7 @@ def profile_frame(game, view, target, update_ms: float) -> dict[str, float]:
     view.render()
     target.read()
     end = time.perf_counter()
-    parts["skinning and upload"] = (middle - start) * 1000
-    parts["frame"] = update_ms + parts["skinning and upload"]
+    parts = frame_parts(game.scene.profile or {}, update_ms, (middle - start) * 1000)
     parts["GL draw"] = (end - middle) * 1000
     game.scene.profile = None
     return parts

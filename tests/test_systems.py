@@ -231,6 +231,17 @@ def test_a_big_crowd_stands_on_rings_apart_and_eight_stand_as_they_always_did():
     assert gaps.min() > 30.0  # no two homes on top of each other
 
 
+def clamped_in_numpy(look_at, direction: np.ndarray, facing: np.ndarray) -> np.ndarray:
+    """``direction`` within the yaw and pitch limits about the body's ``facing`` (unit, horizontal), in numpy."""
+    right = np.array([facing[2], 0.0, -facing[0]])
+    flat = float(np.hypot(np.dot(direction, facing), np.dot(direction, right)))
+    yaw = np.degrees(np.arctan2(np.dot(direction, right), np.dot(direction, facing)))
+    pitch = np.degrees(np.arctan2(direction[1], flat))
+    yaw = np.radians(np.clip(yaw, -look_at.yaw_limit, look_at.yaw_limit))
+    pitch = np.radians(np.clip(pitch, -look_at.pitch_limit, look_at.pitch_limit))
+    return (facing * np.cos(yaw) + right * np.sin(yaw)) * np.cos(pitch) + np.array([0.0, np.sin(pitch), 0.0])
+
+
 def look_turn_in_numpy(look_at, pose, root, target, weight):
     """The look turn as numpy steps, one joint at a time (the reference :func:`look_turn` is held to)."""
     from engine.animation.ik import orthonormal, rotation_between
@@ -241,7 +252,7 @@ def look_turn_in_numpy(look_at, pose, root, target, weight):
     look = world[joints[-1]] @ look_at.forward_in_head
     facing = root[:3, :3] @ np.array([0.0, 0.0, 1.0])
     facing = np.array([facing[0], 0.0, facing[2]]) / np.linalg.norm([facing[0], facing[2]])
-    wanted = look_at.clamped(target - pose.world[joints[-1], :3, 3], facing)
+    wanted = clamped_in_numpy(look_at, target - pose.world[joints[-1], :3, 3], facing)
     turn = slerp(identity, rotation_between(look, wanted), weight)
     new = {j: quat_to_matrix(slerp(identity, turn, s)) @ world[j] for j, s in zip(joints, look_at.shares, strict=False)}
     out = []

@@ -16,8 +16,6 @@ from engine.animation.ik import orthonormal
 from engine.animation.look_kernels import look_turn
 from engine.scene.component import Component
 
-IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
-
 
 class Nearby:
     """A :class:`LookAt` target: ``point()`` (world cm) while ``whom`` is within ``within`` cm of ``looker`` on the
@@ -52,16 +50,6 @@ class LookAt(Component):
             bind = skeleton.bind_world[self.joints[-1], :3, :3] if self.joints else np.eye(3)
             self.forward_in_head = np.linalg.solve(orthonormal(bind), np.array([0.0, 0.0, 1.0]))
         return self.joints
-
-    def clamped(self, direction: np.ndarray, facing: np.ndarray) -> np.ndarray:
-        """``direction`` within the yaw and pitch limits about the body's ``facing`` (unit, horizontal)."""
-        right = np.array([facing[2], 0.0, -facing[0]])
-        flat = float(np.hypot(np.dot(direction, facing), np.dot(direction, right)))
-        yaw = np.degrees(np.arctan2(np.dot(direction, right), np.dot(direction, facing)))
-        pitch = np.degrees(np.arctan2(direction[1], flat))
-        yaw = np.radians(np.clip(yaw, -self.yaw_limit, self.yaw_limit))
-        pitch = np.radians(np.clip(pitch, -self.pitch_limit, self.pitch_limit))
-        return (facing * np.cos(yaw) + right * np.sin(yaw)) * np.cos(pitch) + np.array([0.0, np.sin(pitch), 0.0])
 
     def update(self, dt: float) -> None:
         joints = self._joints()

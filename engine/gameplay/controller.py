@@ -26,6 +26,11 @@ from engine.scene.rows import RowComponent, RowField
 ARRIVED = 10.0  # cm: a walk-to goal is reached (the issue asks for 20)
 
 
+def clip_speed(covered: float) -> float:
+    """The Animator's ``speed`` for a move that covered ``covered`` cm/s: standing below 1 cm/s."""
+    return covered if covered > 1.0 else 0.0
+
+
 class CharacterController(RowComponent, Component):
     """Moves its owner (a character's root) on the ground; ``heading`` is the facing in degrees about +y."""
 
@@ -123,5 +128,4 @@ class CharacterController(RowComponent, Component):
             from engine.animation.animator import Animator
             self.animator = self.owner.get_component(Animator)
         if self.animator is not None:
-            speed = self.covered_speed
-            self.animator.parameters["speed"] = speed if speed > 1.0 else 0.0
+            self.animator.parameters["speed"] = clip_speed(self.covered_speed)

@@ -31,12 +31,18 @@ def step_frame(game, renderers: list | None = None) -> dict[str, float]:
     for renderer in renderers or ():
         renderer.upload_palette()
     end = time.perf_counter()
-    update = (middle - start) * 1000
-    parts = {name: scene.profile.get(name, 0.0) for name in SYSTEMS}
-    parts["other components"] = max(update - sum(parts.values()), 0.0)
-    parts["skinning and upload"] = (end - middle) * 1000
-    parts["frame"] = update + parts["skinning and upload"]
+    parts = frame_parts(scene.profile, (middle - start) * 1000, (end - middle) * 1000)
     scene.profile = None
+    return parts
+
+
+def frame_parts(profile: dict[str, float], update_ms: float, skinning_ms: float) -> dict[str, float]:
+    """A frame's :data:`PARTS` and ``frame`` from a scene's profile of its update (by system), the update's own
+    milliseconds (the rest of it is the other components) and the skinning's."""
+    parts = {name: profile.get(name, 0.0) for name in SYSTEMS}
+    parts["other components"] = max(update_ms - sum(parts.values()), 0.0)
+    parts["skinning and upload"] = skinning_ms
+    parts["frame"] = update_ms + skinning_ms
     return parts
 
 

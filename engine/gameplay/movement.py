@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.gameplay.collision import CollisionWorld
-from engine.gameplay.controller import CharacterController
+from engine.gameplay.controller import CharacterController, clip_speed
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
@@ -115,8 +115,7 @@ class MovementSystem(System):
             owner._invalidate()
             animator = controller.animator
             if animator is not None:
-                speed = float(rows.covered_speed[m])
-                animator.parameters["speed"] = speed if speed > 1.0 else 0.0
+                animator.parameters["speed"] = clip_speed(float(rows.covered_speed[m]))
 
     def _think(self, dt: float, here: np.ndarray) -> None:
         """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
