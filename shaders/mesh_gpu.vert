@@ -7,7 +7,11 @@
 // quaternion (two vec4: real x y z w, dual), then from `joint_rows` * 2 on its scale/shear matrix (three
 // rows); the scale is blended linearly and applied first, the dual quaternions are blended in the
 // heaviest joint's hemisphere, normalised, applied.
+// Morph targets come first (v + sum_k m_k Δ_k, then the skin): `morph_count` active shapes, shape
+// morph_shape[k] at weight morph_weight[k]; its deltas are in the texture buffer `morph_deltas`, two texels
+// (position, normal) per GPU vertex, shape after shape of `morph_vertices` vertices each.
 const int MAX_JOINTS = 256;
+const int MAX_MORPHS = 64;
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
@@ -20,6 +24,11 @@ uniform int joint_rows;
 uniform vec4 palette[6 * MAX_JOINTS];
 uniform int method;  // 0 linear, 1 dual quaternion, 2 blended per vertex
 uniform vec4 dq_palette[5 * MAX_JOINTS];
+uniform samplerBuffer morph_deltas;
+uniform int morph_vertices;
+uniform int morph_count;
+uniform int morph_shape[MAX_MORPHS];
+uniform float morph_weight[MAX_MORPHS];
 out vec3 v_normal;
 out vec3 v_world;
 out vec2 v_uv;
@@ -32,8 +41,15 @@ vec3 rotate(vec4 q, vec3 v) {
 void main() {
     vec3 p = vec3(0.0);
     vec3 n = vec3(0.0);
-    vec4 v = vec4(position, 1.0);
-    vec4 v_n = vec4(normal, 0.0);
+    vec3 bind = position;
+    vec3 bind_normal = normal;
+    for (int k = 0; k < morph_count; ++k) {
+        int texel = 2 * (morph_shape[k] * morph_vertices + gl_VertexID);
+        bind += morph_weight[k] * texelFetch(morph_deltas, texel).xyz;
+        bind_normal += morph_weight[k] * texelFetch(morph_deltas, texel + 1).xyz;
+    }
+    vec4 v = vec4(bind, 1.0);
+    vec4 v_n = vec4(bind_normal, 0.0);
     int normals = 3 * joint_rows;
     for (int k = 0; k < 4; ++k) {
         int j = 3 * int(joints[k]);
@@ -65,7 +81,7 @@ void main() {
         dual /= length_;
         vec3 t = 2.0 * (real.w * dual.xyz - dual.w * real.xyz + cross(real.xyz, dual.xyz));
         vec3 dq_position = rotate(real, vec3(dot(s0, v), dot(s1, v), dot(s2, v))) + t;
-        vec3 dq_normal = rotate(real, normal);
+        vec3 dq_normal = rotate(real, bind_normal);
         p = mix(p, dq_position, beta);
         n = mix(n, dq_normal, beta);
     }

@@ -146,9 +146,12 @@ class PoseGroup:
             animate_poses(self.tracks, self.starts, *self.base, *self.second, *self.fade, *self.layers, self.active,
                           self.parents, self.roots, self.inverse_bind, self.trs, self.scratch, self.local, self.world,
                           self.palette)
+        morphs = self.animators[0].owner.data.morphs is not None
         for k in np.flatnonzero(self.active):
             animator = self.animators[k]
             character = animator.owner
+            if morphs:  # (their weights, per character: a face's few numbers)
+                animator.apply_morphs()
             character.pose.dirty, character._root_moved = False, False
             character._invalidate_attachments()
             animator.finish_fade()

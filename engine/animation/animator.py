@@ -318,3 +318,18 @@ class Animator(Component):
             layer.apply(pose)
         pose.dirty = True
         self.owner._invalidate_attachments()
+
+    def apply_morphs(self) -> None:
+        """The morph target weights alone where everything stands now (what :meth:`apply_pose` sets with the joints;
+        the animation system's batch poses the joints): the base clip's tracks, its crossfade, the layers'."""
+        pose = self.owner.pose
+        if not len(pose.morph_weights):
+            return
+        if self.state is not None:
+            self.clips[self.state].sample_morphs(self.playback.frame_position, self.playback.loop, pose.morph_weights)
+        if self.fade is not None:
+            old = self.fade.pose.morph_weights
+            self.fade.clip.sample_morphs(self.fade.playback.frame_position, self.fade.playback.loop, old)
+            pose.morph_weights[:] = old + self.fade.weight * (pose.morph_weights - old)
+        for layer in self.layers:
+            layer.apply_morphs(pose)

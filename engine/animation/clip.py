@@ -116,6 +116,8 @@ class AnimationClip:
     scales: np.ndarray
     joint_names: list[str]
     stretch: np.ndarray | None = None
+    morph_names: list[str] | None = None  # the morph targets whose weights the clip animates
+    morph_weights: np.ndarray | None = None  # (F,M) their weights, frame by frame (NaN: a target it leaves alone)
 
     @property
     def num_frames(self) -> int:
@@ -188,4 +190,28 @@ class AnimationClip:
                                 f"({len(missing)} joints missing): is it from another skeleton?")
         idx = [self.joint_names.index(n) for n in names]
         return AnimationClip(self.name, self.fps, self.translations[:, idx], self.rotations[:, idx],
-                             self.scales[:, idx], list(names), None if self.stretch is None else self.stretch[:, idx])
+                             self.scales[:, idx], list(names), None if self.stretch is None else self.stretch[:, idx],
+                             self.morph_names, self.morph_weights)
+
+    def with_morphs(self, names: list[str]) -> AnimationClip:
+        """This clip with its weight tracks in the order of a character's morph targets ``names`` (NaN columns for the
+        targets it does not animate; a track for a target the character lacks is dropped)."""
+        if self.morph_names is None or self.morph_names == names:
+            return self
+        weights = np.full((self.num_frames, len(names)), np.nan)
+        for k, name in enumerate(self.morph_names):
+            if name in names:
+                weights[:, names.index(name)] = self.morph_weights[:, k]
+        clip = AnimationClip(self.name, self.fps, self.translations, self.rotations, self.scales, self.joint_names,
+                             self.stretch, list(names), weights)
+        return clip
+
+    def sample_morphs(self, frame_position: float, loop: bool, out: np.ndarray) -> None:
+        """The weight tracks at a fractional frame (linear between frames) into ``out`` (M,), the targets the clip
+        leaves alone (NaN tracks) untouched. Nothing when it has no tracks."""
+        if self.morph_weights is None or not len(out):
+            return
+        f0, f1, alpha = self.frame_pair(frame_position, loop)
+        values = (1.0 - alpha) * self.morph_weights[f0] + alpha * self.morph_weights[f1]
+        animated = ~np.isnan(values)
+        out[animated] = values[animated]

@@ -101,3 +101,14 @@ class Layer:
         frame = min(self.time * self.clip.fps, self.clip.num_frames - 1)
         self._scratch.sample(self.clip, frame, loop=False)
         blend_masked(pose, self._scratch, self.mask * weight)
+        self.apply_morphs(pose)
+
+    def apply_morphs(self, pose: Pose) -> None:
+        """The layer's weight tracks over ``pose``'s by the layer's weight (a face layer: the joint mask is for
+        joints)."""
+        weight = self.weight
+        if self.clip is None or weight <= 0 or self.clip.morph_weights is None or not len(pose.morph_weights):
+            return
+        values = pose.morph_weights.copy()
+        self.clip.sample_morphs(min(self.time * self.clip.fps, self.clip.num_frames - 1), False, values)
+        pose.morph_weights += weight * (values - pose.morph_weights)

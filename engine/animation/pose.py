@@ -48,6 +48,7 @@ class Pose:
         self.dq_rigid = False
         self.dirty = True
         self._pointers = None
+        self.morph_weights = np.zeros(0)  # (M,) the character's morph target weights (set by the character)
 
     @classmethod
     def like(cls, other: Pose) -> Pose:
@@ -59,6 +60,7 @@ class Pose:
         pose._views()
         pose._palette_views()
         pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
+        pose.morph_weights = other.morph_weights.copy()
         return pose
 
     def use_arrays(self, trs: np.ndarray, local: np.ndarray, world: np.ndarray, palette_rows: np.ndarray) -> None:
@@ -83,11 +85,14 @@ class Pose:
     def sample(self, clip: AnimationClip, frame_position: float, loop: bool = True) -> None:
         """The clip's local pose at a fractional frame (lerp translation and stretch, slerp rotation)."""
         sample_clip(clip.packed_tracks, float(frame_position), bool(loop), self.trs)
+        clip.sample_morphs(frame_position, loop, self.morph_weights)
         self.dirty = True
 
     def blend_from(self, other: Pose, weight: float) -> None:
         """Crossfade: ``weight`` 0 keeps ``other``'s pose, 1 keeps this one."""
         interpolate_trs(other.trs, self.trs, float(weight), self.trs)
+        if len(self.morph_weights):
+            self.morph_weights[:] = other.morph_weights + float(weight) * (self.morph_weights - other.morph_weights)
         self.dirty = True
 
     def compute(self, root: np.ndarray) -> None:

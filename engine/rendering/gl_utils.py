@@ -7,10 +7,15 @@ from pathlib import Path
 
 import numpy as np
 from pyglet import gl
+from pyglet.graphics import shader as pyglet_shader
 from pyglet.graphics.shader import Shader, ShaderProgram
 
 SHADERS = Path(__file__).resolve().parents[2] / "shaders"
 DEBUG = False
+
+# pyglet 2.x introspects every uniform and knows no ``samplerBuffer`` (the GPU path's morph deltas): it is set like
+# any sampler, by its texture unit
+pyglet_shader._uniform_setters.setdefault(gl.GL_SAMPLER_BUFFER, pyglet_shader._uniform_setters[gl.GL_SAMPLER_2D])
 
 
 def load_program(name: str, fragment: str | None = None) -> ShaderProgram:

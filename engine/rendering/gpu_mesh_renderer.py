@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ctypes
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +17,8 @@ from engine.skinning import SkinnedGameObject
 MAX_JOINTS = 256  # as in shaders/mesh_gpu.vert, the root's slot included
 INFLUENCES = 4  # per vertex on the GPU path: the heaviest, renormalised
 METHODS = {"linear": 0, "dq": 1, "blend": 2}  # the shader's ``method``
+MAX_MORPHS = 64  # morph shapes applied at once, as in shaders/mesh_gpu.vert (more: the heaviest, with a warning)
+MORPH_UNIT = 3  # the texture unit of the morph deltas' texture buffer
 
 
 class GpuMeshRenderer(MeshRenderer):
@@ -32,13 +36,34 @@ class GpuMeshRenderer(MeshRenderer):
         # same lighting as the CPU path
         self._setup(load_program("mesh_gpu", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES, 1), data.indices,
                     texture, base_colour, gl.GL_STATIC_DRAW, character.bind_mesh, textures)
-        self.palette_location = gl.glGetUniformLocation(self.program.id, b"palette")
-        self.method_location = gl.glGetUniformLocation(self.program.id, b"method")
-        self.dq_location = gl.glGetUniformLocation(self.program.id, b"dq_palette")
         self.joint_rows = len(character.pose.skin)
+        self.morph_texture = self.morph_buffer = None
+        if data.morphs is not None and data.morphs.shape_count:
+            self.morph_buffer, self.morph_texture = _texture_buffer(data.morphs.texture)
+        self._warned_morphs = False
         self.program.use()
-        gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"joint_rows"), self.joint_rows)
+        self.locate(self.program.id)
+
+    def locate(self, program: int) -> None:
+        """The uniforms' places in ``program`` (this renderer's, or a read-back's of the same vertex shader), and the
+        ones set once."""
+        def where(name: bytes) -> int:
+            return gl.glGetUniformLocation(program, name)
+        self.palette_location, self.method_location, self.dq_location = where(b"palette"), where(b"method"), \
+            where(b"dq_palette")
+        self.morph_locations = (where(b"morph_count"), where(b"morph_shape"), where(b"morph_weight"))
+        gl.glUniform1i(where(b"joint_rows"), self.joint_rows)
+        gl.glUniform1i(where(b"morph_deltas"), MORPH_UNIT)
+        gl.glUniform1i(where(b"morph_vertices"), self.character.data.vertex_count)
+        gl.glUniform1i(self.morph_locations[0], 0)
         self._method = -1  # the shader's ``method`` as last set (a uniform keeps its value between frames)
+        self._morph_count = 0
+
+    def release(self) -> None:
+        super().release()
+        if self.morph_texture is not None:
+            gl.glDeleteTextures(1, (gl.GLuint * 1)(self.morph_texture))
+            gl.glDeleteBuffers(1, (gl.GLuint * 1)(self.morph_buffer))
 
     def upload(self, vertices) -> None:  # the CPU-skinned arrays are not used on this path
         return
@@ -57,9 +82,53 @@ class GpuMeshRenderer(MeshRenderer):
             self._method = method
         if method:  # the dual quaternions and their scale rows (computed by the character's draw), in one call
             gl.glUniform4fv(self.dq_location, 5 * self.joint_rows, dq)
+        if self.morph_texture is not None:
+            self.upload_morphs(character)
         self.uploads += 1
+
+    def upload_morphs(self, character: SkinnedGameObject) -> None:
+        """The active morph shapes and their weights (at most :data:`MAX_MORPHS`: the heaviest), the deltas' texture
+        bound on its unit."""
+        weights = character.shape_weights()
+        active = np.flatnonzero(weights)
+        if len(active) > MAX_MORPHS:
+            if not self._warned_morphs:
+                warnings.warn(f"{character.name}: {len(active)} morph shapes are applied at once; the GPU path applies "
+                              f"the {MAX_MORPHS} heaviest (the CPU paths apply all)", stacklevel=3)
+                self._warned_morphs = True
+            active = np.sort(active[np.argsort(-np.abs(weights[active]), kind="stable")[:MAX_MORPHS]])
+        count_at, shape_at, weight_at = self.morph_locations
+        if len(active) or self._morph_count:
+            gl.glUniform1i(count_at, len(active))
+            self._morph_count = len(active)
+        if len(active):
+            gl.glUniform1iv(shape_at, len(active), (gl.GLint * len(active))(*active.tolist()))
+            gl.glUniform1fv(weight_at, len(active), (gl.GLfloat * len(active))(*weights[active].tolist()))
+        gl.glActiveTexture(gl.GL_TEXTURE0 + MORPH_UNIT)
+        gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.morph_texture)
+        gl.glActiveTexture(gl.GL_TEXTURE0)
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         self.program.use()
         self.upload_palette()
         super().draw(view_projection, eye, light, opacity)
+
+
+def _texture_buffer(texels: np.ndarray) -> tuple[int, int]:
+    """A buffer of (N,4) float32 texels and the RGBA32F buffer texture over it, or a MismatchError when the GL's
+    limit is smaller."""
+    limit = gl.GLint()
+    gl.glGetIntegerv(gl.GL_MAX_TEXTURE_BUFFER_SIZE, ctypes.byref(limit))
+    if len(texels) > limit.value:
+        raise MismatchError(f"the morph targets need {len(texels):,} texels on the GPU path, more than this GL's "
+                            f"{limit.value:,} (use the CPU paths)")
+    name, texture = gl.GLuint(), gl.GLuint()
+    gl.glGenBuffers(1, ctypes.byref(name))
+    gl.glBindBuffer(gl.GL_TEXTURE_BUFFER, name)
+    data = np.ascontiguousarray(texels, np.float32)
+    gl.glBufferData(gl.GL_TEXTURE_BUFFER, max(data.nbytes, 16), data.ctypes.data_as(ctypes.c_void_p), gl.GL_STATIC_DRAW)
+    gl.glGenTextures(1, ctypes.byref(texture))
+    gl.glBindTexture(gl.GL_TEXTURE_BUFFER, texture)
+    gl.glTexBuffer(gl.GL_TEXTURE_BUFFER, gl.GL_RGBA32F, name)
+    gl.glBindTexture(gl.GL_TEXTURE_BUFFER, 0)
+    return name.value, texture.value

@@ -11,16 +11,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 from scipy import sparse
 
 from engine.animation.clip import AnimationClip, Skeleton
+from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh
 from engine.formats.weights import SkinWeights, influence_table
 from engine.skinning.binding import SkinBinding
 from engine.skinning.dq_kernels import WORK_ROWS
 from engine.skinning.kernels import BlendRuns, blend_runs
+from engine.skinning.morphs import GpuMorphs
 
 VERTEX_FLOATS = 8  # position, normal, uv
 
@@ -61,12 +64,16 @@ class SkinData:
     weights: np.ndarray
     tree: TreeLayout
     blend: np.ndarray  # (G,) float32: 0 linear blend .. 1 dual quaternion, per GPU vertex (the weights file's)
+    morphs: GpuMorphs | None = None  # the mesh's morph targets on the GPU vertices, if it has any
 
     @classmethod
     def build(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton, clips: list[AnimationClip],
-              bind: str = "auto") -> SkinData:
-        """The shared data; ``bind`` says how the weights meet the ``v`` lines (``auto``, ``index``, ``position``)."""
+              bind: str = "auto", morphs: MorphTargets | None = None) -> SkinData:
+        """The shared data; ``bind`` says how the weights meet the ``v`` lines (``auto``, ``index``, ``position``);
+        ``morphs``: the mesh's morph targets (on its ``v`` lines), whose weight tracks the clips may carry."""
         mesh.ensure_normals()
+        if morphs is not None:
+            morphs.check(mesh.vertex_count, mesh.source, Path(mesh.source).stem if mesh.source is not None else "mesh")
         binding = SkinBinding.build(mesh, weights, skeleton, bind=bind)
         drawn = len(mesh.corners)
         unused = np.setdiff1d(np.arange(mesh.vertex_count), mesh.corner_v)
@@ -91,9 +98,13 @@ class SkinData:
             per_row = np.zeros(max(len(weights.blend), int(source.max(initial=-1)) + 1))
             per_row[: len(weights.blend)] = weights.blend
             blend[:] = np.where(source >= 0, per_row[np.maximum(source, 0)], 0.0)[corner_v]
-        return cls(mesh, skeleton, [c.reordered(skeleton.names) for c in clips], binding, corner_v, drawn, vertices,
-                   mesh.triangles.astype(np.uint32).ravel(), np.where(joints < 0, 0, joints).astype(np.int32),
-                   w.astype(np.float32), _tree_layout(with_rest, vertices, joints), blend)
+        names = morphs.names if morphs is not None else []
+        gpu_morphs = None if morphs is None else GpuMorphs.build(morphs, mesh.positions,
+                                                                      mesh.corner_v[mesh.triangles], corner_v)
+        return cls(mesh, skeleton, [c.reordered(skeleton.names).with_morphs(names) for c in clips], binding, corner_v,
+                   drawn, vertices, mesh.triangles.astype(np.uint32).ravel(),
+                   np.where(joints < 0, 0, joints).astype(np.int32), w.astype(np.float32),
+                   _tree_layout(with_rest, vertices, joints), blend, gpu_morphs)
 
     @property
     def vertex_count(self) -> int:

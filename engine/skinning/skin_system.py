@@ -39,7 +39,7 @@ class SkinGroup:
     def skin(self) -> None:
         for k, character in enumerate(self.characters):
             ready = character.skinning_path == "palette" and character.skinning_method == "linear" and \
-                not character.lab_functions and not character.batch_skinned
+                not character.lab_functions and not character.batch_skinned and not character.morphing
             self.active[k] = ready
             if ready:
                 self.palettes[k] = character.computed_pose().palette_rows.reshape(self.palettes.shape[1:])

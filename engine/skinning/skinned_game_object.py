@@ -34,6 +34,7 @@ from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
 from engine.animation.retarget import retarget
 from engine.errors import MismatchError, listed
+from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.component import run_update
@@ -42,6 +43,7 @@ from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
 from engine.skinning.kernels import run_blend
+from engine.skinning.morphs import MorphWeights, add_morphs, morphed_rows
 from engine.skinning.skin_data import SkinData
 from engine.skinning.tree_accumulator import TreeAccumulator
 
@@ -167,9 +169,11 @@ class SkinnedGameObject(GameObject):
 
     @classmethod
     def from_data(cls, mesh: OBJMesh, weights: SkinWeights, skeleton: Skeleton,
-                  clips: Sequence[AnimationClip], name: str = "character", bind: str = "auto") -> SkinnedGameObject:
-        """A character of data in memory (no bind-pose check: the caller made it consistent)."""
-        return cls.instance(SkinData.build(mesh, weights, skeleton, list(clips), bind), name)
+                  clips: Sequence[AnimationClip], name: str = "character", bind: str = "auto",
+                  morphs: MorphTargets | None = None) -> SkinnedGameObject:
+        """A character of data in memory (no bind-pose check: the caller made it consistent); ``morphs``: its mesh's
+        morph targets."""
+        return cls.instance(SkinData.build(mesh, weights, skeleton, list(clips), bind, morphs), name)
 
     @classmethod
     def instance(cls, data: SkinData, name: str = "character") -> SkinnedGameObject:
@@ -201,6 +205,10 @@ class SkinnedGameObject(GameObject):
     def _init_character(self, data: SkinData) -> None:
         self.data = data
         self.pose = Pose(data.skeleton)
+        if data.morphs is not None:
+            self.pose.morph_weights = data.morphs.targets.defaults.astype(np.float64).copy()
+        self._morphed_columns: np.ndarray | None = None  # the morphed bind mesh by component, and the weights it has
+        self._morphed_for: np.ndarray | None = None
         # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
         self.vertices = data.vertices.copy()
         self.batch_skinned = False
@@ -241,6 +249,39 @@ class SkinnedGameObject(GameObject):
     @property
     def binding(self):
         return self.data.binding
+
+    @property
+    def morphs(self) -> MorphWeights:
+        """The morph targets' weights by name (``character.morphs["Smile"] = 0.7``); empty when the mesh has none."""
+        return MorphWeights(self)
+
+    def shape_weights(self) -> np.ndarray:
+        """(S,) how much of each morph shape the pose's weights apply (in-betweens resolved); empty without morphs."""
+        morphs = self.data.morphs
+        return np.zeros(0) if morphs is None else morphs.targets.shape_weights(self.pose.morph_weights)
+
+    @property
+    def morphing(self) -> bool:
+        """Whether any morph shape is applied now (a weight not zero)."""
+        return self.data.morphs is not None and bool(self.pose.morph_weights.any())
+
+    def bind_columns_now(self) -> np.ndarray:
+        """(6,G) the bind positions and normals the CPU paths skin now: the bind mesh's, or with the morph targets
+        at their weights added (one compiled pass, made again only when the weights change)."""
+        data = self.data
+        if not self.morphing:
+            return data.bind_columns
+        weights = self.pose.morph_weights
+        if self._morphed_for is None or not np.array_equal(self._morphed_for, weights):
+            if self._morphed_columns is None:
+                self._morphed_columns = np.empty_like(data.bind_columns)
+            shape_weights = self.shape_weights()
+            active = np.flatnonzero(shape_weights)
+            morphs = data.morphs
+            add_morphs(data.bind_columns, morphs.offsets, morphs.rows, morphs.deltas, active, shape_weights[active],
+                       self._morphed_columns)
+            self._morphed_for = weights.copy()
+        return self._morphed_columns
 
     # -- a joint's transform lives in the character's pose ---------------------------------------
     def _joint_pose(self) -> tuple[Pose, int] | None:
@@ -407,6 +448,8 @@ class SkinnedGameObject(GameObject):
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)  # each joint's rigid part, scale
         if path == "tree":
             try:
+                self.accumulator.use_bind(morphed_rows(self.data.bind_rows, self.data.morphs, self.shape_weights())
+                                          if self.morphing else None)
                 self.accumulator.prepare(method)
                 self.add_skinning_terms()  # the root's own term: the vertices no joint moves
                 for child in self.children:
@@ -460,10 +503,10 @@ class SkinnedGameObject(GameObject):
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method = self.computed_pose(), self.data, self.skinning_method
         if method != "dq":
-            run_blend(pose.skin, pose.normal, data.blend_runs, data.bind_columns, self.vertices)
+            run_blend(pose.skin, pose.normal, data.blend_runs, self.bind_columns_now(), self.vertices)
         if method != "linear":
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
-            dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, data.bind_columns,
+            dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, self.bind_columns_now(),
                                   data.blend, method == "blend", data.dq_work, self.vertices)
 
     # -- the skinned mesh as an OBJMesh ----------------------------------------------------------

@@ -43,6 +43,28 @@ class TreeAccumulator:
                        for j, (rows, s) in enumerate(zip(tree.rows, tree.slices, strict=True))]
         self.dual: list | None = None  # the same for dual quaternions, made when first used
         self.rigid = True
+        self.morphed: np.ndarray | None = None  # (pairs,7) this character's weighted rows of its morphed bind mesh
+        self.bind_columns = data.bind_columns  # what the dual quaternions apply to: the bind mesh, or the morphed one
+
+    def use_bind(self, rows: np.ndarray | None) -> None:
+        """The joints' terms from these (G,6) bind positions and normals (a morphed bind mesh, ``v_i + sum_k m_k
+        Δ_ki``), or from the bind mesh itself again (None). Each joint's weighted rows ``(w v, w, w n)`` are made
+        from them, in plain numpy."""
+        tree = self.tree
+        if rows is None:
+            if self.morphed is not None:
+                self.linear = [None if v is None else (base, v[1], v[2])
+                               for v, base in zip(self.linear, tree.rows, strict=True)]
+                self.morphed, self.bind_columns = None, self.data.bind_columns
+            return
+        if self.morphed is None:
+            self.morphed = np.concatenate(tree.rows) if tree.rows else np.zeros((0, 7), np.float32)
+            self.linear = [None if v is None else (self.morphed[s], v[1], v[2])
+                           for v, s in zip(self.linear, tree.slices, strict=True)]
+        w = self.morphed[:, 3:4]
+        np.multiply(rows[tree.vertex, :3], w, out=self.morphed[:, :3])
+        np.multiply(rows[tree.vertex, 3:6], w, out=self.morphed[:, 4:7])
+        self.bind_columns = np.ascontiguousarray(rows.T)
 
     def _dual_views(self) -> list:
         """Per slot: its dual quaternion and scale rows (views of the pose), its weights and signed weights, and its
@@ -107,5 +129,5 @@ class TreeAccumulator:
             vertices[:, :6] = linear
         if method != "linear":
             scale = self.scale_terms[:1] if self.rigid else total @ self.scale_terms  # (no scale: not summed)
-            apply_dual_quaternions(total @ self.dq_terms, scale, self.rigid, self.data.bind_columns, self.data.blend,
+            apply_dual_quaternions(total @ self.dq_terms, scale, self.rigid, self.bind_columns, self.data.blend,
                                    method == "blend", work, vertices)

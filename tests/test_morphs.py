@@ -1,0 +1,169 @@
+"""Morph targets: the mesh plus weighted deltas before the skin, on every path, from every reader."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.animation.clip import AnimationClip
+from engine.formats.morph_targets import MorphShape, MorphTargets
+from engine.skinning import SkinnedGameObject
+from engine.skinning.sample import load_sample
+from engine.skinning.skin_data import SkinData
+
+
+def sample_morphs(character, count: int = 2, seed: int = 0) -> MorphTargets:
+    """``count`` local shapes on the sample's mesh: each moves the v lines near one point by a smooth bump."""
+    rng = np.random.default_rng(seed)
+    positions = character.bind_mesh.positions
+    shapes = []
+    for k in range(count):
+        centre = positions[rng.integers(len(positions))]
+        near = np.flatnonzero(np.linalg.norm(positions - centre, axis=1) < 15.0)
+        bump = np.exp(-np.linalg.norm(positions[near] - centre, axis=1) ** 2 / 50.0)[:, None]
+        shapes.append(MorphShape(k, 1.0, near, bump * rng.normal(0, 3.0, 3)))
+    return MorphTargets([f"shape{k}" for k in range(count)], shapes)
+
+
+def morphed_character(count: int = 2, tracks: bool = False) -> SkinnedGameObject:
+    guy = load_sample()
+    data = guy.data
+    targets = sample_morphs(guy, count)
+    clips = list(data.clips)
+    if tracks:  # the walk animates shape0's weight from 0 to 1 and back
+        walk = next(c for c in clips if c.name == "guy_walk")
+        f = walk.num_frames
+        weights = np.column_stack([0.5 - 0.5 * np.cos(np.linspace(0, 2 * np.pi, f))])
+        clips = [AnimationClip(c.name, c.fps, c.translations, c.rotations, c.scales, c.joint_names, c.stretch,
+                               ["shape0"], weights) if c is walk else c for c in clips]
+    data = SkinData.build(data.mesh, _weights(guy), data.skeleton, clips, morphs=targets)
+    return SkinnedGameObject.instance(data, "morphed")
+
+
+def _weights(guy):
+    from engine.formats.weights import read_weights
+    from engine.skinning.sample import SAMPLE
+    return read_weights(SAMPLE["weights"])
+
+
+def numpy_skin(character) -> np.ndarray:
+    """The equation with the inner sum, by hand: morph the v lines, then ``sum_j w_ji M_j`` (float64)."""
+    data = character.data
+    morphed = data.morphs.targets.morphed_positions(data.mesh.positions, character.pose.morph_weights)
+    palette = character.computed_pose().palette().astype(np.float64)  # (J+1,4,4), the root's last
+    matrix = data.binding.matrix.tocsr()
+    out = np.zeros((data.mesh.vertex_count, 3))
+    homogeneous = np.column_stack([morphed, np.ones(len(morphed))])
+    for j in range(matrix.shape[1]):
+        column = matrix[:, j].toarray().ravel()
+        moved = np.flatnonzero(column)
+        out[moved] += column[moved, None] * (homogeneous[moved] @ palette[j].T)[:, :3]
+    unweighted = np.asarray(matrix.sum(axis=1)).ravel() <= 0
+    out[unweighted] = (homogeneous[unweighted] @ palette[-1].T)[:, :3]
+    return out
+
+
+@pytest.mark.parametrize("path", ["tree", "palette"])
+def test_every_cpu_path_skins_the_morphed_mesh_as_the_equation_says(path):
+    character = morphed_character()
+    character.animator.set_clip("guy_walk")
+    character.animator.seek(frame=7)
+    character.morphs["shape0"] = 0.8
+    character.morphs["shape1"] = -0.4
+    character.skinning_path = path
+    skinned = character.pose_mesh().positions
+    expected = numpy_skin(character)
+    height = np.ptp(character.bind_mesh.positions[:, 1])
+    assert np.abs(skinned - expected).max() < 1e-4 * height
+    character.morphs["shape0"] = character.morphs["shape1"] = 0.0
+    unmorphed = character.pose_mesh().positions
+    assert np.abs(expected - unmorphed).max() > 0.5  # (the shapes do move it)
+    assert np.abs(unmorphed - numpy_skin(character)).max() < 1e-4 * height
+
+
+def test_zero_weights_skin_exactly_the_bind_mesh_and_the_paths_agree_with_dual_quaternions():
+    character = morphed_character()
+    character.animator.set_clip("guy_walk")
+    plain = SkinnedGameObject.instance(character.data)
+    plain.animator.set_clip("guy_walk")
+    for c in (character, plain):
+        c.animator.seek(frame=4)
+    assert not character.morphing
+    assert np.array_equal(character.pose_mesh().positions, plain.pose_mesh().positions)
+    character.morphs["shape1"] = 1.0
+    results = {}
+    for path in ("tree", "palette"):
+        character.skinning_path, character.skinning_method = path, "dq"
+        results[path] = character.pose_mesh().positions
+    assert np.abs(results["tree"] - results["palette"]).max() < 1e-4
+    character.skinning_method = "linear"
+    assert np.abs(results["tree"] - character.pose_mesh().positions).max() > 1e-3  # (dq is not linear on a bend)
+
+
+def test_an_animated_weight_track_plays_crossfades_and_a_layer_sets_a_face():
+    character = morphed_character(tracks=True)
+    animator = character.animator
+    animator.set_clip("guy_walk")
+    walk = animator.clip("guy_walk")
+    half = walk.num_frames // 2
+    animator.seek(frame=half)
+    assert character.morphs["shape0"] == pytest.approx(walk.morph_weights[half, 0])
+    assert character.morphs["shape0"] > 0.9
+    character.morphs["shape1"] = 0.3  # a target the clip does not animate keeps what a script set
+    animator.update(1 / 30)
+    assert character.morphs["shape1"] == 0.3
+    animator.play("guy_idle", fade=0.5)  # the idle has no track: shape0 fades from the walk's to what the idle leaves
+    before = character.morphs["shape0"]
+    animator.update(0.25)
+    assert 0.0 < character.morphs["shape0"] <= before + 1e-9
+    with pytest.raises(KeyError, match="no morph target named 'Smile'"):
+        character.morphs["Smile"] = 1.0
+
+
+def test_in_between_shapes_pass_from_one_to_the_next():
+    shapes = [MorphShape(0, 0.5, np.array([0]), np.array([[1.0, 0, 0]])),
+              MorphShape(0, 1.0, np.array([0]), np.array([[0, 2.0, 0]])),
+              MorphShape(1, 1.0, np.array([1]), np.array([[0, 0, 1.0]]))]
+    targets = MorphTargets(["bend", "other"], shapes)
+    assert targets.shape_weights(np.array([0.25, 0.5])) == pytest.approx([0.5, 0.0, 0.5])
+    assert targets.shape_weights(np.array([0.75, 0.0])) == pytest.approx([0.5, 0.5, 0.0])
+    assert targets.shape_weights(np.array([1.5, 0.0])) == pytest.approx([0.0, 1.5, 0.0])
+    assert targets.shape_weights(np.array([-0.5, 0.0])) == pytest.approx([-1.0, 0.0, 0.0])
+
+
+def test_bad_targets_are_refused_naming_the_mesh_and_the_target():
+    guy = load_sample()
+    v = guy.bind_mesh.vertex_count
+    for shape, expected in ((MorphShape(0, 1.0, np.array([v]), np.zeros((1, 3))), "the mesh has"),
+                            (MorphShape(0, 1.0, np.array([0]), np.array([[np.nan, 0, 0]])), "finite"),
+                            (MorphShape(0, 1.0, np.array([0, 1]), np.zeros((1, 3))), "1 position deltas for 2")):
+        with pytest.raises(Exception, match=expected) as caught:
+            SkinData.build(guy.data.mesh, _weights(guy), guy.skeleton, [], morphs=MorphTargets(["Smile"], [shape]))
+        assert "morph target 'Smile'" in str(caught.value)
+
+
+def test_the_gpu_path_skins_the_morphed_mesh_as_the_cpu_paths_do():
+    from engine.rendering.context import headless_context
+    window = headless_context()
+    try:
+        from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+        from engine.rendering.gpu_readback import read_back
+        character = morphed_character()
+        character.animator.set_clip("guy_walk")
+        character.animator.seek(frame=7)
+        renderer = GpuMeshRenderer(character)
+        character.skinning_path = "gpu"
+        for weights in ((0.0, 0.0), (0.8, -0.4), (1.0, 1.0)):
+            character.morphs["shape0"], character.morphs["shape1"] = weights
+            character.draw()
+            gpu = read_back(renderer)
+            character.skinning_path = "palette"
+            character.draw()
+            cpu = character.vertices[:, :6].copy()
+            character.skinning_path = "gpu"
+            assert np.abs(gpu[:, :3] - cpu[:, :3]).max() < 1e-4 * np.ptp(cpu[:, 1]), weights
+            drawn = character.data.drawn
+            assert np.abs(gpu[:drawn, 3:] - cpu[:drawn, 3:]).max() < 1e-3, weights
+        renderer.release()
+    finally:
+        window.close()
