@@ -104,6 +104,20 @@ def node_globals(g, blob, animation, t):
     return [world(i) for i in range(len(g.nodes))]
 
 
+def morph_weights(g, blob, animation, node_index: int, t: float) -> np.ndarray:
+    """A mesh node's morph target weights at time t: its animated ``weights``, else the node's, else the mesh's."""
+    node = g.nodes[node_index]
+    count = max((len(p.targets or []) for p in g.meshes[node.mesh].primitives), default=0)
+    weights = np.array(getattr(node, "weights", None) or g.meshes[node.mesh].weights or [0.0] * count, float)
+    for ch in animation.channels if animation is not None else []:
+        if ch.target.node == node_index and ch.target.path == "weights":
+            s = animation.samplers[ch.sampler]
+            times = read(g, blob, s.input)[:, 0]
+            values = read(g, blob, s.output).reshape(len(times) * (3 if s.interpolation == "CUBICSPLINE" else 1), count)
+            weights = sample(times, values, s.interpolation or "LINEAR", t, False)
+    return weights
+
+
 def skinned_positions(path, animation_index: int | None, t: float) -> np.ndarray:
     """World positions (metres) of every vertex of every skinned primitive, in file order, at time t."""
     g = pygltflib.GLTF2().load(str(path))
@@ -117,8 +131,13 @@ def skinned_positions(path, animation_index: int | None, t: float) -> np.ndarray
         skin = g.skins[node.skin]
         ibm = read(g, blob, skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
         joint_mats = [G[j] @ ibm[k] for k, j in enumerate(skin.joints)]
+        weights = morph_weights(g, blob, animation, g.nodes.index(node), t)
         for prim in g.meshes[node.mesh].primitives:
             p = read(g, blob, prim.attributes.POSITION)
+            for k, target in enumerate(prim.targets or []):  # morph, then skin
+                position = target.get("POSITION") if isinstance(target, dict) else target.POSITION
+                if position is not None and weights[k] != 0:
+                    p = p + weights[k] * read(g, blob, position)
             acc = np.zeros((len(p), 3))
             for js, ws in (("JOINTS_0", "WEIGHTS_0"), ("JOINTS_1", "WEIGHTS_1")):
                 ji, wi = getattr(prim.attributes, js, None), getattr(prim.attributes, ws, None)

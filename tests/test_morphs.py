@@ -167,3 +167,90 @@ def test_the_gpu_path_skins_the_morphed_mesh_as_the_cpu_paths_do():
         renderer.release()
     finally:
         window.close()
+
+
+def test_a_skinned_gltf_with_morph_targets_and_animated_weights_plays_exactly_on_every_path(tmp_path):
+    from engine.convert.gltf import load_gltf_character
+    from engine.convert.gltf_writer import export_glb
+    from engine.rendering.context import headless_context
+    from tests.gltf_reference import skinned_positions
+    source = morphed_character(tracks=True)
+    glb = export_glb(source.data, tmp_path / "talking.glb", "talking")
+    character = load_gltf_character(glb)
+    assert character.morphs.names == ["shape0", "shape1"]
+    walk = character.animator.names.index("guy_walk")
+    character.animator.set_clip("guy_walk")
+    window = headless_context()
+    try:
+        from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+        from engine.rendering.gpu_readback import read_back
+        renderer = GpuMeshRenderer(character)
+        drawn = character.data.drawn
+        for frame in (3, 16):
+            character.animator.seek(frame=frame)
+            assert character.morphs["shape0"] > 0.05
+            expected = skinned_positions(glb, walk, frame / character.animator.current.fps) * 100.0  # m → cm
+            height = np.ptp(expected[:, 1])
+            for path in ("tree", "palette", "gpu"):
+                character.skinning_path = path
+                character.draw()
+                got = read_back(renderer)[:drawn, :3] if path == "gpu" else character.vertices[:drawn, :3]
+                assert np.abs(got - expected).max() < 1e-4 * height, (frame, path)
+        renderer.release()
+    finally:
+        window.close()
+
+
+def morph_only_glb(path):
+    """A 20 cm cube (no skin) whose one morph target, ``Squash``, its animation flattens and lets go over 1 s."""
+    import pygltflib as g
+
+    from engine.convert.gltf_builder import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, UINT, Builder
+    corners = np.array([[x, y, z] for x in (-0.1, 0.1) for y in (0.0, 0.2) for z in (-0.1, 0.1)])
+    faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    tris = np.array([[f[0], f[1], f[2]] for f in faces] + [[f[0], f[2], f[3]] for f in faces])
+    squash = np.where(corners[:, 1:2] > 0, [[0.05, -0.15, 0.05]], 0.0) * np.sign(corners) * [1, 1, 1]
+    squash[:, 1] = np.where(corners[:, 1] > 0, -0.15, 0.0)
+    b = Builder()
+    target = g.Attributes(POSITION=b.accessor(squash, target=ARRAY_BUFFER))
+    primitive = g.Primitive(attributes=g.Attributes(POSITION=b.accessor(corners, target=ARRAY_BUFFER)),
+                            indices=b.accessor(tris.ravel(), UINT, target=ELEMENT_ARRAY_BUFFER), targets=[target])
+    b.gltf.meshes.append(g.Mesh(name="cube", primitives=[primitive], weights=[0.0], extras={"targetNames": ["Squash"]}))
+    node = b.node("cube", mesh=0)
+    b.gltf.scenes[0].nodes = [node]
+    times, weights = b.accessor(np.array([0.0, 0.5, 1.0])), b.accessor(np.array([0.0, 1.0, 0.0]))
+    b.gltf.animations.append(g.Animation(name="squash", samplers=[g.AnimationSampler(input=times, output=weights)],
+                                         channels=[g.AnimationChannel(sampler=0, target=g.AnimationChannelTarget(
+                                             node=node, path="weights"))]))
+    return b.save(path)
+
+
+def test_a_morph_only_gltf_is_a_morph_animated_mesh(tmp_path):
+    from engine.convert.gltf import load_gltf_character
+    with pytest.warns(UserWarning, match="no skin"):
+        cube = load_gltf_character(morph_only_glb(tmp_path / "cube.glb"))
+    assert cube.animator.names == ["squash"]
+    heights = []
+    for frame in (0, 15, 30):
+        heights.append(np.ptp(cube.pose_mesh(frame=frame).positions[:, 1]))
+    assert heights == pytest.approx([20.0, 5.0, 20.0], abs=1e-4)
+
+
+@pytest.mark.render
+def test_a_morph_only_gltf_plays_in_the_viewer(tmp_path):
+    import subprocess
+    import sys
+
+    from PIL import Image
+    glb = morph_only_glb(tmp_path / "cube.glb")
+    shots = {}
+    for frames in (1, 16):
+        png = tmp_path / f"cube_{frames}.png"
+        run = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--gltf", str(glb), "--frames",
+                              str(frames), "--size", "200x200", "--distance", "120", "--screenshot", str(png)],
+                             capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr
+        shots[frames] = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    def top(image):  # the topmost row of the cube's lit faces (the floor and its grid are greys below 150)
+        return np.flatnonzero((image.min(axis=2) > 150).any(axis=1)).min()
+    assert top(shots[16]) > top(shots[1]) + 15  # its top comes down: squashed to a quarter of its height at 0.5 s

@@ -20,6 +20,7 @@ from engine.animation.clip import AnimationClip, Skeleton
 from engine.errors import FormatError
 from engine.formats.files import atomic_write_bytes, staged_folder
 from engine.formats.htr import HTRFile, write_htr
+from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh, write_obj
 from engine.formats.weights import JointWeights, SkinWeights, write_weights
 
@@ -41,6 +42,7 @@ class ConvertedCharacter:
     notes: list[str] = field(default_factory=list)
     skeleton: Skeleton | None = None
     exact: dict[str, AnimationClip] = field(default_factory=dict)
+    morphs: MorphTargets | None = None  # the mesh's morph targets (their weight tracks are in ``exact``'s clips)
 
 
 def skin_weights(joints: np.ndarray, weights: np.ndarray, names: list[str], positions: np.ndarray, name: str,
@@ -112,7 +114,8 @@ def playable(character: ConvertedCharacter, path):
     else:
         skeleton = Skeleton.from_htr(next(iter(character.clips.values())))
         clips = [AnimationClip.from_htr(h, name) for name, h in character.clips.items()]
-    playing = SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name)
+    playing = SkinnedGameObject.from_data(character.mesh, character.weights, skeleton, clips, character.name,
+                                          morphs=character.morphs)
     if character.textures:
         weakref.finalize(playing.data, shutil.rmtree, folder, True)
     return playing

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import io
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from engine.convert.gltf_rig import M_TO_CM, Rig, build_rig, clip_htr, exact_cli
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
 from engine.formats.limits import MAX_FPS, MAX_FRAMES, MIN_FPS
+from engine.formats.morph_targets import MorphShape, MorphTargets, merged
 from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
 
@@ -73,11 +73,37 @@ def _primitives(gltf, mesh_nodes, path):
                     if len(attrs[key]) != len(attrs["POSITION"]):
                         raise FormatError(path, f"accessors[{value}] ({key})", f"{len(attrs[key])} values for "
                                           f"{len(attrs['POSITION'])} vertices: one per vertex expected")
-            if prim.targets:
-                warnings.warn(f"{path}: mesh {mesh.name!r} has morph targets; they are not converted (rest shape used)",
-                              stacklevel=3)
+            attrs["targets"] = _targets(gltf, prim, mesh, len(attrs["POSITION"]), path)
             out.append((node_index, attrs, _triangles(gltf, prim, len(attrs["POSITION"]), path), prim.material))
     return out
+
+
+def _targets(gltf, prim, mesh, count: int, path) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    """A primitive's morph targets: (position deltas, normal deltas or None) per target, metres, one per vertex."""
+    out = []
+    for k, target in enumerate(prim.targets or []):
+        deltas = {}
+        for key in ("POSITION", "NORMAL"):
+            index = target.get(key) if isinstance(target, dict) else getattr(target, key, None)  # (pygltflib: either)
+            if index is None:
+                continue
+            values = gr.accessor(gltf, index, f"mesh {mesh.name!r} targets[{k}] {key}")
+            if values.shape != (count, 3):
+                raise FormatError(path, f"mesh {mesh.name!r} morph target {_target_names(mesh)[k]!r} {key}",
+                                  f"{len(values)} deltas for {count} vertices: a target needs the vertex count of its "
+                                  "mesh")
+            deltas[key] = values
+        out.append((deltas.get("POSITION", np.zeros((count, 3))), deltas.get("NORMAL")))
+    return out
+
+
+def _target_names(mesh) -> list[str]:
+    """The mesh's target names (``extras.targetNames``, the common convention), or ``target0``, ``target1``, …"""
+    count = max((len(p.targets or []) for p in mesh.primitives), default=0)
+    extras = mesh.extras if isinstance(mesh.extras, dict) else {}
+    names = extras.get("targetNames") if isinstance(extras.get("targetNames"), list) else []
+    names = [str(n) for n in names[:count]]
+    return names + [f"target{k}" for k in range(len(names), count)]
 
 
 def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0) -> ConvertedCharacter:
@@ -92,20 +118,18 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
     static = [i for i, n in enumerate(gltf.nodes) if n.mesh is not None and n.skin is None]
     name = re.sub(r"\W+", "_", path.stem).strip("_") or "model"
     notes: list[str] = []
+    morphing = {c.target.node for a in gltf.animations for c in a.channels if c.target.path == "weights"}
     if not skinned:
-        animated = {c.target.path for a in gltf.animations for c in a.channels}
-        if animated and animated <= {"weights"}:
-            raise FormatError(path, "animations", "the file animates morph targets only; morph animation is not "
-                              "supported (only skins are)")
-        notes.append("the file has no skin: converted as a static mesh bound to one joint")
+        notes.append("the file has no skin: converted as a static mesh bound to one joint" +
+                     (" whose morph targets are animated" if morphing else ""))
     rig = build_rig(gltf, skinned, path)
-    mesh, joints, weights, ranges = _mesh(gltf, rig, skinned + static, path, name)
+    mesh, joints, weights, ranges, morphs, channel_of = _mesh(gltf, rig, skinned + static, path, name)
     textures = _materials(gltf, ranges, mesh, name)
     weights_file = skin_weights(joints, weights, rig.names, mesh.positions, name, path, notes if skinned else [])
     htr_clips: dict[str, HTRFile] = {}
     exact: dict[str, AnimationClip] = {}
     used: set[str] = set()
-    for index, animation in _animations(gltf, clips, path) if skinned else [(None, None)]:
+    for index, animation in _animations(gltf, clips, path) if skinned or morphing else [(None, None)]:
         if animation is None:
             times, clip_name = np.zeros(1), "rest"
         else:
@@ -121,7 +145,35 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
                                axis=1)
         htr_clips[clip_name] = clip_htr(rig, joint_world, fps, clip_name, path)
         exact[clip_name] = exact_clip(rig, joint_world, fps, clip_name, path)
-    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact)
+        if morphs is not None:
+            exact[clip_name].morph_names = list(morphs.names)
+            exact[clip_name].morph_weights = _weight_tracks(gltf, animation, times, morphs, channel_of)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact,
+                              morphs)
+
+
+def _weight_tracks(gltf, animation, times: np.ndarray, morphs: MorphTargets, channel_of: dict) -> np.ndarray:
+    """(F,C) every channel's weight at ``times``: its node's animated ``weights`` (LINEAR, STEP, CUBICSPLINE), NaN
+    where the animation leaves a node's weights alone (they stay at their rest values, :attr:`MorphTargets.defaults`)."""
+    out = np.full((len(times), len(morphs)), np.nan)
+    for channel in animation.channels if animation is not None else []:
+        node = channel.target.node
+        if channel.target.path != "weights" or node not in channel_of:
+            continue
+        columns = channel_of[node]
+        where = f"animation {animation.name or ''!r} samplers[{channel.sampler}]"
+        sampler = animation.samplers[channel.sampler]
+        keys = gr.accessor(gltf, sampler.input, f"{where} input")[:, 0]
+        values = gr.accessor(gltf, sampler.output, f"{where} output").ravel()
+        cubic = sampler.interpolation == "CUBICSPLINE"
+        expected = len(keys) * len(columns) * (3 if cubic else 1)
+        if len(values) != expected or (np.diff(keys) <= 0).any():
+            raise FormatError(gltf._path, f"{where} output", f"a weights track of {len(columns)} targets and "
+                              f"{len(keys)} increasing key times needs {expected} values, got {len(values)}")
+        sampled = gr.sample_channel(keys, values.reshape(len(keys) * (3 if cubic else 1), len(columns)),
+                                    sampler.interpolation or "LINEAR", times, False)
+        out[:, columns] = sampled
+    return out
 
 
 def _animations(gltf, clips: list[str] | None, path) -> list[tuple[int, pygltflib.Animation]]:
@@ -145,6 +197,11 @@ def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
     rest_world = gr.global_transforms(gltf, None, np.zeros(1))[0]
     positions, normals, uvs, tris, joints, weights = [], [], [], [], [], []
     ranges, offset, first_tri = [], 0, 0
+    morph_parts: list = []
+    channel_of: dict[int, list[int]] = {}  # mesh node → its targets' channels
+    morph_names: list[str] = []
+    prefixed = len({gltf.nodes[n].mesh for n, a, _, _ in prims if a["targets"]}) > 1
+    own_weights = gr.node_weights(gltf) if any(a["targets"] for _, a, _, _ in prims) else {}
     has_normals = all("NORMAL" in a for _, a, _, _ in prims)
     has_uvs = all("TEXCOORD_0" in a for _, a, _, _ in prims)
     for node_index, attrs, tri, mat in prims:
@@ -161,6 +218,19 @@ def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
             p = p @ m[:3, :3].T + m[:3, 3]
             n = n @ np.linalg.inv(m[:3, :3]) if n is not None else None
             j, w = np.full((count, 1), k), np.ones((count, 1))
+            attrs["targets"] = [(d @ m[:3, :3].T, None if dn is None else dn @ np.linalg.inv(m[:3, :3]))
+                                for d, dn in attrs["targets"]]
+        if attrs["targets"]:
+            source = gltf.meshes[node.mesh]
+            names = [f"{source.name or 'mesh'}.{t}" if prefixed else t for t in _target_names(source)]
+            for t in names:
+                if t not in morph_names:
+                    morph_names.append(t)
+            channel_of[node_index] = [morph_names.index(t) for t in names]
+            defaults = own_weights.get(node_index) or source.weights
+            morph_parts.append((MorphTargets(names, [
+                MorphShape(k, 1.0, np.arange(count) + offset, d * M_TO_CM, dn) for k, (d, dn)
+                in enumerate(attrs["targets"])], np.array(defaults or [], float)), 0))
         positions.append(p)
         normals.append(n if n is not None else np.zeros((count, 3)))
         uv = attrs.get("TEXCOORD_0", np.zeros((count, 2)))
@@ -181,7 +251,29 @@ def _mesh(gltf, rig: Rig, mesh_nodes: list[int], path, name: str):
     corners = np.stack([v, v if has_uvs else -np.ones_like(v), v], 1)
     mesh = OBJMesh(positions, np.vstack(uvs) if has_uvs else np.zeros((0, 2)), normals, corners, tris,
                    pieces=[(name, 0)], source=path)
-    return mesh, joints, weights, ranges
+    morphs = merged(morph_parts, len(positions))
+    if morphs is not None:
+        morphs = _sparse(_ordered(morphs, morph_names))
+        morphs.check(len(positions), path, name)
+    return mesh, joints, weights, ranges, morphs, channel_of
+
+
+def _ordered(morphs: MorphTargets, names: list[str]) -> MorphTargets:
+    """The same targets, their channels in the order ``names`` (the files' first-seen order)."""
+    order = [morphs.names.index(n) for n in names]
+    shapes = [MorphShape(order.index(s.channel), s.full_weight, s.indices, s.positions, s.normals)
+              for s in morphs.shapes]
+    return MorphTargets(names, shapes, morphs.defaults[order])
+
+
+def _sparse(morphs: MorphTargets) -> MorphTargets:
+    """Each shape on the vertices it moves (glTF stores every vertex's delta, most of them zero)."""
+    shapes = []
+    for s in morphs.shapes:
+        moved = (s.positions != 0).any(axis=1) | ((s.normals != 0).any(axis=1) if s.normals is not None else False)
+        shapes.append(MorphShape(s.channel, s.full_weight, s.indices[moved], s.positions[moved],
+                                 None if s.normals is None else s.normals[moved]))
+    return MorphTargets(morphs.names, shapes, morphs.defaults)
 
 
 def _skin_influences(gltf, rig: Rig, node, attrs, path) -> tuple[np.ndarray, np.ndarray]:

@@ -73,6 +73,22 @@ def load(path: str | Path) -> pygltflib.GLTF2:
     return gltf
 
 
+def node_weights(gltf: pygltflib.GLTF2) -> dict[int, list[float]]:
+    """Each node's own morph target ``weights`` (pygltflib does not keep them): read from the file's JSON."""
+    import json
+    import struct
+    raw = Path(gltf._path).read_bytes()  # type: ignore[attr-defined]
+    if raw[:4] == b"glTF":
+        length = struct.unpack_from("<I", raw, 12)[0]
+        raw = raw[20:20 + length]
+    try:
+        nodes = json.loads(raw).get("nodes") or []
+    except (ValueError, AttributeError):
+        return {}
+    return {k: [float(w) for w in n["weights"]] for k, n in enumerate(nodes)
+            if isinstance(n, dict) and isinstance(n.get("weights"), list)}
+
+
 def _data_uri(path: Path, where: str, uri: str) -> bytes:
     """The bytes of a base64 ``data:`` URI, or a FormatError saying it is not one."""
     head, _, payload = uri.partition(",")

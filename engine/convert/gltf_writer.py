@@ -47,7 +47,11 @@ def export_glb(data: SkinData, path: str | Path, name: str = "character") -> Pat
                             indices=b.accessor(data.indices, USHORT if drawn < 65536 else UINT,
                                                target=ELEMENT_ARRAY_BUFFER),
                             material=_material(b, data))
-    b.gltf.meshes.append(g.Mesh(name=name, primitives=[primitive]))
+    mesh = g.Mesh(name=name, primitives=[primitive])
+    b.gltf.meshes.append(mesh)
+    morphs = data.morphs
+    if morphs is not None:
+        _targets(b, morphs, drawn, primitive, mesh)
     # joints: the skeleton's nodes under one extra root node (the skin's last joint: unweighted vertices)
     t, q, s = decompose(skeleton.bind_local)
     nodes = [b.node(joint, translation=(t[j] * CM_TO_M).tolist(), rotation=q[j].tolist(), scale=s[j].tolist())
@@ -63,11 +67,36 @@ def export_glb(data: SkinData, path: str | Path, name: str = "character") -> Pat
     mesh_node = b.node(name, mesh=0, skin=0)
     b.gltf.scenes[0].nodes = [root, mesh_node]
     for clip in data.clips:
-        _animation(b, clip, nodes)
+        _animation(b, clip, nodes, mesh_node if morphs is not None else None,
+                   None if morphs is None else morphs.targets.defaults)
     return b.save(path)
 
 
-def _animation(b: Builder, clip, nodes: list[int]) -> None:
+def _targets(b: Builder, morphs, drawn: int, primitive, mesh) -> None:
+    """One glTF morph target per channel (position and normal deltas per vertex, metres), their names in
+    ``extras.targetNames`` and their rest weights in ``weights``. glTF has no in-betweens: a channel of several
+    shapes is refused."""
+    targets = morphs.targets
+    if len(targets.shapes) != len(targets.names):
+        from engine.errors import EngineError
+        raise EngineError("glTF holds one shape per morph target: this mesh's in-between shapes cannot be written")
+    order = sorted(range(len(targets.shapes)), key=lambda s: targets.shapes[s].channel)
+    primitive.targets = []
+    for s in order:
+        a, z = morphs.offsets[s], morphs.offsets[s + 1]
+        rows = morphs.rows[a:z]
+        keep = rows < drawn
+        dense = np.zeros((drawn, 6))
+        dense[rows[keep]] = morphs.deltas[a:z][keep]
+        primitive.targets.append(g.Attributes(POSITION=b.accessor(dense[:, :3] * CM_TO_M / targets.shapes[s].full_weight,
+                                                                  target=ARRAY_BUFFER),
+                                              NORMAL=b.accessor(dense[:, 3:] / targets.shapes[s].full_weight,
+                                                                target=ARRAY_BUFFER)))
+    mesh.weights = [float(w) for w in targets.defaults]
+    mesh.extras = {"targetNames": list(targets.names)}
+
+
+def _animation(b: Builder, clip, nodes: list[int], mesh_node: int | None = None, defaults=None) -> None:
     times = b.accessor(np.arange(clip.num_frames) / clip.fps)
     samplers, channels = [], []
     scales = np.repeat(clip.scales[..., None], 3, axis=-1)
@@ -77,6 +106,11 @@ def _animation(b: Builder, clip, nodes: list[int]) -> None:
             samplers.append(g.AnimationSampler(input=times, output=b.accessor(values[:, j]), interpolation="LINEAR"))
             channels.append(g.AnimationChannel(sampler=len(samplers) - 1,
                                                target=g.AnimationChannelTarget(node=node, path=path)))
+    if mesh_node is not None and clip.morph_weights is not None:  # the weights, every target's at each key
+        weights = np.where(np.isnan(clip.morph_weights), defaults[None], clip.morph_weights)
+        samplers.append(g.AnimationSampler(input=times, output=b.accessor(weights.ravel()), interpolation="LINEAR"))
+        channels.append(g.AnimationChannel(sampler=len(samplers) - 1,
+                                           target=g.AnimationChannelTarget(node=mesh_node, path="weights")))
     b.gltf.animations.append(g.Animation(name=clip.name, samplers=samplers, channels=channels))
 
 
