@@ -112,7 +112,7 @@ def test_unsupported_inputs_get_clear_messages(tmp_path, capsys):
                                         channels=[pygltflib.AnimationChannel(
                                             sampler=0, target=pygltflib.AnimationChannelTarget(node=0, path="weights"))])]
     g.save_binary(str(morph))
-    with pytest.raises(FormatError, match="morph targets only"):
+    with pytest.raises(FormatError, match="weights channel of node .*animates morph target weights, but the node has no mesh"):
         convert(morph)
     json_gltf = tmp_path / "broken.gltf"
     json_gltf.write_text(json.dumps({"asset": {"version": "2.0"}}))

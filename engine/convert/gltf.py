@@ -124,6 +124,11 @@ def convert(path: str | Path, clips: list[str] | None = None, fps: float = 30.0)
                      (" whose morph targets are animated" if morphing else ""))
     rig = build_rig(gltf, skinned, path)
     mesh, joints, weights, ranges, morphs, channel_of = _mesh(gltf, rig, skinned + static, path, name)
+    stray = next((n for n in morphing if n not in channel_of), None)
+    if stray is not None or None in morphing:
+        label = gltf.nodes[stray].name if stray is not None and 0 <= stray < len(gltf.nodes) else stray
+        raise FormatError(path, f"animations: a weights channel of node {label!r}", "animates morph target weights, "
+                          "but the node has no mesh with morph targets")
     textures = _materials(gltf, ranges, mesh, name)
     weights_file = skin_weights(joints, weights, rig.names, mesh.positions, name, path, notes if skinned else [])
     htr_clips: dict[str, HTRFile] = {}
@@ -158,10 +163,10 @@ def _weight_tracks(gltf, animation, times: np.ndarray, morphs: MorphTargets, cha
     out = np.full((len(times), len(morphs)), np.nan)
     for channel in animation.channels if animation is not None else []:
         node = channel.target.node
-        if channel.target.path != "weights" or node not in channel_of:
+        if channel.target.path != "weights":
             continue
-        columns = channel_of[node]
         where = f"animation {animation.name or ''!r} samplers[{channel.sampler}]"
+        columns = channel_of[node]
         sampler = animation.samplers[channel.sampler]
         keys = gr.accessor(gltf, sampler.input, f"{where} input")[:, 0]
         values = gr.accessor(gltf, sampler.output, f"{where} output").ravel()
