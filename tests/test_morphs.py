@@ -127,8 +127,8 @@ def test_in_between_shapes_pass_from_one_to_the_next():
     targets = MorphTargets(["bend", "other"], shapes)
     assert targets.shape_weights(np.array([0.25, 0.5])) == pytest.approx([0.5, 0.0, 0.5])
     assert targets.shape_weights(np.array([0.75, 0.0])) == pytest.approx([0.5, 0.5, 0.0])
-    assert targets.shape_weights(np.array([1.5, 0.0])) == pytest.approx([0.0, 1.5, 0.0])
-    assert targets.shape_weights(np.array([-0.5, 0.0])) == pytest.approx([-1.0, 0.0, 0.0])
+    assert targets.shape_weights(np.array([1.5, 0.0])) == pytest.approx([-1.0, 2.0, 0.0])  # on along the last two
+    assert targets.shape_weights(np.array([-0.5, 0.0])) == pytest.approx([-1.0, 0.0, 0.0])  # back along the first
 
 
 def test_bad_targets_are_refused_naming_the_mesh_and_the_target():
@@ -254,3 +254,37 @@ def test_a_morph_only_gltf_plays_in_the_viewer(tmp_path):
     def top(image):  # the topmost row of the cube's lit faces (the floor and its grid are greys below 150)
         return np.flatnonzero((image.min(axis=2) > 150).any(axis=1)).min()
     assert top(shots[16]) > top(shots[1]) + 15  # its top comes down: squashed to a quarter of its height at 0.5 s
+
+
+# file, reference OBJs (time k / fps), fps, the stack's start
+BLEND_SHAPE_FILES = [
+    ("blender440_shape_weight_anim_7400_binary", [5, 15, 25], 24, 0.0),
+    ("maya_blend_inbetween_7500_binary", [1, 30, 60, 65, 71, 80, 89, 120], 24, 1 / 24),
+    ("max7_blend_cube_5000_binary", [8, 24], 30, 0.0),
+]
+
+
+@pytest.mark.parametrize("stem, frames, fps, start", BLEND_SHAPE_FILES, ids=[f[0].split("_")[0] for f in BLEND_SHAPE_FILES])
+def test_fbx_blend_shapes_pose_as_the_authoring_tool_did(stem, frames, fps, start):
+    from engine.convert.fbx import load_fbx_character
+    from engine.convert.fbx_scene import load_fbx
+    from tests.test_fbx import FBX, reference_in_engine_space
+    if not (FBX / f"{stem}.fbx").exists():
+        pytest.skip(f"no FBX test files at {FBX} (third-party files; set SKINNING_SHARED)")
+    with pytest.warns(UserWarning):
+        character = load_fbx_character(FBX / f"{stem}.fbx", fps=fps)
+    assert character.morphs.names and character.animator.current.morph_weights is not None
+    conversion = load_fbx(FBX / f"{stem}.fbx", fps).conversion
+    for k in frames:
+        expected, ordered, _ = reference_in_engine_space(FBX / f"{stem.rsplit('_', 2)[0]}_{k}.obj", conversion)
+        frame = int(round((k / fps - start) * fps))
+        for path in ("tree", "palette"):
+            character.skinning_path = path
+            mine = character.pose_mesh(frame=frame).positions
+            height = float(np.ptp(expected, axis=0).max())
+            if ordered and mine.shape == expected.shape:
+                error = float(np.abs(mine - expected).max())
+            else:  # (3ds Max's control points are split per face; its OBJ welds them): by position, both ways
+                from scipy.spatial import cKDTree
+                error = max(float(cKDTree(expected).query(mine)[0].max()), float(cKDTree(mine).query(expected)[0].max()))
+            assert error <= 1e-4 * height, (k, path, error, height)

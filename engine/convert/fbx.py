@@ -25,6 +25,7 @@ from engine.convert.gltf_rig import M_TO_CM, Rig, clip_htr, exact_clip, rig_from
 from engine.errors import FormatError
 from engine.formats.htr import HTRFile
 from engine.formats.limits import MAX_FPS, MIN_FPS
+from engine.formats.morph_targets import MorphShape, MorphTargets, merged
 from engine.formats.obj import Material, OBJMesh, vertex_normals
 from engine.maths import invert_affine
 
@@ -81,8 +82,9 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
     rig = rig_from_joints(joints, ibm, scene.node_parents, node_names)
     mesh = weights_file = None
     textures: dict[str, bytes] = {}
+    morphs = None
     if meshes:
-        mesh, joints_of, weights_of, blend = _merged_mesh(scene, rig, meshes, ibm, name, notes)
+        mesh, joints_of, weights_of, blend, morphs = _merged_mesh(scene, rig, meshes, ibm, name, notes)
         textures = _materials(scene, mesh, name, notes)
         weights_file = skin_weights(joints_of, weights_of, rig.names, mesh.positions, name, path,
                                     notes if skinned else [])
@@ -90,8 +92,9 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
             weights_file.blend = blend
             notes.append("the skin uses dual-quaternion skinning: its per-vertex blend is in the weights file "
                          "(blendWeights); pose and the demo use it unless told --method/--skinning linear")
-    htr_clips, exact = _clips(scene, rig, clips, fps, notes)
-    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact)
+    htr_clips, exact = _clips(scene, rig, clips, fps, notes, morphs)
+    return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact,
+                              morphs)
 
 
 def _joints(scene: FbxScene, skinned: list[FbxMesh], notes: list[str]) -> tuple[list[int], dict[int, np.ndarray]]:
@@ -160,7 +163,7 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
     """One mesh of every piece (cm, bind pose), its corners and triangles grouped by material, and per-vertex
     influences (rig joint indices and weights)."""
     positions, uvs, normals, corner_rows, tris, tri_material, joints, weights = [], [], [], [], [], [], [], []
-    blends = []
+    blends, morph_parts = [], []
     v_offset = uv_offset = n_offset = corner_offset = 0
     for mesh in meshes:
         to_world = _to_bind_world(scene, rig, mesh, ibm)
@@ -171,6 +174,7 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
         joints.append(j)
         weights.append(w)
         blends.append(_dq_blend(mesh, count))
+        morph_parts.append((_blend_shapes(scene, mesh, to_world, count), v_offset))
         corners = len(mesh.corner_v)
         uv_index = -np.ones(corners, np.int64)
         if mesh.uv is not None:
@@ -212,7 +216,40 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
     width = max(x.shape[1] for x in joints)
     joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
     weights = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in weights])
-    return mesh, joints, weights, np.concatenate(blends)
+    morphs = merged(morph_parts, len(positions))
+    if morphs is not None:
+        morphs.check(len(positions), scene.path, name)
+    return mesh, joints, weights, np.concatenate(blends), morphs
+
+
+def _blend_shapes(scene: FbxScene, mesh: FbxMesh, to_world: np.ndarray, count: int) -> MorphTargets | None:
+    """A piece's blend shapes as morph targets in the bind space (cm): one channel per FBX blend channel, named by
+    its scene channel id (the clips' weight columns; :func:`_channel_names` names them), each keyframe a shape."""
+    if not mesh.blend_channels:
+        return None
+    rotation, normal_rotation = to_world[:3, :3], np.linalg.inv(to_world[:3, :3])
+    shapes = []
+    for c, channel in enumerate(mesh.blend_channels):
+        for shape in channel.shapes:
+            keep = shape.vertices < count
+            if not keep.all():
+                raise FormatError(scene.path, f"mesh {mesh.name!r} blend shape channel {channel.name!r}",
+                                  f"moves control point {int(shape.vertices.max())}, but the mesh has {count}")
+            normals = None if shape.normals is None or len(shape.normals) != len(shape.vertices) else \
+                shape.normals @ normal_rotation
+            shapes.append(MorphShape(c, shape.full_weight, shape.vertices, shape.positions @ rotation.T * M_TO_CM,
+                                     normals))
+    names = [f"#{channel.id}" for channel in mesh.blend_channels]
+    return MorphTargets(names, shapes, np.array([channel.weight for channel in mesh.blend_channels]))
+
+
+def _channel_names(scene: FbxScene, morphs: MorphTargets) -> list[str]:
+    """Each channel's name: the FBX channel's, without its deformer's prefix (``blendShape1.Smile`` → ``Smile``) where
+    that is unique."""
+    full = {f"#{c.id}": c.name for m in scene.meshes for c in m.blend_channels}
+    names = [full[n] for n in morphs.names]
+    short = [n.rsplit(".", 1)[-1] or n for n in names]
+    return [s if short.count(s) == 1 else n for s, n in zip(short, names, strict=True)]
 
 
 def _dq_blend(mesh: FbxMesh, count: int) -> np.ndarray:
@@ -314,10 +351,14 @@ def _texture_png(scene: FbxScene, index: int, source: dict, notes: list[str]) ->
     return out.getvalue()
 
 
-def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float,
-           notes: list[str]) -> tuple[dict[str, HTRFile], dict[str, AnimationClip]]:
+def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes: list[str],
+           morphs: MorphTargets | None = None) -> tuple[dict[str, HTRFile], dict[str, AnimationClip]]:
     """One HTR and one exact clip per animation stack (still or empty stacks dropped with a note); none: the rest
-    pose."""
+    pose. With ``morphs``, each exact clip carries its stack's blend channel weights as weight tracks (and the
+    channels get their names)."""
+    columns = [int(n[1:]) for n in morphs.names] if morphs is not None else []
+    if morphs is not None:
+        morphs.names = _channel_names(scene, morphs)
     stacks = scene.stacks
     if clips:
         known = [s.name for s in stacks]
@@ -334,12 +375,16 @@ def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float,
         joint_world = np.stack([stack.world[:, n] if n >= 0 else np.tile(np.eye(4), (len(stack.world), 1, 1))
                                 for n in rig.nodes], axis=1)
         still = np.ptp(joint_world, axis=0).max() < STILL
-        if still and np.abs(to_cm(joint_world[0]) - rig.bind).max() < STILL * 1e3:
+        weights = stack.blend[:, columns] if columns and stack.blend.shape[1] else None
+        morphing = weights is not None and np.ptp(weights, axis=0).max() > 0
+        if still and not morphing and np.abs(to_cm(joint_world[0]) - rig.bind).max() < STILL * 1e3:
             notes.append(f"animation stack {stack.name!r} holds the bind pose and does not move: dropped")
             continue
         clip_name = safe_name(re.sub(r"\W+", "_", stack.name).strip("_") or "clip", used)
         out[clip_name] = clip_htr(rig, joint_world, fps, clip_name, scene.path)
         exact[clip_name] = exact_clip(rig, joint_world, fps, clip_name, scene.path)
+        if weights is not None:
+            exact[clip_name].morph_names, exact[clip_name].morph_weights = list(morphs.names), weights
     if not out:
         out["rest"] = clip_htr(rig, rest[None], fps, "rest", scene.path)
         exact["rest"] = exact_clip(rig, rest[None], fps, "rest", scene.path)

@@ -141,8 +141,9 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
             arrays[f"mesh{k}_dq_weights"] = np.array(items(skin, "dq_weights"), np.float64)
         meshes.append({"index": k, "name": mesh.name or node.name, "node": node.typed_id,
                        "instances": [i.typed_id for i in instances], "materials": mesh_materials,
-                       "clusters": clusters, "skinning_method": method})
+                       "clusters": clusters, "skinning_method": method, "blend": _blend_shapes(mesh, k, arrays)})
     stacks = []
+    channel_count = len(items(scene, "blend_channels"))
     anim_stacks = [(st.name, float(st.time_begin), float(st.time_end), keep(st.anim)) for st in items(scene, "anim_stacks")]
     for s, (name, begin, end, anim) in enumerate(anim_stacks):
         count = int(np.floor((end - begin) * fps + 1e-6)) + 1
@@ -150,16 +151,49 @@ def read(path: str, fps: float) -> tuple[dict[str, np.ndarray], dict]:
             raise ValueError(f"animation stack {name!r}: {end - begin:g} s at {fps:g} fps is more than "
                              f"{MAX_FRAMES:,} frames")
         worlds = np.zeros((count, len(nodes), 4, 4))
+        blend = np.zeros((count, channel_count))
         for f in range(count):
             evaluated = keep(ufbx.evaluate_scene(scene, anim, begin + f / fps))
             worlds[f] = [matrix(keep(n.node_to_world)) for n in items(evaluated, "nodes")]
+            if channel_count:
+                blend[f] = [c.weight for c in items(evaluated, "blend_channels")]
         arrays[f"stack{s}_world"] = worlds
+        arrays[f"stack{s}_blend"] = blend
         stacks.append({"name": name, "begin": begin, "end": end})
     settings = keep(scene.settings)
     info = {"nodes": names, "orphans": orphans, "materials": materials, "meshes": meshes, "stacks": stacks,
             "unit_meters": float(settings.unit_meters), "frames_per_second": float(settings.frames_per_second),
             "fps": fps}
     return arrays, info
+
+
+def _blend_shapes(mesh, k: int, arrays: dict) -> list[dict]:
+    """The mesh's blend shape channels (name, rest weight 0..1, scene channel id) and each channel's shapes (its
+    keyframes: full weight, the control points it moves, their position and normal offsets into ``arrays``)."""
+    channels = []
+    n = 0
+    for deformer in items(mesh, "blend_deformers"):
+        for channel in items(deformer, "channels"):
+            shapes = []
+            for keyframe in items(channel, "keyframes"):
+                shape = keep(keyframe.shape)
+                if shape is None:
+                    continue
+                vertices = uint_array(keep(shape.offset_vertices))
+                positions = vec3_array(keep(shape.position_offsets))
+                normals = vec3_array(keep(shape.normal_offsets))
+                weights = np.array(items(shape, "offset_weights"), np.float64)  # a shape key's vertex group
+                if len(weights) == len(vertices):
+                    positions = positions * weights[:, None]
+                    normals = normals * weights[:, None] if len(normals) == len(vertices) else normals
+                arrays[f"mesh{k}_shape{n}_vertices"] = vertices
+                arrays[f"mesh{k}_shape{n}_positions"] = positions
+                arrays[f"mesh{k}_shape{n}_normals"] = normals
+                shapes.append({"index": n, "full_weight": float(keyframe.target_weight), "name": shape.name})
+                n += 1
+            channels.append({"name": channel.name, "weight": float(channel.weight), "id": channel.typed_id,
+                             "shapes": shapes})
+    return channels
 
 
 def main(argv: list[str]) -> None:

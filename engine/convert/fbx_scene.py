@@ -33,6 +33,22 @@ class Cluster:
 
 
 @dataclass
+class BlendShape:
+    full_weight: float          # the channel weight at which it is whole (1; an in-between's other)
+    vertices: np.ndarray        # (n,) control points it moves
+    positions: np.ndarray       # (n,3) their offsets, geometry space, metres
+    normals: np.ndarray | None  # (n,3) their normal offsets, or None
+
+
+@dataclass
+class BlendChannel:
+    name: str
+    weight: float               # at rest, 0..1
+    id: int                     # the scene's blend channel index (a column of a stack's ``blend``)
+    shapes: list[BlendShape]
+
+
+@dataclass
 class FbxMesh:
     name: str
     node: int
@@ -50,6 +66,7 @@ class FbxMesh:
     dq_weights: np.ndarray
     instances: list[int] = field(default_factory=list)  # every node the mesh hangs from (``node`` is the first)
     instance_geometry_to_world: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
+    blend_channels: list[BlendChannel] = field(default_factory=list)
 
 
 @dataclass
@@ -58,6 +75,7 @@ class FbxStack:
     begin: float
     end: float
     world: np.ndarray           # (F,N,4,4) node world matrices sampled at the scene's ``fps``
+    blend: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (F,C) every blend channel's weight
 
 
 @dataclass
@@ -140,14 +158,24 @@ def _scene(path: Path, a: dict[str, np.ndarray]) -> FbxScene:
                               a[f"mesh{k}_geometry_to_world"], clusters, m["skinning_method"],
                               a.get(f"mesh{k}_dq_vertices", np.zeros(0, np.int64)),
                               a.get(f"mesh{k}_dq_weights", np.zeros(0)), m.get("instances", [m["node"]]),
-                              a.get(f"mesh{k}_instance_geometry_to_world", a[f"mesh{k}_geometry_to_world"][None])))
-    stacks = [FbxStack(s["name"], s["begin"], s["end"], a[f"stack{k}_world"]) for k, s in enumerate(info["stacks"])]
+                              a.get(f"mesh{k}_instance_geometry_to_world", a[f"mesh{k}_geometry_to_world"][None]),
+                              _channels(a, k, m.get("blend", []))))
+    stacks = [FbxStack(s["name"], s["begin"], s["end"], a[f"stack{k}_world"], a.get(f"stack{k}_blend", np.zeros((0, 0))))
+              for k, s in enumerate(info["stacks"])]
     textures = {k: bytes(a[f"texture_{k}"]) for k in range(len(info["materials"])) if f"texture_{k}" in a}
     scene = FbxScene(path, info["nodes"], a["node_parents"], a["node_is_bone"], a["node_rest_world"], a["conversion"],
                      info["materials"], textures, meshes, stacks, info["fps"], info["unit_meters"])
     scene.orphans = info.get("orphans", [])
     check_numbers(scene)
     return scene
+
+
+def _channels(a: dict, k: int, channels: list[dict]) -> list[BlendChannel]:
+    def shape(s: dict) -> BlendShape:
+        normals = a[f"mesh{k}_shape{s['index']}_normals"]
+        return BlendShape(s["full_weight"], a[f"mesh{k}_shape{s['index']}_vertices"],
+                          a[f"mesh{k}_shape{s['index']}_positions"], normals if len(normals) else None)
+    return [BlendChannel(c["name"], c["weight"], c["id"], [shape(s) for s in c["shapes"]]) for c in channels]
 
 
 LIMIT_M = MAX_COORDINATE / 100.0  # metres: the OBJ and HTR written from them are in cm and mm

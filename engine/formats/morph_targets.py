@@ -61,26 +61,21 @@ class MorphTargets:
         self._inbetween = [(c, sorted(by.items())) for c, by in levels.items() if len(by) > 1]
 
     def shape_weights(self, channel_weights: np.ndarray) -> np.ndarray:
-        """(S,) how much of each shape a set of (C,) channel weights applies. A channel's weight ``w`` below its
-        first shape's ``t_1`` gives that shape ``w / t_1``; between two shapes' ``t_k ≤ w ≤ t_k+1`` it passes from
-        one to the next linearly; past the last, the last gets ``w / t_n`` (as Maya and ufbx evaluate in-betweens)."""
+        """(S,) how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
+        the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two of these
+        passes from one to the other linearly, and one beyond them all carries on along the nearest two (a channel of
+        one shape: ``w / t``)."""
         out = np.zeros(len(self.shapes))
         if len(self._single_shape):
             out[self._single_shape] = channel_weights[self._single_channel] / self._single_full
         for channel, by_level in self._inbetween:
             w = float(channel_weights[channel])
-            full = [level for level, _ in by_level]
-            level_weight = np.zeros(len(full))
-            if w <= full[0]:
-                level_weight[0] = w / full[0]
-            elif w >= full[-1]:
-                level_weight[-1] = w / full[-1]
-            else:
-                k = int(np.searchsorted(full, w, side="right"))  # full[k-1] <= w < full[k]
-                t = (w - full[k - 1]) / (full[k] - full[k - 1])
-                level_weight[k - 1], level_weight[k] = 1.0 - t, t
-            for (_, shapes), weight in zip(by_level, level_weight, strict=True):
-                out[shapes] = weight
+            levels = sorted(by_level + ([] if any(t == 0 for t, _ in by_level) else [(0.0, [])]))  # (the base: 0)
+            full = np.array([t for t, _ in levels])
+            k = int(np.clip(np.searchsorted(full, w, side="right"), 1, len(full) - 1))  # full[k-1] <= w < full[k]
+            t = (w - full[k - 1]) / (full[k] - full[k - 1])
+            out[levels[k - 1][1]] = 1.0 - t
+            out[levels[k][1]] = t
         return out
 
     def dense(self, shape: int, vertex_count: int, normals: bool = False) -> np.ndarray:
