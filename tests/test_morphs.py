@@ -288,3 +288,28 @@ def test_fbx_blend_shapes_pose_as_the_authoring_tool_did(stem, frames, fps, star
                 from scipy.spatial import cKDTree
                 error = max(float(cKDTree(expected).query(mine)[0].max()), float(cKDTree(mine).query(expected)[0].max()))
             assert error <= 1e-4 * height, (k, path, error, height)
+
+
+def test_convert_writes_the_targets_beside_the_lab_files_and_load_plays_them_back(tmp_path, capsys):
+    from engine.cli import main
+    from engine.convert.gltf import load_gltf_character
+    from engine.convert.gltf_writer import export_glb
+    glb = export_glb(morphed_character(tracks=True).data, tmp_path / "talking.glb", "talking")
+    assert main(["convert", str(glb), "--out", str(tmp_path / "out")]) == 0
+    said = capsys.readouterr().out
+    assert "2 morph targets (shape0, shape1), which the lab's OBJ, weights and HTR cannot hold" in said
+    out = tmp_path / "out"
+    assert (out / "talking_morph_shape0.obj").exists() and (out / "talking_morphs.json").exists()
+    loaded = SkinnedGameObject.load(out / "talking.obj", out / "talking_weights.xml", sorted(out.glob("*.htr")))
+    direct = load_gltf_character(glb)
+    assert loaded.morphs.names == ["shape0", "shape1"]
+    for character in (loaded, direct):
+        character.animator.set_clip("talking_guy_walk" if character is loaded else "guy_walk")
+        character.animator.seek(frame=12)
+    assert loaded.morphs["shape0"] == pytest.approx(direct.morphs["shape0"], abs=1e-6) and direct.morphs["shape0"] > 0.1
+    error = np.abs(loaded.pose_mesh().positions - direct.pose_mesh().positions).max()
+    assert error < 0.05  # (the HTR's text and the OBJ's six decimals)
+    document = (out / "talking_morphs.json").read_text().replace('"full_weight": 1.0', '"full_weight": "one"', 1)
+    (out / "talking_morphs.json").write_text(document)
+    with pytest.raises(Exception, match=r"talking_morphs.json:targets\[0\].shapes\[0\].full_weight: expected a finite"):
+        SkinnedGameObject.load(out / "talking.obj", out / "talking_weights.xml", sorted(out.glob("*.htr")))

@@ -83,6 +83,8 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
             obj = stage / f"{character.name}.obj"
             write_obj(character.mesh, obj, header=f"{character.name}: converted from {source} (units: centimeter)")
             write_weights(character.weights, stage / f"{character.name}_weights.xml", decimals=6)
+            if character.morphs is not None:
+                _write_morphs(character, stage)
         for clip, htr in character.clips.items():
             write_htr(htr, stage / f"{character.name}_{clip}.htr")
         written = _read_back(stage.path, stage.asked)
@@ -91,6 +93,25 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
             line = approximation.line(direct or f"the engine's direct path for {source}")
             print(line if line.startswith("warning:") else f"note: {line}")
     return stage.written
+
+
+def _write_morphs(character: ConvertedCharacter, stage) -> None:
+    """The morph targets beside the lab's files (:mod:`engine.formats.morph_files`), read back and measured."""
+    from engine.formats.morph_files import read_morph_files, write_morph_files
+    from engine.formats.obj import read_obj
+    morphs, name = character.morphs, character.name
+    tracks = {f"{name}_{clip}": exact.morph_weights for clip, exact in character.exact.items()
+              if exact.morph_weights is not None}
+    files = write_morph_files(morphs, character.mesh, tracks, stage.path, name)
+    stage.asked.extend(files)
+    base = read_obj(stage.path / f"{name}.obj", load_materials=False)
+    read, _ = read_morph_files(stage.path / f"{name}_morphs.json", base)
+    worst = max(float(np.abs(read.dense(s, base.vertex_count) + base.positions - character.mesh.positions
+                             - morphs.dense(s, base.vertex_count)).max()) for s in range(len(morphs.shapes)))
+    listed_names = ", ".join(morphs.names[:6]) + (", …" if len(morphs) > 6 else "")
+    print(f"note: the mesh has {len(morphs)} morph targets ({listed_names}), which the lab's OBJ, weights and HTR "
+          f"cannot hold: written beside them as {len(files) - 1} OBJ shapes and {name}_morphs.json (their weight "
+          f"curves), within {worst:.1g} cm; their normals are made again from the positions when read")
 
 
 def playable(character: ConvertedCharacter, path):

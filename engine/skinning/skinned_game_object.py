@@ -114,6 +114,29 @@ def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
     return skeleton, clips
 
 
+def _morphs_beside(obj: str | Path, mesh: OBJMesh, clips: list[AnimationClip]
+                   ) -> tuple[MorphTargets | None, list[AnimationClip]]:
+    """The OBJ's morph targets when ``<stem>_morphs.json`` is beside it (what ``convert`` writes), and the clips with
+    the weight tracks it has for them (by HTR file name); a track of another length than its clip is refused."""
+    from engine.formats.morph_files import morph_json_for, read_morph_files
+    path = morph_json_for(obj)
+    if not path.is_file():
+        return None, clips
+    targets, tracks = read_morph_files(path, mesh)
+    out = []
+    for clip in clips:
+        if clip.name in tracks:
+            names, weights = tracks[clip.name]
+            if len(weights) != clip.num_frames:
+                from engine.errors import FormatError
+                raise FormatError(path, f"clips.{clip.name}.weights", f"{len(weights)} weights per target for a clip "
+                                  f"of {clip.num_frames} frames: one per frame expected")
+            clip = AnimationClip(clip.name, clip.fps, clip.translations, clip.rotations, clip.scales, clip.joint_names,
+                                 clip.stretch, names, weights)
+        out.append(clip)
+    return targets, out
+
+
 class SkinnedGameObject(GameObject):
     """A joint of a skinned character, or, for the root made by :meth:`load`, the character itself."""
 
@@ -163,7 +186,9 @@ class SkinnedGameObject(GameObject):
         skeleton, clips = _clips_for(paths, skin, Path(weights).name, bind_skeleton)
         if bind_skeleton is not None and skeleton is not bind_skeleton:
             skeleton = rebind(skeleton, bind_skeleton, source)
-        data = SkinData.build(read_obj(obj), skin, skeleton, clips, bind)
+        mesh = read_obj(obj)
+        morphs, clips = _morphs_beside(obj, mesh, clips)
+        data = SkinData.build(mesh, skin, skeleton, clips, bind, morphs)
         require_fit(data.mesh.positions, data.binding.matrix, skeleton, source, str(obj))
         return cls.instance(data, name or Path(obj).stem)
 
