@@ -158,8 +158,24 @@ def run_editor_window(character, args) -> int:
         if imgui.button("Apply to the character"):
             ui["message"] = f"the character's clip {editor.apply()!r} is now the edited one"
             act("apply")
+        morph_sliders()
         imgui.text_wrapped(ui["message"])
         imgui.end()
+
+    def morph_sliders() -> None:
+        """A slider per morph target: its weight at this frame (K keys it)."""
+        if not character.morphs.names:
+            return
+        imgui.separator()
+        imgui.text("morph targets (K keys them)")
+        for name in character.morphs.names:
+            changed, value = imgui.slider_float(name, character.morphs[name], -1.0, 1.0)
+            if imgui.is_item_activated():
+                editor.begin_drag()
+            if changed:
+                editor.morph(name, value, record=False)
+            if imgui.is_item_deactivated_after_edit():
+                act(f"morph {name} {character.morphs[name]:.4g}")
 
     def timeline() -> None:
         imgui.set_next_window_pos((0, window.height - TIMELINE_HEIGHT))

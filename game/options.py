@@ -12,6 +12,18 @@ from engine.cli.report import OneLineParser
 MOST_NPCS = 100_000  # beyond the memory check's own refusal, a typing slip
 
 
+def morph_weight(text: str) -> tuple[str, float]:
+    """``TARGET=WEIGHT`` for --morph."""
+    name, _, number = text.rpartition("=")
+    try:
+        weight = float(number)
+    except ValueError:
+        weight = float("nan")
+    if not name or not -10.0 <= weight <= 10.0:
+        raise argparse.ArgumentTypeError(f"expected TARGET=WEIGHT with a weight from -10 to 10, got {text!r}")
+    return name, weight
+
+
 def count(text: str) -> int:
     """A whole number from 0 to ``MOST_NPCS`` (a scene that would not fit in memory is refused when it is built)."""
     try:
@@ -83,6 +95,9 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
                    help="degrees (viewer default 25, scene: behind the player)")
     p.add_argument("--camera-pitch", type=bounded_float(-89.0, 89.0), help="degrees above the horizon (viewer default 10)")
     p.add_argument("--distance", type=positive_float, help="camera distance (default: frame the character)")
+    p.add_argument("--morph", type=morph_weight, action="append", metavar="TARGET=WEIGHT",
+                   help="a morph target's weight (repeat for several; a clip's weight tracks still play theirs); "
+                        "in the window [ ] pick a target and , . change its weight")
     p.add_argument("--palette", action="store_true", help="skin with the palette path instead of the tree walk")
     p.add_argument("--gpu", action="store_true", help="skin in the vertex shader (GPU) instead of on the CPU")
     p.add_argument("--skinning", choices=["linear", "dq", "blend"],

@@ -22,6 +22,7 @@ T  texture    B  joints    X  x-ray    M  mesh
 Tab  next joint    F  frame the whole clip
 K  linear / dual-quaternion skinning
 G  the selected joint's weights as a heat map
+[ ]  pick a morph target    , .  its weight -/+ 0.1
 mouse: left orbit, right/middle pan, wheel zoom
 W A S D Q E  move the camera
 Shift + arrows  move the character

@@ -6,6 +6,8 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from engine.course.settings import HANDOUT
 from engine.errors import EngineError, listed
 from engine.skinning.sample import SAMPLE
@@ -138,6 +140,11 @@ def configure(view, character, args) -> None:
         character.skinning_path = "tree"
     if args.skinning is not None:
         character.skinning_method = args.skinning
+    for name, weight in getattr(args, "morph", None) or []:
+        try:
+            character.morphs[name] = weight
+        except KeyError as exc:
+            raise EngineError(f"--morph {name}={weight:g}: {exc.args[0]}") from None
     if args.lab_playback:
         character.animator.playback.mode = "lab"
     if args.clip is not None:
@@ -197,3 +204,27 @@ def change_clip(view, character, step: int) -> None:
     character.animator.set_clip(character.animator.clip_index + step, fade=0.3)
     if getattr(view, "skeleton_only", False):
         view.frame_clip()
+
+
+def morph_line(character, selected: int) -> str:
+    """The HUD's line of morph targets and their weights, the one ``[ ]`` picked marked (empty without targets)."""
+    names = character.morphs.names
+    if not names:
+        return ""
+    shown = []
+    for k, name in enumerate(names[:8]):
+        weight = character.morphs[name]
+        bar = "#" * int(round(np.clip(weight, 0, 1) * 5))
+        shown.append(f"{'>' if k == selected % len(names) else ''}{name} {weight:.2f} [{bar:<5}]")
+    more = f"  (+{len(names) - 8} more)" if len(names) > 8 else ""
+    return "\nmorphs: " + "  ".join(shown) + more
+
+
+def nudge_morph(character, selected: int, step: float) -> str | None:
+    """, and . : the picked morph target's weight down or up by ``step``."""
+    names = character.morphs.names
+    if not names:
+        return "this mesh has no morph targets"
+    name = names[selected % len(names)]
+    character.morphs[name] = round(character.morphs[name] + step, 6)
+    return None

@@ -34,6 +34,8 @@ def run_window(character, args) -> int:
     from game.viewer_setup import (
         change_clip,
         configure,
+        morph_line,
+        nudge_morph,
         texture_for,
         toggle_dual_quaternions,
         toggle_heat,
@@ -51,7 +53,7 @@ def run_window(character, args) -> int:
     configure(view, character, args)
     keys = key.KeyStateHandler()  # pushed after the window's own handlers below, on a frame of its own
     overlay = ViewerOverlay(character, view.options)
-    state = {"fps": 0.0, "notice": "", "notice_until": 0.0}
+    state = {"fps": 0.0, "notice": "", "notice_until": 0.0, "morph": 0}
 
     from engine.skinning.warm_up import KernelWarmUp, PendingSwitch
     switch = PendingSwitch(KernelWarmUp().start())  # K's kernels compile while the window runs
@@ -69,7 +71,8 @@ def run_window(character, args) -> int:
         return (f"{banner}{clip.name}  frame {pb.frame + 1}/{clip.num_frames}  t {pb.time:.2f}s  speed {pb.speed:.2f}"
                 f"{'' if pb.playing else '  (paused)'}\nfps {state['fps']:.0f}  skinning "
                 f"{character.stats['skin_ms']:.2f} ms ({character.skinning_path}, {character.skinning_method})  vertices "
-                f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help")
+                f"{character.bind_mesh.vertex_count}  joints {len(character.joints)}   H: help"
+                f"{morph_line(character, state['morph'])}")
 
     @window.event
     def on_draw():
@@ -107,6 +110,10 @@ def run_window(character, args) -> int:
         elif symbol in (key.LEFT, key.RIGHT) and not pb.playing:
             pb.step(1 if symbol == key.RIGHT else -1)
             character.animator.apply_pose()
+        elif symbol in (key.BRACKETLEFT, key.BRACKETRIGHT):
+            state["morph"] += 1 if symbol == key.BRACKETRIGHT else -1
+        elif symbol in (key.COMMA, key.PERIOD):
+            notify(nudge_morph(character, state["morph"], 0.1 if symbol == key.PERIOD else -0.1))
 
     @window.event
     def on_mouse_drag(x, y, dx, dy, buttons, modifiers):

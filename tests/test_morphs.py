@@ -313,3 +313,50 @@ def test_convert_writes_the_targets_beside_the_lab_files_and_load_plays_them_bac
     (out / "talking_morphs.json").write_text(document)
     with pytest.raises(Exception, match=r"talking_morphs.json:targets\[0\].shapes\[0\].full_weight: expected a finite"):
         SkinnedGameObject.load(out / "talking.obj", out / "talking_weights.xml", sorted(out.glob("*.htr")))
+
+
+def test_the_editor_keys_morph_weights_on_the_timeline_and_undoes_them(tmp_path):
+    from engine.editing.edit_script import parse_edits, run_edits
+    from engine.editing.editor import Editor
+    character = morphed_character()
+    editor = Editor(character, character.animator.clip("guy_walk"))
+    said = run_edits(editor, parse_edits("morph shape0 1; key; frame 20; morph shape1 0.5; morph shape0 0; key; "
+                                         "frame 10"))
+    assert said[1] == "keyed 0 joints and 1 morph target at frame 0"
+    assert character.morphs["shape0"] == pytest.approx(0.5) and character.morphs["shape1"] == pytest.approx(0.5)
+    clip = editor.baked()
+    assert clip.morph_names == ["shape0", "shape1"]
+    assert clip.morph_weights[[0, 10, 20, 30], 0] == pytest.approx([1.0, 0.5, 0.0, 0.0])
+    run_edits(editor, parse_edits("undo; undo; undo"))  # the frame, the key at 20 and the two weights set there
+    assert editor.keyed.morph_keys == {0: {0: 1.0}}
+    played = editor.play()
+    character.animator.seek(frame=5)
+    assert character.animator.state == played and character.morphs["shape0"] == pytest.approx(1.0)
+    with pytest.raises(Exception, match="command 1 'morph Smile 1': no morph target named 'Smile'"):
+        run_edits(editor, parse_edits("morph Smile 1"))
+    editor.save(tmp_path / "edited.glb")
+    from engine.convert.gltf import load_gltf_character
+    back = load_gltf_character(tmp_path / "edited.glb")
+    back.animator.set_clip(clip.name)
+    back.animator.seek(frame=12)
+    assert back.morphs["shape0"] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_morph_in_the_input_script_sets_the_players_weight_and_a_wrong_name_is_one_line():
+    from engine.errors import EngineError
+    from engine.gameplay.input import InputState, ScriptedInput, parse_script
+    from engine.gameplay.playable import PlayerActions
+    character = morphed_character()
+    state = InputState()
+    script = ScriptedInput(state, parse_script("wait 0.1; morph shape1 0.75; morph Smile 1", "talk.txt"))
+    actions = PlayerActions(state, character.animator)
+    for _ in range(6):
+        script.update(1 / 30)
+        if len(state.morphs) == 2:
+            break
+        actions.update(1 / 30)
+    with pytest.raises(EngineError, match=r"^talk.txt: command 3 'morph Smile 1': no morph target named 'Smile'"):
+        actions.update(1 / 30)
+    assert character.morphs["shape1"] == 0.75
+    with pytest.raises(EngineError, match="expected 'morph NAME WEIGHT'"):
+        parse_script("morph Smile")

@@ -10,6 +10,7 @@ Commands, separated by ``;`` or new lines (``#`` starts a comment):
 - ``ik JOINT to X Y Z [chain N]``: the N joints above JOINT (2: two-bone IK; more: CCD) put it at the point;
 - ``pin JOINT`` / ``unpin JOINT``: an effector that later edits keep where it is;
 - ``key [all] [linear|catmull-rom]``, ``delete-key [all]``, ``retime FROM TO``;
+- ``morph TARGET WEIGHT``: a morph target's weight at this frame (``key`` keys it);
 - ``undo``, ``redo``; ``save PATH`` (.htr, .glb or .gltf); ``apply`` (the clip replaces the character's own).
 """
 
@@ -23,8 +24,8 @@ from engine.errors import EngineError
 from engine.formats.commands import command_lines
 
 USAGE = ("select JOINT.. | frame K | rotate AXIS DEG [local|world] | move X Y Z | ik JOINT to X Y Z [chain N] | "
-         "pin JOINT | unpin JOINT | key [all] [linear|catmull-rom] | delete-key [all] | retime FROM TO | undo | redo "
-         "| save PATH | apply")
+         "pin JOINT | unpin JOINT | morph TARGET WEIGHT | key [all] [linear|catmull-rom] | delete-key [all] | "
+         "retime FROM TO | undo | redo | save PATH | apply")
 
 
 @dataclass
@@ -43,13 +44,13 @@ def parse_edits(text: str, source: str = "--edit") -> list[Edit]:
         verb, rest = words[0].lower(), words[1:]
         shapes = {"select": (1, 99), "frame": (1, 1), "rotate": (2, 3), "move": (3, 3), "ik": (5, 7),
                   "pin": (1, 1), "unpin": (1, 1), "key": (0, 2), "delete-key": (0, 1), "retime": (2, 2),
-                  "undo": (0, 0), "redo": (0, 0), "save": (1, 1), "apply": (0, 0)}
+                  "morph": (2, 2), "undo": (0, 0), "redo": (0, 0), "save": (1, 1), "apply": (0, 0)}
         if verb not in shapes or not shapes[verb][0] <= len(rest) <= shapes[verb][1]:
             raise EngineError(f"{where}: expected {USAGE}")
         if verb == "ik" and (rest[1].lower() != "to" or (len(rest) > 5 and (len(rest) != 7 or rest[5] != "chain"))):
             raise EngineError(f"{where}: expected 'ik JOINT to X Y Z [chain N]'")
         numbers = {"frame": rest[:1], "rotate": rest[1:2], "move": rest, "ik": rest[2:5] + rest[6:7],
-                   "retime": rest}.get(verb, [])
+                   "retime": rest, "morph": rest[1:]}.get(verb, [])
         for word in numbers:
             try:
                 value = float(word)
@@ -86,6 +87,9 @@ def run_edit(editor, edit: Edit) -> str:
                 raise EngineError("chain is at least 2 (two-bone IK)")
             left = editor.ik(w[0], np.array([float(x) for x in w[2:5]]), chain)
             return f"ik {w[0]}: {left:.3f} cm from the target"
+        if verb == "morph":
+            editor.morph(w[0], float(w[1]))
+            return f"morph {w[0]} {float(w[1]):g}"
         if verb in ("pin", "unpin"):
             editor.pin(w[0], verb == "pin")
             return f"{verb}ned {w[0]}"
@@ -93,7 +97,9 @@ def run_edit(editor, edit: Edit) -> str:
             every = "all" in [x.lower() for x in w]
             modes = [x.lower() for x in w if x.lower() != "all"]
             joints = editor.key(every, modes[0] if modes else None)
-            return f"keyed {len(joints)} joint{'s' * (len(joints) != 1)} at frame {editor.frame}"
+            morphs = len([t for t, frames in editor.keyed.morph_keys.items() if editor.frame in frames])
+            return f"keyed {len(joints)} joint{'s' * (len(joints) != 1)}" + \
+                (f" and {morphs} morph target{'s' * (morphs != 1)}" if morphs else "") + f" at frame {editor.frame}"
         if verb == "delete-key":
             return f"deleted {editor.delete_key(bool(w) and w[0].lower() == 'all')} keys at frame {editor.frame}"
         if verb == "retime":

@@ -30,11 +30,12 @@ AXES = {"x": 0, "y": 1, "z": 2}
 class State:
     """What undo restores."""
 
-    keys: dict
+    keys: tuple
     pending: dict
     frame: int
     selected: list[int]
     pins: dict
+    pending_morphs: dict
 
 
 @dataclass
@@ -52,11 +53,13 @@ class Editor:
     selected: list[int] = field(default_factory=list)
     pending: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     pins: dict[int, np.ndarray] = field(default_factory=dict)
+    pending_morphs: dict[int, float] = field(default_factory=dict)  # morph weights set but not keyed
 
     def __post_init__(self) -> None:
         skeleton = self.character.skeleton
         base = self.clip if self.clip is not None else bind_clip(skeleton, self.frames, self.fps, "edited")
-        self.keyed = KeyedClip(skeleton, base)
+        names = self.character.morphs.names
+        self.keyed = KeyedClip(skeleton, base.with_morphs(names) if names else base, morph_names=names)
         self._undo: list[State] = []
         self._redo: list[State] = []
         self.character.animator.enabled = False  # the editor poses the character; play() hands the clip back
@@ -76,11 +79,12 @@ class Editor:
 
     def _state(self) -> State:
         return State(self.keyed.snapshot(), copy.deepcopy(self.pending), self.frame, list(self.selected),
-                     copy.deepcopy(self.pins))
+                     copy.deepcopy(self.pins), dict(self.pending_morphs))
 
     def _restore(self, state: State) -> None:
-        self.keyed.keys, self.pending, self.frame = state.keys, state.pending, state.frame
-        self.selected, self.pins = state.selected, state.pins
+        self.keyed.restore(state.keys)
+        self.pending, self.frame = state.pending, state.frame
+        self.selected, self.pins, self.pending_morphs = state.selected, state.pins, state.pending_morphs
         self.pose()
 
     def _edit(self) -> None:
@@ -115,6 +119,10 @@ class Editor:
         for joint, (rotation, translation) in self.pending.items():
             pose.rotations[joint] = rotation
             pose.translations[joint] = translation
+        if len(pose.morph_weights):
+            self.keyed.apply_morphs(pose.morph_weights, float(self.frame))
+            for target, weight in self.pending_morphs.items():
+                pose.morph_weights[target] = weight
         pose.dirty = True
         self.character._invalidate_attachments()
         return self.character.computed_pose()
@@ -254,15 +262,36 @@ class Editor:
         if not 0 <= frame < self.keyed.num_frames:
             raise EngineError(f"frame {frame} is outside the clip (0 to {self.keyed.num_frames - 1}, 0-based)")
         self._edit()
-        self.frame, self.pending = int(frame), {}
+        self.frame, self.pending, self.pending_morphs = int(frame), {}, {}
+        self.pose()
+
+    def morph(self, name: str, weight: float, record: bool = True) -> None:
+        """Set a morph target's weight at the current frame (keyed by the next :meth:`key`; ``record``: its own undo
+        step, else a drag's, begun by :meth:`begin_drag`)."""
+        try:
+            target = self.character.morphs.targets.index(name) if self.character.morphs.targets is not None else None
+        except KeyError as exc:
+            raise EngineError(exc.args[0]) from None
+        if target is None:
+            raise EngineError(f"{self.character.name!r} has no morph targets")
+        if not np.isfinite(weight):
+            raise EngineError(f"a morph weight must be a finite number, got {weight}")
+        if record:
+            self._edit()
+        self.pending_morphs[target] = float(weight)
         self.pose()
 
     def key(self, every: bool = False, interpolation: str | None = None) -> list[int]:
-        """Key the selected joints (or ``every`` joint) at the current frame, as they stand now."""
+        """Key the selected joints (or ``every`` joint) at the current frame, as they stand now, and every morph
+        weight set here (with ``every``: every morph target's weight)."""
         interpolation = interpolation or self.interpolation
         if interpolation not in INTERPOLATIONS:
             raise EngineError(f"expected an interpolation {' or '.join(INTERPOLATIONS)}, got {interpolation!r}")
-        joints = list(range(len(self.skeleton))) if every else self._selection()
+        morphs = dict(self.pending_morphs)
+        if every:
+            morphs = dict(enumerate(self.character.pose.morph_weights.tolist())) | morphs
+        joints = list(range(len(self.skeleton))) if every else ([] if morphs and not self.selected else
+                                                               self._selection())
         self._edit()
         pose = self.character.pose
         base_t, base_q, _ = self.keyed.base.sample(float(self.frame), loop=False)
@@ -271,6 +300,9 @@ class Editor:
             offset = quat_multiply(inverse, pose.rotations[joint])
             self.keyed.set_key(joint, self.frame, offset, pose.translations[joint] - base_t[joint], interpolation)
             self.pending.pop(joint, None)
+        for target, weight in morphs.items():
+            self.keyed.morph_keys.setdefault(target, {})[self.frame] = weight
+        self.pending_morphs = {}
         self.pose()
         return joints
 
@@ -278,6 +310,11 @@ class Editor:
         joints = list(range(len(self.skeleton))) if every else self._selection()
         self._edit()
         removed = sum(self.keyed.delete_key(j, self.frame) for j in joints)
+        for target in list(self.keyed.morph_keys) if every else []:
+            frames = self.keyed.morph_keys[target]
+            removed += frames.pop(self.frame, None) is not None
+            if not frames:
+                del self.keyed.morph_keys[target]
         self.pending = {j: v for j, v in self.pending.items() if j not in joints}
         self.pose()
         return removed
@@ -332,7 +369,7 @@ class Editor:
         """Stop playback where it is: editing goes on at that frame."""
         frame = self.playing_frame() if self.character.animator.enabled else self.frame
         self.character.animator.enabled = False
-        self.frame, self.pending = frame, {}
+        self.frame, self.pending, self.pending_morphs = frame, {}, {}
         self.pose()
 
     def save(self, path: str | Path) -> Path:

@@ -54,6 +54,8 @@ class KeyedClip:
     skeleton: Skeleton
     base: AnimationClip
     keys: dict[int, dict[int, Key]] = field(default_factory=dict)
+    morph_keys: dict[int, dict[int, float]] = field(default_factory=dict)  # morph target → frame → its weight
+    morph_names: list[str] = field(default_factory=list)  # the character's morph targets (what ``morph_keys`` index)
 
     def __post_init__(self) -> None:
         self.base = self.base.reordered(self.skeleton.names)
@@ -66,13 +68,31 @@ class KeyedClip:
     def fps(self) -> float:
         return self.base.fps
 
-    def snapshot(self) -> dict[int, dict[int, Key]]:
-        return copy.deepcopy(self.keys)
+    def snapshot(self) -> tuple[dict[int, dict[int, Key]], dict[int, dict[int, float]]]:
+        return copy.deepcopy(self.keys), copy.deepcopy(self.morph_keys)
+
+    def restore(self, snapshot: tuple) -> None:
+        self.keys, self.morph_keys = snapshot
+
+    def morph_weight(self, target: int, frame: float) -> float | None:
+        """A morph target's keyed weight at a fractional frame (linear between its keys, held before the first and
+        after the last), or None where it has no keys."""
+        frames = self.morph_keys.get(target)
+        if not frames:
+            return None
+        times = sorted(frames)
+        return float(np.interp(frame, times, [frames[t] for t in times]))
+
+    def apply_morphs(self, weights: np.ndarray, frame: float) -> None:
+        """The keyed morph targets' weights at ``frame`` into ``weights`` (the others keep the base's)."""
+        for target in self.morph_keys:
+            weights[target] = self.morph_weight(target, frame)
 
     def key_frames(self, joints: list[int] | None = None) -> list[int]:
-        """Every frame that has a key (of ``joints``, or of any joint), in order."""
+        """Every frame that has a key (of ``joints``, or of any joint and morph target), in order."""
         chosen = self.keys if joints is None else {j: self.keys.get(j, {}) for j in joints}
-        return sorted({f for frames in chosen.values() for f in frames})
+        morphs = self.morph_keys.values() if joints is None else []
+        return sorted({f for frames in [*chosen.values(), *morphs] for f in frames})
 
     def set_key(self, joint: int, frame: int, rotation: np.ndarray, translation: np.ndarray,
                 interpolation: str = "linear") -> None:
@@ -93,6 +113,10 @@ class KeyedClip:
         moved = 0
         for joint in list(self.keys if joints is None else joints):
             frames = self.keys.get(joint, {})
+            if int(frame) in frames:
+                frames[int(to)] = frames.pop(int(frame))
+                moved += 1
+        for frames in self.morph_keys.values() if joints is None else []:
             if int(frame) in frames:
                 frames[int(to)] = frames.pop(int(frame))
                 moved += 1
@@ -143,5 +167,12 @@ class KeyedClip:
                 rotations[f, joint] = quat_multiply(rotations[f, joint], rotation)
                 translations[f, joint] += translation
         stretch = None if base.stretch is None else base.stretch.copy()
+        names, weights = base.morph_names, None if base.morph_weights is None else base.morph_weights.copy()
+        if self.morph_keys:
+            if weights is None:
+                names = list(self.morph_names)
+                weights = np.full((base.num_frames, len(names)), np.nan)
+            for target in self.morph_keys:
+                weights[:, target] = [self.morph_weight(target, float(f)) for f in range(base.num_frames)]
         return AnimationClip(name or base.name, base.fps, translations, rotations, base.scales.copy(),
-                             list(base.joint_names), stretch)
+                             list(base.joint_names), stretch, names, weights)

@@ -34,6 +34,7 @@ class InputState:
     goal_run: bool = False
     arrived: bool = False
     events: list[str] = field(default_factory=list)  # what the script saw happen, for the log
+    morphs: list[tuple[str, float, str]] = field(default_factory=list)  # morph target weights to set (name, w, where)
 
     def press(self, action: str) -> None:
         self.pressed.add(action)
@@ -53,14 +54,17 @@ class InputState:
 
 @dataclass
 class Command:
-    verb: str          # hold, tap, wait, walk-to or run-to
+    verb: str          # hold, tap, wait, walk-to, run-to or morph
     actions: frozenset[str]
     seconds: float
     target: tuple[float, float] | None = None
+    morph: tuple[str, float] | None = None  # morph: the player's target and its weight
+    where: str = ""    # the script and command, for an error line
 
 
 GOAL_TIMEOUT = 30.0
-EXPECTED = "expected 'hold KEYS SECONDS', 'tap KEYS', 'wait SECONDS', 'walk-to X Z [SECONDS]' or 'run-to X Z [SECONDS]'"
+EXPECTED = ("expected 'hold KEYS SECONDS', 'tap KEYS', 'wait SECONDS', 'walk-to X Z [SECONDS]', 'run-to X Z [SECONDS]' "
+            "or 'morph NAME WEIGHT'")
 
 
 def _number(where: str, word: str, what: str, low: float, high: float) -> float:
@@ -75,11 +79,17 @@ def _number(where: str, word: str, what: str, low: float, high: float) -> float:
 
 def parse_script(text: str, source: str = "--input") -> list[Command]:
     """Commands separated by ``;`` or new lines: ``hold KEYS SECONDS``, ``tap KEYS``, ``wait SECONDS``;
-    ``walk-to X Z [SECONDS]``, ``run-to X Z [SECONDS]``; KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E).
-    ``#`` starts a comment."""
+    ``walk-to X Z [SECONDS]``, ``run-to X Z [SECONDS]``; KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E);
+    ``morph NAME WEIGHT`` sets the player's morph target NAME (at once, as a tap). ``#`` starts a comment."""
     out = []
     for words, where in command_lines(text, source):
         verb = words[0].lower()
+        if verb == "morph":
+            if len(words) != 3:
+                raise EngineError(f"{where}: expected 'morph NAME WEIGHT' (a target of the player's mesh)")
+            weight = _number(where, words[2], "a morph target weight", -10.0, 10.0)
+            out.append(Command(verb, frozenset(), 0.0, morph=(words[1], weight), where=where))
+            continue
         if verb in ("walk-to", "run-to"):
             if len(words) not in (3, 4):
                 raise EngineError(f"{where}: {EXPECTED}")
@@ -139,6 +149,10 @@ class ScriptedInput(Component):
         self.state.held.clear()
         while not self.finished:
             command = self.commands[self.index]
+            if command.verb == "morph":
+                self.state.morphs.append((*command.morph, command.where))
+                self.index += 1
+                continue
             if command.verb == "tap":
                 for action in command.actions:
                     self.state.press(action)

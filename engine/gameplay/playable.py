@@ -19,6 +19,7 @@ from engine.animation.legs import Legs, find_legs
 from engine.animation.look_at import LookAt, Nearby
 from engine.animation.look_system import LookSystem
 from engine.animation.stride import stride_speed
+from engine.errors import EngineError
 from engine.gameplay.collision import CollisionWorld, Shape, capsule_of
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.crowd_layout import check_memory, crowd_homes
@@ -57,6 +58,12 @@ class PlayerActions(Component):
         self.queue: list[str] = []
 
     def update(self, dt: float) -> None:
+        while self.state.morphs:  # the script's morph commands, on the player's mesh
+            name, weight, where = self.state.morphs.pop(0)
+            try:
+                self.animator.owner.morphs[name] = weight
+            except KeyError as exc:
+                raise EngineError(f"{where}: {exc.args[0]}") from None
         for action in ("jab", "wave"):
             if self.state.consume(action) and action in self.animator.clips and len(self.queue) < QUEUE:
                 self.queue.append(action)

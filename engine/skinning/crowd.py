@@ -182,11 +182,12 @@ class Crowd(GameObject):
         """Whether only a clip plays on ``member`` (one of this crowd's, interpolated; its layers idle, a layer
         starts through :meth:`Animator.trigger`, which tells the crowd), with nothing else to update."""
         animator = member.animator
-        if member.data.morphs is not None:  # (its morph weights are sampled and applied on its own)
-            return False
         if animator is None or not animator.enabled or animator.state is None or animator.fade is not None \
                 or animator.playback is None or animator.playback.mode != "interpolated" \
                 or any(layer.playing for layer in animator.layers):
+            return False
+        if member.data.morphs is not None and (member.morphing or any(  # (its morph weights: sampled and applied
+                c.morph_weights is not None for c in animator.clips.values())):  # on its own)
             return False
         return id(animator.clips[animator.state]) in self._clip_index and _only_an_animator(member) \
             and not member._extras_list() and not member._joint_component_list() and not member._attachment_list()
@@ -209,7 +210,7 @@ class Crowd(GameObject):
         return changed
 
     def _paths(self, k: int, member) -> None:
-        linear = member.skinning_method == "linear" and member.data.morphs is None
+        linear = member.skinning_method == "linear" and not member.morphing
         self.palette_path[k] = linear and member.skinning_path == "palette"
         self.gpu_path[k] = linear and member.skinning_path == "gpu"
 
