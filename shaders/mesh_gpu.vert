@@ -44,9 +44,11 @@ void main() {
     vec3 bind = position;
     vec3 bind_normal = normal;
     for (int k = 0; k < morph_count; ++k) {
+        float w = morph_weight[k];
+        if (w == 0.0) continue;
         int texel = 2 * (morph_shape[k] * morph_vertices + gl_VertexID);
-        bind += morph_weight[k] * texelFetch(morph_deltas, texel).xyz;
-        bind_normal += morph_weight[k] * texelFetch(morph_deltas, texel + 1).xyz;
+        bind += w * texelFetch(morph_deltas, texel).xyz;
+        bind_normal += w * texelFetch(morph_deltas, texel + 1).xyz;
     }
     vec4 v = vec4(bind, 1.0);
     vec4 v_n = vec4(bind_normal, 0.0);

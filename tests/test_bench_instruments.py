@@ -126,3 +126,24 @@ def test_the_scene_benchmark_finds_what_fits_on_both_paths_with_its_json(tmp_pat
     assert all(ms <= 1000 / 60 for ms in result["ms_at_max"].values())
     assert set(result["parts_ms"]["palette"]["4 NPCs"]) >= {"movement", "animation", "frame"}
     assert "NPCs, " in run.stderr  # each trial said as it ends
+
+
+def test_the_morph_benchmark_prints_both_paths_and_sees_a_slower_morph_pass(capsys, monkeypatch):
+    import time
+
+    import engine.skinning.skinned_game_object as character_module
+    from engine.cli.bench_morphs import run_morphs
+    plain = run_morphs([50], repeat=20)
+    table = capsys.readouterr().out
+    assert {key for key in plain} == {("palette", 0), ("palette", 50), ("gpu", 0), ("gpu", 50)}
+    assert "gpu path's CPU side    |      50 |" in table and all(t > 0 for t in plain.values())
+    kernel = character_module.add_morphs
+
+    def slowed(*args):
+        time.sleep(0.001)
+        kernel(*args)
+
+    monkeypatch.setattr(character_module, "add_morphs", slowed)
+    slow = run_morphs([50], repeat=5)
+    assert slow[("palette", 50)] > plain[("palette", 50)] + 0.0008  # the table moves with the morph pass
+    assert slow[("palette", 0)] < plain[("palette", 0)] + 0.0005   # (and not without morphs)

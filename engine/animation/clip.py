@@ -211,7 +211,20 @@ class AnimationClip:
         leaves alone (NaN tracks) untouched. Nothing when it has no tracks."""
         if self.morph_weights is None or not len(out):
             return
+        columns, tracks = self.morph_tracks
         f0, f1, alpha = self.frame_pair(frame_position, loop)
-        values = (1.0 - alpha) * self.morph_weights[f0] + alpha * self.morph_weights[f1]
-        animated = ~np.isnan(values)
-        out[animated] = values[animated]
+        out[columns] = tracks[f0] + alpha * (tracks[f1] - tracks[f0])
+
+    @cached_property
+    def morph_tracks(self) -> tuple[np.ndarray, np.ndarray]:
+        """The targets the weight tracks animate (columns of ``morph_weights`` with a number at every frame; a track
+        with gaps holds its last number across them) and those tracks, (F,A)."""
+        weights = self.morph_weights
+        columns = np.flatnonzero(~np.isnan(weights).all(axis=0))
+        tracks = weights[:, columns].copy()
+        for k in range(tracks.shape[1]):  # (gaps: the last number before, or the first after)
+            gaps = np.isnan(tracks[:, k])
+            if gaps.any():
+                known = np.flatnonzero(~gaps)
+                tracks[gaps, k] = tracks[known[np.clip(np.searchsorted(known, np.flatnonzero(gaps)) - 1, 0, None)], k]
+        return columns, np.ascontiguousarray(tracks)

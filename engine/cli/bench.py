@@ -31,8 +31,11 @@ def add_parser(sub) -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000],
                    help="with --only skinning: the synthetic meshes' vertex counts")
     p.add_argument("--repeat", type=int, default=20, help="frames timed per path (the naive loop runs once)")
-    p.add_argument("--only", choices=["skinning", "obj", "render", "weights"], action="append",
-                   help="run only these tables (default: skinning, obj and render; weights: automatic weights' time)")
+    p.add_argument("--only", choices=["skinning", "obj", "render", "weights", "morphs"], action="append",
+                   help="run only these tables (default: skinning, obj and render; weights: automatic weights' time; "
+                        "morphs: what 50 active morph targets cost a frame)")
+    p.add_argument("--morph-counts", type=int, nargs="+", default=[10, 50],
+                   help="with --only morphs: the numbers of active morph targets")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
     p.add_argument("--peer", choices=["raylib", "panda3d"], action="append",
                    help="compare with raylib's UpdateModelAnimation on MODEL; with --crowd-max, run each peer's own "
@@ -132,6 +135,9 @@ def run(args) -> int:
     if "weights" in tables:
         from engine.cli.bench_weights import run_weights
         run_weights()
+    if "morphs" in tables:
+        from engine.cli.bench_morphs import run_morphs
+        run_morphs(args.morph_counts, max(args.repeat, 50))
     if "obj" in tables:
         from engine.cli.bench_obj import run_obj
         run_obj(args.obj_triangles)

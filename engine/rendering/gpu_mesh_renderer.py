@@ -41,6 +41,7 @@ class GpuMeshRenderer(MeshRenderer):
         if data.morphs is not None and data.morphs.shape_count:
             self.morph_buffer, self.morph_texture = _texture_buffer(data.morphs.texture)
         self._warned_morphs = False
+        self._morph_uniforms = (np.zeros(MAX_MORPHS, np.int32), np.zeros(MAX_MORPHS, np.float32))
         self.program.use()
         self.locate(self.program.id)
 
@@ -87,23 +88,34 @@ class GpuMeshRenderer(MeshRenderer):
         self.uploads += 1
 
     def upload_morphs(self, character: SkinnedGameObject) -> None:
-        """The active morph shapes and their weights (at most :data:`MAX_MORPHS`: the heaviest), the deltas' texture
-        bound on its unit."""
+        """The morph shapes' weights, the deltas' texture bound on its unit. Up to :data:`MAX_MORPHS` shapes the shader
+        reads every shape's weight (skipping the zero ones): one upload. A mesh with more sends its active shapes,
+        the heaviest :data:`MAX_MORPHS` of them, with a warning if more are active."""
         weights = character.shape_weights()
-        active = np.flatnonzero(weights)
-        if len(active) > MAX_MORPHS:
-            if not self._warned_morphs:
-                warnings.warn(f"{character.name}: {len(active)} morph shapes are applied at once; the GPU path applies "
-                              f"the {MAX_MORPHS} heaviest (the CPU paths apply all)", stacklevel=3)
-                self._warned_morphs = True
-            active = np.sort(active[np.argsort(-np.abs(weights[active]), kind="stable")[:MAX_MORPHS]])
         count_at, shape_at, weight_at = self.morph_locations
-        if len(active) or self._morph_count:
-            gl.glUniform1i(count_at, len(active))
-            self._morph_count = len(active)
-        if len(active):
-            gl.glUniform1iv(shape_at, len(active), (gl.GLint * len(active))(*active.tolist()))
-            gl.glUniform1fv(weight_at, len(active), (gl.GLfloat * len(active))(*weights[active].tolist()))
+        shapes, values = self._morph_uniforms
+        if len(weights) <= MAX_MORPHS:
+            if not self._morph_count:  # (shape k is shape k, once)
+                shapes[:] = np.arange(MAX_MORPHS)
+                gl.glUniform1iv(shape_at, MAX_MORPHS, shapes.ctypes.data_as(ctypes.POINTER(gl.GLint)))
+                gl.glUniform1i(count_at, len(weights))
+                self._morph_count = len(weights)
+            values[: len(weights)] = weights
+            gl.glUniform1fv(weight_at, len(weights), values.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
+        else:
+            active = np.flatnonzero(weights)
+            if len(active) > MAX_MORPHS:
+                if not self._warned_morphs:
+                    warnings.warn(f"{character.name}: {len(active)} morph shapes are applied at once; the GPU path "
+                                  f"applies the {MAX_MORPHS} heaviest (the CPU paths apply all)", stacklevel=3)
+                    self._warned_morphs = True
+                active = np.sort(active[np.argsort(-np.abs(weights[active]), kind="stable")[:MAX_MORPHS]])
+            count = len(active)
+            gl.glUniform1i(count_at, count)
+            if count:
+                shapes[:count], values[:count] = active, weights[active]
+                gl.glUniform1iv(shape_at, count, shapes.ctypes.data_as(ctypes.POINTER(gl.GLint)))
+                gl.glUniform1fv(weight_at, count, values.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
         gl.glActiveTexture(gl.GL_TEXTURE0 + MORPH_UNIT)
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.morph_texture)
         gl.glActiveTexture(gl.GL_TEXTURE0)

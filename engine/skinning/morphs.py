@@ -60,6 +60,11 @@ class GpuMorphs:
         return len(self.offsets) - 1
 
     @cached_property
+    def kernel_layout(self) -> tuple[np.ndarray, np.ndarray]:
+        """``rows`` as uint32 and the deltas by component (6,N): what :func:`add_morphs` reads."""
+        return self.rows.astype(np.uint32), np.ascontiguousarray(self.deltas.T)
+
+    @cached_property
     def texture(self) -> np.ndarray:
         """(S·G·2, 4) float32: for shape ``s`` and GPU vertex ``g``, texel ``2 (s G + g)`` its position delta and
         ``2 (s G + g) + 1`` its normal delta (what the vertex shader fetches)."""
@@ -81,15 +86,25 @@ def morphed_rows(bind_rows: np.ndarray, morphs: GpuMorphs, shape_weights: np.nda
 
 
 @njit(cache=True, fastmath=True)
-def add_morphs(bind_columns, offsets, rows, deltas, active, weights, out):  # pragma: no cover - compiled
-    """``out`` (6,G) = the bind columns plus ``weights[k] · Δ`` of each ``active[k]`` shape, in one pass."""
-    out[:] = bind_columns
+def add_morphs(bind_columns, offsets, rows, delta_columns, active, weights, out):  # pragma: no cover - compiled
+    """``out`` (6,G) = the bind columns plus ``weights[k] · Δ`` of each ``active[k]`` shape, in one pass (``rows``
+    uint32, ``delta_columns`` (6,N): the deltas by component, so that each shape's run is six straight lines)."""
+    source, target = bind_columns.ravel(), out.ravel()
+    for i in range(source.shape[0]):
+        target[i] = source[i]
+    x0, x1, x2, x3, x4, x5 = out[0], out[1], out[2], out[3], out[4], out[5]
+    d0, d1, d2, d3, d4, d5 = delta_columns[0], delta_columns[1], delta_columns[2], delta_columns[3], \
+        delta_columns[4], delta_columns[5]
     for k in range(active.shape[0]):
         s, w = active[k], np.float32(weights[k])
-        for r in range(offsets[s], offsets[s + 1]):
-            g = rows[r]
-            for c in range(6):
-                out[c, g] += w * deltas[r, c]
+        for r in range(np.uint64(offsets[s]), np.uint64(offsets[s + 1])):
+            g = np.uint64(rows[r])
+            x0[g] += w * d0[r]
+            x1[g] += w * d1[r]
+            x2[g] += w * d2[r]
+            x3[g] += w * d3[r]
+            x4[g] += w * d4[r]
+            x5[g] += w * d5[r]
 
 
 class MorphWeights(MutableMapping):

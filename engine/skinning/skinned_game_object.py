@@ -303,7 +303,8 @@ class SkinnedGameObject(GameObject):
             shape_weights = self.shape_weights()
             active = np.flatnonzero(shape_weights)
             morphs = data.morphs
-            add_morphs(data.bind_columns, morphs.offsets, morphs.rows, morphs.deltas, active, shape_weights[active],
+            rows, deltas = morphs.kernel_layout
+            add_morphs(data.bind_columns, morphs.offsets, rows, deltas, active, shape_weights[active],
                        self._morphed_columns)
             self._morphed_for = weights.copy()
         return self._morphed_columns
