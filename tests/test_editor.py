@@ -82,7 +82,7 @@ def test_undo_after_any_sequence_restores_the_pose_bit_for_bit(editor, tmp_path)
     for command in commands:
         run_edits(editor, parse_edits(command))
         poses.append(editor.character.pose.trs.copy())
-    keys_before = editor.keyed.snapshot()
+    keys_before, _ = editor.keyed.snapshot()  # (the joints' keys, the morph targets')
     for expected in reversed(poses[:-1]):
         assert editor.undo()
         assert np.array_equal(editor.character.pose.trs, expected)

@@ -201,8 +201,9 @@ def test_a_skinned_gltf_with_morph_targets_and_animated_weights_plays_exactly_on
         window.close()
 
 
-def morph_only_glb(path):
-    """A 20 cm cube (no skin) whose one morph target, ``Squash``, its animation flattens and lets go over 1 s."""
+def morph_only_glb(path, interpolation: str = "LINEAR"):
+    """A 20 cm cube (no skin) whose one morph target, ``Squash``, its animation flattens and lets go over 1 s (keys
+    at 0, 0.5 and 1 s; CUBICSPLINE with flat tangents)."""
     import pygltflib as g
 
     from engine.convert.gltf_builder import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, UINT, Builder
@@ -218,8 +219,12 @@ def morph_only_glb(path):
     b.gltf.meshes.append(g.Mesh(name="cube", primitives=[primitive], weights=[0.0], extras={"targetNames": ["Squash"]}))
     node = b.node("cube", mesh=0)
     b.gltf.scenes[0].nodes = [node]
-    times, weights = b.accessor(np.array([0.0, 0.5, 1.0])), b.accessor(np.array([0.0, 1.0, 0.0]))
-    b.gltf.animations.append(g.Animation(name="squash", samplers=[g.AnimationSampler(input=times, output=weights)],
+    keys = np.array([0.0, 1.0, 0.0])
+    if interpolation == "CUBICSPLINE":  # (in-tangent, value, out-tangent) per key
+        keys = np.column_stack([np.zeros(3), keys, np.zeros(3)]).ravel()
+    times, weights = b.accessor(np.array([0.0, 0.5, 1.0])), b.accessor(keys)
+    b.gltf.animations.append(g.Animation(name="squash", samplers=[g.AnimationSampler(
+        input=times, output=weights, interpolation=interpolation)],
                                          channels=[g.AnimationChannel(sampler=0, target=g.AnimationChannelTarget(
                                              node=node, path="weights"))]))
     return b.save(path)
@@ -234,6 +239,18 @@ def test_a_morph_only_gltf_is_a_morph_animated_mesh(tmp_path):
     for frame in (0, 15, 30):
         heights.append(np.ptp(cube.pose_mesh(frame=frame).positions[:, 1]))
     assert heights == pytest.approx([20.0, 5.0, 20.0], abs=1e-4)
+
+
+
+@pytest.mark.parametrize("interpolation, quarter", [("STEP", 0.0), ("CUBICSPLINE", 0.5), ("LINEAR", 0.5)])
+def test_gltf_weight_channels_interpolate_as_the_file_says(tmp_path, interpolation, quarter):
+    from engine.convert.gltf import load_gltf_character
+    with pytest.warns(UserWarning, match="no skin"):
+        cube = load_gltf_character(morph_only_glb(tmp_path / "cube.glb", interpolation), fps=60.0)
+    cube.animator.seek(frame=15)  # 0.25 s: half way from the first key to the second
+    assert cube.morphs["Squash"] == pytest.approx(quarter, abs=1e-9)
+    cube.animator.seek(frame=30)
+    assert cube.morphs["Squash"] == pytest.approx(1.0)
 
 
 @pytest.mark.render
