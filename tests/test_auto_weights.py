@@ -144,3 +144,36 @@ def test_the_viewer_shows_a_joints_weights_as_a_heat_map(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "game", "view", "--headless", "--heat", "Tail", "--frames", "1"],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert bad.returncode == 1 and "--heat Tail: no such joint" in bad.stderr and bad.stderr.count("\n") == 1
+
+
+def test_a_gltf_gets_its_new_weights_in_place_and_keeps_everything_else(tmp_path, capsys):
+    """A bar of two primitives under a non-joint parent (one influence set), weighted again with --out new.glb and up
+    to 6 joints a vertex (two sets): the same vertices, nodes, skins, materials and animations; each vertex's
+    JOINTS/WEIGHTS the computed ones, as indices into its own skin."""
+    import pygltflib
+
+    from engine.cli import main
+    from engine.convert.gltf import convert, load_gltf_character
+    from tests.gltf_builder import bar_rig
+    source = bar_rig(tmp_path / "bar.glb")
+    assert main(["weights", str(source), "--out", str(tmp_path / "new.glb"), "--max-influences", "6"]) == 0
+    assert main(["weights", str(source), "--out", str(tmp_path / "new.xml"), "--max-influences", "6"]) == 0
+    capsys.readouterr()
+    before, after = (pygltflib.GLTF2().load(str(p)) for p in (source, tmp_path / "new.glb"))
+    assert [n.name for n in after.nodes] == [n.name for n in before.nodes] and after.skins == before.skins
+    assert [a.name for a in after.animations] == [a.name for a in before.animations]
+    assert after.materials == before.materials and len(after.meshes[0].primitives) == 2
+    for old_primitive, new_primitive in zip(before.meshes[0].primitives, after.meshes[0].primitives, strict=True):
+        old, new = old_primitive.attributes, new_primitive.attributes
+        assert new.POSITION == old.POSITION and new.JOINTS_0 != old.JOINTS_0 and getattr(new, "WEIGHTS_1", None)
+    ours = convert(tmp_path / "new.glb")
+    assert np.array_equal(ours.mesh.positions, convert(source).mesh.positions)  # the same vertices, in order
+    count = len(ours.mesh.positions)
+    from_glb = weight_table(ours.weights, ours.skeleton, count)
+    from_xml = weight_table(read_weights(tmp_path / "new.xml"), ours.skeleton, count)
+    assert np.abs(from_glb - from_xml).max() < 2e-3  # (the XML holds three decimals, as Maya writes them)
+    played = load_gltf_character(tmp_path / "new.glb")
+    assert np.isfinite(played.pose_mesh(frame=3).positions).all()
+    assert main(["weights", "--obj", str(ASSETS / "guy.obj"), "--htr", str(ASSETS / "guy_jab.htr"), "--out",
+                 str(tmp_path / "x.glb")]) == 1
+    assert "a .glb is written for a glTF/GLB model" in capsys.readouterr().err

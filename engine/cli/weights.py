@@ -15,7 +15,8 @@ def add_parser(sub) -> None:
                    help="a rigged glTF/GLB or FBX file: its mesh and skeleton (its own weights are not used)")
     p.add_argument("--obj", type=Path, help="the bind-pose mesh (OBJ), with --htr")
     p.add_argument("--htr", type=Path, help="the skeleton: an HTR whose base pose is the mesh's bind pose")
-    p.add_argument("--out", type=Path, required=True, help="the weights file to write (Maya deformerWeights .xml)")
+    p.add_argument("--out", type=Path, required=True, help="the weights file to write: Maya deformerWeights .xml, or "
+                   "(for a glTF/GLB model) a .glb, the same file with only its skins' JOINTS/WEIGHTS replaced")
     p.add_argument("--max-influences", type=int, default=4, choices=range(1, 9), metavar="N",
                    help="joints per vertex at most (1 to 8, default 4)")
     p.add_argument("--compare", type=Path, metavar="WEIGHTS",
@@ -53,14 +54,25 @@ def run(args) -> int:
     import time
 
     from engine.formats.weights import read_weights, write_weights
-    from engine.skinning.auto_weights import skin_weights
+    from engine.skinning.auto_weights import compute_weights, weights_file
     from engine.skinning.weights_error import weight_table, weights_error
     start = time.perf_counter()
+    glb = args.out.suffix.lower() in (".glb", ".gltf")
+    if glb and (args.model is None or args.model.suffix.lower() not in (".glb", ".gltf")):
+        raise EngineError(f"--out {args.out}: a .glb is written for a glTF/GLB model (the same file, new weights); "
+                          "for --obj/--htr or an FBX, write the lab's .xml")
+    if args.out.suffix.lower() == ".gltf":
+        raise EngineError(f"--out {args.out}: the reweighted file is written as one .glb (its buffers inside)")
     mesh, skeleton, clips, own, where = _inputs(args)
     points = np.asarray(mesh.positions, float)
     faces = mesh.corners[:, 0][mesh.triangles] if len(mesh.triangles) else None
-    weights = skin_weights(points, faces, skeleton, args.max_influences, where)
-    write_weights(weights, args.out)
+    table = compute_weights(points, faces, skeleton, args.max_influences, where)
+    weights = weights_file(table, skeleton, points)
+    if glb:
+        from engine.convert.gltf_reweight import reweighted_glb
+        reweighted_glb(args.model, table, args.out, args.max_influences)
+    else:
+        write_weights(weights, args.out)
     moved = sum(1 for _ in weights.joints)
     print(f"wrote {args.out}: {len(points):,} vertices, every one weighted, by {moved} of {len(skeleton)} joints "
           f"(at most {args.max_influences} a vertex), in {time.perf_counter() - start:.1f} s")

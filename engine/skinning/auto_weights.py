@@ -184,7 +184,11 @@ def skin_weights(points: np.ndarray, faces: np.ndarray | None, skeleton: Skeleto
                  where: str = "mesh") -> SkinWeights:
     """The weights as the lab's file holds them: one ``<weights>`` per joint that moves a vertex, with the
     ``<points>`` (the mesh's positions) as Maya writes them."""
-    table = compute_weights(points, faces, skeleton, max_influences, where)
+    return weights_file(compute_weights(points, faces, skeleton, max_influences, where), skeleton, points)
+
+
+def weights_file(table: np.ndarray, skeleton: Skeleton, points: np.ndarray) -> SkinWeights:
+    """A (V,J) weight table as the lab's file holds it (the joints that move no vertex left out)."""
     joints = [JointWeights(name, np.flatnonzero(table[:, j] > 0), table[table[:, j] > 0, j])
               for j, name in enumerate(skeleton.names) if (table[:, j] > 0).any()]
     return SkinWeights(joints, points=np.asarray(points, float).copy())
