@@ -147,3 +147,20 @@ def test_the_morph_benchmark_prints_both_paths_and_sees_a_slower_morph_pass(caps
     slow = run_morphs([50], repeat=5)
     assert slow[("palette", 50)] > plain[("palette", 50)] + 0.0008  # the table moves with the morph pass
     assert slow[("palette", 0)] < plain[("palette", 0)] + 0.0005   # (and not without morphs)
+
+
+@pytest.mark.slow
+def test_the_weights_comparison_prints_the_engine_and_blender_beside_it(capsys, monkeypatch, tmp_path):
+    import shutil
+
+    import engine.cli.bench_weights as bench_weights
+    sample = bench_weights.weights_files(tmp_path)[:1]
+    monkeypatch.setattr(bench_weights, "weights_files", lambda folder: sample)
+    rows = bench_weights.run_weights_vs_blender()
+    table = capsys.readouterr().out
+    assert len(rows) == 1 and rows[0]["ours"]["unweighted"] == 0 and 0 < rows[0]["ours"]["mean"] < 1.0
+    assert "guy.glb" in table and "| engine  |" in table
+    if shutil.which("blender") and bench_weights.BLENDER_SCRIPT.exists():
+        assert rows[0]["blender"]["vertices"] > 0 and "| blender |" in table
+    else:
+        assert "not here (apt-get install blender)" in table

@@ -37,9 +37,10 @@ def add_parser(sub) -> None:
     p.add_argument("--morph-counts", type=int, nargs="+", default=[10, 50],
                    help="with --only morphs: the numbers of active morph targets")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
-    p.add_argument("--peer", choices=["raylib", "panda3d"], action="append",
+    p.add_argument("--peer", choices=["raylib", "panda3d", "blender"], action="append",
                    help="compare with raylib's UpdateModelAnimation on MODEL; with --crowd-max, run each peer's own "
-                        "crowd (raylib, panda3d; repeat for both)")
+                        "crowd (raylib, panda3d; repeat for both); with --only weights, Blender's automatic weights "
+                        "on the sample and the shared characters")
     p.add_argument("model", nargs="?", help="with --peer: a rigged glTF/GLB file")
     p.add_argument("--clip", type=int, default=0, help="with --peer: the animation index")
     p.add_argument("--json", action="store_true", help="with --peer: print one JSON object instead of the table")
@@ -112,6 +113,13 @@ def measure(vertices: int, repeat: int) -> dict[str, float]:
 
 
 def run(args) -> int:
+    if args.only == ["weights"] and args.peer == ["blender"]:
+        from engine.cli.bench_weights import run_weights_vs_blender
+        run_weights_vs_blender()
+        return 0
+    if args.peer and "blender" in args.peer:
+        from engine.errors import EngineError
+        raise EngineError("--peer blender compares automatic weights: give it with --only weights alone")
     if args.scene_max:
         from engine.cli.bench_scene import run_scene_max
         run_scene_max(args)

@@ -2,8 +2,10 @@
 
 Each bone (a joint's segments to its children) heats the mesh; a vertex's weight for a joint is the equilibrium
 temperature of ``(L + M H) w_j = M H p_j``, with ``L`` and ``M`` the weak Laplacian and lumped mass of the surface,
-``H`` each vertex's heat ``1 / d²`` from its nearest bone at distance ``d``, and ``p_j`` 1 where joint ``j`` is the
-nearest. The Laplacian is `robust-laplacian`'s (Sharp & Crane 2020): it holds on non-manifold and open meshes and
+``H`` each vertex's heat ``c / d²`` from its nearest bone at distance ``d``, and ``p_j`` 1 where joint ``j`` is the
+nearest. ``c`` is :data:`HEAT`, 8 rather than the paper's 1: against the artists' weights of the sample and six shared
+characters, 8 is nearer on every one, and nearer than Blender's own bone heat (``bench --only weights --peer
+blender``). The Laplacian is `robust-laplacian`'s (Sharp & Crane 2020): it holds on non-manifold and open meshes and
 on point clouds, and since every vertex is heated by its nearest bone, every island of the mesh (a loose hat, a
 sword, a doubled shell) has its own well-posed solve: no part is left unweighted, as Blender's bone heat leaves
 parts it "failed to find a solution" for. One sparse factorisation serves every joint. The result is scale free
@@ -28,6 +30,7 @@ from engine.errors import MismatchError
 from engine.formats.weights import JointWeights, SkinWeights
 
 PRUNE = 1e-3  # weights below this are dropped before the renormalisation
+HEAT = 8.0  # c of the heat c / d²: measured against artists' weights on seven characters (docs/converting.md)
 
 
 @dataclass
@@ -151,7 +154,7 @@ def compute_weights(points: np.ndarray, faces: np.ndarray | None, skeleton: Skel
     nearest = per_joint.min(axis=1)
     size = float(np.ptp(unique, axis=0).max()) or 1.0
     nearest = np.maximum(nearest, 1e-4 * size)
-    heat = 1.0 / nearest**2
+    heat = HEAT / nearest**2
     closest = per_joint <= per_joint.min(axis=1, keepdims=True) * (1 + 1e-9)  # ties share
     target = closest / closest.sum(axis=1, keepdims=True)
     if len(unique) < 4:
