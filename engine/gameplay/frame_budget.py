@@ -15,6 +15,7 @@ import numpy as np
 
 SYSTEMS = ("movement", "animation", "foot IK", "look at")
 PARTS = (*SYSTEMS, "other components", "skinning and upload")
+OPTIONAL = ("physics",)  # systems a scene may not have: a row of their own only where one has them
 
 
 def step_frame(game, renderers: list | None = None) -> dict[str, float]:
@@ -40,6 +41,7 @@ def frame_parts(profile: dict[str, float], update_ms: float, skinning_ms: float)
     """A frame's :data:`PARTS` and ``frame`` from a scene's profile of its update (by system), the update's own
     milliseconds (the rest of it is the other components) and the skinning's."""
     parts = {name: profile.get(name, 0.0) for name in SYSTEMS}
+    parts.update({name: profile[name] for name in OPTIONAL if name in profile})
     parts["other components"] = max(update_ms - sum(parts.values()), 0.0)
     parts["skinning and upload"] = skinning_ms
     parts["frame"] = update_ms + skinning_ms
@@ -57,9 +59,10 @@ def budget_table(columns: dict[str, dict[str, float]], peers: dict[str, str] | N
     width = max(10, *(len(n) for n in names))
     lines = [f"{'ms per frame':<22}" + "".join(f" | {n:>{width}}" for n in names)]
     lines.append("-" * len(lines[0]))
-    for part in (*PARTS, "frame"):
+    extra = [name for name in OPTIONAL if any(name in column for column in columns.values())]
+    for part in (*PARTS[:1], *extra, *PARTS[1:], "frame"):
         label = "frame (the sum)" if part == "frame" else part
-        lines.append(f"{label:<22}" + "".join(f" | {columns[n][part]:>{width}.2f}" for n in names))
+        lines.append(f"{label:<22}" + "".join(f" | {columns[n].get(part, 0.0):>{width}.2f}" for n in names))
     for name, text in (peers or {}).items():
         lines.append(f"{name}: {text}")
     return "\n".join(lines)

@@ -28,7 +28,9 @@ from engine.gameplay.foot_system import FootSystem
 from engine.gameplay.input import Command, InputState, ScriptedInput
 from engine.gameplay.movement import MovementSystem
 from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
+from engine.gameplay.scene_physics import carry_capsule, has_physics, physics_system, prop_bodies
 from engine.gameplay.wander import WanderingController
+from engine.physics import PhysicsSystem
 from engine.rendering.camera import OrbitCamera
 from engine.scene.component import Component
 from engine.scene.game_object import GameObject
@@ -103,6 +105,8 @@ class Playable:
     tints: dict[int, tuple] = field(default_factory=dict)  # id(character) → colour
     world: CollisionWorld = field(default_factory=CollisionWorld)
     notes: list[str] = field(default_factory=list)  # what the scene found for itself (clips by role), to be said
+    physics: PhysicsSystem | None = None  # the scene's physics, when it has any (engine/gameplay/scene_physics.py)
+    bodies: list[GameObject] = field(default_factory=list)  # one per prop, with physics
 
     @property
     def characters(self) -> list[SkinnedGameObject]:
@@ -244,10 +248,16 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
     game = Playable(scene, None, [], state, camera, None, 0.0, 0.0, scripted,
                     props=list(spec.tables.get("prop", [])), ground={**GROUND, **spec.tables.get("ground", {})},
                     light={**LIGHT, **spec.tables.get("light", {})})
-    game.world = CollisionWorld([Shape.of(p.get("kind", "box"), p["center"], p["size"]) for p in game.props],
+    game.world = CollisionWorld([Shape.of(p.get("kind", "box"), p["center"], p["size"]) for p in game.props
+                                 if p.get("kind", "box") != "dynamic"],  # (those move: physics pushes them)
                                 half_size=(game.ground["size"][0] / 2, game.ground["size"][1] / 2))
-    for system in (MovementSystem(game.world), AnimationSystem(), FootSystem(game.world), LookSystem(), SkinSystem()):
-        scene.add_system(system)
+    game.physics = physics_system(spec) if has_physics(spec) else None
+    for system in (MovementSystem(game.world), game.physics, AnimationSystem(), FootSystem(game.world), LookSystem(),
+                   SkinSystem()):
+        if system is not None:
+            scene.add_system(system)
+    if game.physics is not None:
+        game.bodies = prop_bodies(scene, game.props)
     entries = [("character", k, c) for k, c in enumerate(spec.tables.get("character", []))]
     for k, crowd in enumerate(spec.tables.get("crowd", [])):
         count = crowd.get("count", 8) if not (npcs is not None and k == 0) else npcs
@@ -294,6 +304,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             game.others.append(character)
         if controller is not None:
             controller.use_world(game.world, *capsule_of(data, scale))
+            if game.physics is not None:
+                carry_capsule(character, *capsule_of(data, scale))
             character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
             if len(legs.chains) == 2:
                 character.add_component(FootIK(game.world.ground_height, legs.chains))
@@ -367,15 +379,37 @@ def attach_view(game: Playable, texture=None):
     view.set_ground(*box((0.0, -1.0, 0.0), (width, 2.0, depth)), colour=tuple(game.ground["colour"]))
     view.set_grid(game.ground["grid"], min(width, depth) / 2 - 100.0, game.ground["grid_step"],
                   tuple(game.ground["grid_colour"]))
-    for prop in game.props:
-        shape = ramp if prop.get("kind", "box") == "ramp" else box
-        view.add_prop(*shape(prop["center"], prop["size"]), colour=tuple(prop.get("colour", (0.55, 0.45, 0.35))))
+    for k, prop in enumerate(game.props):
+        kind = prop.get("kind", "box")
+        colour = tuple(prop.get("colour", (0.55, 0.45, 0.35) if kind != "dynamic" else (0.75, 0.55, 0.3)))
+        if kind == "dynamic":  # drawn where the physics has it, each frame
+            view.add_moving_prop(*box((0.0, 0.0, 0.0), prop["size"]), game.bodies[k], colour=colour)
+            continue
+        shape = ramp if kind == "ramp" else box
+        view.add_prop(*shape(prop["center"], prop["size"]), colour=colour)
     game.view = view
     return view
 
 
 def _xyz(v) -> list[float]:
     return [round(float(x), 3) for x in v]
+
+
+def physics_record(game: Playable, record: dict) -> None:
+    """A physics scene's log, every frame: each prop's kind (a dynamic one's centre and rotation, x y z w), and each
+    character's name and physics state."""
+    props = []
+    for prop, body in zip(game.props, game.bodies, strict=True):
+        kind = prop.get("kind", "box")
+        if kind == "dynamic":
+            props.append({"kind": kind, "position": _xyz(body.world_position),
+                          "rotation": [round(float(x), 5) for x in body.rotation]})
+        else:
+            props.append({"kind": kind})
+    record["props"] = props
+    record["player"]["name"], record["player"]["physics"] = game.player.name, "animated"
+    for entry, npc in zip(record["npcs"], game.npcs, strict=True):
+        entry["name"], entry["physics"] = npc.name, "animated"
 
 
 def frame_record(game: Playable, first: bool = False) -> dict:
@@ -406,7 +440,16 @@ def frame_record(game: Playable, first: bool = False) -> dict:
               "camera": {"eye": _xyz(game.camera.eye)},
               "events": [name for t, name in animator.fired if t > now] + list(game.input.events)}
     game.input.events.clear()
+    if game.physics is not None:
+        physics_record(game, record)
     if first:
-        record["props"] = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
+        shapes = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
+        if game.physics is None:
+            record["props"] = shapes
+        else:  # (the static ones' boxes beside their kinds)
+            static = iter(shapes)
+            for entry in record["props"]:
+                if entry["kind"] != "dynamic":
+                    entry.update(next(static))
         record["ground"] = [x.record() for x in game.world.ground_shapes()]
     return record

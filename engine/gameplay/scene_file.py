@@ -38,10 +38,11 @@ KEYS = {
     "light": {"direction": "vec3", "sky": "vec3"},
     "character": CHARACTER,
     "crowd": {**CHARACTER, "count": (int,), "ring": "vec2", "start": NUMBER},
-    "prop": {"center": "vec3", "size": "vec3", "kind": TEXT, "colour": "vec3"},
+    "prop": {"center": "vec3", "size": "vec3", "kind": TEXT, "colour": "vec3", "mass": NUMBER, "friction": NUMBER},
+    "physics": {"gravity": "vec3", "step": NUMBER},
 }
 ARRAYS = ("character", "crowd", "prop")
-PROP_KINDS = ("box", "step", "ramp")
+PROP_KINDS = ("box", "step", "ramp", "dynamic")  # dynamic: a box that falls and is pushed (it has a mass, kg)
 
 
 @dataclass
@@ -95,8 +96,8 @@ def _check_value(value, kind) -> str | None:
     if kind in ("vec2", "vec3"):
         n = int(kind[-1])
         ok = isinstance(value, list) and len(value) == n and all(isinstance(v, NUMBER) and not isinstance(v, bool)
-                                                                  for v in value)
-        return None if ok else f"expected {n} numbers, e.g. [{', '.join(['0'] * n)}], got {value!r}"
+                                                                  and np.isfinite(v) for v in value)
+        return None if ok else f"expected {n} finite numbers, e.g. [{', '.join(['0'] * n)}], got {value!r}"
     if isinstance(value, bool) and kind is not FLAG:
         return f"expected {' or '.join(t.__name__ for t in kind)}, got {value!r}"
     if not isinstance(value, kind if isinstance(kind, tuple) else (kind,)):
@@ -188,6 +189,17 @@ def _check_entry(spec: SceneSpec, table: str, index: int | None, entry: dict) ->
                         f"{entry['kind']!r}")
         if min(entry["size"]) <= 0:
             raise _fail(path, text, table, index, "size", f"every size must be above 0, got {entry['size']!r}")
+        dynamic = entry.get("kind", "box") == "dynamic"
+        if "mass" in entry and not dynamic:
+            raise _fail(path, text, table, index, "mass", "only a kind = \"dynamic\" prop has a mass (the others "
+                        "never move)")
+        if dynamic and entry.get("mass", 1.0) <= 0:
+            raise _fail(path, text, table, index, "mass", f"expected a mass above 0 (kg), got {entry['mass']!r}")
+        if entry.get("friction", 0.8) < 0:
+            raise _fail(path, text, table, index, "friction", f"expected 0 or more, got {entry['friction']!r}")
+    if table == "physics" and not 0 < entry.get("step", 1 / 240) <= 0.1:
+        raise _fail(path, text, table, index, "step", f"expected a physics step above 0 and at most 0.1 s, got "
+                    f"{entry['step']!r}")
 
 
 def scene_error(spec: SceneSpec, table: str, index: int | None, key: str | None, expected: str) -> EngineError:

@@ -69,6 +69,7 @@ class SceneView:
         self.characters: list[tuple[object, MeshRenderer]] = []
         self.crowds: list[tuple[object, MeshRenderer]] = []
         self.props: list[MeshRenderer] = []
+        self.moving: list[tuple] = []  # (renderer, vertices about its origin, owner) of the props that move
         self.ground: MeshRenderer | None = None
         self.grid = LineRenderer(4000)
         self.show_grid = True
@@ -118,6 +119,13 @@ class SceneView:
         self.props.append(prop)
         return prop
 
+    def add_moving_prop(self, vertices: np.ndarray, indices: np.ndarray, owner, colour=(0.75, 0.55, 0.3)) -> MeshRenderer:
+        """A prop that moves (a physics body): ``vertices`` about its own origin, drawn where ``owner``'s world matrix
+        puts it, uploaded each frame (a box is 24 vertices)."""
+        prop = self.add_prop(vertices, indices, colour)
+        self.moving.append((prop, np.array(vertices), owner))
+        return prop
+
     def mark(self, character, colour=(1.0, 0.8, 0.15), radius: float = 45.0) -> None:
         """A coloured disc on the ground under ``character`` (the player, in a crowd of look-alikes)."""
         self.marked = (character, ShadowRenderer(1, colour, centre_alpha=0.9), radius)
@@ -146,6 +154,12 @@ class SceneView:
         if self.show_grid:
             self.grid.draw(vp)
         gl.glEnable(gl.GL_DEPTH_TEST)
+        for prop, vertices, owner in self.moving:
+            world = owner.world_matrix
+            placed = vertices.copy()
+            placed[:, :3] = vertices[:, :3] @ world[:3, :3].T + world[:3, 3]
+            placed[:, 3:6] = vertices[:, 3:6] @ world[:3, :3].T
+            prop.upload(placed)
         for prop in self.props:
             prop.draw(vp, cam.eye, self.light)
         # the discs under the characters lie on the ground, a ramp or a step: depth-tested against them, not written

@@ -1,0 +1,204 @@
+"""``PhysicsSystem``: every rigid body of a scene simulated by MuJoCo, one engine call per scene step.
+
+MuJoCo (``mujoco``, DeepMind's, maintained) is the engine: capsules, boxes, convex hulls, joints with limits, a
+stable contact solver, and a 20-box scene steps in about a tenth of Bullet's time here (``python -m engine bench
+--only physics``, which runs both). Each scene step (1/60 s) the system
+
+1. moves every kinematic body's mocap to its owner's world pose (the controllers have moved them);
+2. hands over any motion a script gave a dynamic body (:meth:`RigidBody.set_motion`);
+3. steps the model ``dt / step`` times in one call (``mj_step`` with ``nstep``);
+4. writes every dynamic body's pose back to its owner, and its velocity and spin to its RigidBody.
+
+The model is made again when the scene's structure changes (a body added or removed), the moving bodies keeping
+where they are and how they move. A state MuJoCo cannot go on from (NaN) is put back to the last good one, with a
+warning, never a crash.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from engine.errors import EngineError
+from engine.maths import invert_affine, matrix_to_quat, quat_to_matrix
+from engine.physics.bodies import Collider, RigidBody
+from engine.physics.mujoco_model import CM, mjcf
+from engine.scene.system import System
+
+GRAVITY = (0.0, -981.0, 0.0)  # cm/s², Y up
+UNSTABLE = ()  # MuJoCo's warnings of a state it cannot go on from (set below, once mujoco is imported)
+STEP = 1.0 / 240.0  # seconds a physics step
+
+
+class PhysicsSystem(System):
+    kind = RigidBody
+    name = "physics"
+
+    def __init__(self, gravity=GRAVITY, step: float = STEP):
+        super().__init__()
+        global UNSTABLE
+        UNSTABLE = UNSTABLE or _unstable_warnings()
+        gravity = np.asarray(gravity, float).reshape(3)
+        if not np.isfinite(gravity).all():
+            raise EngineError(f"gravity must be three finite numbers (cm/s²), got {gravity.tolist()}")
+        if not (np.isfinite(step) and 0 < step <= 0.1):
+            raise EngineError(f"the physics step must be from 0 to 0.1 s, got {step:g}")
+        self.gravity, self.step_seconds = gravity, float(step)
+        self.model = self.data = None
+        self.bodies: list[RigidBody] = []
+        self.warned = False
+
+    # -- the model -------------------------------------------------------------------------------
+    def adopt(self, members: list) -> None:
+        import mujoco
+        old = {id(b): k for k, b in enumerate(self.bodies)}
+        state = None
+        if self.data is not None:
+            state = (self.model, self.data)
+        self.members = self.bodies = list(members)
+        missing = next((b for b in self.bodies if b.owner.get_component(Collider) is None), None)
+        if missing is not None:
+            raise EngineError(f"{missing.owner.name}: a RigidBody needs a Collider on the same object (its shape)")
+        self.model = mujoco.MjModel.from_xml_string(mjcf(self.bodies, self.gravity, self.step_seconds))
+        self.data = mujoco.MjData(self.model)
+        self.dynamic = np.array([k for k, b in enumerate(self.bodies) if b.kind == "dynamic"], np.int64)
+        self.kinematic = np.array([k for k, b in enumerate(self.bodies) if b.kind == "kinematic"], np.int64)
+        body_ids = np.array([self.model.body(f"b{k}").id for k in range(len(self.bodies))], np.int64)
+        self.body_ids = body_ids
+        self.mocap = np.array([self.model.body_mocapid[body_ids[k]] for k in self.kinematic], np.int64)
+        self.qpos = np.array([self.model.jnt_qposadr[self.model.body_jntadr[body_ids[k]]] for k in self.dynamic],
+                             np.int64)
+        self.qvel = np.array([self.model.jnt_dofadr[self.model.body_jntadr[body_ids[k]]] for k in self.dynamic],
+                             np.int64)
+        if state is not None:  # the moving bodies go on as they were
+            old_model, old_data = state
+            for row, k in enumerate(self.dynamic):
+                before = old.get(id(self.bodies[k]))
+                if before is None or self.bodies[k].kind != "dynamic":
+                    continue
+                joint = old_model.body_jntadr[old_model.body(f"b{before}").id]
+                q, v = old_model.jnt_qposadr[joint], old_model.jnt_dofadr[joint]
+                self.data.qpos[self.qpos[row]:self.qpos[row] + 7] = old_data.qpos[q:q + 7]
+                self.data.qvel[self.qvel[row]:self.qvel[row] + 6] = old_data.qvel[v:v + 6]
+        mujoco.mj_forward(self.model, self.data)
+
+    def claims(self, component) -> bool:
+        return isinstance(component, RigidBody)
+
+    # -- a step ----------------------------------------------------------------------------------
+    def step_batch(self, members: list, dt: float) -> None:
+        self._advance(dt)
+
+    def step_each(self, members: list, dt: float) -> None:  # (one engine call either way: the same step)
+        self._advance(dt)
+
+    def _advance(self, dt: float) -> None:
+        import mujoco
+        if self.model is None:
+            return
+        data = self.data
+        if len(self.kinematic):
+            owners = [self.bodies[k].owner for k in self.kinematic]
+            data.mocap_pos[self.mocap] = np.array([_world_position(o) for o in owners]) * CM
+            data.mocap_quat[self.mocap] = np.array([_world_rotation(o) for o in owners])[:, [3, 0, 1, 2]]
+        for row, k in enumerate(self.dynamic):
+            body = self.bodies[k]
+            if body.pushed is not None:
+                velocity, spin = body.pushed
+                rotation = quat_to_matrix(_engine_quat(data.qpos[self.qpos[row] + 3:self.qpos[row] + 7]))
+                data.qvel[self.qvel[row]:self.qvel[row] + 3] = velocity * CM
+                data.qvel[self.qvel[row] + 3:self.qvel[row] + 6] = rotation.T @ spin  # (a free joint's spin: local)
+                body.pushed = None
+        good = (data.qpos.copy(), data.qvel.copy(), data.time)
+        unstable = [data.warning[w].number for w in UNSTABLE]
+        mujoco.set_mju_user_warning(_quiet)  # (MuJoCo's own print: the warning below says it in the engine's words)
+        try:
+            mujoco.mj_step(self.model, data, nstep=max(1, int(round(dt / self.step_seconds))))
+        finally:
+            mujoco.set_mju_user_warning(None)
+        reset = any(data.warning[w].number > n for w, n in zip(UNSTABLE, unstable, strict=True))
+        if reset or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):  # (MuJoCo resets to the start)
+            data.qpos[:], data.qvel[:] = good[0], 0.0
+            data.time = good[2]
+            mujoco.mj_forward(self.model, data)
+            if not self.warned:
+                warnings.warn("physics: the simulation became unstable (NaN); the bodies were put back where they "
+                              "were, at rest", stacklevel=2)
+                self.warned = True
+        self._write_back()
+
+    def _write_back(self) -> None:
+        """Every dynamic body's pose to its owner, its velocity and spin to it (all read at once)."""
+        if not len(self.dynamic):
+            return
+        data = self.data
+        at = self.qpos[:, None] + np.arange(7)
+        q = data.qpos[at]  # (N,7): position, then w x y z
+        rotations = q[:, [4, 5, 6, 3]]
+        rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+        positions = q[:, :3] / CM
+        v = data.qvel[self.qvel[:, None] + np.arange(6)]
+        turns = quat_matrices(rotations)
+        spins = np.einsum("nij,nj->ni", turns, v[:, 3:6])
+        for row, k in enumerate(self.dynamic):
+            body = self.bodies[k]
+            owner = body.owner
+            if _at_top(owner):
+                owner.position, owner.rotation = positions[row], rotations[row]
+            else:  # (under a moved parent: its local pose)
+                world = np.eye(4)
+                world[:3, :3], world[:3, 3] = turns[row], positions[row]
+                local = invert_affine(owner.parent.world_matrix) @ world
+                owner.position, owner.rotation = local[:3, 3], matrix_to_quat(local[:3, :3])
+            body.velocity, body.spin = v[row, :3] / CM, spins[row]
+
+    # -- what the log and the tests read ---------------------------------------------------------
+    def contacts_with(self, body: RigidBody) -> int:
+        """How many contacts ``body`` has now."""
+        geom = self.model.geom(f"g{self.bodies.index(body)}").id
+        contacts = self.data.contact[: self.data.ncon]
+        return int(np.count_nonzero((contacts.geom1 == geom) | (contacts.geom2 == geom)))
+
+
+def _at_top(owner) -> bool:
+    """Whether ``owner`` hangs from the scene's root (or from nothing): its local pose is its world pose."""
+    parent = owner.parent
+    return parent is None or parent.parent is None
+
+
+def _world_position(owner) -> np.ndarray:
+    return owner.position if _at_top(owner) else owner.world_matrix[:3, 3]
+
+
+def _world_rotation(owner) -> np.ndarray:
+    return owner.rotation if _at_top(owner) else matrix_to_quat(_unscaled(owner.world_matrix[:3, :3]))
+
+
+def _unscaled(m: np.ndarray) -> np.ndarray:
+    return m / np.linalg.norm(m, axis=0, keepdims=True)
+
+
+def quat_matrices(q: np.ndarray) -> np.ndarray:
+    """(N,3,3) rotation matrices of (N,4) unit quaternions (x, y, z, w)."""
+    x, y, z, w = q.T
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+
+
+def _engine_quat(q) -> np.ndarray:
+    """MuJoCo's (w, x, y, z) as the engine's (x, y, z, w), unit."""
+    w, x, y, z = q
+    out = np.array([x, y, z, w], float)
+    return out / np.linalg.norm(out)
+
+
+def _quiet(message: str) -> None:
+    """MuJoCo's warning printer, silenced while it steps (the system says what happened)."""
+
+
+def _unstable_warnings() -> tuple:
+    import mujoco
+    w = mujoco.mjtWarning
+    return (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC)
