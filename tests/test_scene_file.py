@@ -89,7 +89,7 @@ def test_a_scene_of_a_gltf_player_and_fbx_and_lab_characters_plays_and_w_moves_t
 @pytest.mark.parametrize("text, where, expected", [
     ('[[character]]\nrole = "player"\nmodle = "sample"\n', "line 3 [[character]] #1 modle", "unknown key 'modle'"),
     ('[[character]]\nrole = "player"\nposition = [0, 0]\n', "line 3 [[character]] #1 position",
-     "expected 3 numbers, e.g. [0, 0, 0], got [0, 0]"),
+     "expected 3 finite numbers, e.g. [0, 0, 0], got [0, 0]"),
     ('[[character]]\nrole = "player"\nscale = "big"\n', "line 3 [[character]] #1 scale", "expected int or float"),
     ('[[character]]\nrole = "player"\nmodel = "missing.glb"\n', "line 3 [[character]] #1 model",
      "no such file 'missing.glb' (paths are relative to the scene file)"),
