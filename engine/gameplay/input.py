@@ -35,6 +35,7 @@ class InputState:
     arrived: bool = False
     events: list[str] = field(default_factory=list)  # what the script saw happen, for the log
     morphs: list[tuple[str, float, str]] = field(default_factory=list)  # morph target weights to set (name, w, where)
+    ragdolls: list[tuple[str, str]] = field(default_factory=list)  # characters to knock down (name, where)
 
     def press(self, action: str) -> None:
         self.pressed.add(action)
@@ -59,12 +60,13 @@ class Command:
     seconds: float
     target: tuple[float, float] | None = None
     morph: tuple[str, float] | None = None  # morph: the player's target and its weight
+    name: str | None = None  # ragdoll: the character (as the log names it)
     where: str = ""    # the script and command, for an error line
 
 
 GOAL_TIMEOUT = 30.0
 EXPECTED = ("expected 'hold KEYS SECONDS', 'tap KEYS', 'wait SECONDS', 'walk-to X Z [SECONDS]', 'run-to X Z [SECONDS]' "
-            "or 'morph NAME WEIGHT'")
+            "'morph NAME WEIGHT' or 'ragdoll NAME'")
 
 
 def _number(where: str, word: str, what: str, low: float, high: float) -> float:
@@ -80,7 +82,8 @@ def _number(where: str, word: str, what: str, low: float, high: float) -> float:
 def parse_script(text: str, source: str = "--input") -> list[Command]:
     """Commands separated by ``;`` or new lines: ``hold KEYS SECONDS``, ``tap KEYS``, ``wait SECONDS``;
     ``walk-to X Z [SECONDS]``, ``run-to X Z [SECONDS]``; KEYS joined by ``+`` (W, A, S, D, arrows, Shift, J, E);
-    ``morph NAME WEIGHT`` sets the player's morph target NAME (at once, as a tap). ``#`` starts a comment."""
+    ``morph NAME WEIGHT`` sets the player's morph target NAME (at once, as a tap); ``ragdoll NAME`` knocks the
+    character NAME (as the log names it) down, in a scene with physics. ``#`` starts a comment."""
     out = []
     for words, where in command_lines(text, source):
         verb = words[0].lower()
@@ -89,6 +92,11 @@ def parse_script(text: str, source: str = "--input") -> list[Command]:
                 raise EngineError(f"{where}: expected 'morph NAME WEIGHT' (a target of the player's mesh)")
             weight = _number(where, words[2], "a morph target weight", -10.0, 10.0)
             out.append(Command(verb, frozenset(), 0.0, morph=(words[1], weight), where=where))
+            continue
+        if verb == "ragdoll":
+            if len(words) != 2:
+                raise EngineError(f"{where}: expected 'ragdoll NAME' (a character as the log names it)")
+            out.append(Command(verb, frozenset(), 0.0, name=words[1], where=where))
             continue
         if verb in ("walk-to", "run-to"):
             if len(words) not in (3, 4):
@@ -151,6 +159,10 @@ class ScriptedInput(Component):
             command = self.commands[self.index]
             if command.verb == "morph":
                 self.state.morphs.append((*command.morph, command.where))
+                self.index += 1
+                continue
+            if command.verb == "ragdoll":
+                self.state.ragdolls.append((command.name, command.where))
                 self.index += 1
                 continue
             if command.verb == "tap":

@@ -28,9 +28,10 @@ from engine.gameplay.foot_system import FootSystem
 from engine.gameplay.input import Command, InputState, ScriptedInput
 from engine.gameplay.movement import MovementSystem
 from engine.gameplay.scene_file import SceneSpec, read_scene, scene_error
-from engine.gameplay.scene_physics import carry_capsule, has_physics, physics_system, prop_bodies
+from engine.gameplay.scene_physics import Knockdowns, carry_capsule, carry_ragdoll, has_physics, physics_system, prop_bodies
 from engine.gameplay.wander import WanderingController
 from engine.physics import PhysicsSystem
+from engine.physics.ragdoll import Ragdoll
 from engine.rendering.camera import OrbitCamera
 from engine.scene.component import Component
 from engine.scene.game_object import GameObject
@@ -306,6 +307,7 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             controller.use_world(game.world, *capsule_of(data, scale))
             if game.physics is not None:
                 carry_capsule(character, *capsule_of(data, scale))
+                carry_ragdoll(character)
             character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
             if len(legs.chains) == 2:
                 character.add_component(FootIK(game.world.ground_height, legs.chains))
@@ -313,6 +315,9 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
                 game.tints[id(character)] = NPC_TINTS[len(game.npcs) % len(NPC_TINTS)]
         else:  # idle and clip characters stand where they are: obstacles to the others and to the camera
             game.world.add_body(character, *capsule_of(data, scale))
+            if game.physics is not None:
+                carry_capsule(character, *capsule_of(data, scale))
+                carry_ragdoll(character)
         if controller is not None and "heading" in entry:
             controller.heading = float(entry["heading"])
         if "heading" in entry:
@@ -330,6 +335,8 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             "height", AIM_PER_HEIGHT * size)), smoothing=float(camera_spec.get("smoothing", 0.2)), world=game.world))
         game.follow.update(0.0)  # the arm as it starts: already clear of what stands behind
         add_looks(game)
+    if game.physics is not None:
+        scene.root.add_component(Knockdowns(state, game))
     return game
 
 
@@ -407,9 +414,13 @@ def physics_record(game: Playable, record: dict) -> None:
         else:
             props.append({"kind": kind})
     record["props"] = props
-    record["player"]["name"], record["player"]["physics"] = game.player.name, "animated"
-    for entry, npc in zip(record["npcs"], game.npcs, strict=True):
-        entry["name"], entry["physics"] = npc.name, "animated"
+    record["others"] = [{"position": _xyz(c.world_position)} for c in game.others]
+    for entry, character in ((record["player"], game.player), *zip(record["npcs"], game.npcs, strict=True),
+                             *zip(record["others"], game.others, strict=True)):
+        doll = character.get_component(Ragdoll)
+        entry["name"], entry["physics"] = character.name, doll.state if doll is not None else "animated"
+        if doll is not None and doll.state != "animated":  # the joints' world positions while the physics has it
+            entry["joints"] = [_xyz(p) for p in character.joint_world_matrices()[:, :3, 3]]
 
 
 def frame_record(game: Playable, first: bool = False) -> dict:

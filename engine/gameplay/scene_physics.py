@@ -12,8 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.errors import EngineError, listed
 from engine.physics import Collider, PhysicsSystem, RigidBody
+from engine.physics.ragdoll import Ragdoll
+from engine.scene.component import Component
 from engine.scene.game_object import GameObject
+
+REACH = 110.0  # cm: how far in front of the player a jab lands
+PUNCH = (0.0, 40.0, 160.0)  # cm/s a jab gives the one it knocks down: up, and along the player's facing
 
 
 def has_physics(spec) -> bool:
@@ -54,3 +60,51 @@ def carry_capsule(character, radius: float, height: float) -> None:
     """The character's kinematic capsule: its controller moves it; it pushes the dynamic props."""
     character.add_component(Collider("capsule", radius=radius, height=height))
     character.add_component(RigidBody("kinematic"))
+
+
+def carry_ragdoll(character) -> Ragdoll:
+    """The character's ragdoll (its rig made once per model)."""
+    return character.add_component(Ragdoll())
+
+
+class Knockdowns(Component):
+    """On the scene's root: ``ragdoll NAME`` from the input script, and the player's jab landing (its ``jab_hit``
+    event) on the nearest character in front of it within :data:`REACH`, knock a character down."""
+
+    def __init__(self, state, game):
+        self.state, self.game = state, game
+        self.hits = 0
+        if game.player is not None and game.player.animator is not None:
+            game.player.animator.listeners.append(self._event)
+
+    def _event(self, name: str) -> None:
+        if name == "jab_hit":
+            self.hits += 1
+
+    def update(self, dt: float) -> None:
+        by_name = {c.name: c for c in self.game.characters}
+        while self.state.ragdolls:
+            name, where = self.state.ragdolls.pop(0)
+            if name not in by_name:
+                raise EngineError(f"{where}: no character named {name!r}; the log names them "
+                                  f"{listed(list(by_name))}")
+            by_name[name].get_component(Ragdoll).go_limp()
+        while self.hits:
+            self.hits -= 1
+            self._jab()
+
+    def _jab(self) -> None:
+        player = self.game.player
+        facing = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        facing = facing * [1, 0, 1] / (np.linalg.norm(facing * [1, 0, 1]) or 1.0)
+        best, gap = None, REACH
+        for other in self.game.characters:
+            if other is player or other.get_component(Ragdoll) is None:
+                continue
+            offset = (other.world_position - player.world_position) * [1, 0, 1]
+            distance = float(np.linalg.norm(offset))
+            if distance < gap and offset @ facing > 0.5 * distance:
+                best, gap = other, distance
+        if best is not None:
+            best.get_component(Ragdoll).go_limp(PUNCH[1] * np.array([0.0, 1.0, 0.0]) + PUNCH[2] * facing)
+            self.state.events.append(f"knocked_down {best.name}")

@@ -43,11 +43,63 @@ def _geom(body: RigidBody, k: int, assets: list[str]) -> str:
     return f'<geom name="g{k}" type="mesh" mesh="m{k}" {friction}{mass}/>'
 
 
-def mjcf(bodies: list[RigidBody], gravity, step: float) -> str:
-    """The model of these bodies (each placed where its owner's world matrix puts it) under ``gravity`` (cm/s²),
-    stepped every ``step`` seconds."""
+RAGDOLL_TYPE, RAGDOLL_AFFINITY = 2, 1  # a ragdoll's capsules meet the world and the props, not each other
+JOINT_DAMPING = 0.2  # N·m·s/rad: a limp body, not a spinning one
+
+
+def ragdoll_bodies(r: int, rig, world: np.ndarray) -> str:
+    """Ragdoll ``r``'s nested bodies (named ``r<r>_<b>``): the root's at its joint's world pose ``world`` (J,4,4,
+    cm) with a free joint, each other body at its bind-pose place in its parent's frame with a ball joint (its
+    start, the pose of ``world``, is set apart: :func:`ball_starts`)."""
+    children: dict[int, list[int]] = {}
+    for b, parent in enumerate(rig.parent_body):
+        children.setdefault(int(parent), []).append(b)
+
+    def body(b: int, place: str) -> str:
+        tip = rig.tips[b] * CM
+        geom = (f'<geom name="r{r}_g{b}" type="capsule" fromto="0 0 0 {numbers(tip)}" size="{rig.radius[b] * CM:.9g}" '
+                f'contype="{RAGDOLL_TYPE}" conaffinity="{RAGDOLL_AFFINITY}" friction="0.9 0.005 0.0001"/>')
+        joint = '<freejoint/>' if rig.parent_body[b] < 0 else (
+            f'<joint name="r{r}_j{b}" type="ball" range="0 {rig.limit[b]:.6g}" limited="true" '
+            f'damping="{JOINT_DAMPING}" armature="0.005"/>')
+        inner = "".join(body(c, _bind_place(rig, c)) for c in children.get(b, []))
+        return f'<body name="r{r}_{b}" {place}>{joint}{geom}{inner}</body>'
+
+    root = children[-1][0]
+    position, rotation = world[rig.joints[root], :3, 3], _unit_rotation(world[rig.joints[root]])
+    return body(root, f'pos="{numbers(position * CM)}" quat="{mj_quat(rotation)}"')
+
+
+def _unit_rotation(m: np.ndarray) -> np.ndarray:
+    from engine.maths import matrix_to_quat
+    return matrix_to_quat(m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0, keepdims=True))
+
+
+def bind_relative(rig, b: int, skeleton_world: np.ndarray) -> np.ndarray:
+    """Body ``b``'s frame in its parent body's (unscaled, cm), from joint world matrices ``skeleton_world``."""
+    parent = rig.joints[rig.parent_body[b]]
+    a, c = _unscaled(skeleton_world[parent]), _unscaled(skeleton_world[rig.joints[b]])
+    return np.linalg.inv(a) @ c
+
+
+def _unscaled(m: np.ndarray) -> np.ndarray:
+    out = np.array(m, float)
+    out[:3, :3] /= np.linalg.norm(out[:3, :3], axis=0, keepdims=True)
+    return out
+
+
+def _bind_place(rig, b: int) -> str:
+    from engine.maths import matrix_to_quat
+    relative = bind_relative(rig, b, rig.bind_world)
+    return f'pos="{numbers(relative[:3, 3] * CM)}" quat="{mj_quat(matrix_to_quat(relative[:3, :3]))}"'
+
+
+def mjcf(bodies: list[RigidBody], gravity, step: float, ragdolls=()) -> str:
+    """The model of these bodies (each placed where its owner's world matrix puts it) and ragdolls (each as
+    :func:`ragdoll_bodies` makes it from its rig and joint world matrices) under ``gravity`` (cm/s²), stepped every
+    ``step`` seconds."""
     assets: list[str] = []
-    parts: list[str] = []
+    parts: list[str] = [ragdoll_bodies(r, rig, world) for r, (rig, world) in enumerate(ragdolls)]
     for k, body in enumerate(bodies):
         position, rotation, _ = decompose(body.owner.world_matrix)
         place = f'pos="{numbers(position * CM)}" quat="{mj_quat(rotation)}"'

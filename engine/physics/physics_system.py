@@ -23,7 +23,8 @@ import numpy as np
 from engine.errors import EngineError
 from engine.maths import invert_affine, matrix_to_quat, quat_to_matrix
 from engine.physics.bodies import Collider, RigidBody
-from engine.physics.mujoco_model import CM, mjcf
+from engine.physics.mujoco_model import CM, bind_relative, mjcf
+from engine.physics.ragdoll import Ragdoll
 from engine.scene.system import System
 
 GRAVITY = (0.0, -981.0, 0.0)  # cm/s², Y up
@@ -47,6 +48,11 @@ class PhysicsSystem(System):
         self.gravity, self.step_seconds = gravity, float(step)
         self.model = self.data = None
         self.bodies: list[RigidBody] = []
+        self.ragdolls: list[Ragdoll] = []
+        self.limp: list[Ragdoll] = []
+        self._limp_before: dict[int, int] = {}
+        self._layout: tuple = ()
+        self.step_dt = 1.0 / 60.0
         self.warned = False
 
     # -- the model -------------------------------------------------------------------------------
@@ -56,11 +62,16 @@ class PhysicsSystem(System):
         state = None
         if self.data is not None:
             state = (self.model, self.data)
-        self.members = self.bodies = list(members)
+        self.members = list(members)
+        self.ragdolls = [m for m in members if isinstance(m, Ragdoll)]
+        self.bodies = [m for m in members if isinstance(m, RigidBody) and m.enabled]
+        self.limp = [r for r in self.ragdolls if r.state == "ragdoll"]
+        self._layout = self._states()
         missing = next((b for b in self.bodies if b.owner.get_component(Collider) is None), None)
         if missing is not None:
             raise EngineError(f"{missing.owner.name}: a RigidBody needs a Collider on the same object (its shape)")
-        self.model = mujoco.MjModel.from_xml_string(mjcf(self.bodies, self.gravity, self.step_seconds))
+        self.model = mujoco.MjModel.from_xml_string(mjcf(self.bodies, self.gravity, self.step_seconds,
+                                                         [(r.rig, r.world) for r in self.limp]))
         self.data = mujoco.MjData(self.model)
         self.dynamic = np.array([k for k, b in enumerate(self.bodies) if b.kind == "dynamic"], np.int64)
         self.kinematic = np.array([k for k, b in enumerate(self.bodies) if b.kind == "kinematic"], np.int64)
@@ -81,10 +92,47 @@ class PhysicsSystem(System):
                 q, v = old_model.jnt_qposadr[joint], old_model.jnt_dofadr[joint]
                 self.data.qpos[self.qpos[row]:self.qpos[row] + 7] = old_data.qpos[q:q + 7]
                 self.data.qvel[self.qvel[row]:self.qvel[row] + 6] = old_data.qvel[v:v + 6]
+        self._start_ragdolls(state)
         mujoco.mj_forward(self.model, self.data)
+        self.limp_bodies = [np.array([self.model.body(f"r{r}_{b}").id for b in range(len(doll.rig))])
+                            for r, doll in enumerate(self.limp)]
+        self.limp_last = [self.data.xpos[ids].copy() for ids in self.limp_bodies]
+
+    def _states(self) -> tuple:
+        return tuple(r.state for r in self.ragdolls) + tuple(b.enabled for b in self.members if isinstance(b, RigidBody))
+
+    def _start_ragdolls(self, state) -> None:
+        """Each limp ragdoll's joints as its character stood when it went limp (a ragdoll already limp before the
+        model was made again: as it lay), its root moving as the animation did."""
+        model, data = self.model, self.data
+        old_model, old_data = state if state is not None else (None, None)
+        for r, doll in enumerate(self.limp):
+            rig = doll.rig
+            continued = old_model is not None and id(doll) in self._limp_before
+            for b in range(len(rig)):
+                body = model.body(f"r{r}_{b}")
+                joint = model.body_jntadr[body.id]
+                q, v = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
+                if continued:
+                    before = self._limp_before[id(doll)]
+                    old_joint = old_model.body_jntadr[old_model.body(f"r{before}_{b}").id]
+                    oq, ov = old_model.jnt_qposadr[old_joint], old_model.jnt_dofadr[old_joint]
+                    width = 7 if rig.parent_body[b] < 0 else 4
+                    data.qpos[q:q + width] = old_data.qpos[oq:oq + width]
+                    data.qvel[v:v + width - 1] = old_data.qvel[ov:ov + width - 1]
+                    continue
+                if rig.parent_body[b] < 0:
+                    data.qvel[v:v + 3] = doll.start_velocities(self.step_dt)[b] * CM
+                    continue
+                now = bind_relative(rig, b, doll.world)
+                bind = bind_relative(rig, b, rig.bind_world)
+                turn = bind[:3, :3].T @ now[:3, :3]
+                x, y, z, w = matrix_to_quat(turn)
+                data.qpos[q:q + 4] = (w, x, y, z)
+        self._limp_before = {id(doll): r for r, doll in enumerate(self.limp)}
 
     def claims(self, component) -> bool:
-        return isinstance(component, RigidBody)
+        return isinstance(component, (RigidBody, Ragdoll))
 
     # -- a step ----------------------------------------------------------------------------------
     def step_batch(self, members: list, dt: float) -> None:
@@ -97,6 +145,12 @@ class PhysicsSystem(System):
         import mujoco
         if self.model is None:
             return
+        self.step_dt = dt
+        if self._states() != self._layout:  # a ragdoll went limp or stood up this step: the model made again
+            self.adopt(self.members)
+        for doll in self.ragdolls:
+            if doll.state == "animated":
+                doll.remember()
         data = self.data
         if len(self.kinematic):
             owners = [self.bodies[k].owner for k in self.kinematic]
@@ -127,6 +181,25 @@ class PhysicsSystem(System):
                               "were, at rest", stacklevel=2)
                 self.warned = True
         self._write_back()
+        self._write_ragdolls(dt)
+
+    def _write_ragdolls(self, dt: float) -> None:
+        """Every limp ragdoll's bodies into its character's pose; each ragdoll told how fast its bodies move."""
+        data = self.data
+        for r, doll in enumerate(self.limp):
+            ids = self.limp_bodies[r]
+            positions = data.xpos[ids]
+            world = np.tile(np.eye(4), (len(ids), 1, 1))
+            world[:, :3, :3] = data.xmat[ids].reshape(-1, 3, 3)
+            world[:, :3, 3] = positions / CM
+            if doll.state == "ragdoll":
+                doll.write_pose(world)
+            speeds = np.linalg.norm(positions - self.limp_last[r], axis=1) / CM / max(dt, 1e-9)
+            self.limp_last[r] = positions.copy()
+            doll.after_step(dt, speeds)
+        for doll in self.ragdolls:
+            if doll.state == "getting_up":
+                doll.after_step(dt, np.zeros(0))
 
     def _write_back(self) -> None:
         """Every dynamic body's pose to its owner, its velocity and spin to it (all read at once)."""

@@ -1,0 +1,148 @@
+"""``Ragdoll``: a character that goes limp, falls as its bones' capsules do, comes to rest and gets up again.
+
+Its states (``state``): ``animated`` (its Animator poses it; nothing of it is simulated but its kinematic capsule),
+``ragdoll`` (the :class:`~engine.physics.physics_system.PhysicsSystem` simulates its bodies, made from its rig by
+:class:`~engine.physics.ragdoll_rig.RagdollRig`, and writes their poses into its joints: ``T_j^W`` comes from the
+simulation, and every skinning path skins it as any pose), and ``getting_up`` (its Animator crossfades from the pose
+it came to rest in to what it played before, over ``get_up`` seconds; then ``animated``). :meth:`go_limp` starts it:
+the bodies begin with the animation's velocities, plus a push. While it is limp its other components (controller,
+foot IK, looks, its Animator, its capsule) are off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.animation.clip import AnimationClip
+from engine.maths import invert_affine, matrix_to_quat
+from engine.physics.ragdoll_rig import RagdollRig
+from engine.scene.component import Component, structure_changed
+
+STATES = ("animated", "ragdoll", "getting_up")
+REST_SPEED = 15.0  # cm/s: below it, every body, for REST_TIME, and the ragdoll is at rest
+REST_TIME = 0.4
+LONGEST = 4.0  # seconds limp at most
+RIGS: dict[int, RagdollRig] = {}  # by id of a character's data: its instances share one rig
+
+
+def rig_of(data) -> RagdollRig:
+    if id(data) not in RIGS:
+        RIGS[id(data)] = RagdollRig.from_data(data)
+    return RIGS[id(data)]
+
+
+class Ragdoll(Component):
+    """The character's ragdoll (on its root; see the module's doc)."""
+
+    def __init__(self, get_up: float = 1.0):
+        self.get_up, self.state = float(get_up), "animated"
+        self.rig: RagdollRig | None = None
+        self.previous: np.ndarray | None = None  # the joints' world matrices a step ago (for the start velocities)
+        self.push = np.zeros(3)
+        self.limp_time = self.still_time = 0.0
+        self._off: list = []
+        self._resume: str | None = None
+        self.world: np.ndarray | None = None  # the joints' world matrices at the moment it went limp
+
+    def on_attach(self, owner) -> None:
+        self.rig = rig_of(owner.data)
+
+    # -- going limp and getting up ----------------------------------------------------------------
+    def go_limp(self, push=(0.0, 0.0, 0.0)) -> bool:
+        """Go limp now (if animated), the bodies moving as the animation did, plus ``push`` (cm/s). Whether it did."""
+        if self.state != "animated":
+            return False
+        character = self.owner
+        self.world = character.joint_world_matrices().copy()
+        self.push = np.asarray(push, float).reshape(3)
+        animator = character.animator
+        self._resume = animator.state if animator is not None else None
+        self._off = [c for c in [*character.components, *character._joint_component_list()]
+                     if c is not self and c.enabled]
+        for component in self._off:
+            component.enabled = False
+        self.state, self.limp_time, self.still_time = "ragdoll", 0.0, 0.0
+        structure_changed()
+        return True
+
+    def start_velocities(self, dt: float) -> np.ndarray:
+        """(B,3) each body's velocity as the animation moved its joint (cm/s), plus the push."""
+        joints = self.rig.joints
+        if self.previous is None or dt <= 0:
+            moving = np.zeros((len(joints), 3))
+        else:
+            moving = (self.world[joints, :3, 3] - self.previous[joints, :3, 3]) / dt
+        return moving + self.push
+
+    def remember(self) -> None:
+        """Animated: the joints' world matrices now (the next step's start velocities, if it goes limp)."""
+        self.previous = self.owner.joint_world_matrices().copy()
+
+    def write_pose(self, body_world: np.ndarray) -> None:
+        """The bodies' world matrices (B,4,4, cm) into the character's pose: each joint with a body takes its body's,
+        the others ride along with their parents as they were when it went limp."""
+        character = self.owner
+        rig, pose = self.rig, character.pose
+        parents = character.skeleton.parents
+        world = self.world.copy()
+        for j in range(len(parents)):
+            b = rig.body_of[j]
+            if b >= 0:
+                scale = np.linalg.norm(self.world[j, :3, :3], axis=0)
+                world[j] = body_world[b]
+                world[j, :3, :3] = body_world[b, :3, :3] * scale
+            elif parents[j] >= 0:
+                world[j] = world[parents[j]] @ (invert_affine(self.world[parents[j]]) @ self.world[j])
+        root = character.world_matrix
+        for j in range(len(parents)):
+            local = invert_affine(world[parents[j]] if parents[j] >= 0 else root) @ world[j]
+            turn = local[:3, :3] / np.linalg.norm(local[:3, :3], axis=0, keepdims=True)
+            pose.translations[j] = local[:3, 3]
+            pose.rotations[j] = matrix_to_quat(turn)
+        pose.dirty = True
+        character._invalidate_attachments()
+
+    def after_step(self, dt: float, speeds: np.ndarray) -> None:
+        """Limp: at rest (every body slower than :data:`REST_SPEED` for :data:`REST_TIME`), or limp too long, it gets
+        up. Getting up: animated again once the crossfade is over."""
+        if self.state == "ragdoll":
+            self.limp_time += dt
+            self.still_time = self.still_time + dt if speeds.max(initial=0.0) < REST_SPEED else 0.0
+            if self.still_time >= REST_TIME or self.limp_time >= LONGEST:
+                self.stand_up()
+        elif self.state == "getting_up":
+            animator = self.owner.animator
+            if animator is None or animator.fade is None:
+                self.state = "animated"
+
+    def stand_up(self) -> None:
+        """From the pose it lies in: the character's root under its hips, its Animator crossfading from that pose to
+        what it played before, its components on again."""
+        character = self.owner
+        world = character.joint_world_matrices().copy()
+        hips = world[self.rig.joints[0], :3, 3]
+        character.position = np.array([hips[0], character.position[1], hips[2]])
+        root = character.world_matrix
+        parents = character.skeleton.parents
+        t, q = np.zeros((len(parents), 3)), np.zeros((len(parents), 4))
+        for j in range(len(parents)):
+            local = invert_affine(world[parents[j]] if parents[j] >= 0 else root) @ world[j]
+            t[j] = local[:3, 3]
+            q[j] = matrix_to_quat(local[:3, :3] / np.linalg.norm(local[:3, :3], axis=0, keepdims=True))
+        scales = np.linalg.norm(world[:, :3, :3], axis=1).mean(axis=1) / \
+            np.linalg.norm(root[:3, :3], axis=0).mean()
+        pose_clip = AnimationClip("lying", 30.0, t[None], q[None], scales[None], list(character.skeleton.names))
+        for component in self._off:
+            component.enabled = True
+        self._off = []
+        animator = character.animator
+        if animator is not None:
+            name = "lying"
+            if name in animator.clips:
+                animator.clips[name] = pose_clip.reordered(character.skeleton.names)
+            else:
+                name = animator.add_clip(pose_clip)
+            animator.set_clip(name)
+            animator.play(self._resume, fade=self.get_up)
+        self.state = "getting_up"
+        structure_changed()

@@ -1,0 +1,133 @@
+"""A ragdoll made from any rig: one capsule per bone that moves skin, ball joints with limits, from the bind pose.
+
+A joint gets a body when it moves skin (at least :data:`MIN_SHARE` of the mesh's vertices weigh on it by half or
+more) and has a bone: the segment to its child with the most joints below it (a leaf: along its parent's bone, as far
+as its vertices reach). The capsule's radius is where most of those vertices are (their 75th percentile of distance
+to the bone), at least 1% of the height. Every body but the root's hangs from its nearest ancestor with a body by a
+ball joint whose range is an anatomical default by the bone's kind (:data:`LIMITS`, matched by name), widened to
+what the rig's own clips do (their largest turn of that joint from the bind pose, plus :data:`MARGIN`). Joints
+without a body ride along with their parent.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.errors import EngineError
+from engine.maths import matrix_to_quat
+
+MIN_SHARE = 0.004  # of the mesh's vertices, for a joint to get a body
+MARGIN = 5.0  # degrees past the clips' largest turn
+LIMITS = [  # (a bone name's pattern, its ball joint's range in degrees), the first that matches
+    (r"fore|elbow|lowerarm", 120.0), (r"(^|[^p])leg|knee|calf|shin|lowerleg", 120.0),
+    (r"upleg|thigh|hip(?!s)", 80.0), (r"(up|upper)?arm", 90.0), (r"shoulder|clavicle|collar", 25.0),
+    (r"hand|wrist", 60.0), (r"foot|ankle", 45.0), (r"toe", 30.0), (r"spine|chest|neck|head|torso", 35.0),
+]
+DEFAULT_LIMIT = 45.0
+
+
+def default_limit(name: str) -> float:
+    lower = name.lower()
+    return next((angle for pattern, angle in LIMITS if re.search(pattern, lower)), DEFAULT_LIMIT)
+
+
+@dataclass
+class RagdollRig:
+    """The ragdoll of one character data: per body, its joint, its parent body (-1: the root's, with a free joint),
+    its bone's tip in its own frame (cm), its capsule's radius (cm) and its ball joint's range (degrees); per joint,
+    its body (-1: it rides along with its parent)."""
+
+    joints: np.ndarray
+    parent_body: np.ndarray
+    tips: np.ndarray
+    radius: np.ndarray
+    limit: np.ndarray
+    body_of: np.ndarray
+    bind_world: np.ndarray  # (J,4,4) the skeleton's bind pose: where the bodies are placed in each other's frames
+
+    @classmethod
+    def from_data(cls, data) -> RagdollRig:
+        skeleton = data.skeleton
+        parents = np.asarray(skeleton.parents)
+        world = skeleton.bind_world
+        points = np.asarray(data.mesh.positions, float)
+        height = float(np.ptp(points[:, 1])) or 1.0
+        weights = data.binding.matrix.tocsc()
+        below = np.zeros(len(parents), int)
+        for j in reversed(range(len(parents))):  # (parents come first)
+            if parents[j] >= 0:
+                below[parents[j]] += below[j] + 1
+        chosen, tips, radius = [], [], []
+        for j in range(len(parents)):
+            column = weights[:, j].toarray().ravel()
+            mine = np.flatnonzero(column >= 0.5)
+            if len(mine) < MIN_SHARE * len(points) and j != _root(parents):
+                continue
+            children = np.flatnonzero(parents == j)
+            start = world[j, :3, 3]
+            if len(children):
+                end = world[children[np.argmax(below[children])], :3, 3]
+            else:  # a leaf: on along its parent's bone, as far as its skin reaches
+                along = start - world[parents[j], :3, 3] if parents[j] >= 0 else np.array([0.0, 1.0, 0.0])
+                along = along / (np.linalg.norm(along) or 1.0)
+                reach = float(((points[mine] - start) @ along).max()) if len(mine) else 0.0
+                end = start + along * max(reach, 0.02 * height)
+            if np.linalg.norm(end - start) < 1e-6 * height:
+                continue
+            distance = _segment_distance(points[mine], start, end) if len(mine) else np.zeros(1)
+            chosen.append(j)
+            tips.append(_unscaled_inverse(world[j]) @ np.append(end, 1.0))
+            radius.append(max(float(np.percentile(distance, 75)), 0.01 * height))
+        if not chosen:
+            raise EngineError("this rig has no bone that moves skin: no ragdoll can be made of it")
+        body_of = np.full(len(parents), -1)
+        body_of[chosen] = np.arange(len(chosen))
+        parent_body = []
+        for j in chosen:
+            p = parents[j]
+            while p >= 0 and body_of[p] < 0:
+                p = parents[p]
+            parent_body.append(body_of[p] if p >= 0 else -1)
+        if sum(1 for p in parent_body if p < 0) > 1:  # several roots: all but the first hang from it
+            first = parent_body.index(-1)
+            parent_body = [first if (p < 0 and k != first) else p for k, p in enumerate(parent_body)]
+        limit = np.array([default_limit(skeleton.names[j]) for j in chosen])
+        turned = _clip_turns(data, chosen)
+        return cls(np.array(chosen), np.array(parent_body), np.array(tips)[:, :3], np.array(radius),
+                   np.maximum(limit, turned + MARGIN), body_of, world)
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+
+def _root(parents: np.ndarray) -> int:
+    return int(np.flatnonzero(parents < 0)[0])
+
+
+def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def _unscaled_inverse(m: np.ndarray) -> np.ndarray:
+    """The inverse of a joint's world matrix without its scale (the body's frame is the joint's, unscaled)."""
+    rotation = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0, keepdims=True)
+    out = np.eye(4)
+    out[:3, :3] = rotation.T
+    out[:3, 3] = -rotation.T @ m[:3, 3]
+    return out
+
+
+def _clip_turns(data, joints: list[int]) -> np.ndarray:
+    """Each joint's largest turn (degrees) from its bind rotation over every frame of the data's clips."""
+    bind = np.array([matrix_to_quat(_unscaled_inverse(data.skeleton.bind_local[j])[:3, :3].T) for j in joints])
+    out = np.zeros(len(joints))
+    for clip in data.clips:
+        q = clip.rotations[:, joints]  # (F,B,4)
+        dot = np.abs(np.einsum("fbk,bk->fb", q, bind))
+        out = np.maximum(out, np.degrees(2 * np.arccos(np.clip(dot, 0.0, 1.0))).max(axis=0))
+    return out
