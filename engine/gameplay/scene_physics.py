@@ -20,6 +20,7 @@ from engine.scene.game_object import GameObject
 
 REACH = 110.0  # cm: how far in front of the player a jab lands
 PUNCH = (0.0, 40.0, 160.0)  # cm/s a jab gives the one it knocks down: up, and along the player's facing
+NUDGE = 80.0  # cm/s backwards that ragdoll NAME gives: a character balanced on its feet falls rather than teeters
 
 
 def has_physics(spec) -> bool:
@@ -58,7 +59,7 @@ def prop_bodies(scene, props: list[dict]) -> list[GameObject]:
 
 def carry_capsule(character, radius: float, height: float) -> None:
     """The character's kinematic capsule: its controller moves it; it pushes the dynamic props."""
-    character.add_component(Collider("capsule", radius=radius, height=height))
+    character.add_component(Collider("capsule", radius=min(radius, 0.45 * height), height=height))  # (a blob: a ball)
     character.add_component(RigidBody("kinematic"))
 
 
@@ -68,8 +69,9 @@ def carry_ragdoll(character) -> Ragdoll:
 
 
 class Knockdowns(Component):
-    """On the scene's root: ``ragdoll NAME`` from the input script, and the player's jab landing (its ``jab_hit``
-    event) on the nearest character in front of it within :data:`REACH`, knock a character down."""
+    """On the scene's root: ``ragdoll NAME`` from the input script (with a nudge backwards, :data:`NUDGE`), and the
+    player's jab landing (its ``jab_hit`` event) on the nearest character in front of it within :data:`REACH`, knock
+    a character down."""
 
     def __init__(self, state, game):
         self.state, self.game = state, game
@@ -88,7 +90,9 @@ class Knockdowns(Component):
             if name not in by_name:
                 raise EngineError(f"{where}: no character named {name!r}; the log names them "
                                   f"{listed(list(by_name))}")
-            by_name[name].get_component(Ragdoll).go_limp()
+            character = by_name[name]
+            back = character.world_matrix[:3, :3] @ np.array([0.0, 0.0, -1.0])  # (a nudge: it falls, not teeters)
+            character.get_component(Ragdoll).go_limp(NUDGE * back * [1, 0, 1])
         while self.hits:
             self.hits -= 1
             self._jab()

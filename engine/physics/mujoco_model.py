@@ -44,7 +44,22 @@ def _geom(body: RigidBody, k: int, assets: list[str]) -> str:
 
 
 RAGDOLL_TYPE, RAGDOLL_AFFINITY = 2, 1  # a ragdoll's capsules meet the world and the props, not each other
-JOINT_DAMPING = 0.2  # N·m·s/rad: a limp body, not a spinning one
+SETTLE = 0.3  # seconds: each joint's damping stops its body's turning in about this time (a limp body, not a spinning one)
+DENSITY = 1000.0  # kg/m³ (MuJoCo's default: water, about a body's)
+
+
+def joint_damping(rig, b: int) -> float:
+    """Body ``b``'s joint damping (N·m·s/rad): its capsule's moment of inertia about the joint over :data:`SETTLE`, so a
+    2.7 m blob settles as soon as a 1.8 m person."""
+    r, length = rig.radius[b] * CM, float(np.linalg.norm(rig.tips[b])) * CM
+    mass = DENSITY * np.pi * r * r * (length + 4.0 * r / 3.0)
+    return max(mass * (length * length / 3.0 + r * r / 2.0) / SETTLE, 0.01)
+# a ragdoll's contacts and joint limits: stiffer than MuJoCo's defaults (0.02 s), as stiff as a 240 Hz step allows
+# (2.4 steps), so that a capsule stays out of the floor and a joint within its range to a centimetre and a degree
+STIFF_LIMIT = 'solreflimit="0.01 1" solimplimit="0.95 0.99 0.001"'
+SOFTNESS = 10.0  # degrees: a limit is soft by a few degrees, so each joint's range is declared this far inside the rig's
+# contacts from 1 cm away (a capsule falling at 5 m/s moves 2 cm a step): it lands on the floor, not in it
+STIFF = 'solref="0.01 1" solimp="0.95 0.99 0.001" margin="0.01"'
 
 
 def ragdoll_bodies(r: int, rig, world: np.ndarray) -> str:
@@ -58,10 +73,17 @@ def ragdoll_bodies(r: int, rig, world: np.ndarray) -> str:
     def body(b: int, place: str) -> str:
         tip = rig.tips[b] * CM
         geom = (f'<geom name="r{r}_g{b}" type="capsule" fromto="0 0 0 {numbers(tip)}" size="{rig.radius[b] * CM:.9g}" '
-                f'contype="{RAGDOLL_TYPE}" conaffinity="{RAGDOLL_AFFINITY}" friction="0.9 0.005 0.0001"/>')
-        joint = '<freejoint/>' if rig.parent_body[b] < 0 else (
-            f'<joint name="r{r}_j{b}" type="ball" range="0 {rig.limit[b]:.6g}" limited="true" '
-            f'damping="{JOINT_DAMPING}" armature="0.005"/>')
+                f'contype="{RAGDOLL_TYPE}" conaffinity="{RAGDOLL_AFFINITY}" friction="0.9 0.005 0.0001" {STIFF}/>')
+        if rig.parent_body[b] < 0:
+            joint = '<freejoint/>'
+        elif rig.hinge_axis[b].any():
+            joint = (f'<joint name="r{r}_j{b}" type="hinge" axis="{numbers(rig.hinge_axis[b])}" '
+                     f'range="{numbers(rig.hinge_range[b] + [SOFTNESS, -SOFTNESS])}" limited="true" '
+                     f'damping="{joint_damping(rig, b):.6g}" armature="0.005" '
+                     f'{STIFF_LIMIT}/>')
+        else:
+            joint = (f'<joint name="r{r}_j{b}" type="ball" range="0 {rig.limit[b] - SOFTNESS:.6g}" limited="true" '
+                     f'damping="{joint_damping(rig, b):.6g}" armature="0.005" {STIFF_LIMIT}/>')
         inner = "".join(body(c, _bind_place(rig, c)) for c in children.get(b, []))
         return f'<body name="r{r}_{b}" {place}>{joint}{geom}{inner}</body>'
 

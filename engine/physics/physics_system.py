@@ -51,6 +51,7 @@ class PhysicsSystem(System):
         self.ragdolls: list[Ragdoll] = []
         self.limp: list[Ragdoll] = []
         self._limp_before: dict[int, int] = {}
+        self._continued: set[int] = set()
         self._layout: tuple = ()
         self.step_dt = 1.0 / 60.0
         self.warned = False
@@ -96,6 +97,15 @@ class PhysicsSystem(System):
         mujoco.mj_forward(self.model, self.data)
         self.limp_bodies = [np.array([self.model.body(f"r{r}_{b}").id for b in range(len(doll.rig))])
                             for r, doll in enumerate(self.limp)]
+        lifted = False
+        for r, doll in enumerate(self.limp):  # a ragdoll starts out of the floor (a foot's capsule is fatter than the foot)
+            depth = -self.lowest_point(r)
+            if depth > 0 and id(doll) not in self._continued:
+                root = self.model.body(f"r{r}_{int(np.flatnonzero(doll.rig.parent_body < 0)[0])}").id
+                self.data.qpos[self.model.jnt_qposadr[self.model.body_jntadr[root]] + 1] += depth
+                lifted = True
+        if lifted:
+            mujoco.mj_forward(self.model, self.data)
         self.limp_last = [self.data.xpos[ids].copy() for ids in self.limp_bodies]
 
     def _states(self) -> tuple:
@@ -117,9 +127,9 @@ class PhysicsSystem(System):
                     before = self._limp_before[id(doll)]
                     old_joint = old_model.body_jntadr[old_model.body(f"r{before}_{b}").id]
                     oq, ov = old_model.jnt_qposadr[old_joint], old_model.jnt_dofadr[old_joint]
-                    width = 7 if rig.parent_body[b] < 0 else 4
+                    width, dofs = (7, 6) if rig.parent_body[b] < 0 else ((1, 1) if rig.hinge_axis[b].any() else (4, 3))
                     data.qpos[q:q + width] = old_data.qpos[oq:oq + width]
-                    data.qvel[v:v + width - 1] = old_data.qvel[ov:ov + width - 1]
+                    data.qvel[v:v + dofs] = old_data.qvel[ov:ov + dofs]
                     continue
                 if rig.parent_body[b] < 0:
                     data.qvel[v:v + 3] = doll.start_velocities(self.step_dt)[b] * CM
@@ -128,7 +138,14 @@ class PhysicsSystem(System):
                 bind = bind_relative(rig, b, rig.bind_world)
                 turn = bind[:3, :3].T @ now[:3, :3]
                 x, y, z, w = matrix_to_quat(turn)
-                data.qpos[q:q + 4] = (w, x, y, z)
+                if rig.hinge_axis[b].any():  # the turn about its axis (a twist or a sideways bend is let go)
+                    sign = 1.0 if w >= 0 else -1.0
+                    angle = 2 * np.arctan2(sign * np.dot((x, y, z), rig.hinge_axis[b]), abs(w))
+                    low, high = np.radians(rig.hinge_range[b])
+                    data.qpos[q] = float(np.clip(angle, low, high))
+                else:
+                    data.qpos[q:q + 4] = (w, x, y, z)
+        self._continued = {id(doll) for doll in self.limp if old_model is not None and id(doll) in self._limp_before}
         self._limp_before = {id(doll): r for r, doll in enumerate(self.limp)}
 
     def claims(self, component) -> bool:
@@ -227,6 +244,13 @@ class PhysicsSystem(System):
             body.velocity, body.spin = v[row, :3] / CM, spins[row]
 
     # -- what the log and the tests read ---------------------------------------------------------
+    def lowest_point(self, r: int) -> float:
+        """The lowest point of limp ragdoll ``r``'s capsules (metres, MuJoCo's y)."""
+        doll, ids = self.limp[r], self.limp_bodies[r]
+        xpos, xmat = self.data.xpos[ids], self.data.xmat[ids].reshape(-1, 3, 3)
+        tips = xpos + np.einsum("bij,bj->bi", xmat, doll.rig.tips * CM)
+        return float((np.minimum(xpos[:, 1], tips[:, 1]) - doll.rig.radius * CM).min())
+
     def contacts_with(self, body: RigidBody) -> int:
         """How many contacts ``body`` has now."""
         geom = self.model.geom(f"g{self.bodies.index(body)}").id

@@ -19,7 +19,8 @@ from engine.physics.ragdoll_rig import RagdollRig
 from engine.scene.component import Component, structure_changed
 
 STATES = ("animated", "ragdoll", "getting_up")
-REST_SPEED = 15.0  # cm/s: below it, every body, for REST_TIME, and the ragdoll is at rest
+REST_SPEED = 15.0  # cm/s for a 1.8 m character (in proportion to its height): every body below it for REST_TIME,
+# and the ragdoll is at rest
 REST_TIME = 0.4
 LONGEST = 4.0  # seconds limp at most
 RIGS: dict[int, RagdollRig] = {}  # by id of a character's data: its instances share one rig
@@ -43,9 +44,11 @@ class Ragdoll(Component):
         self._off: list = []
         self._resume: str | None = None
         self.world: np.ndarray | None = None  # the joints' world matrices at the moment it went limp
+        self.size = 1.0  # its height / 1.8 m
 
     def on_attach(self, owner) -> None:
         self.rig = rig_of(owner.data)
+        self.size = float(np.ptp(owner.data.mesh.positions[:, 1])) / 180.0 or 1.0
 
     # -- going limp and getting up ----------------------------------------------------------------
     def go_limp(self, push=(0.0, 0.0, 0.0)) -> bool:
@@ -107,7 +110,7 @@ class Ragdoll(Component):
         up. Getting up: animated again once the crossfade is over."""
         if self.state == "ragdoll":
             self.limp_time += dt
-            self.still_time = self.still_time + dt if speeds.max(initial=0.0) < REST_SPEED else 0.0
+            self.still_time = self.still_time + dt if speeds.max(initial=0.0) < REST_SPEED * self.size else 0.0
             if self.still_time >= REST_TIME or self.limp_time >= LONGEST:
                 self.stand_up()
         elif self.state == "getting_up":

@@ -22,11 +22,14 @@ from engine.maths import matrix_to_quat
 MIN_SHARE = 0.004  # of the mesh's vertices, for a joint to get a body
 MARGIN = 5.0  # degrees past the clips' largest turn
 LIMITS = [  # (a bone name's pattern, its ball joint's range in degrees), the first that matches
-    (r"fore|elbow|lowerarm", 120.0), (r"(^|[^p])leg|knee|calf|shin|lowerleg", 120.0),
-    (r"upleg|thigh|hip(?!s)", 80.0), (r"(up|upper)?arm", 90.0), (r"shoulder|clavicle|collar", 25.0),
-    (r"hand|wrist", 60.0), (r"foot|ankle", 45.0), (r"toe", 30.0), (r"spine|chest|neck|head|torso", 35.0),
+    (r"upleg|thigh|hip(?!s)", 70.0), (r"(up|upper)?arm", 80.0), (r"shoulder|clavicle|collar", 20.0),
+    (r"hand|wrist", 50.0), (r"foot|ankle", 35.0), (r"toe", 25.0), (r"neck|head", 30.0),
+    (r"spine|chest|torso", 20.0),
 ]
-DEFAULT_LIMIT = 45.0
+DEFAULT_LIMIT = 40.0
+HINGES = r"fore|elbow|lowerarm|(^|[^p])leg|knee|calf|shin|lowerleg"  # bent one way about one axis
+FLEX = 130.0  # degrees a hinge bends at most (the clips' own bend, if more, plus HINGE_MARGIN)
+HINGE_MARGIN = 15.0
 
 
 def default_limit(name: str) -> float:
@@ -47,6 +50,8 @@ class RagdollRig:
     limit: np.ndarray
     body_of: np.ndarray
     bind_world: np.ndarray  # (J,4,4) the skeleton's bind pose: where the bodies are placed in each other's frames
+    hinge_axis: np.ndarray = None  # (B,3) a hinge's axis in its body's frame; zeros: a ball joint
+    hinge_range: np.ndarray = None  # (B,2) a hinge's range, degrees from the bind pose
 
     @classmethod
     def from_data(cls, data) -> RagdollRig:
@@ -96,8 +101,14 @@ class RagdollRig:
             parent_body = [first if (p < 0 and k != first) else p for k, p in enumerate(parent_body)]
         limit = np.array([default_limit(skeleton.names[j]) for j in chosen])
         turned = _clip_turns(data, chosen)
+        axes, ranges = np.zeros((len(chosen), 3)), np.zeros((len(chosen), 2))
+        for b, j in enumerate(chosen):
+            if parent_body[b] >= 0 and re.search(HINGES, skeleton.names[j].lower()):
+                found = _hinge(data, j)
+                if found is not None:
+                    axes[b], ranges[b] = found
         return cls(np.array(chosen), np.array(parent_body), np.array(tips)[:, :3], np.array(radius),
-                   np.maximum(limit, turned + MARGIN), body_of, world)
+                   np.maximum(limit, turned + MARGIN), body_of, world, axes, ranges)
 
     def __len__(self) -> int:
         return len(self.joints)
@@ -120,6 +131,35 @@ def _unscaled_inverse(m: np.ndarray) -> np.ndarray:
     out[:3, :3] = rotation.T
     out[:3, 3] = -rotation.T @ m[:3, 3]
     return out
+
+
+def _relative_turns(data, joint: int) -> np.ndarray:
+    """(F,3) the joint's rotation from its bind rotation at every frame of the data's clips, as rotation vectors in
+    its own frame (radians)."""
+    from engine.maths import quat_multiply
+    bind = matrix_to_quat(_unscaled_inverse(data.skeleton.bind_local[joint])[:3, :3].T)
+    inverse = bind * np.array([-1.0, -1.0, -1.0, 1.0])
+    q = np.concatenate([c.rotations[:, joint] for c in data.clips]) if data.clips else np.zeros((0, 4))
+    rel = quat_multiply(np.broadcast_to(inverse, q.shape), q) if len(q) else q
+    rel = np.where(rel[:, 3:4] < 0, -rel, rel)
+    angle = 2 * np.arccos(np.clip(rel[:, 3], -1.0, 1.0))
+    sin = np.sqrt(np.maximum(1 - rel[:, 3] ** 2, 1e-12))
+    return rel[:, :3] / sin[:, None] * angle[:, None]
+
+
+def _hinge(data, joint: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """A knee's or an elbow's hinge from the clips: the axis they turn it most about, the side they bend it to; the
+    range from a little past straight to :data:`FLEX` (or the clips' own bend and a margin). None when the clips
+    hardly bend it (a ball joint then)."""
+    turns = _relative_turns(data, joint)
+    if not len(turns) or np.linalg.norm(turns, axis=1).max() < np.radians(10.0):
+        return None
+    axis = np.linalg.svd(turns, full_matrices=False)[2][0]
+    angles = np.degrees(turns @ axis)
+    if abs(angles.max()) < abs(angles.min()):  # (the bend positive)
+        axis, angles = -axis, -angles
+    low, high = min(float(angles.min()), 0.0) - 5.0, max(float(angles.max()) + HINGE_MARGIN, FLEX)
+    return axis, np.array([low, high])
 
 
 def _clip_turns(data, joints: list[int]) -> np.ndarray:
