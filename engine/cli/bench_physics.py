@@ -3,8 +3,8 @@
 1. MuJoCo and Bullet (``pybullet``) on the same bodies, in the same run: 20 boxes of 40 cm (5 kg) in four stacks of
    five on the ground and 8 upright capsules, stepped at 240 Hz, four steps a 60 Hz frame, for 5 s: milliseconds a
    frame (median of the frames) and how far the stacked boxes drift (a stable solver leaves them standing).
-2. The sample scene with its NPCs (8 by default) and 20 dynamic boxes dropped among them: the physics system's
-   milliseconds a frame (median), from the scene's profile.
+2. The sample scene with 8 NPCs and 20 dynamic boxes dropped among them: the physics system's milliseconds a frame
+   (median), from the scene's profile, with the NPCs walking, and with all 8 knocked down at once (8 ragdolls).
 """
 
 from __future__ import annotations
@@ -87,9 +87,10 @@ ring = [250, 400]
 """
 
 
-def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 240) -> float:
+def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 120, ragdolls: bool = True) -> float:
     """The physics system's median milliseconds a frame in the sample scene with ``npcs`` NPCs and ``boxes`` boxes
-    dropped among them (the player walking)."""
+    dropped among them (the player walking), every NPC knocked down at once when ``ragdolls`` (the frames while they
+    fall and lie)."""
     from engine.gameplay.frame_budget import step_frame
     from engine.gameplay.input import parse_script
     from engine.gameplay.playable import build_scene
@@ -100,7 +101,10 @@ def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 240) -> float
     with tempfile.TemporaryDirectory(prefix="physics_scene_") as folder:
         path = Path(folder) / "scene.toml"
         path.write_text(text)
-        game = build_scene(path, script=parse_script("hold W 10"))
+        knock = "".join(f"ragdoll {npc}; " for npc in [f"npc{k}" for k in range(npcs)]) if ragdolls else ""
+        game = build_scene(path, script=parse_script(f"wait 0.1; {knock}hold W 10"))
+    for _ in range(8):  # (the knock-down, and the model made with the ragdolls in it)
+        step_frame(game)
     physics = [step_frame(game)["physics"] for _ in range(frames)]
     return float(np.median(physics))
 
@@ -119,8 +123,9 @@ def run_physics() -> dict:
             continue
         ms, drift = results[name]
         print(f"{label:<10} | {ms:>12.3f} | {drift:>15.2f}")
-    scene_ms = scene_physics_ms()
-    results["scene_ms"] = scene_ms
-    print(f"\nthe sample scene, 8 NPCs walking and 20 dynamic boxes dropped among them: physics {scene_ms:.3f} ms a frame "
-          "(median of 240)\n")
+    walking, falling = scene_physics_ms(ragdolls=False), scene_physics_ms()
+    results["scene_ms"], results["ragdolls_ms"] = walking, falling
+    print("\nthe sample scene with 8 NPCs and 20 dynamic boxes dropped among them, physics ms a frame (median of 120):")
+    print(f"  the NPCs walking (kinematic capsules): {walking:.3f}")
+    print(f"  all 8 knocked down at once (8 ragdolls falling and lying): {falling:.3f}\n")
     return results

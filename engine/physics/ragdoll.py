@@ -12,9 +12,10 @@ foot IK, looks, its Animator, its capsule) are off.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from engine.animation.clip import AnimationClip
-from engine.maths import invert_affine, matrix_to_quat
+from engine.maths import invert_affine
 from engine.physics.ragdoll_rig import RagdollRig
 from engine.scene.component import Component, structure_changed
 
@@ -24,6 +25,44 @@ REST_SPEED = 15.0  # cm/s for a 1.8 m character (in proportion to its height): e
 REST_TIME = 0.4
 LONGEST = 4.0  # seconds limp at most
 RIGS: dict[int, RagdollRig] = {}  # by id of a character's data: its instances share one rig
+
+
+@njit(cache=True)
+def world_to_local(world, parents, root, out):  # pragma: no cover - compiled
+    """``out`` (J,7): each joint's translation and rotation quaternion (x, y, z, w; w >= 0) in its parent's frame (the
+    root's for a root joint), the joints' and the parents' scale taken out of the rotation."""
+    for j in range(world.shape[0]):
+        p = parents[j]
+        above = root if p < 0 else world[p]
+        a = np.empty((3, 3))
+        c = np.empty((3, 3))
+        for k in range(3):  # unit columns: rotations
+            na = np.sqrt(above[0, k] ** 2 + above[1, k] ** 2 + above[2, k] ** 2)
+            nc = np.sqrt(world[j, 0, k] ** 2 + world[j, 1, k] ** 2 + world[j, 2, k] ** 2)
+            for i in range(3):
+                a[i, k] = above[i, k] / na
+                c[i, k] = world[j, i, k] / nc
+        inverse = np.linalg.inv(above[:3, :3])
+        d = world[j, :3, 3] - above[:3, 3]
+        for i in range(3):
+            out[j, i] = inverse[i, 0] * d[0] + inverse[i, 1] * d[1] + inverse[i, 2] * d[2]
+        m = a.T @ c  # the local rotation
+        trace = m[0, 0] + m[1, 1] + m[2, 2]
+        if trace > 0:
+            s = np.sqrt(trace + 1.0) * 2
+            x, y, z, w = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
+        elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+            s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+            x, y, z, w = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
+        elif m[1, 1] > m[2, 2]:
+            s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+            x, y, z, w = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
+        else:
+            s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+            x, y, z, w = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
+        norm = np.sqrt(x * x + y * y + z * z + w * w)
+        sign = 1.0 if w >= 0 else -1.0
+        out[j, 3], out[j, 4], out[j, 5], out[j, 6] = sign * x / norm, sign * y / norm, sign * z / norm, sign * w / norm
 
 
 def rig_of(data) -> RagdollRig:
@@ -64,6 +103,10 @@ class Ragdoll(Component):
                      if c is not self and c.enabled]
         for component in self._off:
             component.enabled = False
+        parents = self._parents = np.asarray(character.skeleton.parents)
+        self._scales = np.linalg.norm(self.world[:, :3, :3], axis=1)
+        self._riders = [j for j in range(len(parents)) if self.rig.body_of[j] < 0 and parents[j] >= 0]
+        self._ride = {j: invert_affine(self.world[parents[j]]) @ self.world[j] for j in self._riders}
         self.state, self.limp_time, self.still_time = "ragdoll", 0.0, 0.0
         structure_changed()
         return True
@@ -82,28 +125,27 @@ class Ragdoll(Component):
         self.previous = self.owner.joint_world_matrices().copy()
 
     def write_pose(self, body_world: np.ndarray) -> None:
-        """The bodies' world matrices (B,4,4, cm) into the character's pose: each joint with a body takes its body's,
-        the others ride along with their parents as they were when it went limp."""
+        """The bodies' world matrices (B,4,4, cm) into the character's pose: each joint with a body takes its body's
+        (with the joint's own scale), the others ride along with their parents as they were when it went limp."""
         character = self.owner
         rig, pose = self.rig, character.pose
-        parents = character.skeleton.parents
         world = self.world.copy()
-        for j in range(len(parents)):
-            b = rig.body_of[j]
-            if b >= 0:
-                scale = np.linalg.norm(self.world[j, :3, :3], axis=0)
-                world[j] = body_world[b]
-                world[j, :3, :3] = body_world[b, :3, :3] * scale
-            elif parents[j] >= 0:
-                world[j] = world[parents[j]] @ (invert_affine(self.world[parents[j]]) @ self.world[j])
-        root = character.world_matrix
-        for j in range(len(parents)):
-            local = invert_affine(world[parents[j]] if parents[j] >= 0 else root) @ world[j]
-            turn = local[:3, :3] / np.linalg.norm(local[:3, :3], axis=0, keepdims=True)
-            pose.translations[j] = local[:3, 3]
-            pose.rotations[j] = matrix_to_quat(turn)
+        has = rig.body_of >= 0
+        world[has] = body_world[rig.body_of[has]]
+        world[has, :3, :3] *= self._scales[has][:, None, :]
+        for j in self._riders:  # (parents first)
+            world[j] = world[self._parents[j]] @ self._ride[j]
+        self.locals_into(world, pose.translations, pose.rotations)
         pose.dirty = True
         character._invalidate_attachments()
+
+    def locals_into(self, world: np.ndarray, translations: np.ndarray, rotations: np.ndarray) -> None:
+        """Every joint's local translation and rotation (scale out) of joint world matrices ``world`` (J,4,4), in one
+        compiled pass (:func:`world_to_local`)."""
+        out = np.empty((len(world), 7))
+        world_to_local(np.ascontiguousarray(world), self._parents, np.ascontiguousarray(self.owner.world_matrix), out)
+        translations[:] = out[:, :3]
+        rotations[:] = out[:, 3:]
 
     def after_step(self, dt: float, speeds: np.ndarray) -> None:
         """Limp: at rest (every body slower than :data:`REST_SPEED` for :data:`REST_TIME`), or limp too long, it gets
@@ -126,12 +168,9 @@ class Ragdoll(Component):
         hips = world[self.rig.joints[0], :3, 3]
         character.position = np.array([hips[0], character.position[1], hips[2]])
         root = character.world_matrix
-        parents = character.skeleton.parents
+        parents = self._parents
         t, q = np.zeros((len(parents), 3)), np.zeros((len(parents), 4))
-        for j in range(len(parents)):
-            local = invert_affine(world[parents[j]] if parents[j] >= 0 else root) @ world[j]
-            t[j] = local[:3, 3]
-            q[j] = matrix_to_quat(local[:3, :3] / np.linalg.norm(local[:3, :3], axis=0, keepdims=True))
+        self.locals_into(world, t, q)
         scales = np.linalg.norm(world[:, :3, :3], axis=1).mean(axis=1) / \
             np.linalg.norm(root[:3, :3], axis=0).mean()
         pose_clip = AnimationClip("lying", 30.0, t[None], q[None], scales[None], list(character.skeleton.names))
