@@ -164,3 +164,26 @@ def test_the_weights_comparison_prints_the_engine_and_blender_beside_it(capsys, 
         assert rows[0]["blender"]["vertices"] > 0 and "| blender |" in table
     else:
         assert "not here (apt-get install blender)" in table
+
+
+@pytest.mark.slow
+def test_the_physics_benchmark_prints_both_engines_and_the_scene_and_sees_a_slower_step(capsys, monkeypatch):
+    import time
+
+    import mujoco
+
+    from engine.cli import bench_physics
+    plain = bench_physics.run_physics()
+    table = capsys.readouterr().out
+    assert "MuJoCo     |" in table and "8 ragdolls falling" in table
+    assert plain["mujoco"][1] < 1.0 and 0 < plain["scene_ms"] < plain["ragdolls_ms"]  # (stacks stand; limp costs more)
+    if plain["bullet"] is not None:
+        assert "Bullet     |" in table and plain["bullet"][0] > 0
+    step = mujoco.mj_step
+
+    def slowed(*args, **kw):
+        time.sleep(0.002)
+        return step(*args, **kw)
+
+    monkeypatch.setattr(mujoco, "mj_step", slowed)
+    assert bench_physics.scene_physics_ms(frames=20, ragdolls=False) > plain["scene_ms"] + 1.5
