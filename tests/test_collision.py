@@ -110,14 +110,14 @@ def test_a_step_is_climbed_a_wall_is_not_and_a_steep_ramp_is_a_wall(tmp_path):
     assert world.shapes[2].slope > world.max_slope
 
 
-def circling_among_npcs(seconds: float = 60.0) -> dict:
+def circling_among_npcs(seconds: float = 60.0, scene=SAMPLE_SCENE) -> dict:
     """The player walking and running rings among the sample scene's 8 NPCs: the worst capsule overlap, the
     deepest reach into a prop and the eye's nearest approach to a capsule or a box (cm), and how far they went."""
     circle = "; ".join(f"run-to {x:.0f} {z:.0f} 12" if k % 3 == 2 else f"walk-to {x:.0f} {z:.0f} 12"
                        for k, (x, z) in enumerate(
                            (420 * np.cos(a), 420 * np.sin(a)) for a in np.linspace(0, 8 * np.pi, 17)[1:]))
-    game, records = run(SAMPLE_SCENE, circle, seconds)
-    props = records[0]["props"]
+    game, records = run(scene, circle, seconds)
+    props = [p for p in records[0]["props"] if "min" in p and p.get("kind", "box") == "box"]  # (walls)
     out = {"pair": 0.0, "prop": 0.0, "eye": np.inf, "records": records}
     for r in records:
         capsules = [(np.array(r["player"]["position"]), r["player"]["radius"], r["player"]["height"])] + \
@@ -151,6 +151,18 @@ def test_eight_npcs_and_the_player_circling_for_60_s_never_overlap_nor_enter_pro
     assert figures["eye"] > 0  # never inside a capsule, a box or the floor
     assert figures["travelled"] > 1500  # it really went round, among them
     assert figures["npcs_moved"] >= 4  # and they wandered
+
+
+@pytest.mark.slow
+def test_with_physics_on_the_same_scene_the_collision_checks_still_hold(tmp_path):
+    """The sample scene with physics (every prop a static body, every character a kinematic capsule and a ragdoll):
+    the characters still never overlap, never enter a prop, and the eye stays outside, for 60 s."""
+    scene = tmp_path / "physics.toml"
+    scene.write_text(SAMPLE_SCENE.read_text() + "\n[physics]\ngravity = [0, -981, 0]\n")
+    figures = circling_among_npcs(60.0, scene)
+    assert figures["records"][-1]["player"]["physics"] == "animated"
+    assert figures["pair"] <= 2.0 and figures["prop"] <= 1.0, (figures["pair"], figures["prop"])
+    assert figures["eye"] > 0 and figures["travelled"] > 1500 and figures["npcs_moved"] >= 4
 
 
 def test_npcs_pick_reachable_goals_and_give_up_when_blocked():

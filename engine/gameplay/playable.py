@@ -457,10 +457,10 @@ def frame_record(game: Playable, first: bool = False) -> dict:
         shapes = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
         if game.physics is None:
             record["props"] = shapes
-        else:  # (the static ones' boxes beside their kinds)
-            static = iter(shapes)
-            for entry in record["props"]:
+        else:  # (the static ones' boxes beside their kinds, the steps' and ramps' too)
+            for entry, prop in zip(record["props"], game.props, strict=True):
                 if entry["kind"] != "dynamic":
-                    entry.update(next(static))
+                    box = Shape.of(entry["kind"], prop["center"], prop["size"]).record()
+                    entry.update({"min": box["min"], "max": box["max"]})
         record["ground"] = [x.record() for x in game.world.ground_shapes()]
     return record
