@@ -104,8 +104,9 @@ class WanderingController(CharacterController):
         self.greet_wait -= dt
         if self.greet is not None and self.greet_wait <= 0 and self.animator is not None and \
                 np.linalg.norm((self.greet.world_position - here)[[0, 2]]) < GREET:
-            self.animator.trigger("upper", "wave")
-            self.waves += 1
+            if self.animator.find_layer("upper") is not None and "wave" in self.animator.clips:  # (a rig without
+                self.animator.trigger("upper", "wave")  # an upper body layer, or a wave, only stops to greet)
+                self.waves += 1
             self.greet_wait, self.goal, self.wait = GREET_EVERY, None, float(self.rng.uniform(1.5, 3.0))
         if self.goal is not None and np.linalg.norm((self.goal - here) * [1, 0, 1]) < ARRIVE:
             self.goal, self.wait = None, float(self.rng.uniform(1.0, 4.0))

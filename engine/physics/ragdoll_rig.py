@@ -69,7 +69,7 @@ class RagdollRig:
         for j in range(len(parents)):
             column = weights[:, j].toarray().ravel()
             mine = np.flatnonzero(column >= 0.5)
-            if len(mine) < MIN_SHARE * len(points) and j != _root(parents):
+            if len(mine) < MIN_SHARE * len(points):
                 continue
             children = np.flatnonzero(parents == j)
             start = world[j, :3, 3]
@@ -96,9 +96,17 @@ class RagdollRig:
             while p >= 0 and body_of[p] < 0:
                 p = parents[p]
             parent_body.append(body_of[p] if p >= 0 else -1)
-        if sum(1 for p in parent_body if p < 0) > 1:  # several roots: all but the first hang from it
-            first = parent_body.index(-1)
-            parent_body = [first if (p < 0 and k != first) else p for k, p in enumerate(parent_body)]
+        tops = [k for k, p in enumerate(parent_body) if p < 0]
+        if len(tops) > 1:  # several: the one with the most bodies below it is the root, the others hang from it
+            below_body = [sum(1 for other in chosen if _above(parents, chosen[k], other)) for k in tops]
+            root = tops[int(np.argmax(below_body))]
+            parent_body = [root if (p < 0 and k != root) else p for k, p in enumerate(parent_body)]
+        order = _parents_first(parent_body)  # (the root first: MuJoCo nests the bodies from it)
+        chosen, tips, radius = [chosen[k] for k in order], [tips[k] for k in order], [radius[k] for k in order]
+        renumber = {old: new for new, old in enumerate(order)}
+        parent_body = [renumber[parent_body[k]] if parent_body[k] >= 0 else -1 for k in order]
+        body_of = np.full(len(parents), -1)
+        body_of[chosen] = np.arange(len(chosen))
         limit = np.array([default_limit(skeleton.names[j]) for j in chosen])
         turned = _clip_turns(data, chosen)
         axes, ranges = np.zeros((len(chosen), 3)), np.zeros((len(chosen), 2))
@@ -114,8 +122,25 @@ class RagdollRig:
         return len(self.joints)
 
 
-def _root(parents: np.ndarray) -> int:
-    return int(np.flatnonzero(parents < 0)[0])
+def _above(parents: np.ndarray, joint: int, other: int) -> bool:
+    """Whether ``joint`` is an ancestor of ``other``."""
+    p = parents[other]
+    while p >= 0:
+        if p == joint:
+            return True
+        p = parents[p]
+    return False
+
+
+def _parents_first(parent_body: list[int]) -> list[int]:
+    """The bodies in an order where each comes after its parent (the root first)."""
+    order, placed = [], set()
+    while len(order) < len(parent_body):
+        for k, p in enumerate(parent_body):
+            if k not in placed and (p < 0 or p in placed):
+                order.append(k)
+                placed.add(k)
+    return order
 
 
 def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
