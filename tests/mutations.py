@@ -43,7 +43,7 @@ MUTATIONS = (
              "        compute_weights(points, faces, skeleton)\n        start = time.perf_counter()",
              ("tests/test_bench_instruments.py",)),
     Mutation("a scene file's prop ignored", "engine/gameplay/playable.py",
-             'for p in game.props],', 'for p in game.props[1:]],',
+             'p["size"]) for p in game.props\n', 'p["size"]) for p in game.props[1:]\n',
              ("tests/test_collision.py", "tests/test_scene_file.py")),
 )
 
