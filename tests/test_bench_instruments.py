@@ -187,3 +187,18 @@ def test_the_physics_benchmark_prints_both_engines_and_the_scene_and_sees_a_slow
 
     monkeypatch.setattr(mujoco, "mj_step", slowed)
     assert bench_physics.scene_physics_ms(frames=20, ragdolls=False) > plain["scene_ms"] + 1.5
+
+
+def test_the_first_run_table_times_the_first_word_and_the_end_of_each_command(capsys, tmp_path):
+    import sys
+
+    from engine.cli.bench_first_run import commands, run_first_runs
+    late = [sys.executable, "-c", "import time; time.sleep(0.6); print('late', flush=True); time.sleep(0.4)"]
+    table = commands(tmp_path)
+    assert set(table) >= {"convert (glTF)", "pose", "validate", "export", "retarget", "weights"}
+    rows = run_first_runs({"retarget": table["retarget"], "a late word": late})
+    printed = capsys.readouterr().out
+    assert "| first line s |" in printed and "a late word" in printed
+    assert rows["retarget"]["code"] == 0 and rows["retarget"]["first_line"].startswith("retargeted")
+    assert 0.6 <= rows["a late word"]["first_line_s"] < rows["a late word"]["total_s"]
+    assert rows["a late word"]["total_s"] >= 1.0 and rows["a late word"]["first_line"] == "late"

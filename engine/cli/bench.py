@@ -31,10 +31,11 @@ def add_parser(sub) -> None:
     p.add_argument("--sizes", type=int, nargs="+", default=[2500, 5000, 100_000],
                    help="with --only skinning: the synthetic meshes' vertex counts")
     p.add_argument("--repeat", type=int, default=20, help="frames timed per path (the naive loop runs once)")
-    p.add_argument("--only", choices=["skinning", "obj", "render", "weights", "morphs", "physics"], action="append",
+    p.add_argument("--only", choices=["skinning", "obj", "render", "weights", "morphs", "physics", "first-run"],
+                   action="append",
                    help="run only these tables (default: skinning, obj and render; weights: automatic weights' time; "
                         "morphs: what 50 active morph targets cost a frame; physics: MuJoCo beside Bullet, and a "
-                        "scene's physics)")
+                        "scene's physics; first-run: each one-off command's first run after an install)")
     p.add_argument("--morph-counts", type=int, nargs="+", default=[10, 50],
                    help="with --only morphs: the numbers of active morph targets")
     p.add_argument("--obj-triangles", type=int, default=500_000, help="size of the generated OBJ to load")
@@ -144,6 +145,9 @@ def run(args) -> int:
     if "weights" in tables:
         from engine.cli.bench_weights import run_weights
         run_weights()
+    if "first-run" in tables:
+        from engine.cli.bench_first_run import run_first_runs
+        run_first_runs()
     if "physics" in tables:
         from engine.cli.bench_physics import run_physics
         run_physics()
