@@ -79,9 +79,11 @@ def measure(character: ConvertedCharacter, written_files: dict[str, object]) -> 
 
 
 def _skinned(character, clip: int, frame: int) -> np.ndarray:
-    """The character's skinned positions (per GPU vertex) at a whole frame of a clip, by the palette path."""
+    """The character's skinned positions (per GPU vertex) at a whole frame of a clip, by the lab's tree path (plain
+    numpy: a file converted once does not wait for the palette blend to compile)."""
     if character.animator.clip_index != clip:
         character.animator.set_clip(clip)
     character.animator.seek(frame)
-    character.skin_palette()
+    character.skinning_path = "tree"
+    character.draw()
     return character.vertices[:, :3].astype(np.float64)
