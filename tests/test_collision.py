@@ -352,8 +352,15 @@ if __name__ == "__main__":  # the README's table of measured figures: python -m 
     folder = Path(tempfile.mkdtemp())
     for name in ("a", "b"):
         (folder / name).mkdir()
+    import sys
+
+    def stage(text: str) -> None:  # (a word before each part: the whole run takes a minute or two)
+        print(f"measuring: {text}", file=sys.stderr, flush=True)
+    stage("the player held against a box for 2 s")
     _, _, wall = pushed_into_a_wall(folder / "a")
+    stage("the player pushed at 45° into a wall")
     overlap, _, along, walk = slid_along_a_wall(folder / "b")
+    stage("60 s of game time among 8 NPCs (the longest part)")
     crowd = circling_among_npcs(60.0)
     rows = [("held against a box for 2 s: deepest overlap", f"{wall:.2f} cm", "≤ 1 cm"),
             ("pushed at 45° into a wall: deepest overlap; speed along it", f"{overlap:.2f} cm; {along:.0f} cm/s "
@@ -363,11 +370,13 @@ if __name__ == "__main__":  # the README's table of measured figures: python -m 
             ("60 s among 8 NPCs: the eye's nearest approach to a capsule, a box or the floor", f"{crowd['eye']:.1f} cm",
              "> 0 (outside)")]
     for keys in ("walk-to", "run-to"):
+        stage(f"over the ramp and the steps ({keys})")
         (folder / keys).mkdir()
         hill = over_the_hill(folder / keys, keys)
         gait = "walking" if keys == "walk-to" else "running"
         rows.append((f"15° ramp, 20 cm steps, {gait}: planted ankle's height error; its drift",
                      f"{hill['height']:.3f} cm; {hill['skate']:.3f} cm", "< 1 cm; < 2 cm"))
+    stage("the sample scene's update, 360 steps")
     game = build_scene(SAMPLE_SCENE, script=parse_script("hold W 3; hold A 3"))
     start = time.perf_counter()
     for _ in range(360):
