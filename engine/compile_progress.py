@@ -21,10 +21,10 @@ def announce_compiles(stream=None) -> None:
     """Say on ``stream`` (standard error) what numba compiles and for how long, from now on in this process: on a
     terminal, or wherever ``SKINNING_COMPILE_NOTICE=1`` asks (a pipe read by a program keeps its lines as they
     were)."""
-    import os
+    from engine.progress import wanted
     global _installed
     out = stream or sys.stderr
-    if _installed or not (os.environ.get("SKINNING_COMPILE_NOTICE") == "1" or getattr(out, "isatty", lambda: False)()):
+    if _installed or not wanted(out):
         return
     from numba.core import event
 

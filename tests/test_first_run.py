@@ -60,3 +60,19 @@ def test_the_warm_up_compiles_the_dual_quaternion_kernels_in_its_thread():
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["None", "True", "kernel", "warm-up"]
+
+
+def test_convert_says_what_it_reads_and_what_it_measures_where_notices_are_wanted(tmp_path):
+    from engine.convert.gltf_writer import export_glb
+    from engine.skinning.sample import load_sample
+    glb = export_glb(load_sample().data, tmp_path / "guy.glb", "guy")
+    said = {}
+    for notices in ("1", ""):
+        env = {**os.environ, "SKINNING_COMPILE_NOTICE": notices}
+        run = subprocess.run([sys.executable, "-m", "engine", "convert", str(glb), "--out", str(tmp_path / f"out{notices}")],
+                             capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+        assert run.returncode == 0, run.stderr
+        said[notices] = [line for line in run.stderr.splitlines() if not line.startswith(("compiling", "  "))]
+    assert said["1"][:2] == [f"reading {glb} (glTF)", "measuring the written files against the file's own pose (247 "
+                                                       "frames)"]
+    assert said[""] == []  # (a pipe read by a program: its output as it was)

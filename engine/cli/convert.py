@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    from engine.progress import say
+    say(f"reading {args.model} ({'FBX: ufbx, in a child process' if is_fbx(args.model) else 'glTF'})")
     if is_fbx(args.model):
         from engine.convert.fbx import convert_fbx_file
         written = convert_fbx_file(args.model, args.out, clips=args.clip, fps=args.fps,

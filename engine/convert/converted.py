@@ -88,6 +88,9 @@ def write_character(character: ConvertedCharacter, out: str | Path, source: str,
         for clip, htr in character.clips.items():
             write_htr(htr, stage / f"{character.name}_{clip}.htr")
         written = _read_back(stage.path, stage.asked)
+        from engine.progress import say
+        frames = sum(h.num_frames for h in character.clips.values())
+        say(f"measuring the written files against the file's own pose ({frames} frames)")
         approximation = measure(character, written)
         if approximation is not None:
             line = approximation.line(direct or f"the engine's direct path for {source}")
