@@ -59,10 +59,13 @@ def run(args) -> int:
     from engine.formats.htr import write_htr
     if args.out.suffix.lower() != ".htr":
         raise EngineError(f"{args.out}: --out is an .htr file")
+    from engine.progress import say
+    say(f"reading {args.clip} and {args.to}")
     source, clips = load_rig(args.clip, args.fps)
     target, _ = load_rig(args.to, args.fps)
     mapping = read_map(args.map) if args.map is not None else None
     clip = pick(clips, args.name, args.clip)
+    say(f"retargeting {clip.num_frames} frames of {clip.name!r} onto {len(target)} joints")
     out, joints = retarget(clip, source, target, mapping, keep_feet=args.keep_feet, name=args.out.stem)
     print(joints.line())
     if args.verbose:
