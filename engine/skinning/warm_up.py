@@ -1,7 +1,8 @@
 """The skinning kernels a key may ask for, compiled before it is pressed: in a background thread from the start.
 
 The first time a machine skins with dual quaternions numba compiles their kernels, which took about 12 s on a
-2-core machine: done in the frame loop, the window froze. :class:`KernelWarmUp` compiles them on a small tube
+2-core machine: done in the frame loop, the window froze. So are the morph pass and a ragdoll's pose kernel (a
+character's first morph weight, the first knock-down), a second or two each. :class:`KernelWarmUp` compiles them on a small tube
 character (the same array layouts as any character's, so the same compiled signatures) while the window runs;
 ``ready`` tells when a switch can be made at once. (The compiler's heavy part runs in LLVM, outside Python's
 lock, so the frames go on meanwhile.)
@@ -36,10 +37,24 @@ class KernelWarmUp:
                 for path in PATHS:
                     character.skinning_method, character.skinning_path = method, path
                     character.draw()
+            _other_kernels()
         except Exception as exc:  # noqa: BLE001 - a warm-up that fails leaves the first use to compile
             self.error = f"{type(exc).__name__}: {exc}"
         finally:
             self.ready.set()
+
+
+def _other_kernels() -> None:
+    """The kernels a game may first need mid-play: the morph pass (a character's first morph weight) and a ragdoll's
+    pose from its bodies (the first knock-down), each called once on arrays of their real layouts."""
+    import numpy as np
+
+    from engine.physics.ragdoll import world_to_local
+    from engine.skinning.morphs import add_morphs
+    columns = np.zeros((6, 4), np.float32)
+    add_morphs(columns, np.array([0, 1], np.int64), np.zeros(1, np.uint32), np.zeros((6, 1), np.float32),
+               np.array([0], np.int64), np.array([1.0]), np.empty_like(columns))
+    world_to_local(np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4), np.empty((2, 7)))
 
 
 class PendingSwitch:
