@@ -199,6 +199,6 @@ def test_the_first_run_table_times_the_first_word_and_the_end_of_each_command(ca
     rows = run_first_runs({"retarget": table["retarget"], "a late word": late})
     printed = capsys.readouterr().out
     assert "| first line s |" in printed and "a late word" in printed
-    assert rows["retarget"]["code"] == 0 and rows["retarget"]["first_line"].startswith("retargeted")
+    assert rows["retarget"]["code"] == 0 and rows["retarget"]["first_line"].startswith("reading ")  # (its notice)
     assert 0.6 <= rows["a late word"]["first_line_s"] < rows["a late word"]["total_s"]
     assert rows["a late word"]["total_s"] >= 1.0 and rows["a late word"]["first_line"] == "late"
