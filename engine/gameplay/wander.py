@@ -98,21 +98,24 @@ class WanderingController(CharacterController):
         steer /= max(float(np.linalg.norm(steer)), 1e-9)
         return steer * self.walk_speed * min(1.0, distance / 60.0 + 0.3)
 
+    def _wave(self) -> None:
+        """Wave on the upper-body layer (a rig without that layer, or without a wave, only stops)."""
+        if self.animator.find_layer("upper") is not None and "wave" in self.animator.clips:
+            self.animator.trigger("upper", "wave")
+            self.waves += 1
+
     def think(self, dt: float) -> None:
         """Wave at ``greet`` when it comes near; give up a goal reached or blocked; pick a new one after a wait."""
         here = np.asarray(self.owner.position, float)
         self.greet_wait -= dt
         if self.greet is not None and self.greet_wait <= 0 and self.animator is not None and \
                 np.linalg.norm((self.greet.world_position - here)[[0, 2]]) < GREET:
-            if self.animator.find_layer("upper") is not None and "wave" in self.animator.clips:  # (a rig without
-                self.animator.trigger("upper", "wave")  # an upper body layer, or a wave, only stops to greet)
-                self.waves += 1
+            self._wave()
             self.greet_wait, self.goal, self.wait = GREET_EVERY, None, float(self.rng.uniform(1.5, 3.0))
         if self.goal is not None and np.linalg.norm((self.goal - here) * [1, 0, 1]) < ARRIVE:
             self.goal, self.wait = None, float(self.rng.uniform(1.0, 4.0))
             if self.rng.random() < 0.5 and self.animator is not None:
-                self.animator.trigger("upper", "wave")
-                self.waves += 1
+                self._wave()
         elif self.goal is not None:
             if np.linalg.norm((here - self.where) * [1, 0, 1]) > PROGRESS:
                 self.since, self.where = 0.0, here
