@@ -47,5 +47,7 @@ def run_editor_headless(character, args, edits) -> int:
         write_outputs(args, character, images[-1], images, f"frame {editor.frame} of {editor.keyed.base.name}")
     window.close()
     keyed = len(editor.keyed.keys)
-    print(f"{keyed} joint{'s' if keyed != 1 else ''} keyed, at frames {editor.keyed.key_frames()}", file=sys.stderr)
+    morphs = len(editor.keyed.morph_keys)
+    also = f" and {morphs} morph target{'s' if morphs != 1 else ''}" if morphs else ""
+    print(f"{keyed} joint{'s' if keyed != 1 else ''}{also} keyed, at frames {editor.keyed.key_frames()}", file=sys.stderr)
     return 0
