@@ -235,7 +235,7 @@ class PhysicsSystem(System):
             body = self.bodies[k]
             owner = body.owner
             if _at_top(owner):
-                owner.position, owner.rotation = positions[row], rotations[row]
+                owner.set_local(positions[row], rotations[row], owner._scale)  # (one invalidation)
             else:  # (under a moved parent: its local pose)
                 world = np.eye(4)
                 world[:3, :3], world[:3, 3] = turns[row], positions[row]
