@@ -201,3 +201,11 @@ def test_a_jab_that_lands_knocks_the_one_in_front_down_and_a_wrong_name_is_one_l
     with pytest.raises(EngineError, match=r"fight.txt: command 1 'ragdoll nobody': no character named 'nobody'; the "
                                           r"log names them player, npc1"):
         game.scene.update(1 / 60)
+
+
+def test_a_knock_down_in_a_scene_without_physics_is_one_line():
+    from engine.errors import EngineError
+    from game.scenes import SAMPLE_SCENE
+    with pytest.raises(EngineError, match=r"--input: command 1 'ragdoll npc0': knocking a character down needs a "
+                                          r"scene with physics"):
+        build_scene(SAMPLE_SCENE, script=parse_script("ragdoll npc0"))

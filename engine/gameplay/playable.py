@@ -337,6 +337,14 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
         add_looks(game)
     if game.physics is not None:
         scene.root.add_component(Knockdowns(state, game))
+    morph = next((c for c in script or [] if c.verb == "morph"), None)
+    if morph is not None and game.player is None:
+        raise EngineError(f"{morph.where}: morph sets the player's morph target weight; this scene has no player")
+    if game.physics is None:
+        knock = next((c for c in script or [] if c.verb == "ragdoll"), None)
+        if knock is not None:
+            raise EngineError(f"{knock.where}: knocking a character down needs a scene with physics (a [physics] "
+                              "table or a kind = \"dynamic\" prop)")
     return game
 
 
