@@ -62,17 +62,18 @@ def test_the_warm_up_compiles_the_dual_quaternion_kernels_in_its_thread():
     assert run.stdout.split() == ["None", "True", "kernel", "warm-up"]
 
 
-def test_convert_says_what_it_reads_and_what_it_measures_where_notices_are_wanted(tmp_path):
+def test_convert_and_retarget_say_what_they_do_where_notices_are_wanted(tmp_path, capsys, monkeypatch):
+    from engine.cli import main
     from engine.convert.gltf_writer import export_glb
     from engine.skinning.sample import load_sample
     glb = export_glb(load_sample().data, tmp_path / "guy.glb", "guy")
-    said = {}
-    for notices in ("1", ""):
-        env = {**os.environ, "SKINNING_COMPILE_NOTICE": notices}
-        run = subprocess.run([sys.executable, "-m", "engine", "convert", str(glb), "--out", str(tmp_path / f"out{notices}")],
-                             capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
-        assert run.returncode == 0, run.stderr
-        said[notices] = [line for line in run.stderr.splitlines() if not line.startswith(("compiling", "  "))]
-    assert said["1"][:2] == [f"reading {glb} (glTF)", "measuring the written files against the file's own pose (247 "
-                                                       "frames)"]
-    assert said[""] == []  # (a pipe read by a program: its output as it was)
+    walk, idle = ASSETS / "guy_walk.htr", ASSETS / "guy_idle.htr"
+    assert main(["retarget", str(walk), "--to", str(idle), "--out", str(tmp_path / "r.htr")]) == 0
+    assert capsys.readouterr().err == ""  # (not a terminal: a program reading the output gets it as it was)
+    monkeypatch.setenv("SKINNING_COMPILE_NOTICE", "1")
+    assert main(["retarget", str(walk), "--to", str(idle), "--out", str(tmp_path / "r.htr")]) == 0
+    assert capsys.readouterr().err.splitlines()[:2] == [f"reading {walk} and {idle}",
+                                                        "retargeting 32 frames of 'guy_walk' onto 27 joints"]
+    assert main(["convert", str(glb), "--out", str(tmp_path / "out")]) == 0
+    said = [line for line in capsys.readouterr().err.splitlines() if not line.startswith(("compiling", "  "))]
+    assert said[:2] == [f"reading {glb} (glTF)", "measuring the written files against the file's own pose (247 frames)"]

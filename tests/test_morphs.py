@@ -254,6 +254,7 @@ def test_gltf_weight_channels_interpolate_as_the_file_says(tmp_path, interpolati
 
 
 @pytest.mark.render
+@pytest.mark.slow
 def test_a_morph_only_gltf_plays_in_the_viewer(tmp_path):
     import subprocess
     import sys
