@@ -128,6 +128,7 @@ def test_the_scene_benchmark_finds_what_fits_on_both_paths_with_its_json(tmp_pat
     assert "NPCs, " in run.stderr  # each trial said as it ends
 
 
+@pytest.mark.slow
 def test_the_morph_benchmark_prints_both_paths_and_sees_a_slower_morph_pass(capsys, monkeypatch):
     import time
 
@@ -189,6 +190,7 @@ def test_the_physics_benchmark_prints_both_engines_and_the_scene_and_sees_a_slow
     assert bench_physics.scene_physics_ms(frames=20, ragdolls=False) > plain["scene_ms"] + 1.5
 
 
+@pytest.mark.slow
 def test_the_first_run_table_times_the_first_word_and_the_end_of_each_command(capsys, tmp_path):
     import sys
 

@@ -21,7 +21,8 @@ def test_there_are_the_four_examples_and_each_is_short():
         assert len((ROOT / "examples" / name).read_text().splitlines()) <= 60, name
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "crowd.py" else n for n in EXAMPLES])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in ("crowd.py", "morph_targets.py") else n
+                                  for n in EXAMPLES])
 def test_an_example_runs_headless_and_shows_its_character(tmp_path, name):
     shot = tmp_path / "shot.png"
     run = subprocess.run([sys.executable, str(ROOT / "examples" / name), "--headless", "--frames", "30", "--screenshot",
