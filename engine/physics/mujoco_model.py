@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.maths import decompose
+from engine.maths import decompose, matrix_to_quat
 from engine.physics.bodies import RigidBody
+from engine.physics.ragdoll_rig import unscaled
 
 CM = 0.01  # MuJoCo runs in metres
 GROUND_TURN = "0.70710678 -0.70710678 0 0"  # w x y z: the plane's +Z to +Y
@@ -88,30 +89,18 @@ def ragdoll_bodies(r: int, rig, world: np.ndarray) -> str:
         return f'<body name="r{r}_{b}" {place}>{joint}{geom}{inner}</body>'
 
     root = children[-1][0]
-    position, rotation = world[rig.joints[root], :3, 3], _unit_rotation(world[rig.joints[root]])
+    position, rotation, _ = decompose(world[rig.joints[root]])
     return body(root, f'pos="{numbers(position * CM)}" quat="{mj_quat(rotation)}"')
-
-
-def _unit_rotation(m: np.ndarray) -> np.ndarray:
-    from engine.maths import matrix_to_quat
-    return matrix_to_quat(m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0, keepdims=True))
 
 
 def bind_relative(rig, b: int, skeleton_world: np.ndarray) -> np.ndarray:
     """Body ``b``'s frame in its parent body's (unscaled, cm), from joint world matrices ``skeleton_world``."""
     parent = rig.joints[rig.parent_body[b]]
-    a, c = _unscaled(skeleton_world[parent]), _unscaled(skeleton_world[rig.joints[b]])
+    a, c = unscaled(skeleton_world[parent]), unscaled(skeleton_world[rig.joints[b]])
     return np.linalg.inv(a) @ c
 
 
-def _unscaled(m: np.ndarray) -> np.ndarray:
-    out = np.array(m, float)
-    out[:3, :3] /= np.linalg.norm(out[:3, :3], axis=0, keepdims=True)
-    return out
-
-
 def _bind_place(rig, b: int) -> str:
-    from engine.maths import matrix_to_quat
     relative = bind_relative(rig, b, rig.bind_world)
     return f'pos="{numbers(relative[:3, 3] * CM)}" quat="{mj_quat(matrix_to_quat(relative[:3, :3]))}"'
 

@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 
 from engine.errors import EngineError
-from engine.maths import invert_affine, matrix_to_quat, quat_to_matrix
+from engine.maths import decompose, invert_affine, matrix_to_quat, quat_to_matrix
 from engine.physics.bodies import Collider, RigidBody
 from engine.physics.mujoco_model import CM, bind_relative, mjcf
 from engine.physics.ragdoll import Ragdoll
@@ -229,7 +229,7 @@ class PhysicsSystem(System):
         rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
         positions = q[:, :3] / CM
         v = data.qvel[self.qvel[:, None] + np.arange(6)]
-        turns = quat_matrices(rotations)
+        turns = quat_to_matrix(rotations)
         spins = np.einsum("nij,nj->ni", turns, v[:, 3:6])
         for row, k in enumerate(self.dynamic):
             body = self.bodies[k]
@@ -269,19 +269,7 @@ def _world_position(owner) -> np.ndarray:
 
 
 def _world_rotation(owner) -> np.ndarray:
-    return owner.rotation if _at_top(owner) else matrix_to_quat(_unscaled(owner.world_matrix[:3, :3]))
-
-
-def _unscaled(m: np.ndarray) -> np.ndarray:
-    return m / np.linalg.norm(m, axis=0, keepdims=True)
-
-
-def quat_matrices(q: np.ndarray) -> np.ndarray:
-    """(N,3,3) rotation matrices of (N,4) unit quaternions (x, y, z, w)."""
-    x, y, z, w = q.T
-    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+    return owner.rotation if _at_top(owner) else decompose(owner.world_matrix)[1]
 
 
 def _engine_quat(q) -> np.ndarray:

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from engine.animation.clip import AnimationClip
+from engine.animation.look_kernels import matrix_quat
 from engine.maths import invert_affine
 from engine.physics.ragdoll_rig import RagdollRig
 from engine.scene.component import Component, structure_changed
@@ -48,23 +49,7 @@ def world_to_local(world, parents, root, out):  # pragma: no cover - compiled
         d = world[j, :3, 3] - above[:3, 3]
         for i in range(3):
             out[j, i] = inverse[i, 0] * d[0] + inverse[i, 1] * d[1] + inverse[i, 2] * d[2]
-        m = a.T @ c  # the local rotation
-        trace = m[0, 0] + m[1, 1] + m[2, 2]
-        if trace > 0:
-            s = np.sqrt(trace + 1.0) * 2
-            x, y, z, w = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
-        elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-            s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-            x, y, z, w = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
-        elif m[1, 1] > m[2, 2]:
-            s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-            x, y, z, w = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
-        else:
-            s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-            x, y, z, w = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
-        norm = np.sqrt(x * x + y * y + z * z + w * w)
-        sign = 1.0 if w >= 0 else -1.0
-        out[j, 3], out[j, 4], out[j, 5], out[j, 6] = sign * x / norm, sign * y / norm, sign * z / norm, sign * w / norm
+        matrix_quat(a.T @ c, out[j, 3:])  # the local rotation
 
 
 def rig_of(data) -> RagdollRig:

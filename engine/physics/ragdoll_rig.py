@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.errors import EngineError
-from engine.maths import matrix_to_quat
+from engine.maths import decompose, invert_affine
 
 MIN_SHARE = 0.004  # of the mesh's vertices, for a joint to get a body
 MARGIN = 5.0  # degrees past the clips' largest turn
@@ -84,7 +84,7 @@ class RagdollRig:
                 continue
             distance = _segment_distance(points[mine], start, end) if len(mine) else np.zeros(1)
             chosen.append(j)
-            tips.append(_unscaled_inverse(world[j]) @ np.append(end, 1.0))
+            tips.append(invert_affine(unscaled(world[j])) @ np.append(end, 1.0))
             radius.append(max(float(np.percentile(distance, 75)), 0.01 * height))
         if not chosen:
             raise EngineError("this rig has no bone that moves skin: no ragdoll can be made of it")
@@ -149,12 +149,10 @@ def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
-def _unscaled_inverse(m: np.ndarray) -> np.ndarray:
-    """The inverse of a joint's world matrix without its scale (the body's frame is the joint's, unscaled)."""
-    rotation = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0, keepdims=True)
-    out = np.eye(4)
-    out[:3, :3] = rotation.T
-    out[:3, 3] = -rotation.T @ m[:3, 3]
+def unscaled(m: np.ndarray) -> np.ndarray:
+    """A joint's world matrix without its scale (unit columns): the frame a body of it has."""
+    out = np.array(m, float)
+    out[..., :3, :3] /= np.linalg.norm(out[..., :3, :3], axis=-2, keepdims=True)
     return out
 
 
@@ -162,7 +160,7 @@ def _relative_turns(data, joint: int) -> np.ndarray:
     """(F,3) the joint's rotation from its bind rotation at every frame of the data's clips, as rotation vectors in
     its own frame (radians)."""
     from engine.maths import quat_multiply
-    bind = matrix_to_quat(_unscaled_inverse(data.skeleton.bind_local[joint])[:3, :3].T)
+    bind = decompose(data.skeleton.bind_local[joint])[1]
     inverse = bind * np.array([-1.0, -1.0, -1.0, 1.0])
     q = np.concatenate([c.rotations[:, joint] for c in data.clips]) if data.clips else np.zeros((0, 4))
     rel = quat_multiply(np.broadcast_to(inverse, q.shape), q) if len(q) else q
@@ -189,7 +187,7 @@ def _hinge(data, joint: int) -> tuple[np.ndarray, np.ndarray] | None:
 
 def _clip_turns(data, joints: list[int]) -> np.ndarray:
     """Each joint's largest turn (degrees) from its bind rotation over every frame of the data's clips."""
-    bind = np.array([matrix_to_quat(_unscaled_inverse(data.skeleton.bind_local[j])[:3, :3].T) for j in joints])
+    bind = decompose(data.skeleton.bind_local[joints])[1]
     out = np.zeros(len(joints))
     for clip in data.clips:
         q = clip.rotations[:, joints]  # (F,B,4)
