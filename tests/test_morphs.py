@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from engine.animation.clip import AnimationClip
 from engine.formats.morph_targets import MorphShape, MorphTargets
 from engine.skinning import SkinnedGameObject
 from engine.skinning.sample import load_sample
@@ -34,8 +35,7 @@ def morphed_character(count: int = 2, tracks: bool = False) -> SkinnedGameObject
         walk = next(c for c in clips if c.name == "guy_walk")
         f = walk.num_frames
         weights = np.column_stack([0.5 - 0.5 * np.cos(np.linspace(0, 2 * np.pi, f))])
-        clips = [AnimationClip(c.name, c.fps, c.translations, c.rotations, c.scales, c.joint_names, c.stretch,
-                               ["shape0"], weights) if c is walk else c for c in clips]
+        clips = [replace(c, morph_names=["shape0"], morph_weights=weights) if c is walk else c for c in clips]
     data = SkinData.build(data.mesh, _weights(guy), data.skeleton, clips, morphs=targets)
     return SkinnedGameObject.instance(data, "morphed")
 

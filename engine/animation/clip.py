@@ -7,7 +7,7 @@ is the world transform built from ``[BasePosition]`` alone.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -202,9 +202,7 @@ class AnimationClip:
         for k, name in enumerate(self.morph_names):
             if name in names:
                 weights[:, names.index(name)] = self.morph_weights[:, k]
-        clip = AnimationClip(self.name, self.fps, self.translations, self.rotations, self.scales, self.joint_names,
-                             self.stretch, list(names), weights)
-        return clip
+        return replace(self, morph_names=list(names), morph_weights=weights)
 
     def sample_morphs(self, frame_position: float, loop: bool, out: np.ndarray) -> None:
         """The weight tracks at a fractional frame (linear between frames) into ``out`` (M,), the targets the clip

@@ -9,6 +9,8 @@ deltas.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from engine.cli.timing import best_time
@@ -30,7 +32,6 @@ def local_shapes(positions: np.ndarray, count: int, radius: float = 12.0, seed: 
 
 def morph_character(count: int):
     """The sample with ``count`` local morph targets whose weights its walk animates (none: its own data)."""
-    from engine.animation.clip import AnimationClip
     from engine.formats.weights import read_weights
     from engine.skinning import SkinData, SkinnedGameObject
     from engine.skinning.sample import SAMPLE, load_sample
@@ -42,8 +43,7 @@ def morph_character(count: int):
     for c in guy.clips:
         t = np.arange(c.num_frames)[:, None] / c.fps
         weights = 0.5 + 0.5 * np.sin(t * 6.0 + np.linspace(0.0, np.pi, count)[None])  # (every frame, every target)
-        clips.append(AnimationClip(c.name, c.fps, c.translations, c.rotations, c.scales, c.joint_names, c.stretch,
-                                   list(targets.names), weights))
+        clips.append(replace(c, morph_names=list(targets.names), morph_weights=weights))
     data = SkinData.build(guy.bind_mesh, read_weights(SAMPLE["weights"]), guy.skeleton, clips, morphs=targets)
     return SkinnedGameObject.instance(data, f"guy with {count} morph targets")
 

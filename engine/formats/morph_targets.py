@@ -144,10 +144,6 @@ class MorphTargets:
             out.append((touched, moved[touched] - base[touched]))
         return out
 
-    def remapped(self, names: list[str]) -> np.ndarray:
-        """(C,) this file's channel index of each of ``names`` (-1 where it has none)."""
-        return np.array([self.names.index(n) if n in self.names else -1 for n in names], np.int64)
-
 
 def merged(parts: list[tuple[MorphTargets | None, int]], vertex_count: int) -> MorphTargets | None:
     """The morphs of meshes merged into one (each part's v lines from ``offset``); channels of the same name are one.

@@ -23,6 +23,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from operator import attrgetter
 from pathlib import Path
 
@@ -33,7 +34,7 @@ from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
 from engine.animation.retarget import retarget
-from engine.errors import MismatchError, listed
+from engine.errors import FormatError, MismatchError, listed
 from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
@@ -128,11 +129,9 @@ def _morphs_beside(obj: str | Path, mesh: OBJMesh, clips: list[AnimationClip]
         if clip.name in tracks:
             names, weights = tracks[clip.name]
             if len(weights) != clip.num_frames:
-                from engine.errors import FormatError
                 raise FormatError(path, f"clips.{clip.name}.weights", f"{len(weights)} weights per target for a clip "
                                   f"of {clip.num_frames} frames: one per frame expected")
-            clip = AnimationClip(clip.name, clip.fps, clip.translations, clip.rotations, clip.scales, clip.joint_names,
-                                 clip.stretch, names, weights)
+            clip = replace(clip, morph_names=names, morph_weights=weights)
         out.append(clip)
     return targets, out
 
@@ -527,12 +526,12 @@ class SkinnedGameObject(GameObject):
 
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
-        pose, data, method = self.computed_pose(), self.data, self.skinning_method
+        pose, data, method, columns = self.computed_pose(), self.data, self.skinning_method, self.bind_columns_now()
         if method != "dq":
-            run_blend(pose.skin, pose.normal, data.blend_runs, self.bind_columns_now(), self.vertices)
+            run_blend(pose.skin, pose.normal, data.blend_runs, columns, self.vertices)
         if method != "linear":
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
-            dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, self.bind_columns_now(),
+            dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, columns,
                                   data.blend, method == "blend", data.dq_work, self.vertices)
 
     # -- the skinned mesh as an OBJMesh ----------------------------------------------------------
