@@ -16,10 +16,9 @@ import pygltflib
 
 from engine.convert import gltf_reader as gr
 from engine.convert.gltf import _primitives
-from engine.convert.gltf_builder import ARRAY_BUFFER, FLOAT, TYPES, USHORT
+from engine.convert.gltf_builder import ARRAY_BUFFER, FLOAT, USHORT, Builder
 from engine.convert.gltf_rig import build_rig
 from engine.errors import EngineError
-from engine.formats.files import atomic_write_bytes
 
 SET = 4  # influences per JOINTS_n / WEIGHTS_n
 
@@ -38,7 +37,8 @@ def reweighted_glb(source: str | Path, table: np.ndarray, out: str | Path, max_i
                           f"{total} vertices and {len(rig.nodes)} joints")
     document = pygltflib.GLTF2().load(str(source))
     document.convert_buffers(pygltflib.BufferFormat.BINARYBLOB)
-    blob = bytearray(document.binary_blob() or b"")
+    builder = Builder()  # (over this document: new accessors appended to its one binary buffer)
+    builder.gltf, builder.blob = document, bytearray(document.binary_blob() or b"")
     offset = 0
     meshes = {}  # (mesh index, primitive number) → the new attributes
     for node_index, attrs, _, _ in prims:
@@ -53,15 +53,14 @@ def reweighted_glb(source: str | Path, table: np.ndarray, out: str | Path, max_i
         for primitive, (joints, weights) in zip(primitives, per_primitive, strict=True):
             for k in range(joints.shape[1] // SET):
                 columns = slice(SET * k, SET * (k + 1))
-                setattr(primitive.attributes, f"JOINTS_{k}", _accessor(document, blob, joints[:, columns], USHORT))
-                setattr(primitive.attributes, f"WEIGHTS_{k}", _accessor(document, blob, weights[:, columns], FLOAT))
+                setattr(primitive.attributes, f"JOINTS_{k}", builder.accessor(joints[:, columns], USHORT,
+                                                                                 target=ARRAY_BUFFER))
+                setattr(primitive.attributes, f"WEIGHTS_{k}", builder.accessor(weights[:, columns], FLOAT,
+                                                                                  target=ARRAY_BUFFER))
             for k in range(joints.shape[1] // SET, 4):  # sets the new weights do not need
                 setattr(primitive.attributes, f"JOINTS_{k}", None)
                 setattr(primitive.attributes, f"WEIGHTS_{k}", None)
-    document.buffers[0].byteLength = len(blob)
-    document.set_binary_blob(bytes(blob))
-    atomic_write_bytes(out, b"".join(document.save_to_bytes()))
-    return out
+    return builder.save(out)
 
 
 def _influences(table: np.ndarray, rig_nodes: list[int], skin_joints: list[int], most: int):
@@ -82,16 +81,3 @@ def _influences(table: np.ndarray, rig_nodes: list[int], skin_joints: list[int],
     top = np.divide(top, sums, out=np.zeros_like(top), where=sums > 0)
     top[sums[:, 0] <= 0, 0] = 1.0  # (no usable joint: the first of the skin)
     return np.where(top > 0, to_skin[order], 0).astype(np.uint16), top.astype(np.float32)
-
-
-def _accessor(document, blob: bytearray, data: np.ndarray, component: int) -> int:
-    """A new accessor over ``data`` appended to the binary buffer."""
-    raw = np.ascontiguousarray(data, "<u2" if component == USHORT else "<f4").tobytes()
-    while len(blob) % 4:
-        blob.append(0)
-    document.bufferViews.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=len(raw),
-                                                     target=ARRAY_BUFFER))
-    blob.extend(raw)
-    document.accessors.append(pygltflib.Accessor(bufferView=len(document.bufferViews) - 1, componentType=component,
-                                                 count=len(data), type=TYPES[data.shape[1]]))
-    return len(document.accessors) - 1
