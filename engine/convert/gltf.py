@@ -165,18 +165,10 @@ def _weight_tracks(gltf, animation, times: np.ndarray, morphs: MorphTargets, cha
         node = channel.target.node
         if channel.target.path != "weights":
             continue
-        where = f"animation {animation.name or ''!r} samplers[{channel.sampler}]"
         columns = channel_of[node]
-        sampler = animation.samplers[channel.sampler]
-        keys = gr.accessor(gltf, sampler.input, f"{where} input")[:, 0]
-        values = gr.accessor(gltf, sampler.output, f"{where} output").ravel()
-        cubic = sampler.interpolation == "CUBICSPLINE"
-        expected = len(keys) * len(columns) * (3 if cubic else 1)
-        if len(values) != expected or (np.diff(keys) <= 0).any():
-            raise FormatError(gltf._path, f"{where} output", f"a weights track of {len(columns)} targets and "
-                              f"{len(keys)} increasing key times needs {expected} values, got {len(values)}")
-        sampled = gr.sample_channel(keys, values.reshape(len(keys) * (3 if cubic else 1), len(columns)),
-                                    sampler.interpolation or "LINEAR", times, False)
+        keys, values = gr.channel_keys(gltf, animation, channel, width=len(columns))
+        sampled = gr.sample_channel(keys, values, animation.samplers[channel.sampler].interpolation or "LINEAR", times,
+                                    False)
         out[:, columns] = sampled
     return out
 

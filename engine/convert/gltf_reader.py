@@ -184,23 +184,27 @@ def topological(parent: np.ndarray) -> list[int]:
     return order
 
 
-def channel_keys(gltf: pygltflib.GLTF2, animation: pygltflib.Animation, channel) -> tuple[np.ndarray, np.ndarray]:
+def channel_keys(gltf: pygltflib.GLTF2, animation: pygltflib.Animation, channel,
+                 width: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A channel's key times and values, checked: times increasing, one value (three for CUBICSPLINE) per
-    time, of the target's width, and no rotation key of zero length."""
+    time, of the target's width (``width``: a ``weights`` channel's, its mesh's target count; its values are
+    scalars, ``width`` to a key), and no rotation key of zero length."""
     where = f"animation {animation.name or ''!r} samplers[{channel.sampler}]"
     sampler = animation.samplers[channel.sampler]
     times = accessor(gltf, sampler.input, f"{where} input")
     values = accessor(gltf, sampler.output, f"{where} output")
+    if width is not None and values.size % width == 0:
+        values = values.reshape(-1, width)
     if times.shape[1] != 1:
         raise FormatError(gltf._path, f"{where} input", "key times must be SCALAR")  # type: ignore[attr-defined]
     times = times[:, 0]
     if (np.diff(times) <= 0).any():
         raise FormatError(gltf._path, f"{where} input", "key times must be increasing")  # type: ignore[attr-defined]
     cubic = sampler.interpolation == "CUBICSPLINE"
-    width = 4 if channel.target.path == "rotation" else 3
+    width = width or (4 if channel.target.path == "rotation" else 3)
     if values.shape != (len(times) * (3 if cubic else 1), width):
         raise FormatError(gltf._path, f"{where} output",  # type: ignore[attr-defined]
-                          f"expected {len(times) * (3 if cubic else 1)} values of {width} numbers for "
+                          f"expected {len(times) * (3 if cubic else 1)} values of {width} number{'s' * (width != 1)} for "
                           f"{len(times)} key times, got {values.shape[0]} of {values.shape[1]}")
     if channel.target.path == "rotation":
         keys = values.reshape(len(times), 3, 4)[:, 1] if cubic else values
