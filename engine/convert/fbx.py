@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -82,9 +83,9 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
     rig = rig_from_joints(joints, ibm, scene.node_parents, node_names)
     mesh = weights_file = None
     textures: dict[str, bytes] = {}
-    morphs = None
+    morphs, columns = None, []
     if meshes:
-        mesh, joints_of, weights_of, blend, morphs = _merged_mesh(scene, rig, meshes, ibm, name, notes)
+        mesh, joints_of, weights_of, blend, morphs, columns = _merged_mesh(scene, rig, meshes, ibm, name, notes)
         textures = _materials(scene, mesh, name, notes)
         weights_file = skin_weights(joints_of, weights_of, rig.names, mesh.positions, name, path,
                                     notes if skinned else [])
@@ -92,7 +93,7 @@ def convert_fbx(path: str | Path, clips: list[str] | None = None, fps: float = 3
             weights_file.blend = blend
             notes.append("the skin uses dual-quaternion skinning: its per-vertex blend is in the weights file "
                          "(blendWeights); pose and the demo use it unless told --method/--skinning linear")
-    htr_clips, exact = _clips(scene, rig, clips, fps, notes, morphs)
+    htr_clips, exact = _clips(scene, rig, clips, fps, notes, morphs, columns)
     return ConvertedCharacter(name, mesh, weights_file, htr_clips, textures, notes + rig.notes, rig_skeleton(rig), exact,
                               morphs)
 
@@ -217,9 +218,12 @@ def _merged_mesh(scene: FbxScene, rig: Rig, meshes: list[FbxMesh], ibm: dict[int
     joints = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in joints])
     weights = np.vstack([np.pad(x, ((0, 0), (0, width - x.shape[1]))) for x in weights])
     morphs = merged(morph_parts, len(positions))
+    columns = []  # each channel's column in the stacks' weights (they are merged by scene channel, "#id")
     if morphs is not None:
+        columns = [int(n[1:]) for n in morphs.names]
+        morphs = replace(morphs, names=_channel_names(scene, morphs))
         morphs.check(len(positions), scene.path, name)
-    return mesh, joints, weights, np.concatenate(blends), morphs
+    return mesh, joints, weights, np.concatenate(blends), morphs, columns
 
 
 def _blend_shapes(scene: FbxScene, mesh: FbxMesh, to_world: np.ndarray, count: int) -> MorphTargets | None:
@@ -352,13 +356,11 @@ def _texture_png(scene: FbxScene, index: int, source: dict, notes: list[str]) ->
 
 
 def _clips(scene: FbxScene, rig: Rig, clips: list[str] | None, fps: float, notes: list[str],
-           morphs: MorphTargets | None = None) -> tuple[dict[str, HTRFile], dict[str, AnimationClip]]:
+           morphs: MorphTargets | None = None, columns: list[int] | None = None
+           ) -> tuple[dict[str, HTRFile], dict[str, AnimationClip]]:
     """One HTR and one exact clip per animation stack (still or empty stacks dropped with a note); none: the rest
-    pose. With ``morphs``, each exact clip carries its stack's blend channel weights as weight tracks (and the
-    channels get their names)."""
-    columns = [int(n[1:]) for n in morphs.names] if morphs is not None else []
-    if morphs is not None:
-        morphs.names = _channel_names(scene, morphs)
+    pose. With ``morphs``, each exact clip carries its stack's blend channel weights (``columns``: each channel's)
+    as weight tracks."""
     stacks = scene.stacks
     if clips:
         known = [s.name for s in stacks]
