@@ -303,21 +303,19 @@ def build_scene(spec: SceneSpec | str, npcs: int | None = None, script: list[Com
             controller = None
             configure_animator(character, clips, walk, run, None)
             game.others.append(character)
+        capsule = capsule_of(data, scale)
         if controller is not None:
-            controller.use_world(game.world, *capsule_of(data, scale))
-            if game.physics is not None:
-                carry_capsule(character, *capsule_of(data, scale))
-                carry_ragdoll(character)
+            controller.use_world(game.world, *capsule)
             character.position = game.world.move(controller.body, np.zeros(3), 0.0)  # out of what it starts in
             if len(legs.chains) == 2:
                 character.add_component(FootIK(game.world.ground_height, legs.chains))
             if role == "npc" and entry.get("tint") is None:
                 game.tints[id(character)] = NPC_TINTS[len(game.npcs) % len(NPC_TINTS)]
         else:  # idle and clip characters stand where they are: obstacles to the others and to the camera
-            game.world.add_body(character, *capsule_of(data, scale))
-            if game.physics is not None:
-                carry_capsule(character, *capsule_of(data, scale))
-                carry_ragdoll(character)
+            game.world.add_body(character, *capsule)
+        if game.physics is not None:
+            carry_capsule(character, *capsule)
+            carry_ragdoll(character)
         if controller is not None and "heading" in entry:
             controller.heading = float(entry["heading"])
         if "heading" in entry:
@@ -462,9 +460,8 @@ def frame_record(game: Playable, first: bool = False) -> dict:
     if game.physics is not None:
         physics_record(game, record)
     if first:
-        shapes = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
         if game.physics is None:
-            record["props"] = shapes
+            record["props"] = [{"min": s["min"], "max": s["max"]} for s in (x.record() for x in game.world.props())]
         else:  # (the static ones' boxes beside their kinds, the steps' and ramps' too)
             for entry, prop in zip(record["props"], game.props, strict=True):
                 if entry["kind"] != "dynamic":

@@ -2,8 +2,8 @@
 
 A scene has physics when it has a ``kind = "dynamic"`` prop or a ``[physics]`` table (``gravity`` cm/s², Y up;
 ``step`` s). Then every prop becomes a body: boxes and steps static boxes, ramps static convex hulls (the wedge),
-dynamic props boxes with their ``mass`` (kg) and ``friction``; every character with a controller carries an upright
-kinematic capsule of its collision size, which its controller moves and which pushes the dynamic props. The
+dynamic props boxes with their ``mass`` (kg) and ``friction``; every character carries an upright kinematic capsule
+of its collision size, which its controller (if it has one) moves and which pushes the dynamic props, and a ragdoll. The
 characters' own collision (steps, ramps, walls, each other) stays the :class:`~engine.gameplay.collision.CollisionWorld`'s;
 the dynamic props are not in it (they move), so a character walks into a box and pushes it.
 """
