@@ -101,7 +101,7 @@ class PhysicsSystem(System):
         for r, doll in enumerate(self.limp):  # a ragdoll starts out of the floor (a foot's capsule is fatter than the foot)
             depth = -self.lowest_point(r)
             if depth > 0 and id(doll) not in self._continued:
-                root = self.model.body(f"r{r}_{int(np.flatnonzero(doll.rig.parent_body < 0)[0])}").id
+                root = self.model.body(f"r{r}_0").id  # (a rig's root body is its first)
                 self.data.qpos[self.model.jnt_qposadr[self.model.body_jntadr[root]] + 1] += depth
                 lifted = True
         if lifted:
@@ -116,9 +116,10 @@ class PhysicsSystem(System):
         model was made again: as it lay), its root moving as the animation did."""
         model, data = self.model, self.data
         old_model, old_data = state if state is not None else (None, None)
+        self._continued = {id(doll) for doll in self.limp if old_model is not None and id(doll) in self._limp_before}
         for r, doll in enumerate(self.limp):
             rig = doll.rig
-            continued = old_model is not None and id(doll) in self._limp_before
+            continued = id(doll) in self._continued
             for b in range(len(rig)):
                 body = model.body(f"r{r}_{b}")
                 joint = model.body_jntadr[body.id]
@@ -145,7 +146,6 @@ class PhysicsSystem(System):
                     data.qpos[q] = float(np.clip(angle, low, high))
                 else:
                     data.qpos[q:q + 4] = (w, x, y, z)
-        self._continued = {id(doll) for doll in self.limp if old_model is not None and id(doll) in self._limp_before}
         self._limp_before = {id(doll): r for r, doll in enumerate(self.limp)}
 
     def claims(self, component) -> bool:
