@@ -27,7 +27,7 @@ REST_SPEED = 15.0  # cm/s for a 1.8 m character (in proportion to its height): e
 # and the ragdoll is at rest
 REST_TIME = 0.4
 LONGEST = 4.0  # seconds limp at most
-RIGS: dict[int, tuple] = {}  # by id of a character's data: (a weak reference to it, its rig), its instances share one
+RIGS: dict[int, RagdollRig] = {}  # by id of a character's data (while it lives): its instances share one rig
 
 
 @njit(cache=True)
@@ -53,12 +53,12 @@ def world_to_local(world, parents, root, out):  # pragma: no cover - compiled
 
 
 def rig_of(data) -> RagdollRig:
-    """The ragdoll rig of a character's data, made once (an id another data took after this one was freed is not
-    mistaken for it: the entry holds a weak reference to its data)."""
-    entry = RIGS.get(id(data))
-    if entry is None or entry[0]() is not data:
-        entry = RIGS[id(data)] = (weakref.ref(data), RagdollRig.from_data(data))
-    return entry[1]
+    """The ragdoll rig of a character's data, made once; it goes when the data does (so a data that takes a freed
+    one's id is never given its rig)."""
+    if id(data) not in RIGS:
+        RIGS[id(data)] = RagdollRig.from_data(data)
+        weakref.finalize(data, RIGS.pop, id(data), None)
+    return RIGS[id(data)]
 
 
 class Ragdoll(Component):
