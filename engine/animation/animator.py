@@ -328,8 +328,8 @@ class Animator(Component):
         if self.state is not None:
             self.clips[self.state].sample_morphs(self.playback.frame_position, self.playback.loop, pose.morph_weights)
         if self.fade is not None:
-            old = self.fade.pose.morph_weights
-            self.fade.clip.sample_morphs(self.fade.playback.frame_position, self.fade.playback.loop, old)
-            pose.morph_weights[:] = old + self.fade.weight * (pose.morph_weights - old)
+            faded = self.fade.pose
+            self.fade.clip.sample_morphs(self.fade.playback.frame_position, self.fade.playback.loop, faded.morph_weights)
+            pose.blend_morphs_from(faded, self.fade.weight)
         for layer in self.layers:
             layer.apply_morphs(pose)

@@ -91,9 +91,13 @@ class Pose:
     def blend_from(self, other: Pose, weight: float) -> None:
         """Crossfade: ``weight`` 0 keeps ``other``'s pose, 1 keeps this one."""
         interpolate_trs(other.trs, self.trs, float(weight), self.trs)
+        self.blend_morphs_from(other, weight)
+        self.dirty = True
+
+    def blend_morphs_from(self, other: Pose, weight: float) -> None:
+        """The morph weights' crossfade alone: ``weight`` 0 keeps ``other``'s, 1 keeps these."""
         if len(self.morph_weights):
             self.morph_weights[:] = other.morph_weights + float(weight) * (self.morph_weights - other.morph_weights)
-        self.dirty = True
 
     def compute(self, root: np.ndarray) -> None:
         """Local, world (under ``root``) and skinning matrices of every joint, in one call."""

@@ -268,12 +268,13 @@ class Editor:
     def morph(self, name: str, weight: float, record: bool = True) -> None:
         """Set a morph target's weight at the current frame (keyed by the next :meth:`key`; ``record``: its own undo
         step, else a drag's, begun by :meth:`begin_drag`)."""
+        targets = self.character.morphs.targets
+        if targets is None:
+            raise EngineError(f"{self.character.name!r} has no morph targets")
         try:
-            target = self.character.morphs.targets.index(name) if self.character.morphs.targets is not None else None
+            target = targets.index(name)
         except KeyError as exc:
             raise EngineError(exc.args[0]) from None
-        if target is None:
-            raise EngineError(f"{self.character.name!r} has no morph targets")
         if not np.isfinite(weight):
             raise EngineError(f"a morph weight must be a finite number, got {weight}")
         if record:
