@@ -15,13 +15,13 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+from engine.cli.shared_files import ROOT, shared_folder
 
 
 def commands(out: Path) -> dict[str, list[str]]:
     """The one-off commands (``python -m engine`` arguments) on the shared files, or the sample's where those are not
     here."""
-    shared = Path(os.environ.get("SKINNING_SHARED", ROOT.parent / "shared"))
+    shared = shared_folder()
     assets = ROOT / "assets"
     fbx, gltf, htr = (shared / "fbx" / "maya_kenney_character_7700_binary.fbx", shared / "gltf" / "greenman.glb",
                       shared / "lab" / "jab.HTR")

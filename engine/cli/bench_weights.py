@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
+
+from engine.cli.shared_files import shared_folder
 
 
 def subdivided(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -43,7 +44,7 @@ def run_weights(levels: int = 2) -> None:
     print()
 
 
-BLENDER_SCRIPT = Path(__file__).resolve().parents[3] / "shared" / "anchors" / "blender_autoweights.py"
+BLENDER_SCRIPT = shared_folder() / "anchors" / "blender_autoweights.py"
 
 
 def weights_files(folder: Path) -> list[Path]:
@@ -51,7 +52,7 @@ def weights_files(folder: Path) -> list[Path]:
     glTF and FBX files that are here."""
     from engine.convert.gltf_writer import export_glb
     from engine.skinning.sample import load_sample
-    shared = Path(os.environ.get("SKINNING_SHARED", BLENDER_SCRIPT.parents[1]))
+    shared = shared_folder()
     files = [export_glb(load_sample().data, folder / "guy.glb", "guy")]
     files += [p for p in [shared / "gltf" / "greenman.glb", *(shared / "fbx" / f"{stem}.fbx" for stem in (
         "maya_kenney_character_7700_binary", "maya_game_sausage_7500_binary_combined", "max_transformed_skin_7500_binary",
