@@ -204,3 +204,84 @@ def test_the_first_run_table_times_the_first_word_and_the_end_of_each_command(ca
     assert rows["retarget"]["code"] == 0 and rows["retarget"]["first_line"].startswith("reading ")  # (its notice)
     assert 0.6 <= rows["a late word"]["first_line_s"] < rows["a late word"]["total_s"]
     assert rows["a late word"]["total_s"] >= 1.0 and rows["a late word"]["first_line"] == "late"
+
+
+@pytest.mark.render
+def test_the_crowd_frame_sees_a_slower_skinning_pass_and_the_bounds_are_this_machines(monkeypatch):
+    """The crowd benchmark's frame, its palette scaling and its two bounds, run for real on a small crowd."""
+    import time
+
+    import numba
+
+    from engine.cli import bench_crowd
+    from engine.rendering.context import headless_context
+    from engine.skinning.crowd import Crowd
+    from engine.skinning.sample import load_sample
+    window = headless_context()
+    try:
+        data = load_sample().data
+        quick = bench_crowd.frame_ms(data, 4, "palette", 10)
+        draw = Crowd.draw
+        monkeypatch.setattr(Crowd, "draw", lambda self: (time.sleep(0.003), draw(self)))
+        assert bench_crowd.frame_ms(data, 4, "palette", 10) > quick + 2.5  # 3 ms slower: it shows
+        monkeypatch.undo()
+        scaling = bench_crowd.palette_scaling(data, 4, 5)
+        assert set(scaling) == {"1", str(numba.config.NUMBA_NUM_THREADS)} and all(ms > 0 for ms in scaling.values())
+        assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS  # (put back after)
+    finally:
+        window.close()
+    assert 1e8 < bench_crowd.fma_bound() < 1e12  # multiply-adds a second a thread: a CPU's, not a clock's error
+    assert 1e8 < bench_crowd.copy_bound() < 1e12  # bytes a second
+
+
+@pytest.mark.slow
+def test_the_peers_own_crowds_run_for_real_and_return_the_limit_when_it_fits():
+    """raylib's and Panda3D's crowds in their child processes, on the sample, up to 4 characters (which fit)."""
+    from engine.cli.bench_peers import peer_crowds
+    from engine.skinning.sample import load_sample
+    for module in ("pyray", "panda3d"):  # .[test] installs both: a missing peer is a broken install, not a skip
+        __import__(module)
+    peers = peer_crowds(["raylib", "panda3d"], load_sample().data, frames=3, limit=4)
+    for name in ("raylib", "panda3d"):
+        assert peers[name]["crowd_max"] == 4 and 0 < peers[name]["ms"] < 1000 / 60, (name, peers[name])
+
+
+def obj_rows(capsys, triangles: int) -> dict[str, float]:
+    from engine.cli.bench_obj import run_obj
+    run_obj(triangles)
+    rows = {}
+    for line in capsys.readouterr().out.splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) == 3 and cells[1].replace(".", "").isdigit():
+            rows[cells[0]] = float(cells[1])
+    return rows
+
+
+def test_the_obj_benchmark_times_both_readers_and_sees_a_slower_one(capsys, monkeypatch):
+    import time
+
+    import engine.cli.bench_obj as bench_obj
+    rows = obj_rows(capsys, 20_000)
+    assert set(rows) == {"engine.formats.obj.read_obj", "trimesh.load (process=False)"}  # trimesh: .[test] has it
+    read = bench_obj.read_obj
+    monkeypatch.setattr(bench_obj, "read_obj", lambda *a, **kw: (time.sleep(0.2), read(*a, **kw))[1])
+    slow = obj_rows(capsys, 20_000)
+    assert slow["engine.formats.obj.read_obj"] > rows["engine.formats.obj.read_obj"] + 0.18
+    assert slow["trimesh.load (process=False)"] < rows["trimesh.load (process=False)"] + 0.1  # (the peer's row is its own)
+
+
+@pytest.mark.slow
+@pytest.mark.render
+def test_the_render_benchmark_prints_every_row_and_its_draw_holds_the_gpu_paths_skinning(capsys):
+    from engine.cli.bench_render import run_render
+    run_render(2)
+    rows = {}
+    for line in capsys.readouterr().out.splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) == 6 and cells[1].isdigit():
+            rows[cells[0]] = [float(c) if c[:1].isdigit() else None for c in cells[1:]]
+    assert set(rows) == {"tree", "palette", "gpu", "scene palette", "scene gpu", "crowd 100 palette", "crowd 100 gpu"}
+    for name, (fps, skin, _upload, draw, frame) in rows.items():
+        assert frame >= skin + draw - 0.05 and abs(fps - 1000 / frame) <= 1, name  # (the parts within the frame)
+    # on the gpu path the shader skins inside the draw: it takes more than its CPU side's pose and palette
+    assert rows["gpu"][3] > rows["gpu"][1] and rows["crowd 100 gpu"][3] > rows["crowd 100 gpu"][1]

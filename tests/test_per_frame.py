@@ -309,23 +309,22 @@ def bench(*args):
 @pytest.mark.render
 def test_bench_peer_json_has_every_path_and_raylib(guy_glb):
     result = json.loads(bench("--peer", "raylib", str(guy_glb), "--clip", "1", "--frames", "20", "--json"))
-    assert set(result) == {"model", "vertices", "joints", "raylib_ms", "ms", "ms_dq"}
+    assert set(result) == {"model", "vertices", "joints", "raylib_ms", "ms", "ms_dq", "gpu_draw_ms", "renderer"}
     for table in ("ms", "ms_dq"):  # the lab's linear blend, and dual quaternions, on every path
-        assert set(result[table]) == {"tree", "palette", "gpu"} and all(v > 0 for v in result[table].values())
+        assert set(result[table]) == {"tree", "palette", "gpu"}
+        assert result[table]["tree"] > result[table]["palette"] > result[table]["gpu"] > 0  # (the numpy path is slowest)
     assert result["vertices"] == 5211 and result["joints"] == 28
-    try:
-        import pyray  # noqa: F401
-        assert result["raylib_ms"] > 0
-    except ImportError:
-        assert result["raylib_ms"] is None
+    assert result["raylib_ms"] > 0  # .[test] installs raylib: its runner runs for real
+    # the shader's skinning is in the draw, which costs more than the gpu path's CPU side (llvmpipe or a GPU alike)
+    assert result["gpu_draw_ms"] > result["ms"]["gpu"] and result["renderer"]
 
 
 @pytest.mark.slow
 @pytest.mark.render
 def test_bench_crowd_and_scaling_print_their_tables():
     out = bench("--crowd", "3", "--frames", "5")
-    assert "crowd of 3 sample characters" in out and "fit in 16.7 ms" in out
-    assert all(f"\n{path} " in out for path in ("tree", "palette", "gpu"))
+    assert "crowd of 3 sample characters" in out and "not extrapolated" in out
+    assert all(f"\n{path} " in out for path in ("tree", "palette", "gpu CPU side"))
     out = bench("--scaling", "--scaling-vertices", "500", "2000", "--scaling-joints", "20", "--frames", "3")
     rows = [line for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert len(rows) == 3 and all(len(r.split("|")) == 5 for r in rows)

@@ -10,12 +10,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from engine.cli.frame_cost import Uploader, median_frame_ms, path_costs
 from engine.errors import EngineError
 from engine.skinning import SkinnedGameObject
 from engine.skinning.skinned_game_object import SKINNING_PATHS
 
-FRAME_BUDGET_MS = 1000.0 / 60.0
 PEER_ROUNDS = 5  # beside raylib: each path (and raylib) is timed this many times, the best median kept
 
 
@@ -52,23 +53,53 @@ def run_peer(args) -> None:
     window = headless_context()
     ms, ms_dq = (path_costs(lambda: SkinnedGameObject.instance(first.data, first.name), args.frames, args.clip, method,
                             PEER_ROUNDS) for method in ("linear", "dq"))
+    draw_ms, renderer = gpu_draw_ms(first, args.clip, min(args.frames, 60))
     window.close()
     peer, note = raylib_ms(model, args.clip, args.frames)
     vertices, joints = first.data.drawn, len(first.joints)
     if args.json:
         print(json.dumps({"model": str(model), "vertices": vertices, "joints": joints, "raylib_ms": peer, "ms": ms,
-                          "ms_dq": ms_dq}))
+                          "ms_dq": ms_dq, "gpu_draw_ms": draw_ms, "renderer": renderer}))
         return
     print(f"{model.name}: {vertices:,} vertices, {joints} joints, clip {first.clips[args.clip].name!r}; best of "
           f"{PEER_ROUNDS} medians of {args.frames} frames of update(1/60) + skinning + upload ({note})")
-    print(f"{'path':<11} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6} | {'vs linear':>9}")
-    print("-" * 56)
+    print(f"{'path':<16} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6} | {'vs linear':>9}")
+    print("-" * 61)
     for label, table in (("", ms), (" dq", ms_dq)):  # the dual-quaternion rows: the same path, the other method
         for path in SKINNING_PATHS:
             ratio = f"{table[path] / peer:>5.2f}x" if peer else "     -"
             versus = f"{table[path] / ms[path]:>8.2f}x"
-            print(f"{path + label:<11} | {table[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio} | {versus}")
+            name = ("gpu CPU side" if path == "gpu" else path) + label
+            print(f"{name:<16} | {table[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio} | {versus}")
+    print(f"{'gpu draw':<16} | {draw_ms:>9.3f} | {'':>9} | {'':>6} |")
+    print(f"(gpu CPU side: the pose and the palette upload; the skinning is the vertex shader's, in 'gpu draw': one draw "
+          f"of the character at {DRAW_SIZE[0]}x{DRAW_SIZE[1]} to glFinish, on {renderer})")
     print()
+
+
+DRAW_SIZE = (320, 240)
+
+
+def gpu_draw_ms(character, clip: int, frames: int) -> tuple[float, str]:
+    """Median ms of one gpu-path draw of ``character`` (its vertex shader skinning, rasterising, up to glFinish),
+    offscreen at DRAW_SIZE, and the GL renderer that ran it (llvmpipe is the CPU)."""
+    from pyglet import gl
+
+    from engine.rendering.character_view import CharacterView
+    from engine.rendering.frames import render_frames
+
+    character = SkinnedGameObject.instance(character.data, character.name)
+    character.animator.set_clip(clip)
+    view = CharacterView(character, None, gpu=True)
+    character.skinning_path = "gpu"
+    times = [t["draw_ms"] for _, t in render_frames(character, view, DRAW_SIZE, frames + 1, 60.0)][1:]
+    renderer = ctypes_string(gl.glGetString(gl.GL_RENDERER))
+    return float(np.median(times)), renderer
+
+
+def ctypes_string(pointer) -> str:
+    import ctypes
+    return ctypes.cast(pointer, ctypes.c_char_p).value.decode(errors="replace")
 
 
 def run_crowd(count: int, frames: int) -> None:
@@ -81,8 +112,8 @@ def run_crowd(count: int, frames: int) -> None:
     template = load_sample()
     print(f"crowd of {count} sample characters ({template.data.drawn:,} vertices, {len(template.joints)} joints each), "
           f"median of {frames} frames of update + skinning + upload for all of them")
-    print(f"{'path':<8} | {'ms/frame':>9} | {'ms each':>8} | {'fit in 16.7 ms':>14}")
-    print("-" * 50)
+    print(f"{'path':<12} | {'ms/frame':>9} | {'ms each':>8}")
+    print("-" * 35)
     for path in SKINNING_PATHS:
         crowd = [SkinnedGameObject.instance(template.data, f"npc{i}") for i in range(count)]
         shared = GpuMeshRenderer(crowd[0]) if path == "gpu" else None
@@ -92,8 +123,9 @@ def run_crowd(count: int, frames: int) -> None:
             character.animator.seek(seconds=(0.37 * i) % character.animator.current.duration)
             uploaders.append(Uploader(character, path, shared))
         ms = median_frame_ms(uploaders, frames)
-        print(f"{path:<8} | {ms:>9.3f} | {ms / count:>8.3f} | {int(FRAME_BUDGET_MS / (ms / count)):>14,}")
+        print(f"{'gpu CPU side' if path == 'gpu' else path:<12} | {ms:>9.3f} | {ms / count:>8.3f}")
     window.close()
+    print("(the largest crowd within a frame is searched for, not extrapolated from this: bench --crowd-max)")
     print()
 
 

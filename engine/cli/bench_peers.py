@@ -17,8 +17,9 @@ MODULES = {"raylib": ("pyray", "engine.cli.raylib_peer", "pip install -e '.[benc
            "panda3d": ("panda3d", "engine.cli.panda3d_peer", "pip install panda3d panda3d-gltf")}
 
 
-def peer_crowds(names: list[str], data, frames: int) -> dict[str, dict]:
-    """``{name: {"crowd_max": N or None, "ms": ..., "note": ...}}`` for each peer asked for."""
+def peer_crowds(names: list[str], data, frames: int, limit: int = 4096) -> dict[str, dict]:
+    """``{name: {"crowd_max": N or None, "ms": ..., "note": ...}}`` for each peer asked for, its search up to
+    ``limit`` characters."""
     if not names:
         return {}
     from engine.convert.gltf_writer import export_glb
@@ -31,7 +32,8 @@ def peer_crowds(names: list[str], data, frames: int) -> dict[str, dict]:
             if importlib.util.find_spec(module) is None:
                 out[name] = {"crowd_max": None, "note": f"{name} is not installed ({install})"}
                 continue
-            command = [sys.executable, "-m", entry, str(model), "--crowd-max", "--frames", str(frames)]
+            command = [sys.executable, "-m", entry, str(model), "--crowd-max", "--frames", str(frames),
+                       "--limit", str(limit)]
             if name == "raylib" and not os.environ.get("DISPLAY"):
                 if shutil.which("xvfb-run") is None:
                     out[name] = {"crowd_max": None, "note": "no display and no xvfb-run for raylib's window"}

@@ -20,6 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m engine.cli.panda3d_peer")
     p.add_argument("model")
     p.add_argument("--crowd-max", action="store_true")
+    p.add_argument("--limit", type=int, default=4096, help="the largest crowd tried")
     p.add_argument("--frames", type=int, default=30)
     args = p.parse_args(argv)
     import numpy as np
@@ -69,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             times.append(time.perf_counter() - start)
         return float(np.median(times[3:]) * 1000)
     from engine.cli.crowd_search import largest_within
-    low, low_ms = largest_within(frame_ms, limit=4096)
+    low, low_ms = largest_within(frame_ms, limit=args.limit)
     print(json.dumps({"crowd_max": low, "ms": low_ms}))
     sys.stdout.flush()
     os._exit(0)

@@ -24,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dump", nargs=2, metavar=("FRAME", "OUT"))
     p.add_argument("--crowd-max", action="store_true", help="the largest N models, each UpdateModelAnimation at its "
                    "own keyframe, whose frame fits in 16.7 ms")
+    p.add_argument("--limit", type=int, default=4096, help="the largest crowd --crowd-max tries")
     args = p.parse_args(argv)
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     import numpy as np
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     anim = anims[args.clip]
     frames = anim.keyframeCount
     if args.crowd_max:
-        print(json.dumps(crowd_max(rl, np, args.model, anim, frames, min(args.frames, 30))))
+        print(json.dumps(crowd_max(rl, np, args.model, anim, frames, min(args.frames, 30), args.limit)))
         sys.stdout.flush()
         os._exit(0)
     vertices = sum(model.meshes[i].vertexCount for i in range(model.meshCount))
@@ -68,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     os._exit(0)  # raylib's window teardown is not needed and can be slow under Xvfb
 
 
-def crowd_max(rl, np, path: str, anim, keyframes: int, frames: int) -> dict:
+def crowd_max(rl, np, path: str, anim, keyframes: int, frames: int, limit: int = 4096) -> dict:
     """raylib's own crowd: N models of the file, each ``UpdateModelAnimation`` at its own keyframe per frame; the
     largest N within 16.7 ms (doubling, then bisecting), with its median frame."""
     models = []
@@ -84,7 +85,7 @@ def crowd_max(rl, np, path: str, anim, keyframes: int, frames: int) -> dict:
             times.append(time.perf_counter() - start)
         return float(np.median(times[3:]) * 1000)
     from engine.cli.crowd_search import largest_within
-    low, low_ms = largest_within(frame_ms, limit=4096)
+    low, low_ms = largest_within(frame_ms, limit=limit)
     return {"crowd_max": low, "ms": low_ms}
 
 
