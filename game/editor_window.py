@@ -333,6 +333,7 @@ def run_editor_window(character, args) -> int:
             toggle_play()
         elif symbol == key.I:  # the gizmo between turning the joint and moving it by IK
             ui["mode"] = 0 if ui["mode"] == 2 else 2
+            act("gizmo ik" if ui["mode"] == 2 else "gizmo rotate")
         elif symbol in (key.LEFT, key.RIGHT) and not ui["playing"]:
             frame = int(np.clip(editor.frame + (1 if symbol == key.RIGHT else -1), 0, editor.keyed.num_frames - 1))
             editor.set_frame(frame)

@@ -128,7 +128,7 @@ def parser(viewer: bool = False, editor: bool = False) -> argparse.ArgumentParse
     scripted.add_argument("--input", help=hidden or 'input script inline, the --script commands separated by ";", e.g. '
                           '"hold W 2.0; tap J; hold W+Shift 1.5; walk-to 300 -200"')
     scene.add_argument("--log", type=log_path, help=hidden or "write one JSON object per frame (player position, "
-                       "speed, blend weights, feet)")
+                       "speed, blend weights, feet); in a window, each line as its frame happens")
     scene.add_argument("--profile", action="store_true", help=hidden or "headless: print the frame's milliseconds "
                        "by system (movement, animation, foot IK, look at, the other components, skinning and "
                        "upload, GL draw)")

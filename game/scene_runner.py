@@ -164,7 +164,7 @@ def run_scene_window(args) -> int:
     names.update({key.LSHIFT: "SHIFT", key.RSHIFT: "SHIFT"})
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=560, font_size=10, anchor_y="bottom")
     help_label = pyglet.text.Label(CONTROLS, multiline=True, width=420, font_size=10, anchor_y="top")
-    state = {"help": True, "fps": 0.0, "notice": "", "notice_until": 0.0}
+    state = {"help": True, "fps": 0.0, "notice": "", "notice_until": 0.0, "frames": 0}
     from engine.skinning.warm_up import KernelWarmUp, PendingSwitch
     switch = PendingSwitch(KernelWarmUp().start())  # K's kernels compile while the game runs
 
@@ -172,12 +172,16 @@ def run_scene_window(args) -> int:
         if text:
             state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
     pointer, log = ClickOrDrag(), []
-    log.append(frame_record(game, first=True))
+    stream = None if args.log is None else open(args.log, "w", encoding="utf-8")  # noqa: SIM115 - closed after run()
 
-    def record(scene) -> None:  # every step, as headless; only the last one kept without --log (for the HUD)
-        log.append(frame_record(game))
-        if args.log is None:
-            del log[:-1]
+    def record(scene=None) -> None:  # every step, as headless; with --log each line written as it happens
+        log.append(frame_record(game, first=scene is None))
+        state["frames"] += 1
+        if stream is not None:
+            stream.write(json.dumps(log[-1]) + "\n")
+            stream.flush()
+        del log[:-1]  # (the HUD reads the last one)
+    record()
     game.scene.step_listeners.append(record)
 
     def poll_keys() -> None:
@@ -240,8 +244,11 @@ def run_scene_window(args) -> int:
 
     window.push_handlers(keys)  # a frame of its own, after the window's handlers
     pyglet.clock.schedule_interval(tick, 1 / 60)
-    pyglet.app.run()
-    if args.log is not None:
-        atomic_write_text(args.log, "".join(json.dumps(r) + "\n" for r in log))
-        print(f"wrote {args.log} ({len(log)} frames)")
+    try:
+        pyglet.app.run()
+    finally:
+        if stream is not None:
+            stream.close()
+    if stream is not None:
+        print(f"wrote {args.log} ({state['frames']} frames)")
     return 0
