@@ -28,7 +28,8 @@ def announce_compiles(stream=None) -> None:
         return
     from numba.core import event
 
-    state = {"depth": 0, "header": False, "start": 0.0, "ticker": None, "stop": None}
+    header = {"said": False}
+    local = threading.local()  # each thread's own compile (the warm-up thread compiles beside the main one)
 
     def tick(stop: threading.Event) -> None:
         while not stop.wait(1.0):
@@ -36,28 +37,30 @@ def announce_compiles(stream=None) -> None:
 
     class Listener(event.Listener):
         def on_start(self, ev) -> None:
-            state["depth"] += 1
-            if state["depth"] > 1:
+            local.depth = getattr(local, "depth", 0) + 1
+            if local.depth > 1:
                 return
-            if not state["header"]:
+            if not header["said"]:
                 print("compiling the engine's kernels (numba, once per install; later runs load them):", file=out,
                       flush=True)
-                state["header"] = True
+                header["said"] = True
             dispatcher = (ev.data or {}).get("dispatcher")
             name = getattr(getattr(dispatcher, "py_func", None), "__name__", "a kernel")
             print(f"  {name} ...", end="", file=out, flush=True)
-            state["start"] = time.perf_counter()
-            stop = threading.Event()
-            state["stop"], state["ticker"] = stop, threading.Thread(target=tick, args=(stop,), daemon=True)
-            state["ticker"].start()
+            local.start, local.stop = time.perf_counter(), threading.Event()
+            local.ticker = threading.Thread(target=tick, args=(local.stop,), daemon=True)
+            local.ticker.start()
 
         def on_end(self, ev) -> None:
-            state["depth"] -= 1
-            if state["depth"] > 0:
+            depth = getattr(local, "depth", 0)
+            if depth <= 0:  # a compile that began before the listener was installed: nothing was said of it
                 return
-            state["stop"].set()
-            state["ticker"].join()
-            print(f" {time.perf_counter() - state['start']:.1f} s", file=out, flush=True)
+            local.depth = depth - 1
+            if local.depth > 0:
+                return
+            local.stop.set()
+            local.ticker.join()
+            print(f" {time.perf_counter() - local.start:.1f} s", file=out, flush=True)
 
     event.register("numba:compile", Listener())
     _installed = True

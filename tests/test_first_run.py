@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -77,3 +78,38 @@ def test_convert_and_retarget_say_what_they_do_where_notices_are_wanted(tmp_path
     assert main(["convert", str(glb), "--out", str(tmp_path / "out")]) == 0
     said = [line for line in capsys.readouterr().err.splitlines() if not line.startswith(("compiling", "  "))]
     assert said[:2] == [f"reading {glb} (glTF)", "measuring the written files against the file's own pose (247 frames)"]
+
+
+def test_the_compile_notice_skips_a_compile_begun_before_it_and_counts_each_thread_alone(monkeypatch):
+    """Installed while another thread compiles (the game's warm-up), the notice sees an end with no start: it says
+    nothing of it, and two threads compiling at once are each said, none breaking the other's count."""
+    import io
+    import threading
+
+    from numba import njit
+    from numba.core import event
+
+    import engine.compile_progress as compile_progress
+    monkeypatch.setattr(compile_progress, "_installed", False)
+    monkeypatch.setenv("SKINNING_COMPILE_NOTICE", "1")
+    before = list(event._registered["numba:compile"])
+    out = io.StringIO()
+    try:
+        compile_progress.announce_compiles(out)
+        event.end_event("numba:compile", data={})  # the end of a compile that began before the notice
+        started = threading.Barrier(2)
+
+        def compile_one(k: int) -> None:
+            started.wait()
+            njit(cache=False)(eval(f"lambda x: x * {k} + 1"))(2.0)
+        threads = [threading.Thread(target=compile_one, args=(k,)) for k in (3, 5)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        for listener in [x for x in event._registered["numba:compile"] if x not in before]:
+            event.unregister("numba:compile", listener)
+    said = out.getvalue()
+    assert said.startswith("compiling the engine's kernels") and said.count("<lambda> ...") == 2, said
+    assert len(re.findall(r"\d+\.\d s", said)) == 2, said  # each compile's time, once
