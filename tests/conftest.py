@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 import re
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -149,3 +151,8 @@ def picture_from_above(game, pitch: float, length: float, steps: int, size: tupl
     game.scene.draw()
     view.render()
     return view, target.read().astype(int)
+
+
+def busy_loops(count: int) -> list[subprocess.Popen]:
+    """``count`` processes that spin a core each (until killed): a loaded machine."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]

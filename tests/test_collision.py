@@ -349,7 +349,7 @@ if __name__ == "__main__":  # the README's table of measured figures: python -m 
     import tempfile
     import time
     from pathlib import Path
-    folder = Path(tempfile.mkdtemp())
+    folder = Path(tempfile.mkdtemp())  # (a script, not a test: its scratch folder is removed at the end)
     for name in ("a", "b"):
         (folder / name).mkdir()
     import sys
@@ -386,6 +386,8 @@ if __name__ == "__main__":  # the README's table of measured figures: python -m 
     print("| measured | figure | asked |\n| --- | --- | --- |")
     for row in rows:
         print("| " + " | ".join(row) + " |")
+    import shutil
+    shutil.rmtree(folder)
 
 
 @pytest.mark.render

@@ -2,6 +2,7 @@
 and, with convert, in a child process whose crashes, hangs and runaway allocations fail the test."""
 
 import json
+import os
 import re
 import resource
 import select
@@ -78,10 +79,11 @@ def test_weights_reader(data):
 # -- the readers and convert in a child process: a crash, hang or runaway allocation fails the test ----------
 
 class Worker:
-    """``tests.reader_worker`` under an address-space limit; :meth:`ask` sends one file and waits for the answer."""
+    """``tests.reader_worker`` under an address-space limit; :meth:`ask` sends one file and waits for the answer. Its
+    scratch files, and the worker's, live in ``folder`` (pytest's temporary folder, which keeps a failing input)."""
 
-    def __init__(self):
-        self.process = None
+    def __init__(self, folder: Path):
+        self.process, self.folder = None, folder
 
     def start(self):
         from tests.test_bad_corpus import MEMORY_LIMIT
@@ -89,13 +91,13 @@ class Worker:
         def limit():
             resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
         self.process = subprocess.Popen([sys.executable, "-m", "tests.reader_worker"], cwd=ROOT, text=True,
-                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                        env={**os.environ, "TMPDIR": str(self.folder)}, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                         preexec_fn=limit)
 
     def ask(self, kind: str, data: bytes, suffix: str, timeout: float = 30.0) -> dict:
         if self.process is None or self.process.poll() is not None:
             self.start()
-        folder = Path(tempfile.mkdtemp())
+        folder = Path(tempfile.mkdtemp(dir=self.folder))
         path = folder / f"fuzz{suffix}"
         path.write_bytes(data)
         try:
@@ -106,7 +108,7 @@ class Worker:
             if not line:
                 code = self.process.poll()
                 self.stop()
-                saved = Path(tempfile.mkdtemp(prefix="fuzz_failure_")) / path.name
+                saved = Path(tempfile.mkdtemp(prefix="fuzz_failure_", dir=self.folder)) / path.name
                 saved.write_bytes(data)
                 pytest.fail(f"{kind}: the reader {'hung' if code is None else f'died (exit {code})'} on {saved}")
             return json.loads(line)
@@ -121,8 +123,8 @@ class Worker:
 
 
 @pytest.fixture(scope="module")
-def worker():
-    w = Worker()
+def worker(tmp_path_factory):
+    w = Worker(tmp_path_factory.mktemp("fuzz"))
     yield w
     w.stop()
 

@@ -20,7 +20,7 @@ import pytest
 from engine.course import confinement, skinning_grader
 from engine.course.sandbox import Sandbox
 from engine.course.signature import name_and_number
-from tests.conftest import ROOT
+from tests.conftest import ROOT, busy_loops
 from tests.test_grader_hostile import SOLUTION, submission
 
 needs_bubblewrap = pytest.mark.skipif(confinement.unavailable() is not None,
@@ -253,10 +253,6 @@ def test_the_cpu_limit_is_a_multiple_of_the_reference_and_says_so():
     assert limits.cpu("never timed") == 30.0
 
 
-def _busy_loops(count: int) -> list[subprocess.Popen]:
-    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
-
-
 @pytest.mark.slow
 @needs_bubblewrap
 def test_a_class_graded_on_a_busy_machine_gets_the_grades_it_gets_on_an_idle_one(clean_handout, tmp_path):
@@ -291,7 +287,7 @@ def test_a_class_graded_on_a_busy_machine_gets_the_grades_it_gets_on_an_idle_one
         assert run.returncode == 0, run.stderr
         return (room / "grades.csv").read_text()
 
-    loops = _busy_loops(2)
+    loops = busy_loops(2)
     try:
         busy = graded(a_class(tmp_path / "busy"))
     finally:
