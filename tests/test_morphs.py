@@ -378,3 +378,24 @@ def test_morph_in_the_input_script_sets_the_players_weight_and_a_wrong_name_is_o
     assert character.morphs["shape1"] == 0.75
     with pytest.raises(EngineError, match="expected 'morph NAME WEIGHT'"):
         parse_script("morph Smile")
+
+
+def test_the_compiled_morph_pass_over_runs_adds_what_the_numpy_sum_adds():
+    """Shapes of scattered rows, gaps of every width, an empty shape, shapes that overlap: the pass over runs (gaps
+    filled with zero deltas) gives the plain numpy sum, for any active set and weights."""
+    from engine.skinning.morphs import RUN_GAP, GpuMorphs, add_morphs, morphed_rows
+    rng = np.random.default_rng(7)
+    count = 400
+    rows = [np.sort(rng.choice(count, size, replace=False)) for size in (0, 1, 3, 40, 200, 399)]
+    rows.append(np.r_[np.arange(10, 20), np.arange(20 + RUN_GAP, 30 + RUN_GAP), [count - 1]])  # a gap at the limit
+    offsets = np.cumsum([0] + [len(r) for r in rows])
+    deltas = rng.normal(size=(offsets[-1], 6)).astype(np.float32)
+    morphs = GpuMorphs(None, offsets, np.concatenate(rows).astype(np.int64), deltas, count)
+    bind = rng.normal(size=(count, 6)).astype(np.float32)
+    columns = np.ascontiguousarray(bind.T)
+    for active in (np.arange(len(rows)), np.array([2, 4, 6]), np.array([], np.int64)):
+        weights = np.zeros(len(rows))
+        weights[active] = rng.uniform(-1.5, 1.5, len(active))
+        out = np.empty_like(columns)
+        add_morphs(columns, *morphs.kernel_layout, active, weights[active], out)
+        np.testing.assert_allclose(out.T, morphed_rows(bind, morphs, weights), atol=2e-6)

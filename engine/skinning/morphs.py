@@ -4,8 +4,10 @@
 which every path then skins as it skins the bind vertex.
 
 - :func:`morphed_rows` is the inner sum in plain numpy (the tree path's, the reference);
-- :func:`add_morphs` is the same sum in one compiled pass over the active shapes' sparse rows, into the bind columns
-  the palette blend and the dual quaternions read;
+- :func:`add_morphs` is the same sum in one compiled pass over the active shapes, into the bind columns the palette
+  blend and the dual quaternions read: each shape's rows are cut into runs of consecutive GPU vertices (small gaps
+  filled with zero deltas), so that each run is six straight loops the compiler turns into SIMD
+  (:attr:`GpuMorphs.kernel_layout`);
 - :meth:`GpuMorphs.texture` lays the deltas out for the vertex shader (two RGBA32F texels per vertex and shape).
 
 :class:`MorphWeights` is a character's ``morphs``: its channel weights by name, a view of its pose's.
@@ -60,9 +62,32 @@ class GpuMorphs:
         return len(self.offsets) - 1
 
     @cached_property
-    def kernel_layout(self) -> tuple[np.ndarray, np.ndarray]:
-        """``rows`` as uint32 and the deltas by component (6,N): what :func:`add_morphs` reads."""
-        return self.rows.astype(np.uint32), np.ascontiguousarray(self.deltas.T)
+    def kernel_layout(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What :func:`add_morphs` reads: shape ``s`` is runs ``shape_runs[s]:shape_runs[s+1]``; run ``q`` moves GPU
+        vertices ``starts[q] : starts[q] + lengths[q]`` by ``columns[:, firsts[q] : firsts[q] + lengths[q]]`` (the
+        deltas by component, (6,N) float32, zero where a gap of at most RUN_GAP vertices was filled)."""
+        shape_runs, starts, lengths, firsts, pieces = [0], [], [], [], []
+        first = 0
+        for s in range(self.shape_count):
+            a, b = self.offsets[s], self.offsets[s + 1]
+            order = np.argsort(self.rows[a:b], kind="stable")
+            rows, deltas = self.rows[a:b][order], self.deltas[a:b][order]
+            cuts = np.flatnonzero(np.diff(rows) > RUN_GAP) + 1
+            for run_rows, run_deltas in zip(np.split(rows, cuts), np.split(deltas, cuts), strict=True):
+                if not len(run_rows):
+                    continue
+                length = int(run_rows[-1] - run_rows[0] + 1)
+                dense = np.zeros((length, 6), np.float32)
+                dense[run_rows - run_rows[0]] = run_deltas
+                starts.append(int(run_rows[0]))
+                lengths.append(length)
+                firsts.append(first)
+                pieces.append(dense)
+                first += length
+            shape_runs.append(len(starts))
+        columns = np.ascontiguousarray(np.vstack(pieces).T) if pieces else np.zeros((6, 0), np.float32)
+        return (np.array(shape_runs, np.int64), np.array(starts, np.uint32), np.array(lengths, np.uint32),
+                np.array(firsts, np.uint32), columns)
 
     @cached_property
     def texture(self) -> np.ndarray:
@@ -85,26 +110,25 @@ def morphed_rows(bind_rows: np.ndarray, morphs: GpuMorphs, shape_weights: np.nda
     return out
 
 
+RUN_GAP = 32  # a gap of at most this many GPU vertices in a shape's run is filled with zeros (fewer, longer runs: 3x on the sample)
+
+
 @njit(cache=True, fastmath=True)
-def add_morphs(bind_columns, offsets, rows, delta_columns, active, weights, out):  # pragma: no cover - compiled
-    """``out`` (6,G) = the bind columns plus ``weights[k] · Δ`` of each ``active[k]`` shape, in one pass (``rows``
-    uint32, ``delta_columns`` (6,N): the deltas by component, so that each shape's run is six straight lines)."""
+def add_morphs(bind_columns, shape_runs, starts, lengths, firsts, delta_columns, active, weights,
+               out):  # pragma: no cover - compiled
+    """``out`` (6,G) = the bind columns plus ``weights[k] · Δ`` of each ``active[k]`` shape, in one pass over the
+    shapes' runs (:attr:`GpuMorphs.kernel_layout`): in a run, each component is one straight loop."""
     source, target = bind_columns.ravel(), out.ravel()
     for i in range(source.shape[0]):
         target[i] = source[i]
-    x0, x1, x2, x3, x4, x5 = out[0], out[1], out[2], out[3], out[4], out[5]
-    d0, d1, d2, d3, d4, d5 = delta_columns[0], delta_columns[1], delta_columns[2], delta_columns[3], \
-        delta_columns[4], delta_columns[5]
     for k in range(active.shape[0]):
         s, w = active[k], np.float32(weights[k])
-        for r in range(np.uint64(offsets[s]), np.uint64(offsets[s + 1])):
-            g = np.uint64(rows[r])
-            x0[g] += w * d0[r]
-            x1[g] += w * d1[r]
-            x2[g] += w * d2[r]
-            x3[g] += w * d3[r]
-            x4[g] += w * d4[r]
-            x5[g] += w * d5[r]
+        for q in range(np.uint64(shape_runs[s]), np.uint64(shape_runs[s + 1])):
+            a, n, f = np.uint64(starts[q]), np.uint64(lengths[q]), np.uint64(firsts[q])
+            for c in range(6):
+                x, d = out[c, a:a + n], delta_columns[c, f:f + n]
+                for i in range(n):
+                    x[i] += w * d[i]
 
 
 class MorphWeights(MutableMapping):

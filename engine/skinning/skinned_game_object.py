@@ -302,9 +302,7 @@ class SkinnedGameObject(GameObject):
             shape_weights = self.shape_weights()
             active = np.flatnonzero(shape_weights)
             morphs = data.morphs
-            rows, deltas = morphs.kernel_layout
-            add_morphs(data.bind_columns, morphs.offsets, rows, deltas, active, shape_weights[active],
-                       self._morphed_columns)
+            add_morphs(data.bind_columns, *morphs.kernel_layout, active, shape_weights[active], self._morphed_columns)
             self._morphed_for = weights.copy()
         return self._morphed_columns
 

@@ -52,7 +52,8 @@ def _other_kernels() -> None:
     from engine.physics.ragdoll import world_to_local
     from engine.skinning.morphs import add_morphs
     columns = np.zeros((6, 4), np.float32)
-    add_morphs(columns, np.array([0, 1], np.int64), np.zeros(1, np.uint32), np.zeros((6, 1), np.float32),
+    one = np.ones(1, np.uint32)  # one shape of one run of one vertex
+    add_morphs(columns, np.array([0, 1], np.int64), 0 * one, one, 0 * one, np.zeros((6, 1), np.float32),
                np.array([0], np.int64), np.array([1.0]), np.empty_like(columns))
     world_to_local(np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4), np.empty((2, 7)))
 
