@@ -110,7 +110,11 @@ def test_the_written_file_validates_with_the_mesh_and_the_rig_and_plays_in_the_v
                           str(out), "--compare", str(WEIGHTS)], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert run.returncode == 0, run.stderr
     assert "every one weighted" in run.stdout and "mean " in run.stdout
-    assert read_weights(out).points is not None
+    written = read_weights(out)  # every v line of the OBJ has its weights, summing to 1
+    totals = np.zeros(read_obj(OBJ, load_materials=False).vertex_count)
+    for joint in written.joints:
+        np.add.at(totals, joint.indices, joint.weights)
+    assert len(written.points) == len(totals) and np.allclose(totals, 1.0, atol=2e-3), totals.min()  # (3 decimals each)
     check = subprocess.run([sys.executable, "-m", "engine", "validate", "--obj", str(OBJ), "--weights", str(out),
                             "--htr", str(CLIPS[0])], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert check.returncode == 0 and "0 errors" in check.stdout, check.stdout + check.stderr

@@ -42,15 +42,15 @@ def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, 
     assert set(rows) == {4_930, 19_690} and all(seconds > 0 for seconds in rows.values())
     solve = auto_weights.compute_weights
 
-    def slowed(*args, **kw):
-        time.sleep(0.3)
+    def slowed(*args, **kw):  # a second more: far past how much a loaded machine moves a solve of about one
+        time.sleep(1.0)
         return solve(*args, **kw)
     monkeypatch.setattr(auto_weights, "compute_weights", slowed)
     slow = weights_rows(capsys)
     monkeypatch.undo()
     again = weights_rows(capsys)  # the quicker of two, as this machine's speed moves between runs
     quick = {n: min(rows[n], again[n]) for n in rows}
-    assert all(slow[n] >= quick[n] + 0.25 for n in rows), (rows, again, slow)
+    assert all(slow[n] >= quick[n] + 0.7 for n in rows), (rows, again, slow)
 
 
 @pytest.mark.slow
@@ -220,11 +220,13 @@ def test_the_crowd_frame_sees_a_slower_skinning_pass_and_the_bounds_are_this_mac
     window = headless_context()
     try:
         data = load_sample().data
-        quick = bench_crowd.frame_ms(data, 4, "palette", 10)
+        before = bench_crowd.frame_ms(data, 4, "palette", 20)
         draw = Crowd.draw
         monkeypatch.setattr(Crowd, "draw", lambda self: (time.sleep(0.003), draw(self)))
-        assert bench_crowd.frame_ms(data, 4, "palette", 10) > quick + 2.5  # 3 ms slower: it shows
+        slow = bench_crowd.frame_ms(data, 4, "palette", 20)
         monkeypatch.undo()
+        quick = min(before, bench_crowd.frame_ms(data, 4, "palette", 20))  # the quicker of two: the machine's speed moves
+        assert slow > quick + 2.5, (before, slow, quick)  # 3 ms slower: it shows
         scaling = bench_crowd.palette_scaling(data, 4, 5)
         assert set(scaling) == {"1", str(numba.config.NUMBA_NUM_THREADS)} and all(ms > 0 for ms in scaling.values())
         assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS  # (put back after)

@@ -48,22 +48,27 @@ def fbx_dir():
     return FBX
 
 
-@pytest.fixture(scope="module")
-def converted(fbx_dir, tmp_path_factory):
-    """Each FBX converted once, with the stacks' start times and the file-to-engine space conversion."""
+def convert_all(fbx_dir, make_folder) -> dict:
+    """Each FBX converted once (into ``make_folder(stem)``), with the stacks' start times and the file-to-engine space
+    conversion."""
     from engine.convert.converted import write_character
     from engine.convert.fbx import convert_fbx
     from engine.convert.fbx_scene import load_fbx
     out = {}
     for stem, fps in {((r.values if hasattr(r, "values") else r)[0], (r.values if hasattr(r, "values") else r)[4])
                       for r in REFERENCES}:
-        folder = tmp_path_factory.mktemp(stem)
+        folder = make_folder(stem)
         character = convert_fbx(fbx_dir / f"{stem}.fbx", fps=fps)
         write_character(character, folder / "out", f"{stem}.fbx")
         scene = load_fbx(fbx_dir / f"{stem}.fbx", fps)
         starts = {re.sub(r"\W+", "_", s.name).strip("_"): s.begin for s in scene.stacks}
         out[stem] = (folder / "out", starts, scene.conversion, character.notes)
     return out
+
+
+@pytest.fixture(scope="module")
+def converted(fbx_dir, tmp_path_factory):
+    return convert_all(fbx_dir, tmp_path_factory.mktemp)
 
 
 def reference_in_engine_space(path, conversion) -> tuple[np.ndarray, bool, float]:
@@ -84,6 +89,13 @@ def _id(r) -> str:
 @pytest.mark.parametrize("stem, clip, reference, time, fps", REFERENCES, ids=[_id(r) for r in REFERENCES])
 def test_pose_matches_the_authoring_tools_own_deformed_mesh(converted, fbx_dir, tmp_path, stem, clip, reference,
                                                             time, fps):
+    error, height = pose_error(converted, fbx_dir, tmp_path, stem, clip, reference, time, fps)
+    assert error <= 1e-4 * height, (error, height)
+
+
+def pose_error(converted, fbx_dir, tmp_path, stem, clip, reference, time, fps) -> tuple[float, float]:
+    """``pose`` of the converted files at the reference's time against the tool's own mesh: the largest distance (cm)
+    and the model's height."""
     folder, starts, conversion, notes = converted[stem]
     htr = folder / f"{stem}_{clip}.htr"
     if htr.exists():
@@ -105,7 +117,7 @@ def test_pose_matches_the_authoring_tools_own_deformed_mesh(converted, fbx_dir, 
     else:  # the tool wrote its vertices in another order: match by position, both ways
         from scipy.spatial import cKDTree
         error = max(float(cKDTree(expected).query(mine)[0].max()), float(cKDTree(mine).query(expected)[0].max()))
-    assert error <= 1e-4 * height, (error, height)
+    return error, height
 
 
 def test_the_half_skinned_plane_keeps_its_unweighted_vertices(converted):
@@ -250,3 +262,25 @@ def test_an_animation_only_file_gives_its_clips_to_a_character_by_joint_name(edi
         character.animator.seek(12)
         worlds.append(character.joint_world_matrices().copy())
     assert np.abs(worlds[0] - worlds[1]).max() < 1e-6
+
+
+if __name__ == "__main__":  # the agreement figures the README and docs/converting.md quote: python -m tests.test_fbx
+    import contextlib
+    import io
+    import tempfile
+    from pathlib import Path
+    if not (FBX / "README.md").exists():
+        sys.exit(f"no FBX test files at {FBX} (set SKINNING_SHARED)")
+    with tempfile.TemporaryDirectory() as scratch:
+        made = Path(scratch)
+        converted = convert_all(FBX, lambda stem: made / stem)
+        print("| FBX file | stack | the tool's own mesh | largest distance / height |\n| --- | --- | --- | --- |")
+        worst = 0.0
+        for r in REFERENCES:
+            values, uneven = (r.values, True) if hasattr(r, "values") else (r, False)
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):  # (pose's lines)
+                error, height = pose_error(converted, FBX, made, *values)
+            worst = worst if uneven else max(worst, error / height)
+            note = " (uneven joint scale: not carried by the HTR, said by convert)" if uneven else ""
+            print(f"| {values[0]} | {values[1]} | {values[2]} | {error / height:.1e}{note} |")
+        print(f"\n{sum(not hasattr(r, 'values') for r in REFERENCES)} meshes within {worst:.1e} of their height")

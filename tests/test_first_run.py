@@ -82,7 +82,8 @@ def test_convert_and_retarget_say_what_they_do_where_notices_are_wanted(tmp_path
 
 def test_the_compile_notice_skips_a_compile_begun_before_it_and_counts_each_thread_alone(monkeypatch):
     """Installed while another thread compiles (the game's warm-up), the notice sees an end with no start: it says
-    nothing of it, and two threads compiling at once are each said, none breaking the other's count."""
+    nothing of it; two threads compiling at once are each said, none breaking the other's count; and a stream closed
+    under it (pytest's captured one, once its test is over) silences it without breaking a compile."""
     import io
     import threading
 
@@ -107,9 +108,14 @@ def test_the_compile_notice_skips_a_compile_begun_before_it_and_counts_each_thre
             t.start()
         for t in threads:
             t.join()
+        said = out.getvalue()
+        closed = io.StringIO()  # a stream closed since (pytest's captured one after its test): the compile goes on
+        monkeypatch.setattr(compile_progress, "_installed", False)
+        compile_progress.announce_compiles(closed)
+        closed.close()
+        assert njit(cache=False)(lambda x: x - 7.0)(1.0) == -6.0
     finally:
         for listener in [x for x in event._registered["numba:compile"] if x not in before]:
             event.unregister("numba:compile", listener)
-    said = out.getvalue()
     assert said.startswith("compiling the engine's kernels") and said.count("<lambda> ...") == 2, said
     assert len(re.findall(r"\d+\.\d s", said)) == 2, said  # each compile's time, once

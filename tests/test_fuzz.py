@@ -91,8 +91,8 @@ class Worker:
         def limit():
             resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
         self.process = subprocess.Popen([sys.executable, "-m", "tests.reader_worker"], cwd=ROOT, text=True,
-                                        env={**os.environ, "TMPDIR": str(self.folder)}, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                                        preexec_fn=limit)
+                                        env={**os.environ, "TMPDIR": str(self.folder)}, stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, preexec_fn=limit)
 
     def ask(self, kind: str, data: bytes, suffix: str, timeout: float = 30.0) -> dict:
         if self.process is None or self.process.poll() is not None:

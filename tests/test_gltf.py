@@ -19,12 +19,14 @@ GREENMAN = SHARED / "gltf" / "greenman.glb"
 
 
 def check_against_reference(model, out, every=1):
-    """pose --frame k equals the glTF's skinning at clip start + k / fps within 1e-4 of the model height."""
+    """pose --frame k equals the glTF's skinning at clip start + k / fps within 1e-4 of the model height: the files
+    written, and the largest distance over every frame checked as a share of the height."""
     written = convert_file(model, out)
     obj = next(p for p in written if p.suffix == ".obj")
     weights = next(p for p in written if p.name.endswith("_weights.xml"))
     clips = [p for p in written if p.suffix == ".htr"]
     assert clips
+    worst = 0.0
     for clip_index, htr in enumerate(clips):
         assert main(["validate", "--obj", str(obj), "--weights", str(weights), "--htr", str(htr)]) == 0
         with warnings.catch_warnings():
@@ -40,12 +42,13 @@ def check_against_reference(model, out, every=1):
             height = np.ptp(reference[:, 1])
             np.testing.assert_allclose(ours, reference, atol=1e-4 * height, rtol=0,
                                        err_msg=f"{htr.name} frame {k}")
-    return written
+            worst = max(worst, float(np.abs(ours - reference).max() / height))
+    return written, worst
 
 
 def test_built_rig_nested_joints_non_joint_parent_scale_step_cubic_two_primitives(tmp_path):
     model = bar_rig(tmp_path / "bar.glb")
-    written = check_against_reference(model, tmp_path / "out")
+    written, _ = check_against_reference(model, tmp_path / "out")
     htrs = {p.stem: read_htr(p) for p in written if p.suffix == ".htr"}
     assert set(htrs) == {"bar_steps", "bar_cubic"}
     steps = htrs["bar_steps"]
@@ -129,7 +132,8 @@ def greenman():
 
 @pytest.mark.slow
 def test_greenman_all_clips_match_the_gltf_skinning(greenman, tmp_path):
-    written = check_against_reference(greenman, tmp_path / "out", every=3)
+    written, worst = check_against_reference(greenman, tmp_path / "out", every=3)
+    assert worst <= 2e-6, worst  # the figure the docs quote (python -m tests.test_gltf prints it)
     assert len([p for p in written if p.suffix == ".htr"]) == 4
     pngs = sorted((tmp_path / "out").glob("*.png"))
     assert len(pngs) == 1 and f"map_Kd {pngs[0].name}" in (tmp_path / "out" / "greenman.mtl").read_text()
@@ -159,3 +163,18 @@ def test_greenman_round_trip_renders(greenman, tmp_path):
     straight = np.asarray(Image.open(direct).convert("RGB")).astype(int)  # the file itself, not its lab files
     green = (straight[..., 1] > straight[..., 0] + 30) & (straight[..., 1] > straight[..., 2] + 30)
     assert green.mean() > 0.05
+
+
+if __name__ == "__main__":  # the agreement figure the docs quote for the shared glTF: python -m tests.test_gltf
+    import sys
+    import tempfile
+    from pathlib import Path
+    if not GREENMAN.exists():
+        sys.exit(f"{GREENMAN} is not here (set SKINNING_SHARED)")
+    import contextlib
+    import io
+    with tempfile.TemporaryDirectory() as scratch, contextlib.redirect_stdout(io.StringIO()):  # (pose's own lines)
+        written, worst = check_against_reference(GREENMAN, Path(scratch) / "out")
+    clips = sum(p.suffix == ".htr" for p in written)
+    print(f"{GREENMAN.name}: every frame of its {clips} clips posed from the converted files, against an independent "
+          f"evaluation of the file's skinning: largest distance {worst:.1e} of its height")
