@@ -23,32 +23,35 @@ def announce_compiles(stream=None) -> None:
     were)."""
     from engine.progress import wanted
     global _installed
-    out = stream or sys.stderr
-    if _installed or not wanted(out):
+    if _installed or not wanted(stream or sys.stderr):
         return
     from numba.core import event
 
     header = {"said": False}
     local = threading.local()  # each thread's own compile (the warm-up thread compiles beside the main one)
 
+    def say(text: str, end: str = "\n") -> None:  # a notice never breaks a compile: a closed stream says nothing
+        try:
+            print(text, end=end, file=stream or sys.stderr, flush=True)
+        except (OSError, ValueError):
+            pass
+
     def tick(stop: threading.Event) -> None:
         while not stop.wait(1.0):
-            print(".", end="", file=out, flush=True)
+            say(".", end="")
 
     class Listener(event.Listener):
         def on_start(self, ev) -> None:
             local.depth = getattr(local, "depth", 0) + 1
             if local.depth > 1:
                 return
-            if not header["said"]:
-                print("compiling the engine's kernels (numba, once per install; later runs load them):", file=out,
-                      flush=True)
-                header["said"] = True
-            dispatcher = (ev.data or {}).get("dispatcher")
-            name = getattr(getattr(dispatcher, "py_func", None), "__name__", "a kernel")
-            print(f"  {name} ...", end="", file=out, flush=True)
             local.start, local.stop = time.perf_counter(), threading.Event()
             local.ticker = threading.Thread(target=tick, args=(local.stop,), daemon=True)
+            if not header["said"]:
+                say("compiling the engine's kernels (numba, once per install; later runs load them):")
+                header["said"] = True
+            dispatcher = (ev.data or {}).get("dispatcher")
+            say(f"  {getattr(getattr(dispatcher, 'py_func', None), '__name__', 'a kernel')} ...", end="")
             local.ticker.start()
 
         def on_end(self, ev) -> None:
@@ -60,7 +63,7 @@ def announce_compiles(stream=None) -> None:
                 return
             local.stop.set()
             local.ticker.join()
-            print(f" {time.perf_counter() - local.start:.1f} s", file=out, flush=True)
+            say(f" {time.perf_counter() - local.start:.1f} s")
 
     event.register("numba:compile", Listener())
     _installed = True
