@@ -411,3 +411,52 @@ def test_in_a_screenshot_the_player_has_its_gold_disc_and_the_npcs_their_colours
         assert len({tuple(c // 24) for c in chests}) >= 3  # told apart by colour
     finally:
         window.close()
+
+
+def foot_ups(game) -> np.ndarray:
+    """(L,3) each leg's foot's up: straight up as it stood in the bind pose, turned as its ankle is now."""
+    from engine.animation.foot_ik import FootIK
+    from engine.animation.ik import orthonormal
+    player = game.player
+    world, bind = player.computed_pose().world, player.skeleton.bind_world
+    return np.array([orthonormal(world[a, :3, :3]) @ orthonormal(bind[a, :3, :3]).T @ [0.0, 1.0, 0.0]
+                     for _, _, a in player.get_component(FootIK).legs])
+
+
+def degrees_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    cos = np.sum(a * b, axis=-1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def test_standing_on_a_15_degree_ramp_each_planted_foot_is_turned_to_it_and_on_the_flat_top_it_is_not(tmp_path):
+    """The player walks up to the middle of a ramp and stands: each foot is turned from how it stands on flat ground
+    by the ramp's own 15° (the turn from straight up to the ramp's normal); on the level top past it, not at all."""
+    from engine.animation.ik import rotate, rotation_between
+    ramp = prop("ramp", (0, 50, 286.6), (200, 100, 373.2)) + prop("step", (0, 50, 673.2), (200, 100, 400))
+    (tmp_path / "flat").mkdir()
+    flat, _ = run(scene_file(tmp_path / "flat"), "walk-to 0 290 40; wait 3", 9.0)
+    hill, _ = run(scene_file(tmp_path, ramp), "walk-to 0 290 40; wait 3", 9.0)
+    assert 250 < hill.player.world_position[2] < 330 and hill.player.world_position[1] > 40  # standing on the ramp
+    normal = np.array([0.0, np.cos(np.radians(15.0)), -np.sin(np.radians(15.0))])  # rising along +z
+    expected = rotate(rotation_between(np.array([0.0, 1.0, 0.0]), normal), foot_ups(flat))
+    assert degrees_between(foot_ups(hill), foot_ups(flat)).min() > 13.0  # turned by about the slope ...
+    assert degrees_between(foot_ups(hill), expected).max() < 2.0, degrees_between(foot_ups(hill), expected)  # ... to it
+    top, _ = run(scene_file(tmp_path, ramp), "walk-to 0 650 40; wait 3", 12.0)
+    assert top.player.world_position[1] == pytest.approx(100.0)
+    assert degrees_between(foot_ups(top), foot_ups(flat)).max() < 0.5  # level ground: the clip's own feet
+
+
+def test_a_foot_is_turned_no_further_than_the_ankle_allows():
+    """On a 40° slope (a made-up ground function), the foot turns by the ankle's limit, 30°, not 40°."""
+    from engine.animation.foot_ik import FootIK
+    from engine.skinning.sample import load_sample
+    steep = np.tan(np.radians(40.0))
+    guy = load_sample()
+    legs = [(guy.skeleton.index(f"{side}UpLeg"), guy.skeleton.index(f"{side}Leg"), guy.skeleton.index(f"{side}Foot"))
+            for side in ("Left", "Right")]
+    foot = FootIK(lambda x, z, feet: float(z * steep), legs)
+    guy.add_component(foot)
+    guy.animator.apply_pose()
+    foot.update(1 / 60)
+    assert foot.tilt == pytest.approx([30.0, 30.0])
+    assert np.allclose(foot.ground_normal(0.0, 0.0, 0.0), [0.0, np.cos(np.radians(40)), -np.sin(np.radians(40))])

@@ -200,3 +200,17 @@ def test_mayas_weight_blended_skinning_is_matched_and_linear_blend_is_not(tmp_pa
         errors[method] = float(np.abs(read_obj(posed_obj, load_materials=False).positions - expected).max()) / height
     print(f"{reference}: weight-blended error {errors['blend']:.2e}, linear blend {errors['linear']:.2e} of the height")
     assert errors["blend"] < 1e-4 and errors["linear"] > 1e-2, errors
+
+
+if __name__ == "__main__":  # the figures docs/students.md quotes: python -m tests.test_dual_quaternion
+    twisted, rings = tube([0, 180, 0])
+    for method in ("dq", "linear"):
+        p = posed(twisted, method)
+        radius = np.array([np.linalg.norm(p[rings == k][:, [0, 2]], axis=1).mean() for k in range(RINGS)])
+        print(f"twisted 180°, {method:>6}: largest change of a ring's radius {np.abs(radius / RADIUS - 1).max():.1e} "
+              f"of the radius; the middle ring's radius {radius[RINGS // 2] / RADIUS:.3f} of the rest")
+    bent, _ = tube([0, 0, 90])
+    rest = volume(bent.bind_mesh.positions, bent.bind_mesh.triangles)
+    for method in ("dq", "linear"):
+        loss = 1 - volume(posed(bent, method), bent.bind_mesh.triangles) / rest
+        print(f"bent 90°, {method:>6}: volume lost {loss:.2%}")

@@ -276,3 +276,11 @@ def test_a_script_file_drives_the_player_and_a_missing_one_is_one_line(tmp_path)
         game.scene.advance(STEP)
     assert np.linalg.norm(game.player.position) > 0.5 * game.walk_speed * 1.0
     assert game.player.get_component(Animator).layer("upper").playing  # the tap started the jab
+
+
+if __name__ == "__main__":  # the foot skate docs/game-makers.md quotes: python -m tests.test_game
+    for keys, gait in (("W", "walk"), ("W+Shift", "run")):
+        _, records = play(f"hold {keys} 5.0", 5.0)
+        drifts = contact_drifts(records, after=1.5)
+        print(f"steady {gait} on flat ground: the lower foot's largest drift over a contact phase {max(drifts):.2f} cm "
+              f"({len(drifts)} phases)")

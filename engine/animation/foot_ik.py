@@ -4,8 +4,11 @@ As Unity's foot IK or Unreal's foot placement: after the Animator has posed the 
 ankle is moved up or down so that its height above the ground under it is the clip's height above the flat
 floor (a planted foot stays planted on a ramp or a step). The hips are lowered as far as the lower foot needs,
 so that it can reach; each leg's hip and knee are then turned by :func:`~engine.animation.ik.solve_two_bone`,
-bone lengths kept, the knee bending where it bent. Where the ground under both feet is the floor under the
-character, nothing is changed (the pose stays the Animator's, bit for bit).
+bone lengths kept, the knee bending where it bent. A planted foot on a slope is then turned to it: the ankle turns
+the foot by the rotation that takes straight up to the ground's normal (limited to ``max_tilt``, the ankle's range),
+fully while the ankle is at its standing height and less as it lifts, gone ``PLANTED_FADE`` cm above. Where the
+ground under both feet is the floor under the character, level, nothing is changed (the pose stays the Animator's,
+bit for bit).
 """
 
 from __future__ import annotations
@@ -14,8 +17,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from engine.animation.ik import solve_two_bone
+from engine.animation.ik import orthonormal, rotation_between, solve_two_bone
+from engine.maths import matrix_to_quat, quat_to_matrix
 from engine.scene.component import Component
+
+PLANTED_FADE = 8.0  # cm above its standing height over which a lifting foot leaves the ground's slope for the clip's
+SLOPE_STEP = 3.0  # cm either side of the ankle where the ground's slope is measured
+LEVEL = 1e-4  # a ground normal's tilt (1 - its up component) below which the ground is level
 
 
 class FootIK(Component):
@@ -23,10 +31,23 @@ class FootIK(Component):
     ``feet``; ``legs`` are (hip, knee, ankle) joint indices, one chain a leg. Added after the Animator."""
 
     def __init__(self, ground: Callable[[float, float, float], float], legs: list[tuple[int, int, int]],
-                 tolerance: float = 0.01):
+                 tolerance: float = 0.01, max_tilt: float = 30.0):
         self.ground, self.legs, self.tolerance = ground, [tuple(int(j) for j in leg) for leg in legs], tolerance
+        self.max_tilt = max_tilt      # degrees: the most a foot is turned to the ground (the ankle's range)
         self.hips_drop = 0.0          # cm the hips were lowered this frame
         self.ground_under: list[float] = [0.0] * len(self.legs)  # the ground's height under each ankle
+        self.tilt: list[float] = [0.0] * len(self.legs)  # degrees each foot was turned to the ground this frame
+
+    def ground_normal(self, x: float, z: float, feet: float) -> np.ndarray:
+        """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side; straight up where an edge
+        (a step) is that near, or the ground is level."""
+        d = SLOPE_STEP
+        hx = (self.ground(x + d, z, feet) - self.ground(x - d, z, feet)) / (2 * d)
+        hz = (self.ground(x, z + d, feet) - self.ground(x, z - d, feet)) / (2 * d)
+        if max(abs(hx), abs(hz)) > 1.0:  # steeper than 45° between two samples: an edge, not a slope
+            return np.array([0.0, 1.0, 0.0])
+        n = np.array([-hx, 1.0, -hz])
+        return n / np.linalg.norm(n)
 
     def update(self, dt: float) -> None:
         character = self.owner
@@ -36,8 +57,10 @@ class FootIK(Component):
         self.ground_under = [float(self.ground(x, z, floor)) for x, _, z in ankles]
         targets = ankles[:, 1] - floor + np.array(self.ground_under)  # the clip's height above the floor, kept
         change = targets - ankles[:, 1]
-        self.hips_drop = 0.0
-        if not len(change) or np.all(np.abs(change) < self.tolerance):
+        normals = [self.ground_normal(x, z, floor) for x, _, z in ankles]
+        self.hips_drop, self.tilt = 0.0, [0.0] * len(self.legs)
+        sloped = any(1.0 - n[1] > LEVEL for n in normals)
+        if not len(change) or (np.all(np.abs(change) < self.tolerance) and not sloped):
             return
         drop = min(0.0, float(change.min()))
         if drop < 0.0:
@@ -57,5 +80,29 @@ class FootIK(Component):
             target = np.array([now[0], height, now[2]])
             pole = pose.world[knee, :3, 3] + facing * 50.0
             solve_two_bone(pose, (hip, knee, ankle), target, pole, root_world)
+        if sloped:
+            self._turn_to_the_ground(character, ankles[:, 1] - floor, normals)
         character.computed_pose()
         character._invalidate_attachments()
+
+    def _turn_to_the_ground(self, character, heights: np.ndarray, normals: list[np.ndarray]) -> None:
+        """Turn each planted foot (its ankle ``heights`` above the floor in the clip) to its ground's normal."""
+        pose = character.computed_pose()
+        root = character.world_matrix
+        up = np.array([0.0, 1.0, 0.0])
+        for k, ((_, _, ankle), height, normal) in enumerate(zip(self.legs, heights, normals, strict=True)):
+            standing = (root @ character.skeleton.bind_world[ankle])[1, 3] - root[1, 3]  # its height, standing
+            planted = float(np.clip(1.0 - (height - standing) / PLANTED_FADE, 0.0, 1.0))
+            angle = min(float(np.degrees(np.arccos(np.clip(normal[1], -1.0, 1.0)))), self.max_tilt) * planted
+            if angle < 1e-3:
+                continue
+            turn = rotation_between(up, normal)  # (x, y, z, w): the axis, then scaled to ``angle``
+            axis = turn[:3] / np.linalg.norm(turn[:3])
+            half = np.radians(angle) / 2.0
+            tilt = np.concatenate([axis * np.sin(half), [np.cos(half)]])
+            parent = pose.parents[ankle]
+            above = orthonormal(pose.world[parent, :3, :3] if parent >= 0 else root[:3, :3])
+            turned = quat_to_matrix(tilt) @ orthonormal(pose.world[ankle, :3, :3])
+            pose.rotations[ankle] = matrix_to_quat(above.T @ turned)
+            pose.dirty = True
+            self.tilt[k] = angle

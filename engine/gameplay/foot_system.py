@@ -2,16 +2,16 @@
 
 Each step it asks the ground under every ankle of every character in one compiled call
 (:meth:`CollisionWorld.ground_heights <engine.gameplay.collision.CollisionWorld.ground_heights>`). A character
-whose feet are where the ground is (the floor under it, or a step it stands level on) keeps the Animator's pose, as
-its own update would leave it; only the others (on a ramp, by a step) go through the two-bone solve of their own
-update. The poses themselves are still computed one character at a time.
+whose feet are where the ground is (the floor under it, or a step it stands level on) and level keeps the Animator's
+pose, as its own update would leave it; only the others (on a ramp, by a step) go through the two-bone solve and the
+turn to the slope of their own update. The poses themselves are still computed one character at a time.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from engine.animation.foot_ik import FootIK
+from engine.animation.foot_ik import LEVEL, SLOPE_STEP, FootIK
 from engine.gameplay.collision import CollisionWorld
 from engine.scene.system import System
 
@@ -47,9 +47,20 @@ class FootSystem(System):
         change = (ankles[:, :, 1] - floors[:, None] + ground) - ankles[:, :, 1]
         tolerance = np.array([foot.tolerance for foot in feet])
         moving = (np.abs(change) >= tolerance[:, None]).any(axis=1) if len(legs) else np.zeros(len(feet), bool)
+        moving |= self._sloped(flat, floor).reshape(len(feet), len(legs)).any(axis=1)
         for k, foot in enumerate(feet):
             if moving[k]:
                 foot.update(dt)
             else:  # as its own update leaves it: the Animator's pose, the ground noted
                 foot.ground_under = ground[k].tolist()
-                foot.hips_drop = 0.0
+                foot.hips_drop, foot.tilt = 0.0, [0.0] * len(legs)
+
+    def _sloped(self, points: np.ndarray, floor: np.ndarray) -> np.ndarray:
+        """Whether the ground under each point slopes, as :meth:`FootIK.ground_normal` finds it (an edge is not)."""
+        d = SLOPE_STEP
+        x, z = points[:, 0], points[:, 2]
+        around = self.world.ground_heights(np.concatenate([x + d, x - d, x, x]), np.concatenate([z, z, z + d, z - d]),
+                                           np.tile(floor, 4)).reshape(4, -1)
+        hx, hz = (around[0] - around[1]) / (2 * d), (around[2] - around[3]) / (2 * d)
+        up = 1.0 / np.sqrt(1.0 + hx * hx + hz * hz)
+        return (np.maximum(np.abs(hx), np.abs(hz)) <= 1.0) & (1.0 - up > LEVEL)

@@ -110,7 +110,7 @@ def morphed_rows(bind_rows: np.ndarray, morphs: GpuMorphs, shape_weights: np.nda
     return out
 
 
-RUN_GAP = 32  # a gap of at most this many GPU vertices in a shape's run is filled with zeros (fewer, longer runs: 3x on the sample)
+RUN_GAP = 32  # a gap of at most this many GPU vertices in a shape's run is filled with zeros (fewer, longer runs)
 
 
 @njit(cache=True, fastmath=True)
