@@ -328,3 +328,23 @@ def test_bench_crowd_and_scaling_print_their_tables():
     out = bench("--scaling", "--scaling-vertices", "500", "2000", "--scaling-joints", "20", "--frames", "3")
     rows = [line for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert len(rows) == 3 and all(len(r.split("|")) == 5 for r in rows)
+
+
+def test_a_mesh_whose_neighbours_share_no_joints_is_blended_per_vertex_and_skins_as_the_tree_does():
+    """Random weights (the benchmark's grid): runs of one vertex, too short to pay, so the palette path takes the
+    per-vertex form; it gives what the lab's tree path gives."""
+    from engine.cli.bench import synthetic_character
+    from engine.skinning.kernels import SHORT_RUNS
+    character = synthetic_character(3000)
+    assert character.data.vertex_count < SHORT_RUNS * len(character.data.blend_runs.runs)  # (the per-vertex form)
+    out = {}
+    for path in ("tree", "palette"):
+        character.skinning_path = path
+        character.animator.seek(seconds=0.01)
+        character.update(0.0)
+        character.draw()
+        out[path] = character.vertices[:, :6].copy()
+    height = np.ptp(character.data.bind_rows[:, :3], axis=0).max()
+    assert np.abs(out["palette"][:, :3] - out["tree"][:, :3]).max() < 1e-5 * height
+    assert np.abs(out["palette"][:, 3:] - out["tree"][:, 3:]).max() < 1e-4
+    assert np.abs(out["palette"][:, :3] - character.data.bind_rows[:, :3]).max() > 1e-3 * height  # (it moved)

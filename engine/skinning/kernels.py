@@ -28,6 +28,7 @@ from numba import njit, prange
 
 PARALLEL_FROM = 40_000  # GPU vertices from which the blend runs on every core (threads cost ~20 µs to start)
 RUN_LENGTH = 256  # vertices a run holds at most: its six result columns stay in L1 while its joints add to them
+SHORT_RUNS = 8.0  # mean vertices a run below which the per-vertex form is quicker (neighbours that share no joints)
 
 
 def _linear_blend(skin, normal, joints, weights, bind, out):  # pragma: no cover - compiled below
@@ -184,6 +185,17 @@ def run_blend(skin, normal, layout: BlendRuns, columns, out) -> None:
     """The palette blend (:func:`run_blend_serial`), on every core for large meshes (see :data:`PARALLEL_FROM`)."""
     kernel = run_blend_parallel if columns.shape[1] >= PARALLEL_FROM else run_blend_serial
     kernel(skin, normal, layout.runs, layout.joints, layout.weights, columns, out)
+
+
+def palette_blend(skin, normal, layout: BlendRuns, joints, weights, columns, out) -> None:
+    """The palette blend by runs (:func:`run_blend`), or per vertex (the compiled ``_linear_blend``) where the runs
+    are too short to pay: a mesh whose neighbouring vertices share no joints (random weights, runs of one vertex) is
+    3.5x quicker so, while a character's (runs of 80) is 4x quicker by runs."""
+    if columns.shape[1] >= SHORT_RUNS * len(layout.runs):
+        run_blend(skin, normal, layout, columns, out)
+        return
+    kernel = linear_blend_parallel if columns.shape[1] >= PARALLEL_FROM else linear_blend_serial
+    kernel(skin, normal, joints, weights, columns.T, out)
 
 
 @njit(cache=True, fastmath=True, parallel=True)

@@ -10,7 +10,7 @@ skins the mesh:
   (:func:`~engine.skinning.equation.joint_term`) for all the vertices it moves into its slice of the
   character's :class:`~engine.skinning.tree_accumulator.TreeAccumulator`; the root sums them per vertex,
   renormalises the normals and writes the result into the interleaved float32 vertex array;
-- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.run_blend`, or
+- ``"palette"``: all joints at once, the compiled blend (:func:`~engine.skinning.kernels.palette_blend`, or
   :mod:`~engine.skinning.dq_kernels` for dual quaternions) writing the same array;
 - ``"gpu"``: nothing is skinned on the CPU; the renderer uploads the joint palette and the shader skins.
 
@@ -43,7 +43,7 @@ from engine.scene.game_object import GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
-from engine.skinning.kernels import run_blend
+from engine.skinning.kernels import palette_blend
 from engine.skinning.morphs import MorphWeights, add_morphs, morphed_rows
 from engine.skinning.skin_data import SkinData
 from engine.skinning.tree_accumulator import TreeAccumulator
@@ -526,7 +526,7 @@ class SkinnedGameObject(GameObject):
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method, columns = self.computed_pose(), self.data, self.skinning_method, self.bind_columns_now()
         if method != "dq":
-            run_blend(pose.skin, pose.normal, data.blend_runs, columns, self.vertices)
+            palette_blend(pose.skin, pose.normal, data.blend_runs, data.joints, data.weights, columns, self.vertices)
         if method != "linear":
             pose.dq_rigid = dual_quaternion_palette(pose.skin, pose.dq, pose.dq_scale)
             dual_quaternion_blend(pose.dq, pose.dq_scale, pose.dq_rigid, data.joints, data.weights, columns,
