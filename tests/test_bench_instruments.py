@@ -282,8 +282,8 @@ def test_the_render_benchmark_prints_every_row_and_its_draw_holds_the_gpu_paths_
         cells = [c.strip() for c in line.split("|")]
         if len(cells) == 6 and cells[1].isdigit():
             rows[cells[0]] = [float(c) if c[:1].isdigit() else None for c in cells[1:]]
-    assert set(rows) == {"tree", "palette", "gpu", "scene palette", "scene gpu", "crowd 100 palette", "crowd 100 gpu"}
+    assert set(rows) == {"tree", "palette", "gpu", "scene palette", "scene gpu", "crowd palette", "crowd gpu"}
     for name, (fps, skin, _upload, draw, frame) in rows.items():
         assert frame >= skin + draw - 0.05 and abs(fps - 1000 / frame) <= 1, name  # (the parts within the frame)
     # on the gpu path the shader skins inside the draw: it takes more than its CPU side's pose and palette
-    assert rows["gpu"][3] > rows["gpu"][1] and rows["crowd 100 gpu"][3] > rows["crowd 100 gpu"][1]
+    assert rows["gpu"][3] > rows["gpu"][1] and rows["crowd gpu"][3] > rows["crowd gpu"][1]

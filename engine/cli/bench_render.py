@@ -109,5 +109,5 @@ def crowd_row(path: str, frames: int, count: int = 100) -> None:
         if i:
             rows.append([(skinned - start) * 1000, (drawn - skinned) * 1000, (time.perf_counter() - start) * 1000])
     update_skin, draw, total = np.mean(rows, axis=0)
-    print(f"{f'crowd {count} ' + path:<14} | {1000 / total:>6.0f} | {update_skin:>8.2f} | {'(in skin)':>9} | "
+    print(f"{'crowd ' + path:<14} | {1000 / total:>6.0f} | {update_skin:>8.2f} | {'(in skin)':>9} | "
           f"{draw:>8.2f} | {total:>8.2f}")
