@@ -193,11 +193,12 @@ def test_the_crowd_bench_prints_the_largest_crowds_the_peers_and_the_bounds(monk
     try:
         assert bench_crowd.frame_ms(load_sample().data, 3, "gpu", 2) > 0  # each path's frame runs
         assert bench_crowd.frame_ms(load_sample().data, 3, "palette", 2) > 0
-        n, ms = bench_crowd.crowd_max(load_sample().data, "palette", 2, start=2, limit=4)  # the real search, small
-        assert n == 4 and 0 < ms < 1000 / 60
-        assert "palette: 4 characters, " in capsys.readouterr().err  # each trial said as it ends
     finally:
         window.close()
+    # the search itself, on frames of a known cost (a real frame's cost is the benchmark's, and a loaded machine's)
+    monkeypatch.setattr(bench_crowd, "frame_ms", lambda data, n, path, frames: 4.0 * n)  # 4 fit (16 ms), 5 do not
+    assert bench_crowd.crowd_max(None, "palette", 2, start=2, limit=40) == (4, 16.0)
+    assert "palette: 4 characters, 16.0 ms" in capsys.readouterr().err  # each trial said as it ends
     monkeypatch.setattr(bench_crowd, "crowd_max", lambda data, path, frames: ({"tree": 2, "palette": 5}.get(path, 9), 1.0))
     monkeypatch.setattr(bench_crowd, "palette_scaling", lambda data, count, frames: {"1": 2.0, "2": 1.2})
     monkeypatch.setattr(bench_crowd, "fma_bound", lambda: 1e9)
