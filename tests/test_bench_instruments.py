@@ -50,7 +50,9 @@ def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, 
     monkeypatch.undo()
     again = weights_rows(capsys)  # the quicker of two, as this machine's speed moves between runs
     quick = {n: min(rows[n], again[n]) for n in rows}
-    assert all(slow[n] >= quick[n] + 0.7 for n in rows), (rows, again, slow)
+    # the second shows whole on the small mesh (0.1 s a solve); on the large one (1 s, which a loaded machine moves by
+    # a third) at least half of it
+    assert slow[4_930] >= quick[4_930] + 0.8 and slow[19_690] >= quick[19_690] + 0.5, (rows, again, slow)
 
 
 @pytest.mark.slow
