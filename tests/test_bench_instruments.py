@@ -34,6 +34,7 @@ def weights_rows(capsys) -> dict[int, float]:
     return rows
 
 
+@pytest.mark.slow
 def test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver(capsys, monkeypatch):
     import time
 
@@ -208,6 +209,7 @@ def test_the_first_run_table_times_the_first_word_and_the_end_of_each_command(ca
     assert rows["a late word"]["total_s"] >= 1.0 and rows["a late word"]["first_line"] == "late"
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_the_crowd_frame_sees_a_slower_skinning_pass_and_the_bounds_are_this_machines(monkeypatch):
     """The crowd benchmark's frame, its palette scaling and its two bounds, run for real on a small crowd."""

@@ -428,6 +428,7 @@ def degrees_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
+@pytest.mark.slow
 def test_standing_on_a_15_degree_ramp_each_planted_foot_is_turned_to_it_and_on_the_flat_top_it_is_not(tmp_path):
     """The player walks up to the middle of a ramp and stands: each foot is turned from how it stands on flat ground
     by the ramp's own 15° (the turn from straight up to the ramp's normal); on the level top past it, not at all."""

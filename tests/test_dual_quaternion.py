@@ -153,6 +153,7 @@ def dq_reference(guy, frame) -> np.ndarray:
                    guy.computed_pose().palette())[0]
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_the_gpu_draws_what_the_cpu_paths_draw_with_dual_quaternions(tmp_path):
     shots = {}
