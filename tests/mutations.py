@@ -22,6 +22,7 @@ class Mutation:
     before: str
     after: str
     tests: tuple[str, ...]
+    marks: str = "not slow"  # which of those tests run (a guard marked slow is named with "" here)
 
 
 MUTATIONS = (
@@ -41,7 +42,8 @@ MUTATIONS = (
     Mutation("a benchmark timing an empty function", "engine/cli/bench_weights.py",
              "        start = time.perf_counter()\n        compute_weights(points, faces, skeleton)",
              "        compute_weights(points, faces, skeleton)\n        start = time.perf_counter()",
-             ("tests/test_bench_instruments.py",)),
+             ("tests/test_bench_instruments.py::test_the_weights_benchmark_prints_its_rows_and_sees_a_slower_solver",),
+             marks=""),
     Mutation("a scene file's prop ignored", "engine/gameplay/playable.py",
              'p["size"]) for p in game.props\n', 'p["size"]) for p in game.props[1:]\n',
              ("tests/test_collision.py", "tests/test_scene_file.py")),
@@ -65,7 +67,8 @@ def caught(mutation: Mutation, folder: Path) -> tuple[bool, str]:
         raise SystemExit(f"{mutation.name}: {mutation.path} no longer holds the line to change; update the mutation")
     target.write_text(text.replace(mutation.before, mutation.after, 1))
     env = {**os.environ, "PYTHONPATH": str(folder)}
-    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *mutation.tests],
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "-m", mutation.marks,
+                          *mutation.tests],
                          cwd=folder, env=env, capture_output=True, text=True, timeout=1800)
     return run.returncode != 0, "\n".join((run.stdout + run.stderr).strip().splitlines()[-3:])
 

@@ -276,7 +276,9 @@ def test_a_class_graded_on_a_busy_machine_gets_the_grades_it_gets_on_an_idle_one
         hand_in(room, "correct", "1")
         hand_in(room, "inverse", "2", "skinning_matrix", "return world @ bind")
         hand_in(room, "hang", "3", "joint_term", "while True:\n    pass")
-        hand_in(room, "hog", "4", "normalize_rows", "hoard = []\nwhile True:\n    hoard.append(bytearray(64 << 20))")
+        # (np.empty takes address space without filling it: the memory limit is reached before any CPU limit, on a slow
+        # or busy machine alike, where filling 1.5 GB of zeros took close to the 2 s of CPU that is any call's least)
+        hand_in(room, "hog", "4", "normalize_rows", "hoard = []\nwhile True:\n    hoard.append(np.empty(64 << 20, np.uint8))")
         hand_in(room, "zipped", "5", zipped=True)
         hand_in(room, "flat", "6", flat=True)
         return room
