@@ -20,6 +20,11 @@ from engine.skinning.skinned_game_object import SKINNING_PATHS
 PEER_ROUNDS = 5  # beside raylib: each path (and raylib) is timed this many times, the best median kept
 
 
+def label(path: str) -> str:
+    """A path's name in the tables: the gpu path's figure is its CPU side (the pose and palette upload)."""
+    return "gpu CPU side" if path == "gpu" else path
+
+
 def raylib_ms(model: Path, clip: int, frames: int) -> tuple[float | None, str]:
     """raylib's median ``UpdateModelAnimation`` time on ``model`` in a child process, or None and why not."""
     if importlib.util.find_spec("pyray") is None:
@@ -65,12 +70,12 @@ def run_peer(args) -> None:
           f"{PEER_ROUNDS} medians of {args.frames} frames of update(1/60) + skinning + upload ({note})")
     print(f"{'path':<16} | {'ms/frame':>9} | {'raylib ms':>9} | {'ratio':>6} | {'vs linear':>9}")
     print("-" * 61)
-    for label, table in (("", ms), (" dq", ms_dq)):  # the dual-quaternion rows: the same path, the other method
+    for suffix, table in (("", ms), (" dq", ms_dq)):  # the dual-quaternion rows: the same path, the other method
         for path in SKINNING_PATHS:
             ratio = f"{table[path] / peer:>5.2f}x" if peer else "     -"
             versus = f"{table[path] / ms[path]:>8.2f}x"
-            name = ("gpu CPU side" if path == "gpu" else path) + label
-            print(f"{name:<16} | {table[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio} | {versus}")
+            print(f"{label(path) + suffix:<16} | {table[path]:>9.3f} | {peer if peer else float('nan'):>9.3f} | {ratio} | "
+                  f"{versus}")
     print(f"{'gpu draw':<16} | {draw_ms:>9.3f} | {'':>9} | {'':>6} |")
     print(f"(gpu CPU side: the pose and the palette upload; the skinning is the vertex shader's, in 'gpu draw': one draw "
           f"of the character at {DRAW_SIZE[0]}x{DRAW_SIZE[1]} to glFinish, on {renderer})")
@@ -83,7 +88,7 @@ DRAW_SIZE = (320, 240)
 def gpu_draw_ms(character, clip: int, frames: int) -> tuple[float, str]:
     """Median ms of one gpu-path draw of ``character`` (its vertex shader skinning, rasterising, up to glFinish),
     offscreen at DRAW_SIZE, and the GL renderer that ran it (llvmpipe is the CPU)."""
-    from pyglet import gl
+    from pyglet.gl import gl_info
 
     from engine.rendering.character_view import CharacterView
     from engine.rendering.frames import render_frames
@@ -93,13 +98,7 @@ def gpu_draw_ms(character, clip: int, frames: int) -> tuple[float, str]:
     view = CharacterView(character, None, gpu=True)
     character.skinning_path = "gpu"
     times = [t["draw_ms"] for _, t in render_frames(character, view, DRAW_SIZE, frames + 1, 60.0)][1:]
-    renderer = ctypes_string(gl.glGetString(gl.GL_RENDERER))
-    return float(np.median(times)), renderer
-
-
-def ctypes_string(pointer) -> str:
-    import ctypes
-    return ctypes.cast(pointer, ctypes.c_char_p).value.decode(errors="replace")
+    return float(np.median(times)), gl_info.get_renderer()
 
 
 def run_crowd(count: int, frames: int) -> None:
@@ -123,7 +122,7 @@ def run_crowd(count: int, frames: int) -> None:
             character.animator.seek(seconds=(0.37 * i) % character.animator.current.duration)
             uploaders.append(Uploader(character, path, shared))
         ms = median_frame_ms(uploaders, frames)
-        print(f"{'gpu CPU side' if path == 'gpu' else path:<12} | {ms:>9.3f} | {ms / count:>8.3f}")
+        print(f"{label(path):<12} | {ms:>9.3f} | {ms / count:>8.3f}")
     window.close()
     print("(the largest crowd within a frame is searched for, not extrapolated from this: bench --crowd-max)")
     print()
@@ -137,8 +136,7 @@ def run_scaling(vertex_counts: list[int], joint_counts: list[int], frames: int) 
     window = headless_context()
     frames = min(frames, 60)
     print(f"ms per frame (update + skinning + upload, median of {frames}) against size; 4 influences per vertex")
-    labels = {"gpu": "gpu CPU side"}  # (the pose and palette upload: the shader skins)
-    print(f"{'vertices':>9} | {'joints':>6} | " + " | ".join(f"{labels.get(p, p):>12}" for p in SKINNING_PATHS))
+    print(f"{'vertices':>9} | {'joints':>6} | " + " | ".join(f"{label(p):>12}" for p in SKINNING_PATHS))
     print("-" * 60)
     cases = [(v, JOINTS) for v in vertex_counts] + [(10_000, j) for j in joint_counts]
     for vertices, joints in cases:
