@@ -26,6 +26,15 @@ SLOPE_STEP = 3.0  # cm either side of the ankle where the ground's slope is meas
 LEVEL = 1e-4  # a ground normal's tilt (1 - its up component) below which the ground is level
 
 
+def ground_normals(ahead: np.ndarray, behind: np.ndarray) -> np.ndarray:
+    """(..., 3) unit ground normals from the heights ``SLOPE_STEP`` cm ahead of and behind each point along x and z
+    ((..., 2) each); straight up where an edge (a step) is that near: steeper than 45° is no slope."""
+    h = (ahead - behind) / (2 * SLOPE_STEP)
+    n = np.stack([-h[..., 0], np.ones(h.shape[:-1]), -h[..., 1]], axis=-1)
+    n[np.abs(h).max(axis=-1) > 1.0] = (0.0, 1.0, 0.0)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
 class FootIK(Component):
     """``ground(x, z, feet)`` gives the height of the ground (world cm) at (x, z) for a character whose feet are at
     ``feet``; ``legs`` are (hip, knee, ankle) joint indices, one chain a leg. Added after the Animator."""
@@ -39,15 +48,10 @@ class FootIK(Component):
         self.tilt: list[float] = [0.0] * len(self.legs)  # degrees each foot was turned to the ground this frame
 
     def ground_normal(self, x: float, z: float, feet: float) -> np.ndarray:
-        """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side; straight up where an edge
-        (a step) is that near, or the ground is level."""
+        """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side (:func:`ground_normals`)."""
         d = SLOPE_STEP
-        hx = (self.ground(x + d, z, feet) - self.ground(x - d, z, feet)) / (2 * d)
-        hz = (self.ground(x, z + d, feet) - self.ground(x, z - d, feet)) / (2 * d)
-        if max(abs(hx), abs(hz)) > 1.0:  # steeper than 45° between two samples: an edge, not a slope
-            return np.array([0.0, 1.0, 0.0])
-        n = np.array([-hx, 1.0, -hz])
-        return n / np.linalg.norm(n)
+        return ground_normals(np.array([self.ground(x + d, z, feet), self.ground(x, z + d, feet)]),
+                              np.array([self.ground(x - d, z, feet), self.ground(x, z - d, feet)]))
 
     def update(self, dt: float) -> None:
         character = self.owner

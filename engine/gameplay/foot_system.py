@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.animation.foot_ik import LEVEL, SLOPE_STEP, FootIK
+from engine.animation.foot_ik import LEVEL, SLOPE_STEP, FootIK, ground_normals
 from engine.gameplay.collision import CollisionWorld
 from engine.scene.system import System
 
@@ -59,8 +59,6 @@ class FootSystem(System):
         """Whether the ground under each point slopes, as :meth:`FootIK.ground_normal` finds it (an edge is not)."""
         d = SLOPE_STEP
         x, z = points[:, 0], points[:, 2]
-        around = self.world.ground_heights(np.concatenate([x + d, x - d, x, x]), np.concatenate([z, z, z + d, z - d]),
-                                           np.tile(floor, 4)).reshape(4, -1)
-        hx, hz = (around[0] - around[1]) / (2 * d), (around[2] - around[3]) / (2 * d)
-        up = 1.0 / np.sqrt(1.0 + hx * hx + hz * hz)
-        return (np.maximum(np.abs(hx), np.abs(hz)) <= 1.0) & (1.0 - up > LEVEL)
+        around = self.world.ground_heights(np.concatenate([x + d, x, x - d, x]), np.concatenate([z, z + d, z, z - d]),
+                                           np.tile(floor, 4)).reshape(2, 2, -1).transpose(0, 2, 1)
+        return 1.0 - ground_normals(around[0], around[1])[:, 1] > LEVEL
