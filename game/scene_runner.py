@@ -164,23 +164,22 @@ def run_scene_window(args) -> int:
     names.update({key.LSHIFT: "SHIFT", key.RSHIFT: "SHIFT"})
     hud = pyglet.text.Label("", x=8, y=8, multiline=True, width=560, font_size=10, anchor_y="bottom")
     help_label = pyglet.text.Label(CONTROLS, multiline=True, width=420, font_size=10, anchor_y="top")
-    state = {"help": True, "fps": 0.0, "notice": "", "notice_until": 0.0, "frames": 0}
+    state = {"help": True, "fps": 0.0, "notice": "", "notice_until": 0.0, "frames": 0, "last": None}
     from engine.skinning.warm_up import KernelWarmUp, PendingSwitch
     switch = PendingSwitch(KernelWarmUp().start())  # K's kernels compile while the game runs
 
     def say(text: str | None) -> None:
         if text:
             state["notice"], state["notice_until"] = text, time.perf_counter() + 3.0
-    pointer, log = ClickOrDrag(), []
+    pointer = ClickOrDrag()
     stream = None if args.log is None else open(args.log, "w", encoding="utf-8")  # noqa: SIM115 - closed after run()
 
     def record(scene=None) -> None:  # every step, as headless; with --log each line written as it happens
-        log.append(frame_record(game, first=scene is None))
+        state["last"] = frame_record(game, first=scene is None)  # (the HUD reads it)
         state["frames"] += 1
         if stream is not None:
-            stream.write(json.dumps(log[-1]) + "\n")
+            stream.write(json.dumps(state["last"]) + "\n")
             stream.flush()
-        del log[:-1]  # (the HUD reads the last one)
     record()
     game.scene.step_listeners.append(record)
 
@@ -194,7 +193,7 @@ def run_scene_window(args) -> int:
         game.camera.aspect = window.width / max(window.height, 1)
         game.scene.draw()
         view.render()
-        record = log[-1]["player"]
+        record = state["last"]["player"]
         blend = "  ".join(f"{k} {v:.2f}" for k, v in record["blend"].items())
         hud.width = max(window.width - 16, 50)  # wraps instead of running off the right edge
         notice = state["notice"] + "\n" if time.perf_counter() < state["notice_until"] else ""
