@@ -93,7 +93,10 @@ class Window:
 
     def shows(self, check, timeout: float = 60.0) -> np.ndarray:
         """The window's pixels once ``check(pixels)`` holds (asserted, within ``timeout`` s)."""
-        image = until(lambda: (lambda im: im if check(im) else None)(self.pixels()), timeout)
+        def matching() -> np.ndarray | None:
+            image = self.pixels()
+            return image if check(image) else None
+        image = until(matching, timeout)
         assert image is not None, f"the window did not show it within {timeout} s"
         return image
 
