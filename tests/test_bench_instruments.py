@@ -23,15 +23,17 @@ def test_the_crowd_search_returns_the_limit_when_everything_fits_and_the_edge_wh
     assert 970 <= off_by_one[0] <= 1_000
 
 
+def table(text: str, width: int) -> list[list[str]]:
+    """The rows of a printed table that have ``width`` cells between its bars, each cell stripped."""
+    rows = ([c.strip() for c in line.split("|")] for line in text.splitlines())
+    return [cells for cells in rows if len(cells) == width]
+
+
 def weights_rows(capsys) -> dict[int, float]:
     from engine.cli.bench_weights import run_weights
     run_weights(levels=1)
-    rows = {}
-    for line in capsys.readouterr().out.splitlines():
-        cells = [c.strip() for c in line.split("|")]
-        if len(cells) == 3 and cells[0].replace(",", "").isdigit():
-            rows[int(cells[0].replace(",", ""))] = float(cells[2])
-    return rows
+    return {int(c[0].replace(",", "")): float(c[2]) for c in table(capsys.readouterr().out, 3)
+            if c[0].replace(",", "").isdigit()}
 
 
 @pytest.mark.slow
@@ -66,12 +68,7 @@ def test_each_deliberate_fault_is_caught_by_the_tests_that_guard_it(tmp_path):
 
 
 def budget_rows(text: str) -> dict[str, float]:
-    rows = {}
-    for line in text.splitlines():
-        cells = [c.strip() for c in line.split("|")]
-        if len(cells) == 2 and cells[1].replace(".", "").isdigit():
-            rows[cells[0]] = float(cells[1])
-    return rows
+    return {c[0]: float(c[1]) for c in table(text, 2) if c[1].replace(".", "").isdigit()}
 
 
 @pytest.mark.slow
@@ -256,12 +253,7 @@ def test_the_peers_own_crowds_run_for_real_and_return_the_limit_when_it_fits():
 def obj_rows(capsys, triangles: int) -> dict[str, float]:
     from engine.cli.bench_obj import run_obj
     run_obj(triangles)
-    rows = {}
-    for line in capsys.readouterr().out.splitlines():
-        cells = [c.strip() for c in line.split("|")]
-        if len(cells) == 3 and cells[1].replace(".", "").isdigit():
-            rows[cells[0]] = float(cells[1])
-    return rows
+    return {c[0]: float(c[1]) for c in table(capsys.readouterr().out, 3) if c[1].replace(".", "").isdigit()}
 
 
 def test_the_obj_benchmark_times_both_readers_and_sees_a_slower_one(capsys, monkeypatch):
@@ -282,11 +274,8 @@ def test_the_obj_benchmark_times_both_readers_and_sees_a_slower_one(capsys, monk
 def test_the_render_benchmark_prints_every_row_and_its_draw_holds_the_gpu_paths_skinning(capsys):
     from engine.cli.bench_render import run_render
     run_render(2)
-    rows = {}
-    for line in capsys.readouterr().out.splitlines():
-        cells = [c.strip() for c in line.split("|")]
-        if len(cells) == 6 and cells[1].isdigit():
-            rows[cells[0]] = [float(c) if c[:1].isdigit() else None for c in cells[1:]]
+    rows = {c[0]: [float(v) if v[:1].isdigit() else None for v in c[1:]] for c in table(capsys.readouterr().out, 6)
+            if c[1].isdigit()}
     assert set(rows) == {"tree", "palette", "gpu", "scene palette", "scene gpu", "crowd palette", "crowd gpu"}
     for name, (fps, skin, _upload, draw, frame) in rows.items():
         assert frame >= skin + draw - 0.05 and abs(fps - 1000 / frame) <= 1, name  # (the parts within the frame)
