@@ -48,6 +48,11 @@ def fbx_dir():
     return FBX
 
 
+def values_of(reference) -> tuple:
+    """A REFERENCES row's values (a ``pytest.param`` holds them in ``.values``)."""
+    return reference.values if hasattr(reference, "values") else reference
+
+
 def convert_all(fbx_dir, make_folder) -> dict:
     """Each FBX converted once (into ``make_folder(stem)``), with the stacks' start times and the file-to-engine space
     conversion."""
@@ -55,8 +60,7 @@ def convert_all(fbx_dir, make_folder) -> dict:
     from engine.convert.fbx import convert_fbx
     from engine.convert.fbx_scene import load_fbx
     out = {}
-    for stem, fps in {((r.values if hasattr(r, "values") else r)[0], (r.values if hasattr(r, "values") else r)[4])
-                      for r in REFERENCES}:
+    for stem, fps in {(values_of(r)[0], values_of(r)[4]) for r in REFERENCES}:
         folder = make_folder(stem)
         character = convert_fbx(fbx_dir / f"{stem}.fbx", fps=fps)
         write_character(character, folder / "out", f"{stem}.fbx")
@@ -82,7 +86,7 @@ def reference_in_engine_space(path, conversion) -> tuple[np.ndarray, bool, float
 
 
 def _id(r) -> str:
-    values = r.values if hasattr(r, "values") else r
+    values = values_of(r)
     return f"{values[2]}-{values[0].rsplit('_', 2)[-2]}"
 
 
@@ -277,7 +281,7 @@ if __name__ == "__main__":  # the agreement figures the README and docs/converti
         print("| FBX file | stack | the tool's own mesh | largest distance / height |\n| --- | --- | --- | --- |")
         worst = 0.0
         for r in REFERENCES:
-            values, uneven = (r.values, True) if hasattr(r, "values") else (r, False)
+            values, uneven = values_of(r), hasattr(r, "values")
             with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):  # (pose's lines)
                 error, height = pose_error(converted, FBX, made, *values)
             worst = worst if uneven else max(worst, error / height)
