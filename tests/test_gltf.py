@@ -166,13 +166,13 @@ def test_greenman_round_trip_renders(greenman, tmp_path):
 
 
 if __name__ == "__main__":  # the agreement figure the docs quote for the shared glTF: python -m tests.test_gltf
+    import contextlib
+    import io
     import sys
     import tempfile
     from pathlib import Path
     if not GREENMAN.exists():
         sys.exit(f"{GREENMAN} is not here (set SKINNING_SHARED)")
-    import contextlib
-    import io
     with tempfile.TemporaryDirectory() as scratch, contextlib.redirect_stdout(io.StringIO()):  # (pose's own lines)
         written, worst = check_against_reference(GREENMAN, Path(scratch) / "out")
     clips = sum(p.suffix == ".htr" for p in written)
