@@ -169,6 +169,39 @@ def test_the_gpu_path_skins_the_morphed_mesh_as_the_cpu_paths_do():
         window.close()
 
 
+def test_two_morphed_characters_drawn_in_turn_each_read_their_own_deltas_in_every_context():
+    """The deltas' texture is bound on its unit only when another character's is there: two characters with other
+    shapes, drawn in turn, then again in a new GL context (whose texture names start again), each skin as the CPU
+    does."""
+    from engine.rendering.context import headless_context
+    for _ in range(2):
+        window = headless_context()
+        try:
+            from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+            from engine.rendering.gpu_readback import read_back
+            characters = []
+            for seed in (0, 1):
+                guy = load_sample()
+                character = SkinnedGameObject.instance(SkinData.build(
+                    guy.data.mesh, _weights(guy), guy.data.skeleton, list(guy.data.clips),
+                    morphs=sample_morphs(guy, seed=seed)), f"guy {seed}")
+                character.animator.set_clip("guy_walk")
+                character.morphs["shape0"], character.morphs["shape1"] = 1.0, 0.7
+                characters.append((character, GpuMeshRenderer(character)))
+            for _round in range(2):
+                for character, renderer in characters:
+                    character.skinning_path = "gpu"
+                    character.draw()
+                    gpu = read_back(renderer)
+                    character.skinning_path = "palette"
+                    character.draw()
+                    assert np.abs(gpu[:, :3] - character.vertices[:, :3]).max() < 1e-4 * np.ptp(gpu[:, 1])
+            for _, renderer in characters:
+                renderer.release()
+        finally:
+            window.close()
+
+
 def test_a_skinned_gltf_with_morph_targets_and_animated_weights_plays_exactly_on_every_path(tmp_path):
     from engine.convert.gltf import load_gltf_character
     from engine.convert.gltf_writer import export_glb
@@ -399,3 +432,52 @@ def test_the_compiled_morph_pass_over_runs_adds_what_the_numpy_sum_adds():
         out = np.empty_like(columns)
         add_morphs(columns, *morphs.kernel_layout, active, weights[active], out)
         np.testing.assert_allclose(out.T, morphed_rows(bind, morphs, weights), atol=2e-6)
+
+
+def test_the_morphed_blend_run_by_run_is_the_blend_of_the_morphed_mesh():
+    """The palette path's fused pass (each blend run's vertices morphed where the blend reads them) against the morph
+    pass then the blend: shapes that cross runs, runs split at RUN_LENGTH, runs no shape moves, a shape at weight
+    0, on one core and on all."""
+    from engine.skinning.kernels import RUN_LENGTH, blend_runs, morphed_blend_parallel, morphed_blend_serial, run_blend_serial
+    from engine.skinning.morphs import GpuMorphs, add_morphs, blend_pieces
+    rng = np.random.default_rng(3)
+    count, joint_count = 1200, 6
+    block = np.repeat(np.arange(count // 100), 100) % joint_count  # (runs of 100, and one of 300: split at 256)
+    block[500:800] = 5
+    joints = np.stack([block, (block + 1) % joint_count], axis=1)
+    weights = np.stack([np.full(count, 0.7), np.full(count, 0.3)], axis=1).astype(np.float32)
+    layout = blend_runs(joints, weights)
+    assert (layout.runs[:, 1] - layout.runs[:, 0]).max() == RUN_LENGTH
+    rows = [np.arange(90, 130), np.sort(rng.choice(count, 300, replace=False)), np.arange(520, 790), np.arange(3),
+            np.arange(1190, 1200)]
+    offsets = np.cumsum([0] + [len(r) for r in rows])
+    morphs = GpuMorphs(None, offsets, np.concatenate(rows).astype(np.int64),
+                       rng.normal(size=(offsets[-1], 6)).astype(np.float32), count)
+    bind = np.ascontiguousarray(rng.normal(size=(6, count)).astype(np.float32))
+    skin, normal = (rng.normal(size=(joint_count + 1, 12)).astype(np.float32) for _ in range(2))
+    shape_weights = np.array([0.8, -0.5, 1.3, 0.0, 0.4])
+    active = np.flatnonzero(shape_weights)
+    morphed = np.empty_like(bind)
+    add_morphs(bind, *morphs.kernel_layout, active, shape_weights[active], morphed)
+    expected = np.zeros((count, 8), np.float32)
+    run_blend_serial(skin, normal, layout.runs, layout.joints, layout.weights, morphed, expected)
+    pieces = blend_pieces(morphs.kernel_layout, layout.runs)
+    for kernel in (morphed_blend_serial, morphed_blend_parallel):
+        out = np.zeros((count, 8), np.float32)
+        kernel(skin, normal, layout.runs, layout.joints, layout.weights, bind, *pieces, shape_weights, out)
+        np.testing.assert_allclose(out, expected, atol=2e-5)
+    assert np.abs(morphed - bind).max() > 0.5  # (the shapes do move it)
+
+
+def test_weights_that_stand_still_skin_as_weights_that_change():
+    """Changing weights take the fused morphed blend; weights that stand still the morphed bind mesh, made once,
+    then the plain blend: frame after frame, both give the equation's mesh."""
+    character = morphed_character()
+    character.animator.set_clip("guy_walk")
+    character.skinning_path = "palette"
+    height = np.ptp(character.bind_mesh.positions[:, 1])
+    for weights in ((0.8, -0.4), (0.8, -0.4), (0.8, -0.4), (0.3, 1.0), (0.3, 1.0)):
+        character.morphs["shape0"], character.morphs["shape1"] = weights
+        character.animator.seek(frame=3)
+        skinned = character.pose_mesh().positions
+        assert np.abs(skinned - numpy_skin(character)).max() < 1e-4 * height, weights

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.animation.fk import local_matrices, segment_trs, world_matrices
-from engine.animation.pose_kernels import frame_pair
+from engine.animation.pose_kernels import frame_pair, sample_tracks
 from engine.errors import MismatchError
 from engine.formats.htr import HTRFile, read_htr
 from engine.maths import compose, invert_affine, slerp, unpack_stretch
@@ -210,6 +210,9 @@ class AnimationClip:
         if self.morph_weights is None or not len(out):
             return
         columns, tracks = self.morph_tracks
+        if len(columns) == len(out):  # (every target: one compiled call)
+            sample_tracks(tracks, self.num_frames, float(frame_position), bool(loop), out)
+            return
         f0, f1, alpha = self.frame_pair(frame_position, loop)
         out[columns] = tracks[f0] + alpha * (tracks[f1] - tracks[f0])
 

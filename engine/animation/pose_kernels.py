@@ -53,6 +53,15 @@ def interpolate_joint(a, b, alpha, out, j):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def sample_tracks(tracks, frames, position, loop, out):  # pragma: no cover - compiled
+    """Every column of ``tracks`` (F,M) at a fractional frame, linear between the two around it
+    (:func:`frame_pair`), into ``out`` (M,): weight tracks sampled in one call."""
+    f0, f1, alpha = frame_pair(frames, position, loop)
+    for k in range(out.shape[0]):
+        out[k] = tracks[f0, k] + alpha * (tracks[f1, k] - tracks[f0, k])
+
+
+@njit(cache=True)
 def frame_pair(frames, position, loop):  # pragma: no cover - compiled
     """The two whole frames of a clip of ``frames`` around a fractional ``position`` (wrapped when ``loop``, else
     clamped), and how far (0..1) it is from the first: ``(f0, f1, alpha)``, with ``f1 == f0`` on a whole frame."""

@@ -2,7 +2,7 @@
 
 The sample character walking, with 0 and ``counts`` morph targets, each a local shape (a face's or a muscle's: the skin
 within ``radius`` cm of a point, about 3% of the mesh), every weight animated by the walk's weight tracks and changing
-every frame (the worst case: the morphed bind mesh is made again each frame). A frame is the character's update and
+every frame (the worst case: the deltas are added again each frame). A frame is the character's update and
 draw; on the gpu path also the palette and morph weights handed to GL (headless), since there the shader adds the
 deltas.
 """
@@ -71,7 +71,7 @@ def run_morphs(counts: list[int], repeat: int = 200) -> dict[tuple[str, int], fl
     results: dict[tuple[str, int], float] = {}
     print(f"morph targets: the sample ({morph_character(0).data.vertex_count:,} GPU vertices), every weight changing "
           f"every frame, best of {repeat} frames")
-    print("palette: update + draw (the morphed bind mesh, then the blend); gpu: the CPU side only (update, draw,")
+    print("palette: update + draw (each run of the blend morphed where it is read); gpu: the CPU side only (update, draw,")
     print("the palette and the active weights handed to GL), the shader adds the deltas\n")
     header = f"{'path':<22} | {'targets':>7} | {'ms/frame':>9} | {'vs none':>8}"
     print(header)

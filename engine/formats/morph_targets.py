@@ -59,12 +59,17 @@ class MorphTargets:
         self._single_shape = np.array([s for _, s, _ in single], np.int64)
         self._single_full = np.array([full for _, _, full in single], np.float64)
         self._inbetween = [(c, sorted(by.items())) for c, by in levels.items() if len(by) > 1]
+        self._one_to_one = (not self._inbetween and np.array_equal(self._single_shape, np.arange(len(self.shapes)))
+                            and np.array_equal(self._single_channel, np.arange(len(self.names)))
+                            and bool((self._single_full == 1.0).all()))  # (shape k is channel k, whole at 1)
 
     def shape_weights(self, channel_weights: np.ndarray) -> np.ndarray:
         """(S,) how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
         the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two of these
         passes from one to the other linearly, and one beyond them all carries on along the nearest two (a channel of
         one shape: ``w / t``)."""
+        if self._one_to_one:
+            return np.array(channel_weights, np.float64)
         out = np.zeros(len(self.shapes))
         if len(self._single_shape):
             out[self._single_shape] = channel_weights[self._single_channel] / self._single_full

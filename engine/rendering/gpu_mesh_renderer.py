@@ -42,6 +42,8 @@ class GpuMeshRenderer(MeshRenderer):
             self.morph_buffer, self.morph_texture = _texture_buffer(data.morphs.texture)
         self._warned_morphs = False
         self._morph_uniforms = (np.zeros(MAX_MORPHS, np.int32), np.zeros(MAX_MORPHS, np.float32))
+        self._morph_pointers = (self._morph_uniforms[0].ctypes.data_as(ctypes.POINTER(gl.GLint)),
+                                self._morph_uniforms[1].ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
         self.program.use()
         self.locate(self.program.id)
 
@@ -63,6 +65,8 @@ class GpuMeshRenderer(MeshRenderer):
     def release(self) -> None:
         super().release()
         if self.morph_texture is not None:
+            if getattr(gl.current_context, "morph_unit_holds", None) == self.morph_texture:
+                gl.current_context.morph_unit_holds = None
             gl.glDeleteTextures(1, (gl.GLuint * 1)(self.morph_texture))
             gl.glDeleteBuffers(1, (gl.GLuint * 1)(self.morph_buffer))
 
@@ -94,14 +98,15 @@ class GpuMeshRenderer(MeshRenderer):
         weights = character.shape_weights()
         count_at, shape_at, weight_at = self.morph_locations
         shapes, values = self._morph_uniforms
+        shape_pointer, weight_pointer = self._morph_pointers
         if len(weights) <= MAX_MORPHS:
             if not self._morph_count:  # (shape k is shape k, once)
                 shapes[:] = np.arange(MAX_MORPHS)
-                gl.glUniform1iv(shape_at, MAX_MORPHS, shapes.ctypes.data_as(ctypes.POINTER(gl.GLint)))
+                gl.glUniform1iv(shape_at, MAX_MORPHS, shape_pointer)
                 gl.glUniform1i(count_at, len(weights))
                 self._morph_count = len(weights)
             values[: len(weights)] = weights
-            gl.glUniform1fv(weight_at, len(weights), values.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
+            gl.glUniform1fv(weight_at, len(weights), weight_pointer)
         else:
             active = np.flatnonzero(weights)
             if len(active) > MAX_MORPHS:
@@ -114,11 +119,14 @@ class GpuMeshRenderer(MeshRenderer):
             gl.glUniform1i(count_at, count)
             if count:
                 shapes[:count], values[:count] = active, weights[active]
-                gl.glUniform1iv(shape_at, count, shapes.ctypes.data_as(ctypes.POINTER(gl.GLint)))
-                gl.glUniform1fv(weight_at, count, values.ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
-        gl.glActiveTexture(gl.GL_TEXTURE0 + MORPH_UNIT)
-        gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.morph_texture)
-        gl.glActiveTexture(gl.GL_TEXTURE0)
+                gl.glUniform1iv(shape_at, count, shape_pointer)
+                gl.glUniform1fv(weight_at, count, weight_pointer)
+        context = gl.current_context  # (a texture unit keeps its texture between draws; only this binds MORPH_UNIT)
+        if getattr(context, "morph_unit_holds", None) != self.morph_texture:
+            gl.glActiveTexture(gl.GL_TEXTURE0 + MORPH_UNIT)
+            gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.morph_texture)
+            gl.glActiveTexture(gl.GL_TEXTURE0)
+            context.morph_unit_holds = self.morph_texture
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         self.program.use()

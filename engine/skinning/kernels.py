@@ -15,6 +15,10 @@ Two forms of the same sum:
   2.7 times the per-vertex form's speed on one core. Indices are unsigned, as LLVM vectorises no loop whose index
   may be negative (numba's wrap-around of negative indices).
 
+:func:`morphed_blend` is :func:`run_blend` of a mesh with morph targets: each run's bind vertices are copied into a
+small block that stays in L1, the active shapes' deltas that fall in the run are added there, and the run blends from
+it.
+
 :func:`crowd_blend` runs :func:`run_blend_serial` for every instance of a crowd, instances across the cores (here,
 beside it, so that numba's cache, which checks only a kernel's own file, sees it change).
 """
@@ -116,16 +120,17 @@ def blend_runs(joints: np.ndarray, weights: np.ndarray, run_length: int = RUN_LE
 
 
 @njit(fastmath=True, inline="always")
-def _row(column, a, b, c, w, x, y, z, u, start, n, add):  # pragma: no cover - compiled
-    """``column[q] (=|+=) w[g] (x a[g] + y b[g] + z c[g] + u)`` for the run's ``n`` vertices ``g = start + q``."""
+def _row(column, a, b, c, w, x, y, z, u, start, first, n, add):  # pragma: no cover - compiled
+    """``column[q] (=|+=) w[g] (x a[i] + y b[i] + z c[i] + u)`` for the run's ``n`` vertices ``g = start + q``, whose
+    bind components are at ``i = first + q`` (the bind columns: ``first = start``; a run's own copy: 0)."""
     if add:
         for q in range(n):
-            g = start + q
-            column[q] += w[g] * (x * a[g] + y * b[g] + z * c[g] + u)
+            g, i = start + q, first + q
+            column[q] += w[g] * (x * a[i] + y * b[i] + z * c[i] + u)
     else:
         for q in range(n):
-            g = start + q
-            column[q] = w[g] * (x * a[g] + y * b[g] + z * c[g] + u)
+            g, i = start + q, first + q
+            column[q] = w[g] * (x * a[i] + y * b[i] + z * c[i] + u)
 
 
 @njit(fastmath=True, inline="always")
@@ -140,6 +145,12 @@ def _unit(x, y, z, n):  # pragma: no cover - compiled
 @njit(fastmath=True, inline="always")
 def _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, result):  # pragma: no cover
     """Run ``r``: each of its joints adds ``w (M v, N n)`` to the six ``result`` columns, then they go to ``out``."""
+    _blend_run_from(skin, normal, runs, run_joints, run_weights, columns, np.uint64(runs[r, 0]), out, r, result)
+
+
+@njit(fastmath=True, inline="always")
+def _blend_run_from(skin, normal, runs, run_joints, run_weights, columns, first, out, r, result):  # pragma: no cover
+    """:func:`_blend_run` with the run's bind components at ``columns[:, first:]``."""
     zero = np.float32(0.0)
     start, n = np.uint64(runs[r, 0]), np.uint64(runs[r, 1] - runs[r, 0])
     bx, by, bz, nx, ny, nz = columns[0], columns[1], columns[2], columns[3], columns[4], columns[5]
@@ -148,17 +159,47 @@ def _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, res
     for k in range(runs[r, 3]):
         j = np.uint64(run_joints[runs[r, 2] + k])
         m, v, w, add = skin[j], normal[j], run_weights[np.uint64(k)], k > 0
-        _row(result[0], bx, by, bz, w, m[0], m[1], m[2], m[3], start, n, add)
-        _row(result[1], bx, by, bz, w, m[4], m[5], m[6], m[7], start, n, add)
-        _row(result[2], bx, by, bz, w, m[8], m[9], m[10], m[11], start, n, add)
-        _row(result[3], nx, ny, nz, w, v[0], v[1], v[2], zero, start, n, add)
-        _row(result[4], nx, ny, nz, w, v[4], v[5], v[6], zero, start, n, add)
-        _row(result[5], nx, ny, nz, w, v[8], v[9], v[10], zero, start, n, add)
+        _row(result[0], bx, by, bz, w, m[0], m[1], m[2], m[3], start, first, n, add)
+        _row(result[1], bx, by, bz, w, m[4], m[5], m[6], m[7], start, first, n, add)
+        _row(result[2], bx, by, bz, w, m[8], m[9], m[10], m[11], start, first, n, add)
+        _row(result[3], nx, ny, nz, w, v[0], v[1], v[2], zero, start, first, n, add)
+        _row(result[4], nx, ny, nz, w, v[4], v[5], v[6], zero, start, first, n, add)
+        _row(result[5], nx, ny, nz, w, v[8], v[9], v[10], zero, start, first, n, add)
     _unit(result[3], result[4], result[5], n)
     for q in range(n):
         g = start + q
         out[g, 0], out[g, 1], out[g, 2] = result[0, q], result[1, q], result[2, q]
         out[g, 3], out[g, 4], out[g, 5] = result[3, q], result[4, q], result[5, q]
+
+
+@njit(fastmath=True, inline="always")
+def _morphed_run(skin, normal, runs, run_joints, run_weights, columns, run_pieces, pieces, delta_columns,
+                 shape_weights, out, r, result, morphed):  # pragma: no cover - compiled
+    """Run ``r`` of the blend with the morph shapes at ``shape_weights`` added to its bind components first, in
+    ``morphed`` (6, RUN_LENGTH): its pieces (:func:`engine.skinning.morphs.blend_pieces`) are the shapes' deltas
+    that fall in it. A run no active shape moves blends from the bind columns."""
+    start, n = np.uint64(runs[r, 0]), np.uint64(runs[r, 1] - runs[r, 0])
+    for c in range(6):
+        source, target = columns[c], morphed[c]
+        for q in range(n):
+            target[q] = source[start + q]
+    for p in range(np.uint64(run_pieces[r]), np.uint64(run_pieces[r + 1])):
+        w = np.float32(shape_weights[pieces[p, 0]])
+        if w == 0.0:
+            continue
+        at, length, first = np.uint64(pieces[p, 1]), np.uint64(pieces[p, 2]), np.uint64(pieces[p, 3])
+        x0, x1, x2, x3, x4, x5 = morphed[0], morphed[1], morphed[2], morphed[3], morphed[4], morphed[5]
+        d0, d1, d2 = delta_columns[0], delta_columns[1], delta_columns[2]
+        d3, d4, d5 = delta_columns[3], delta_columns[4], delta_columns[5]
+        for i in range(length):
+            q, f = at + i, first + i
+            x0[q] += w * d0[f]
+            x1[q] += w * d1[f]
+            x2[q] += w * d2[f]
+            x3[q] += w * d3[f]
+            x4[q] += w * d4[f]
+            x5[q] += w * d5[f]
+    _blend_run_from(skin, normal, runs, run_joints, run_weights, morphed, np.uint64(0), out, r, result)
 
 
 @njit(cache=True, fastmath=True)
@@ -181,6 +222,43 @@ def run_blend_parallel(skin, normal, runs, run_joints, run_weights, columns, out
             _blend_run(skin, normal, runs, run_joints, run_weights, columns, out, r, result)
 
 
+@njit(cache=True, fastmath=True)
+def morphed_blend_serial(skin, normal, runs, run_joints, run_weights, columns, run_pieces, pieces, delta_columns,
+                         shape_weights, out):  # pragma: no cover - compiled
+    """:func:`run_blend_serial` of the morphed bind mesh, ``v_g + sum_k m_k Δ_kg``, each run's morphed vertices
+    made where the blend reads them (no morphed copy of the whole mesh)."""
+    result = np.empty((6, RUN_LENGTH), np.float32)
+    morphed = np.empty((6, RUN_LENGTH), np.float32)
+    for r in range(runs.shape[0]):
+        _morphed_run(skin, normal, runs, run_joints, run_weights, columns, run_pieces, pieces, delta_columns,
+                     shape_weights, out, r, result, morphed)
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def morphed_blend_parallel(skin, normal, runs, run_joints, run_weights, columns, run_pieces, pieces, delta_columns,
+                           shape_weights, out):  # pragma: no cover - compiled
+    """:func:`morphed_blend_serial` with the runs spread across the cores."""
+    blocks = 64
+    for b in prange(blocks):
+        result = np.empty((6, RUN_LENGTH), np.float32)
+        morphed = np.empty((6, RUN_LENGTH), np.float32)
+        for r in range(b * runs.shape[0] // blocks, (b + 1) * runs.shape[0] // blocks):
+            _morphed_run(skin, normal, runs, run_joints, run_weights, columns, run_pieces, pieces, delta_columns,
+                         shape_weights, out, r, result, morphed)
+
+
+def runs_pay(layout: BlendRuns, vertex_count: int) -> bool:
+    """Whether the blend by runs is the quicker form for this layout (runs of :data:`SHORT_RUNS` vertices or more)."""
+    return vertex_count >= SHORT_RUNS * len(layout.runs)
+
+
+def morphed_blend(skin, normal, layout: BlendRuns, pieces, shape_weights, columns, out) -> None:
+    """The palette blend by runs of the bind mesh with morph shapes added (:func:`morphed_blend_serial`, on every core
+    for large meshes); ``pieces`` is :func:`engine.skinning.morphs.blend_pieces`' (run offsets, pieces, deltas)."""
+    kernel = morphed_blend_parallel if columns.shape[1] >= PARALLEL_FROM else morphed_blend_serial
+    kernel(skin, normal, layout.runs, layout.joints, layout.weights, columns, *pieces, shape_weights, out)
+
+
 def run_blend(skin, normal, layout: BlendRuns, columns, out) -> None:
     """The palette blend (:func:`run_blend_serial`), on every core for large meshes (see :data:`PARALLEL_FROM`)."""
     kernel = run_blend_parallel if columns.shape[1] >= PARALLEL_FROM else run_blend_serial
@@ -191,7 +269,7 @@ def palette_blend(skin, normal, layout: BlendRuns, joints, weights, columns, out
     """The palette blend by runs (:func:`run_blend`), or per vertex (the compiled ``_linear_blend``) where the runs
     are too short to pay: a mesh whose neighbouring vertices share no joints (random weights, runs of one vertex) is
     3.5x quicker so, while a character's (runs of 80) is 4x quicker by runs."""
-    if columns.shape[1] >= SHORT_RUNS * len(layout.runs):
+    if runs_pay(layout, columns.shape[1]):
         run_blend(skin, normal, layout, columns, out)
         return
     kernel = linear_blend_parallel if columns.shape[1] >= PARALLEL_FROM else linear_blend_serial

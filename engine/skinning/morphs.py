@@ -4,10 +4,12 @@
 which every path then skins as it skins the bind vertex.
 
 - :func:`morphed_rows` is the inner sum in plain numpy (the tree path's, the reference);
-- :func:`add_morphs` is the same sum in one compiled pass over the active shapes, into the bind columns the palette
-  blend and the dual quaternions read: each shape's rows are cut into runs of consecutive GPU vertices (small gaps
-  filled with zero deltas), so that each run is six straight loops the compiler turns into SIMD
-  (:attr:`GpuMorphs.kernel_layout`);
+- :func:`add_morphs` is the same sum in one compiled pass over the active shapes, into the bind columns the dual
+  quaternions read: each shape's rows are cut into runs of consecutive GPU vertices (small gaps filled with zero
+  deltas), so that each run is six straight loops the compiler turns into SIMD (:attr:`GpuMorphs.kernel_layout`);
+- :func:`blend_pieces` cuts those runs again at the palette blend's runs, so that the linear palette path morphs each
+  blend run's vertices where the blend reads them (:func:`engine.skinning.kernels.morphed_blend`: no morphed copy of
+  the whole mesh is written and read again);
 - :meth:`GpuMorphs.texture` lays the deltas out for the vertex shader (two RGBA32F texels per vertex and shape).
 
 :class:`MorphWeights` is a character's ``morphs``: its channel weights by name, a view of its pose's.
@@ -108,6 +110,27 @@ def morphed_rows(bind_rows: np.ndarray, morphs: GpuMorphs, shape_weights: np.nda
         a, b = morphs.offsets[s], morphs.offsets[s + 1]
         out[morphs.rows[a:b]] += np.float32(shape_weights[s]) * morphs.deltas[a:b]  # (a shape's rows are distinct)
     return out
+
+
+def blend_pieces(kernel_layout, runs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`engine.skinning.kernels.morphed_blend` reads: the shapes' runs (:attr:`GpuMorphs.kernel_layout`)
+    cut at the blend's runs (``runs`` (R,4), :class:`~engine.skinning.kernels.BlendRuns`). Blend run ``r`` has pieces
+    ``run_pieces[r]:run_pieces[r+1]``; a piece is (shape, first vertex in the run, length, first delta column)."""
+    shape_runs, starts, lengths, firsts, columns = kernel_layout
+    run_starts, run_ends = runs[:, 0], runs[:, 1]
+    pieces = []
+    for s in range(len(shape_runs) - 1):
+        for q in range(shape_runs[s], shape_runs[s + 1]):
+            a, n, f = int(starts[q]), int(lengths[q]), int(firsts[q])
+            first_run = int(np.searchsorted(run_starts, a, side="right")) - 1
+            last_run = int(np.searchsorted(run_starts, a + n - 1, side="right")) - 1
+            for r in range(first_run, last_run + 1):
+                lo, hi = max(a, int(run_starts[r])), min(a + n, int(run_ends[r]))
+                if hi > lo and columns[:, f + lo - a:f + hi - a].any():  # (a stretch of filled gap moves nothing)
+                    pieces.append((r, s, lo - int(run_starts[r]), hi - lo, f + lo - a))
+    table = np.array(sorted(pieces, key=lambda piece: piece[0]), np.int64).reshape(-1, 5)
+    run_pieces = np.searchsorted(table[:, 0], np.arange(len(runs) + 1)).astype(np.int64)
+    return run_pieces, np.ascontiguousarray(table[:, 1:]), columns
 
 
 RUN_GAP = 32  # a gap of at most this many GPU vertices in a shape's run is filled with zeros (fewer, longer runs)

@@ -23,7 +23,7 @@ from engine.formats.weights import SkinWeights, influence_table
 from engine.skinning.binding import SkinBinding
 from engine.skinning.dq_kernels import WORK_ROWS
 from engine.skinning.kernels import BlendRuns, blend_runs
-from engine.skinning.morphs import GpuMorphs
+from engine.skinning.morphs import GpuMorphs, blend_pieces
 
 VERTEX_FLOATS = 8  # position, normal, uv
 
@@ -139,6 +139,12 @@ class SkinData:
     def blend_runs(self) -> BlendRuns:
         """The palette blend's runs of vertices moved by the same joints (:func:`~engine.skinning.kernels.blend_runs`)."""
         return blend_runs(self.joints, self.weights)
+
+    @cached_property
+    def morph_pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The morph shapes' deltas cut at the blend's runs (:func:`~engine.skinning.morphs.blend_pieces`), what the
+        palette path's morphed blend reads."""
+        return blend_pieces(self.morphs.kernel_layout, self.blend_runs.runs)
 
 
 def _tree_layout(weights: sparse.csr_matrix, vertices: np.ndarray, joints: np.ndarray) -> TreeLayout:

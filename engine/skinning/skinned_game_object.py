@@ -43,7 +43,7 @@ from engine.scene.game_object import GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
-from engine.skinning.kernels import palette_blend
+from engine.skinning.kernels import morphed_blend, palette_blend, runs_pay
 from engine.skinning.morphs import MorphWeights, add_morphs, morphed_rows
 from engine.skinning.skin_data import SkinData
 from engine.skinning.tree_accumulator import TreeAccumulator
@@ -232,7 +232,8 @@ class SkinnedGameObject(GameObject):
         if data.morphs is not None:
             self.pose.morph_weights = data.morphs.targets.defaults.astype(np.float64).copy()
         self._morphed_columns: np.ndarray | None = None  # the morphed bind mesh by component, and the weights it has
-        self._morphed_for: np.ndarray | None = None
+        self._morphed_for: bytes | None = None
+        self._blended_for: bytes | None = None  # the morph weights the last morphed blend had
         # the intermediate mesh ("we are effectively creating a new OBJ file every frame"), as uploaded
         self.vertices = data.vertices.copy()
         self.batch_skinned = False
@@ -287,7 +288,7 @@ class SkinnedGameObject(GameObject):
     @property
     def morphing(self) -> bool:
         """Whether any morph shape is applied now (a weight not zero)."""
-        return self.data.morphs is not None and bool(self.pose.morph_weights.any())
+        return self.data.morphs is not None and np.count_nonzero(self.pose.morph_weights) > 0
 
     def bind_columns_now(self) -> np.ndarray:
         """(6,G) the bind positions and normals the CPU paths skin now: the bind mesh's, or with the morph targets
@@ -295,15 +296,15 @@ class SkinnedGameObject(GameObject):
         data = self.data
         if not self.morphing:
             return data.bind_columns
-        weights = self.pose.morph_weights
-        if self._morphed_for is None or not np.array_equal(self._morphed_for, weights):
+        weights = self.pose.morph_weights.tobytes()  # (a bytes compare: the quickest test of 50 floats)
+        if self._morphed_for != weights:
             if self._morphed_columns is None:
                 self._morphed_columns = np.empty_like(data.bind_columns)
             shape_weights = self.shape_weights()
             active = np.flatnonzero(shape_weights)
             morphs = data.morphs
             add_morphs(data.bind_columns, *morphs.kernel_layout, active, shape_weights[active], self._morphed_columns)
-            self._morphed_for = weights.copy()
+            self._morphed_for = weights
         return self._morphed_columns
 
     # -- a joint's transform lives in the character's pose ---------------------------------------
@@ -524,7 +525,16 @@ class SkinnedGameObject(GameObject):
 
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
-        pose, data, method, columns = self.computed_pose(), self.data, self.skinning_method, self.bind_columns_now()
+        pose, data, method = self.computed_pose(), self.data, self.skinning_method
+        if method == "linear" and self.morphing and runs_pay(data.blend_runs, data.vertex_count):
+            weights = self.pose.morph_weights.tobytes()
+            if weights != self._blended_for:  # changing weights: each run morphed where the blend reads it
+                self._blended_for = weights
+                morphed_blend(pose.skin, pose.normal, data.blend_runs, data.morph_pieces, self.shape_weights(),
+                              data.bind_columns, self.vertices)
+                return
+            # (weights that stand still: the morphed bind mesh made once, then the plain blend reads it)
+        columns = self.bind_columns_now()
         if method != "dq":
             palette_blend(pose.skin, pose.normal, data.blend_runs, data.joints, data.weights, columns, self.vertices)
         if method != "linear":

@@ -45,16 +45,24 @@ class KernelWarmUp:
 
 
 def _other_kernels() -> None:
-    """The kernels a game may first need mid-play: the morph pass (a character's first morph weight) and a ragdoll's
-    pose from its bodies (the first knock-down), each called once on arrays of their real layouts."""
+    """The kernels a game may first need mid-play: the morph passes and the weight tracks' sampling (a character's
+    first morph weight) and a ragdoll's pose from its bodies (the first knock-down), each called once on arrays of
+    their real layouts."""
     import numpy as np
 
+    from engine.animation.pose_kernels import sample_tracks
     from engine.physics.ragdoll import world_to_local
+    from engine.skinning.kernels import blend_runs, morphed_blend_serial
     from engine.skinning.morphs import add_morphs
     columns = np.zeros((6, 4), np.float32)
     one = np.ones(1, np.uint32)  # one shape of one run of one vertex
     add_morphs(columns, np.array([0, 1], np.int64), 0 * one, one, 0 * one, np.zeros((6, 1), np.float32),
                np.array([0], np.int64), np.array([1.0]), np.empty_like(columns))
+    layout, palette = blend_runs(np.zeros((4, 1), np.int64), np.ones((4, 1), np.float32)), np.zeros((1, 12), np.float32)
+    morphed_blend_serial(palette, palette, layout.runs, layout.joints, layout.weights, columns,
+                         np.array([0, 1], np.int64), np.zeros((1, 4), np.int64), np.zeros((6, 1), np.float32),
+                         np.array([1.0]), np.zeros((4, 8), np.float32))
+    sample_tracks(np.zeros((2, 1)), 2, 0.5, True, np.zeros(1))
     world_to_local(np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4), np.empty((2, 7)))
 
 
