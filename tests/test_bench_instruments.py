@@ -138,13 +138,13 @@ def test_the_morph_benchmark_prints_both_paths_and_sees_a_slower_morph_pass(caps
     table = capsys.readouterr().out
     assert {key for key in plain} == {("palette", 0), ("palette", 50), ("gpu", 0), ("gpu", 50)}
     assert "gpu path's CPU side    |      50 |" in table and all(t > 0 for t in plain.values())
-    kernel = character_module.add_morphs
+    kernel = character_module.morphed_blend  # (what the palette path runs while the weights change)
 
     def slowed(*args):
         time.sleep(0.001)
         kernel(*args)
 
-    monkeypatch.setattr(character_module, "add_morphs", slowed)
+    monkeypatch.setattr(character_module, "morphed_blend", slowed)
     slow = run_morphs([50], repeat=5)
     assert slow[("palette", 50)] > plain[("palette", 50)] + 0.0008  # the table moves with the morph pass
     assert slow[("palette", 0)] < plain[("palette", 0)] + 0.0005   # (and not without morphs)

@@ -64,6 +64,17 @@ def test_the_readme_is_at_most_200_lines_and_links_every_docs_page():
         assert f"(docs/{page.name})" in text, page.name
 
 
+LOCAL_LINK = re.compile(r"\]\((?!https?://|#|mailto:)([^)\s]+)\)")
+
+
+@pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
+def test_every_picture_and_page_a_page_links_is_there(page):
+    """Links and pictures are read from where the page is (a docs page's ``../assets``), as GitHub shows them."""
+    missing = [target for target in LOCAL_LINK.findall(page.read_text())
+               if not (page.parent / target.split("#")[0]).exists()]
+    assert not missing, missing
+
+
 @pytest.mark.parametrize("page", PAGES, ids=[p.name for p in PAGES])
 def test_no_page_names_an_issue_or_the_projects_history(page):
     text = page.read_text()

@@ -294,3 +294,56 @@ def test_a_result_whose_hips_fly_off_is_a_warning_naming_the_joint_and_the_frame
     walk.__dict__.pop("packed_tracks", None)
     with pytest.warns(UserWarning, match=r"the hips \(Hips\) leave the target's height by \d+ cm at frame \d+"):
         retarget(walk, skeleton, skeleton, keep_feet=False)
+
+
+def standing_hips(skeleton: Skeleton, world: np.ndarray, pelvis: int) -> float:
+    """How high the rig's hips stand above its ground with its legs straight: the hips above each thigh's joint, the
+    thigh and the shin end to end, the ankle above the ground (a rig bound in a crouch stands taller than it is
+    bound)."""
+    p, ground = world[:, :3, 3], world[:, 1, 3].min()
+    return float(np.mean([p[pelvis, 1] - p[h, 1] + np.linalg.norm(p[k] - p[h]) + np.linalg.norm(p[a] - p[k]) +
+                          p[a, 1] - ground for h, k, a in leg_chains(skeleton)]))
+
+
+@pytest.mark.parametrize("source, target", [("sample", "lab"), ("lab", "sample"), ("run", "lab"), ("kenney", "lab"),
+                                            ("kenney", "sample")])
+def test_retargeted_hips_rise_and_fall_as_the_sources_scaled_by_standing_height(source, target):
+    """The lab's rig is bound in a crouch (hips 82 cm up, 101 cm standing), the sample standing: the turns are carried
+    from each rig standing straight, so a walk does not crouch the lab's rig, nor the jab stand the sample up."""
+    from engine.animation.retarget import _hip, up_rotation
+    from engine.convert.rig_files import load_rig
+    files = {"sample": ASSETS / "guy_walk.htr", "run": ASSETS / "guy_run.htr", "lab": LAB / "jab.HTR",
+             "kenney": SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"}
+    if not files[source].exists() or not files[target].exists():
+        pytest.skip("no lab or FBX files")
+    s_skeleton, clips = load_rig(files[source], 30.0)
+    t_skeleton, _ = load_rig(files[target], 30.0)
+    out, joints = retarget(clips[0], s_skeleton, t_skeleton)
+    hip = _hip(t_skeleton, joints)
+    s_hip = int(joints.source[hip])
+    up = up_rotation(s_skeleton, s_hip)
+    s_world, s_bind = up @ worlds(clips[0], s_skeleton), up @ s_skeleton.bind_world
+    s_height = s_world[:, s_hip, 1, 3] - s_bind[:, 1, 3].min()
+    t_height = worlds(out, t_skeleton)[:, hip, 1, 3] - t_skeleton.bind_world[:, 1, 3].min()
+    t_standing = standing_hips(t_skeleton, t_skeleton.bind_world, hip)
+    expected = t_standing * s_height / standing_hips(s_skeleton, s_bind, s_hip)
+    assert np.abs(t_height - expected).max() < 0.15 * t_standing
+
+
+def test_a_boxers_guard_on_a_t_posed_rig_holds_the_fists_up():
+    """The lab's rig is bound in its guard (fists by the chin), the sample in a T-pose: carried from each rig's arms
+    held out level, the jab on the sample raises its hands above its elbows as the lab's are (from a T-pose bind's
+    turns alone the arms stay out level)."""
+    from engine.animation.retarget import arm_chains
+    if not (LAB / "jab.HTR").exists():
+        pytest.skip("no lab files")
+    s_skeleton, jab = AnimationClip.load(LAB / "jab.HTR")
+    skeleton, _ = sample()
+    out, _ = retarget(jab, s_skeleton, skeleton)
+    world, s_world = worlds(out, skeleton), worlds(jab, s_skeleton)
+    arms, s_arms = arm_chains(skeleton), arm_chains(s_skeleton)
+    assert len(arms) == len(s_arms) == 2
+    for (_, elbow, hand), (_, s_elbow, s_hand) in zip(arms, s_arms, strict=True):
+        raised = np.median(world[:, hand, 1, 3] - world[:, elbow, 1, 3])
+        s_raised = np.median(s_world[:, s_hand, 1, 3] - s_world[:, s_elbow, 1, 3])
+        assert s_raised > 15.0 and raised > 0.6 * s_raised, (raised, s_raised)

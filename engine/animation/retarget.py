@@ -6,9 +6,11 @@ orientations), as three.js's ``SkeletonUtils.retargetClip`` and Unity's Humanoid
   then from a map (target = source). Target joints with no source keep their bind pose; source joints with
   no target are ignored.
 - **Transfer** (:func:`retarget`): each matched joint's world rotation is carried relative to the two rigs'
-  bind poses, ``R_t(t) = R_s(t) · R_s(bind)^-1 · R_t(bind)``, so rigs whose joints are oriented differently in
-  bind pose still move the same way in the world. The hips' path is scaled by the ratio of the two rigs'
-  hip heights; every other joint keeps the target's bone lengths.
+  standing poses, ``R_t(t) = R_s(t) · R_s(stand)^-1 · R_t(stand)``, so rigs whose joints are oriented differently
+  still move the same way in the world. A rig's standing pose (:func:`standing_pose`) is its bind pose with the legs
+  straight and down and the arms straight and level: a rig bound in a crouch or a guard and one bound in a T-pose
+  then stand, crouch and raise their fists alike. The hips' path is scaled by the ratio of the two rigs' leg
+  lengths; every other joint keeps the target's bone lengths.
 - **Feet** (``keep_feet``): while a source foot is in contact, the target's ankle is held where the contact
   began, at its bind height above the ground, by :mod:`engine.animation.ik`.
 
@@ -162,6 +164,67 @@ def up_rotation(skeleton: Skeleton, hip: int, world: np.ndarray | None = None) -
     return out
 
 
+def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The 3x3 rotation of least angle that takes direction ``a`` onto direction ``b``."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    axis, cos = np.cross(a, b), float(np.dot(a, b))
+    sin = float(np.linalg.norm(axis))
+    if sin < 1e-9:
+        if cos > 0:
+            return np.eye(3)
+        side = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 0.0, 1.0])  # (half a turn about any normal)
+        side /= np.linalg.norm(side)
+        return 2.0 * np.outer(side, side) - np.eye(3)
+    k = axis / sin
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + sin * cross + (1 - cos) * cross @ cross
+
+
+def standing_pose(skeleton: Skeleton, world: np.ndarray, arms: bool = True) -> np.ndarray | None:
+    """The rig's reference pose for carrying turns from one rig to another: its bind pose ``world`` (J,4,4, Y up) stood
+    up straight, each leg's knee unbent and the leg pointing down (the foot as it is bound, flat), each arm's elbow
+    unbent and the arm held out level to its side (the hand and fingers turned with it). Turns measured from it are
+    alike on rigs bound in a crouch or a boxer's guard and rigs bound in a T-pose or an A-pose: what Unity's humanoid
+    "muscle space" does (``arms=False``: the arms as bound, for a rig carried to or from one whose arms are not found).
+    None when no legs are found, or a leg has no length (a bind pose with no size)."""
+    out = world.copy()
+    position = world[:, :3, 3]
+    legs = _any_leg_chains(skeleton)
+    if not legs or any(min(np.linalg.norm(position[k] - position[h]), np.linalg.norm(position[a] - position[k])) < 1e-9
+                       for h, k, a in legs):
+        return None
+    for hip, knee, ankle in legs:
+        _straighten(out, world, skeleton.parents, (hip, knee, ankle), np.array([0.0, -1.0, 0.0]), carry_end=False)
+    chains = arm_chains(skeleton) if arms else []
+    if len(chains) == 2:
+        (left, *_), (right, *_) = chains
+        side = (position[left] - position[right]) * [1.0, 0.0, 1.0]
+        if np.linalg.norm(side) > 1e-9:
+            side /= np.linalg.norm(side)
+            for chain, outward in zip(chains, (side, -side), strict=True):
+                _straighten(out, world, skeleton.parents, chain, outward, carry_end=True)
+    return out
+
+
+def _straighten(out: np.ndarray, world: np.ndarray, parents: np.ndarray, chain: tuple[int, int, int],
+                direction: np.ndarray, carry_end: bool) -> None:
+    """Limb ``chain`` (root, middle, end joints) of ``out`` unbent at its middle and its root turned so that it points
+    along ``direction``; with ``carry_end`` the end joint and all below it turn with the limb, else they keep
+    ``world``'s turns."""
+    root, middle, end = chain
+    position = world[:, :3, 3]
+    upper, lower = position[middle] - position[root], position[end] - position[middle]
+    if np.linalg.norm(upper) < 1e-9 or np.linalg.norm(lower) < 1e-9:
+        return
+    unbend = _turn(lower, upper)
+    point = _turn(upper, direction)
+    out[root, :3, :3] = point @ world[root, :3, :3]
+    out[middle, :3, :3] = point @ unbend @ world[middle, :3, :3]
+    if carry_end:
+        for j in descendants(parents, end):
+            out[j, :3, :3] = point @ unbend @ world[j, :3, :3]
+
+
 def leg_length(skeleton: Skeleton, world: np.ndarray) -> float:
     """The rig's mean leg length, hip to knee to ankle, in ``world`` (0 when no legs are found)."""
     chains = _any_leg_chains(skeleton)
@@ -196,8 +259,13 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
     s_world = up @ s_world
     s_bind_world = up @ source.bind_world
     s_rot = _rotations(s_world)
-    s_bind = _rotations(s_bind_world)
-    t_bind = _rotations(target.bind_world)
+    arms = len(arm_chains(source)) == 2 and len(arm_chains(target)) == 2
+    s_standing = standing_pose(source, s_bind_world, arms)
+    t_standing = standing_pose(target, target.bind_world, arms)
+    if s_standing is None or t_standing is None:  # (turns carried from standing to standing where both can stand)
+        s_standing, t_standing = s_bind_world, target.bind_world
+    s_bind = _rotations(s_standing)
+    t_bind = _rotations(t_standing)
     s_ground = _lowest(s_bind_world) if size > 0 else _lowest(s_world[:1])
     s_rest = s_bind_world[s_hip, :3, 3] if size > 0 else s_world[0, s_hip, :3, 3]
     s_height = float(s_rest[1] - s_ground)
@@ -342,13 +410,23 @@ def _hemisphere(q: np.ndarray) -> np.ndarray:
 
 
 LEGS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "RightFoot"))
+ARMS = (("LeftArm", "LeftForeArm", "LeftHand"), ("RightArm", "RightForeArm", "RightHand"))
 
 
 def leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
     """(hip, knee, ankle) joint indices of each leg, found by normalised name (the Mixamo names and their kin)."""
+    return _chains(skeleton, LEGS)
+
+
+def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
+    """(shoulder, elbow, wrist) joint indices of each arm, left then right, found by normalised name."""
+    return _chains(skeleton, ARMS)
+
+
+def _chains(skeleton: Skeleton, limbs) -> list[tuple[int, int, int]]:
     by_norm = {normalised(n): k for k, n in enumerate(_without_common_prefix(skeleton.names))}
     chains = []
-    for leg in LEGS:
+    for leg in limbs:
         found = [by_norm.get(normalised(n)) for n in leg]
         if None not in found:
             chains.append(tuple(found))
