@@ -54,6 +54,28 @@ def test_a_batch_gives_bit_for_bit_what_each_instance_gives_alone(data, path):
     assert any(c.animator.fade is None for c in batched) and all(c.animator.state for c in batched)
 
 
+def test_a_crowd_of_a_mesh_whose_runs_are_too_short_blends_per_vertex_as_each_does_alone():
+    """Random weights (neighbours that share no joints): the crowd takes the per-vertex form, as one character's
+    palette blend does, and gives each member bit for bit what it gives alone."""
+    from engine.cli.bench import synthetic_character
+    from engine.skinning.kernels import runs_pay
+    data = synthetic_character(2000).data
+    assert not runs_pay(data.blend_runs, data.vertex_count)
+    alone = [instance(data, i) for i in range(5)]
+    crowd = Crowd(data)
+    batched = [crowd.add(instance(data, i)) for i in range(5)]
+    for _ in range(3):
+        for character in alone:
+            character.update(1 / 60)
+            character.draw()
+        crowd.update(1 / 60)
+        crowd.draw()
+        assert crowd.active.all()
+        for a, b in zip(alone, batched, strict=True):
+            assert np.array_equal(a.vertices, b.vertices), a.name
+    assert np.abs(alone[1].vertices[:, :3] - data.bind_rows[:, :3]).max() > 1e-3  # (they moved)
+
+
 def test_a_member_the_batch_cannot_pose_is_posed_on_its_own_and_still_right(data):
     alone, crowd = instance(data, 3), Crowd(data)
     member = crowd.add(instance(data, 3))

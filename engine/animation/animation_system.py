@@ -54,6 +54,7 @@ class PoseGroup:
         self.speed, self.phase, self.known = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
         self.values = np.zeros((n, 0))
         self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
+        self._spaces_ours: dict[int, tuple] = {}  # by id: (the blend space, whether its clips are this data's)
 
     def _step_quiet(self, dt: float, quiet: list[int]) -> None:
         """Every blend space playing alone advanced and its two clips chosen in one compiled call; only each
@@ -119,10 +120,14 @@ class PoseGroup:
         """Whether ``animator`` plays its blend space alone (no clip, crossfade or layer; nobody listening for
         changes), on clips of this data: then its step is :func:`advance_locomotion`'s."""
         space = animator.locomotion
-        return animator.state is None and space is not None and animator.fade is None and \
-            animator.on_change is None and animator._batch is None and \
-            not any(layer.clip is not None for layer in animator.layers) and \
-            all(id(p.clip) in self.clip_index for p in space.points)
+        if animator.state is not None or space is None or animator.fade is not None or \
+                animator.on_change is not None or animator._batch is not None or \
+                any(layer.clip is not None for layer in animator.layers):
+            return False
+        known = self._spaces_ours.get(id(space))  # (whether a blend space's clips are this data's: asked once each)
+        if known is None or known[0] is not space:
+            known = self._spaces_ours[id(space)] = (space, all(id(p.clip) in self.clip_index for p in space.points))
+        return known[1]
 
     def step(self, dt: float) -> None:
         quiet = [k for k, animator in enumerate(self.animators) if animator.enabled and self._quiet(animator)]

@@ -27,7 +27,11 @@ class LookSystem(System):
         if nearby:
             targets = [members[m].target for m in nearby]
             lookers = np.array([t.looker.world_position for t in targets])
-            whom = np.array([t.whom.world_position for t in targets])
+            places: dict[int, np.ndarray] = {}  # (each one looked at, the player for all, asked once)
+            for t in targets:
+                if id(t.whom) not in places:
+                    places[id(t.whom)] = t.whom.world_matrix[:3, 3]
+            whom = np.array([places[id(t.whom)] for t in targets])
             within = np.array([t.within for t in targets])
             gaps = np.linalg.norm((whom - lookers)[:, [0, 2]], axis=1)
             resting = np.array([members[m].weight == 0.0 for m in nearby], bool)

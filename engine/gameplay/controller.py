@@ -31,6 +31,11 @@ def clip_speed(covered: float) -> float:
     return covered if covered > 1.0 else 0.0
 
 
+def clip_speeds(covered: np.ndarray) -> list[float]:
+    """:func:`clip_speed` of each of many moves at once."""
+    return np.where(covered > 1.0, covered, 0.0).tolist()
+
+
 class CharacterController(RowComponent, Component):
     """Moves its owner (a character's root) on the ground; ``heading`` is the facing in degrees about +y."""
 

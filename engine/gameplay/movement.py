@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.gameplay.collision import CollisionWorld
-from engine.gameplay.controller import CharacterController, clip_speed
+from engine.gameplay.controller import CharacterController, clip_speeds
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
@@ -108,14 +108,15 @@ class MovementSystem(System):
             body = bodies[k]
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
+        speeds = clip_speeds(rows.covered_speed)
+        places, turns = pos[self.body], turned  # (one row each: nothing else holds them)
         for m, controller in enumerate(members):
-            k = self.body[m]
             owner = controller.owner
-            owner._position, owner._rotation = pos[k], turned[m]
+            owner._position, owner._rotation = places[m], turns[m]
             owner._invalidate()
             animator = controller.animator
             if animator is not None:
-                animator.parameters["speed"] = clip_speed(float(rows.covered_speed[m]))
+                animator.parameters["speed"] = speeds[m]
 
     def _think(self, dt: float, here: np.ndarray) -> None:
         """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
@@ -129,7 +130,11 @@ class MovementSystem(System):
                if members[m].greet is not None and members[m].animator is not None]
         if due:
             places: dict[int, np.ndarray] = {}  # each one greeted (the player), where it is, asked once
-            whom = np.array([places.setdefault(id(members[m].greet), members[m].greet.world_position) for m in due])
+            for m in due:
+                greet = members[m].greet
+                if id(greet) not in places:
+                    places[id(greet)] = greet.world_position
+            whom = np.array([places[id(members[m].greet)] for m in due])
             greeting[due] = np.linalg.norm((whom - here[due])[:, [0, 2]], axis=1) < GREET
         goal_set = rows.goal_set
         flat = np.array([1.0, 0.0, 1.0])

@@ -369,7 +369,7 @@ def add_looks(game: Playable) -> None:
             if not game.npcs:
                 return None
             ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
-            offsets = (np.array([npc.world_position for npc in game.npcs]) - player.world_position) * [1, 0, 1]
+            offsets = (np.array([npc.world_matrix[:3, 3] for npc in game.npcs]) - player.world_position) * [1, 0, 1]
             gaps = np.linalg.norm(offsets, axis=1)
             gaps[~(offsets @ ahead > 0)] = np.inf
             best = int(np.argmin(gaps))

@@ -34,7 +34,7 @@ from engine.animation.animator import Animator
 from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose_kernels import crowd_pose
 from engine.scene.game_object import GameObject
-from engine.skinning.kernels import crowd_blend
+from engine.skinning.kernels import crowd_skin
 
 
 class HostStorage:
@@ -324,8 +324,7 @@ class Crowd(GameObject):
         data = self.data
         self.storage.wait()  # (the GPU done reading the last frame's vertices)
         layout = data.blend_runs
-        crowd_blend(self.palette, layout.runs, layout.joints, layout.weights, data.bind_columns, self.vertices,
-                    self.skinned)
+        crowd_skin(self.palette, layout, data.joints, data.weights, data.bind_columns, self.vertices, self.skinned)
         for k in rows:
             self.members[k].batch_skinned = True
 

@@ -282,3 +282,22 @@ def crowd_blend(palette, runs, run_joints, run_weights, columns, out, active):  
     for i in prange(palette.shape[0]):
         if active[i]:
             run_blend_serial(palette[i, 0], palette[i, 1], runs, run_joints, run_weights, columns, out[i])
+
+
+@njit(cache=True, fastmath=True, parallel=True)
+def crowd_linear_blend(palette, joints, weights, bind, out, active):  # pragma: no cover - compiled
+    """:func:`crowd_blend` in the per-vertex form (``linear_blend_serial`` per instance), for meshes whose runs are
+    too short to pay (:func:`runs_pay`)."""
+    for i in prange(palette.shape[0]):
+        if active[i]:
+            linear_blend_serial(palette[i, 0], palette[i, 1], joints, weights, bind, out[i])
+
+
+def crowd_skin(palette, layout: BlendRuns, joints, weights, columns, out, active) -> None:
+    """Every active instance's palette blend (``palette`` (N,2,J+1,12), ``out`` (N,G,8)) in one parallel call: by
+    runs (:func:`crowd_blend`), or per vertex where the runs are too short to pay, as one character's
+    :func:`palette_blend` chooses."""
+    if runs_pay(layout, columns.shape[1]):
+        crowd_blend(palette, layout.runs, layout.joints, layout.weights, columns, out, active)
+    else:
+        crowd_linear_blend(palette, joints, weights, columns.T, out, active)

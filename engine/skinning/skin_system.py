@@ -1,10 +1,10 @@
 """``SkinSystem``: at draw time, every palette-path character of a scene skinned in one call, across the cores.
 
 Characters that share a :class:`~engine.skinning.skin_data.SkinData` are blended together by
-:func:`~engine.skinning.kernels.crowd_blend` (the very :func:`~engine.skinning.kernels.run_blend_serial` one
-character runs, one character per thread), into one array whose rows are the characters' own vertex arrays; each
-then only hands its vertices to its renderer. A character of a :class:`~engine.skinning.crowd.Crowd` is left to its
-crowd, and one on another path or method, or a handout's (the lab's functions), skins itself as ever.
+:func:`~engine.skinning.kernels.crowd_skin` (the very blend one character runs, one character per thread), into one
+array whose rows are the characters' own vertex arrays; each then only hands its vertices to its renderer. A
+character of a :class:`~engine.skinning.crowd.Crowd` is left to its crowd, and one on another path or method, or a
+handout's (the lab's functions), skins itself as ever.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 
 from engine.scene import component as components
 from engine.scene.system import System
-from engine.skinning.kernels import crowd_blend
+from engine.skinning.kernels import crowd_skin
 from engine.skinning.skinned_game_object import SkinnedGameObject
 
 BATCH_FROM = 4  # characters of one data from which one parallel call pays for its threads (fewer: each skins itself)
@@ -46,8 +46,8 @@ class SkinGroup:
         if not self.active.any():
             return
         layout = self.data.blend_runs
-        crowd_blend(self.palettes, layout.runs, layout.joints, layout.weights, self.data.bind_columns, self.vertices,
-                    self.active)
+        crowd_skin(self.palettes, layout, self.data.joints, self.data.weights, self.data.bind_columns, self.vertices,
+                   self.active)
         for k in np.flatnonzero(self.active):
             self.characters[k].batch_skinned = True
 
