@@ -26,6 +26,16 @@ def instance(data, i: int, path: str = "palette") -> SkinnedGameObject:
     return character
 
 
+def step_side_by_side(alone: list, crowd: Crowd) -> None:
+    """One 60 Hz frame of each character on its own and of the crowd's batch (every member in it)."""
+    for character in alone:
+        character.update(1 / 60)
+        character.draw()
+    crowd.update(1 / 60)
+    crowd.draw()
+    assert crowd.active.all()
+
+
 @pytest.mark.parametrize("path", ["palette", "gpu"])
 def test_a_batch_gives_bit_for_bit_what_each_instance_gives_alone(data, path):
     alone = [instance(data, i, path) for i in range(11)]
@@ -40,12 +50,7 @@ def test_a_batch_gives_bit_for_bit_what_each_instance_gives_alone(data, path):
         if step == 20:
             for group in (alone, batched):
                 group[4].position = group[4].position + [5.0, 0.0, 1.0]  # one moves: its root matrix changes
-        for character in alone:
-            character.update(1 / 60)
-            character.draw()
-        crowd.update(1 / 60)
-        crowd.draw()
-        assert crowd.active.all()
+        step_side_by_side(alone, crowd)
         for a, b in zip(alone, batched, strict=True):
             assert np.array_equal(a.pose.trs, b.pose.trs), (step, a.name)
             assert np.array_equal(a.pose.world, b.pose.world), (step, a.name)
@@ -65,12 +70,7 @@ def test_a_crowd_of_a_mesh_whose_runs_are_too_short_blends_per_vertex_as_each_do
     crowd = Crowd(data)
     batched = [crowd.add(instance(data, i)) for i in range(5)]
     for _ in range(3):
-        for character in alone:
-            character.update(1 / 60)
-            character.draw()
-        crowd.update(1 / 60)
-        crowd.draw()
-        assert crowd.active.all()
+        step_side_by_side(alone, crowd)
         for a, b in zip(alone, batched, strict=True):
             assert np.array_equal(a.vertices, b.vertices), a.name
     assert np.abs(alone[1].vertices[:, :3] - data.bind_rows[:, :3]).max() > 1e-3  # (they moved)
