@@ -85,9 +85,10 @@ class GameObject:
 
     def set_local(self, position, rotation, scale) -> None:
         """Set all three parts of the local transform at once (one invalidation)."""
-        self._position = np.asarray(position, dtype=np.float64).reshape(3).copy()
-        self._rotation = np.asarray(rotation, dtype=np.float64).reshape(4).copy()
-        self._scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,)).copy()
+        self._position = np.array(position, dtype=np.float64).reshape(3)
+        self._rotation = np.array(rotation, dtype=np.float64).reshape(4)
+        scale = np.array(scale, dtype=np.float64)
+        self._scale = scale if scale.shape == (3,) else np.broadcast_to(scale, (3,)).copy()
         self._invalidate()
 
     def set_local_matrix(self, matrix) -> None:
