@@ -150,6 +150,34 @@ def test_a_gltf_and_an_fbx_rig_fall_within_the_same_targets_but_rest_later(tmp_p
     check_fall(frames, clips_stretch(npc), rest_within=4.0)
 
 
+def test_the_compiled_pose_from_the_bodies_is_the_numpy_one(tmp_path):
+    """What a limp character's joints take from its bodies, in one compiled call, against the same steps in numpy:
+    the bodies' matrices with each joint's scale, the riders on their parents, each joint's local TRS."""
+    from engine.maths import polar
+    game, npc, frames = knocked(tmp_path, seconds=0.6)
+    doll = npc.get_component(Ragdoll)
+    assert doll.state == "ragdoll" and len(doll._riders)
+    system = game.physics
+    r = system.limp.index(doll)
+    ids = system.limp_bodies[r]
+    bodies = np.tile(np.eye(4), (len(ids), 1, 1))
+    bodies[:, :3, :3] = system.data.xmat[ids].reshape(-1, 3, 3)
+    bodies[:, :3, 3] = system.data.xpos[ids] / CM
+    world = doll.world.copy()
+    has = doll.rig.body_of >= 0
+    world[has] = bodies[doll.rig.body_of[has]]
+    world[has, :3, :3] *= doll._scales[has][:, None, :]
+    for j in doll._riders:
+        world[j] = world[doll._parents[j]] @ doll._ride[j]
+    root = npc.world_matrix
+    local = np.linalg.inv(np.where((doll._parents < 0)[:, None, None], root, world[doll._parents])) @ world
+    translations, rotations, _ = polar(local)
+    doll.write_pose(bodies)
+    np.testing.assert_allclose(npc.pose.translations, translations, atol=1e-9)
+    same_turn = np.abs(np.sum(npc.pose.rotations * rotations, axis=1))  # (q and -q are one turn)
+    np.testing.assert_allclose(same_turn, 1.0, atol=1e-9)
+
+
 def test_every_path_skins_the_ragdoll_the_same(tmp_path):
     from engine.rendering.context import headless_context
     game, npc, frames = knocked(tmp_path, seconds=0.8)

@@ -52,6 +52,26 @@ def world_to_local(world, parents, root, out):  # pragma: no cover - compiled
         matrix_quat(a.T @ c, out[j, 3:])  # the local rotation
 
 
+@njit(cache=True)
+def pose_from_bodies(body_world, body_of, scales, riders, ride, held, parents, root, out):  # pragma: no cover
+    """``out`` (J,7) each joint's local translation and rotation (:func:`world_to_local`) when the bodies stand at
+    ``body_world`` (B,4,4, cm): a joint with a body (``body_of[j] >= 0``) takes its body's matrix with its own
+    ``scales[j]`` per column; each of ``riders`` (parents first) rides on its parent by ``ride[j]``; any other joint
+    keeps ``held[j]``."""
+    world = held.copy()
+    for j in range(world.shape[0]):
+        b = body_of[j]
+        if b >= 0:
+            for i in range(4):
+                for k in range(3):
+                    world[j, i, k] = body_world[b, i, k] * scales[j, k]
+                world[j, i, 3] = body_world[b, i, 3]
+    for r in range(riders.shape[0]):
+        j = riders[r]
+        world[j] = world[parents[j]] @ ride[j]
+    world_to_local(world, parents, root, out)
+
+
 def rig_of(data) -> RagdollRig:
     """The ragdoll rig of a character's data, made once; it goes when the data does (so a data that takes a freed
     one's id is never given its rig)."""
@@ -95,8 +115,11 @@ class Ragdoll(Component):
             component.enabled = False
         parents = self._parents = np.asarray(character.skeleton.parents)
         self._scales = np.linalg.norm(self.world[:, :3, :3], axis=1)
-        self._riders = [j for j in range(len(parents)) if self.rig.body_of[j] < 0 and parents[j] >= 0]
-        self._ride = {j: invert_affine(self.world[parents[j]]) @ self.world[j] for j in self._riders}
+        self._riders = np.array([j for j in range(len(parents)) if self.rig.body_of[j] < 0 and parents[j] >= 0],
+                                np.int64)
+        self._ride = np.zeros_like(self.world)  # (each rider's place on its parent, as it was when it went limp)
+        for j in self._riders:
+            self._ride[j] = invert_affine(self.world[parents[j]]) @ self.world[j]
         self.state, self.limp_time, self.still_time = "ragdoll", 0.0, 0.0
         structure_changed()
         return True
@@ -116,16 +139,15 @@ class Ragdoll(Component):
 
     def write_pose(self, body_world: np.ndarray) -> None:
         """The bodies' world matrices (B,4,4, cm) into the character's pose: each joint with a body takes its body's
-        (with the joint's own scale), the others ride along with their parents as they were when it went limp."""
+        (with the joint's own scale), the others ride along with their parents as they were when it went limp (one
+        compiled call, :func:`pose_from_bodies`)."""
         character = self.owner
-        rig, pose = self.rig, character.pose
-        world = self.world.copy()
-        has = rig.body_of >= 0
-        world[has] = body_world[rig.body_of[has]]
-        world[has, :3, :3] *= self._scales[has][:, None, :]
-        for j in self._riders:  # (parents first)
-            world[j] = world[self._parents[j]] @ self._ride[j]
-        self.locals_into(world, pose.translations, pose.rotations)
+        pose = character.pose
+        out = np.empty((len(self.world), 7))
+        pose_from_bodies(np.ascontiguousarray(body_world), self.rig.body_of, self._scales, self._riders, self._ride,
+                         self.world, self._parents, np.ascontiguousarray(character.world_matrix), out)
+        pose.translations[:] = out[:, :3]
+        pose.rotations[:] = out[:, 3:]
         pose.dirty = True
         character._invalidate_attachments()
 

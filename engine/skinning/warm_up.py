@@ -51,7 +51,7 @@ def _other_kernels() -> None:
     import numpy as np
 
     from engine.animation.pose_kernels import sample_tracks
-    from engine.physics.ragdoll import world_to_local
+    from engine.physics.ragdoll import pose_from_bodies, world_to_local
     from engine.skinning.kernels import blend_runs, morphed_blend_serial
     from engine.skinning.morphs import add_morphs
     columns = np.zeros((6, 4), np.float32)
@@ -64,6 +64,9 @@ def _other_kernels() -> None:
                          np.array([1.0]), np.zeros((4, 8), np.float32))
     sample_tracks(np.zeros((2, 1)), 2, 0.5, True, np.zeros(1))
     world_to_local(np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4), np.empty((2, 7)))
+    pose_from_bodies(np.eye(4)[None], np.array([0, -1], np.int64), np.ones((2, 3)), np.array([1], np.int64),
+                     np.tile(np.eye(4), (2, 1, 1)), np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4),
+                     np.empty((2, 7)))
 
 
 class PendingSwitch:
