@@ -90,3 +90,16 @@ def test_compose_decompose_and_invert():
     np.testing.assert_allclose(s, [2, 3, 4])
     np.testing.assert_allclose(quat_to_matrix(q2), quat_to_matrix(q), atol=1e-12)
     np.testing.assert_allclose(invert_affine(m) @ m, np.eye(4), atol=1e-12)
+
+
+def test_one_matrix_to_a_quaternion_is_what_the_batch_gives_it():
+    """A single 3x3 matrix takes a scalar path (Python floats): bit for bit the batch's quaternion, half turns and
+    the identity included."""
+    from engine.maths import matrix_to_quat, quat_to_matrix
+    rng = np.random.default_rng(11)
+    matrices = np.concatenate([quat_to_matrix(rng.normal(size=(2000, 4))),
+                               np.array([np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]),
+                                         np.diag([-1.0, -1, 1])])])
+    batch = matrix_to_quat(matrices)
+    assert np.array_equal(np.array([matrix_to_quat(m) for m in matrices]), batch)
+    assert (batch[:, 3] >= 0).all()
