@@ -225,3 +225,24 @@ class SceneGraph(RuleBasedStateMachine):
 
 SceneGraph.TestCase.settings = settings(max_examples=100, stateful_step_count=30, deadline=None)
 TestSceneGraph = SceneGraph.TestCase
+
+
+def test_an_object_moved_under_a_sibling_on_a_character_is_updated_once_a_frame():
+    """The case the machine found: a character's own child moved under another of its children. The character's
+    list of its children left behind would update it twice a frame (once itself, once from its new parent)."""
+    from engine.animation.clip import AnimationClip, Skeleton
+    from engine.skinning import SkinnedGameObject
+    mesh, weights, htr = two_joint_rig()
+    character = SkinnedGameObject.from_data(mesh, weights, Skeleton.from_htr(htr), [AnimationClip.from_htr(htr)])
+    moved, other = character.add_child(GameObject("moved")), character.add_child(GameObject("other"))
+    counting = Counting()
+    moved.add_component(counting)
+    character.update(1 / 60)
+    other.add_child(moved)
+    character.update(1 / 60)
+    assert counting.calls["update"] == 2
+    character.joints[-1].add_child(moved)  # (from under a plain object onto a joint, then off it again)
+    character.update(1 / 60)
+    character.add_child(moved)
+    character.update(1 / 60)
+    assert counting.calls["update"] == 4

@@ -134,7 +134,7 @@ class GameObject:
         child.check_move(self)
         world = child.world_matrix.copy() if keep_world else None
         if child.parent is not None:
-            child.parent.children.remove(child)
+            child.parent._forget_child(child)
         child.parent = self
         self.children.append(child)
         structure_changed()
@@ -150,7 +150,7 @@ class GameObject:
             raise SceneGraphError(f"{child.name!r} is not a child of {self.name!r}")
         child.check_move(None)
         world = child.world_matrix.copy() if keep_world else None
-        self.children.remove(child)
+        self._forget_child(child)
         child.parent = None
         structure_changed()
         if world is not None:
@@ -158,6 +158,11 @@ class GameObject:
         else:
             child._invalidate_world()
         return child
+
+    def _forget_child(self, child: GameObject) -> None:
+        """Take ``child`` off this object's children (it is removed, or moves under another parent); a subclass also
+        drops what it keeps of its children."""
+        self.children.remove(child)
 
     def check_move(self, parent: GameObject | None) -> None:
         """Raise :class:`SceneGraphError` if this object may not hang from ``parent`` (None: become a root). Any

@@ -151,13 +151,13 @@ class Crowd(GameObject):
         self._lists_stale = True
         return super().add_child(child, keep_world)
 
-    def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
-        """A child leaves; a member also leaves the batch (see :meth:`remove`)."""
-        removed = super().remove_child(child, keep_world)
+    def _forget_child(self, child: GameObject) -> None:
+        """A child leaves (removed, or moved under another parent); a member also leaves the batch (see
+        :meth:`remove`)."""
+        super()._forget_child(child)
         self._lists_stale = True
         if any(m is child for m in self.members):
             self._detach(child)
-        return removed
 
     def _detach(self, character) -> None:
         animator = character.animator

@@ -399,10 +399,12 @@ class SkinnedGameObject(GameObject):
         self._tell_crowd()
         return super().add_child(child, keep_world)
 
-    def remove_child(self, child: GameObject, keep_world: bool = False) -> GameObject:
+    def _forget_child(self, child: GameObject) -> None:
+        """A child leaves (removed, or moved under another parent, which may not be of this character): the
+        character's lists of its extras and attachments are made again."""
         self.character._attachments = self.character._extras = None
         self._tell_crowd()
-        return super().remove_child(child, keep_world)
+        super()._forget_child(child)
 
     def computed_pose(self) -> Pose:
         """The pose with every joint's matrices up to date (computed in one batch when anything changed)."""
