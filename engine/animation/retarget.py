@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton, descendants, joint_depths, world_from_local
-from engine.animation.ik import chain_locals, two_bone_rotations
+from engine.animation.ik import chain_locals, rotation_between, two_bone_rotations
 from engine.errors import EngineError, listed
-from engine.maths import compose, invert_affine, polar, quat_multiply
+from engine.maths import compose, invert_affine, polar, quat_multiply, quat_to_matrix
 
 CONTACT_HEIGHT = 2.0  # cm above its lowest: a source ankle this low is in contact (the game's foot-skate rule)
 
@@ -164,22 +164,6 @@ def up_rotation(skeleton: Skeleton, hip: int, world: np.ndarray | None = None) -
     return out
 
 
-def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The 3x3 rotation of least angle that takes direction ``a`` onto direction ``b``."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    axis, cos = np.cross(a, b), float(np.dot(a, b))
-    sin = float(np.linalg.norm(axis))
-    if sin < 1e-9:
-        if cos > 0:
-            return np.eye(3)
-        side = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 0.0, 1.0])  # (half a turn about any normal)
-        side /= np.linalg.norm(side)
-        return 2.0 * np.outer(side, side) - np.eye(3)
-    k = axis / sin
-    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + sin * cross + (1 - cos) * cross @ cross
-
-
 def standing_pose(skeleton: Skeleton, world: np.ndarray, arms: bool = True) -> np.ndarray | None:
     """The rig's reference pose for carrying turns from one rig to another: its bind pose ``world`` (J,4,4, Y up) stood
     up straight, each leg's knee unbent and the leg pointing down (the foot as it is bound, flat), each arm's elbow
@@ -216,8 +200,8 @@ def _straighten(out: np.ndarray, world: np.ndarray, parents: np.ndarray, chain: 
     upper, lower = position[middle] - position[root], position[end] - position[middle]
     if np.linalg.norm(upper) < 1e-9 or np.linalg.norm(lower) < 1e-9:
         return
-    unbend = _turn(lower, upper)
-    point = _turn(upper, direction)
+    unbend = quat_to_matrix(rotation_between(lower, upper))  # (the least turn of one onto the other)
+    point = quat_to_matrix(rotation_between(upper, direction))
     out[root, :3, :3] = point @ world[root, :3, :3]
     out[middle, :3, :3] = point @ unbend @ world[middle, :3, :3]
     if carry_end:
