@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.look_at import LookAt, Nearby
+from engine.scene.game_object import world_positions
 from engine.scene.system import System
 
 
@@ -27,11 +28,7 @@ class LookSystem(System):
         if nearby:
             targets = [members[m].target for m in nearby]
             lookers = np.array([t.looker.world_position for t in targets])
-            places: dict[int, np.ndarray] = {}  # (each one looked at, the player for all, asked once)
-            for t in targets:
-                if id(t.whom) not in places:
-                    places[id(t.whom)] = t.whom.world_matrix[:3, 3]
-            whom = np.array([places[id(t.whom)] for t in targets])
+            whom = world_positions([t.whom for t in targets])  # (the player for all: asked once)
             within = np.array([t.within for t in targets])
             gaps = np.linalg.norm((whom - lookers)[:, [0, 2]], axis=1)
             resting = np.array([members[m].weight == 0.0 for m in nearby], bool)

@@ -20,6 +20,7 @@ from engine.gameplay.controller import CharacterController, clip_speeds
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
+from engine.scene.game_object import world_positions
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
@@ -109,10 +110,10 @@ class MovementSystem(System):
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
         speeds = clip_speeds(rows.covered_speed)
-        places, turns = pos[self.body], turned  # (one row each: nothing else holds them)
+        places = pos[self.body]  # (one row each: nothing else holds them)
         for m, controller in enumerate(members):
             owner = controller.owner
-            owner._position, owner._rotation = places[m], turns[m]
+            owner._position, owner._rotation = places[m], turned[m]
             owner._invalidate()
             animator = controller.animator
             if animator is not None:
@@ -129,12 +130,7 @@ class MovementSystem(System):
         due = [m for m in np.flatnonzero(wander & (greet_wait <= 0))
                if members[m].greet is not None and members[m].animator is not None]
         if due:
-            places: dict[int, np.ndarray] = {}  # each one greeted (the player), where it is, asked once
-            for m in due:
-                greet = members[m].greet
-                if id(greet) not in places:
-                    places[id(greet)] = greet.world_position
-            whom = np.array([places[id(members[m].greet)] for m in due])
+            whom = world_positions([members[m].greet for m in due])  # (each one greeted, the player: asked once)
             greeting[due] = np.linalg.norm((whom - here[due])[:, [0, 2]], axis=1) < GREET
         goal_set = rows.goal_set
         flat = np.array([1.0, 0.0, 1.0])

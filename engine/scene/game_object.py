@@ -31,6 +31,16 @@ def world_matrices(objects: list) -> np.ndarray:
     return np.array([o._world for o in objects]).reshape(len(objects), 4, 4)
 
 
+def world_positions(objects: list) -> np.ndarray:
+    """(N,3) each object's world position, each distinct object asked once (a thousand NPCs greeting or looking at one
+    player ask its place once)."""
+    places: dict[int, np.ndarray] = {}
+    for o in objects:
+        if id(o) not in places:
+            places[id(o)] = o.world_matrix[:3, 3]
+    return np.array([places[id(o)] for o in objects]).reshape(len(objects), 3)
+
+
 class GameObject:
     """A node of the scene graph.
 
