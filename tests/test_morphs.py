@@ -26,10 +26,10 @@ def sample_morphs(character, count: int = 2, seed: int = 0) -> MorphTargets:
     return MorphTargets([f"shape{k}" for k in range(count)], shapes)
 
 
-def morphed_character(count: int = 2, tracks: bool = False) -> SkinnedGameObject:
+def morphed_character(count: int = 2, tracks: bool = False, seed: int = 0) -> SkinnedGameObject:
     guy = load_sample()
     data = guy.data
-    targets = sample_morphs(guy, count)
+    targets = sample_morphs(guy, count, seed)
     clips = list(data.clips)
     if tracks:  # the walk animates shape0's weight from 0 to 1 and back
         walk = next(c for c in clips if c.name == "guy_walk")
@@ -181,10 +181,7 @@ def test_two_morphed_characters_drawn_in_turn_each_read_their_own_deltas_in_ever
             from engine.rendering.gpu_readback import read_back
             characters = []
             for seed in (0, 1):
-                guy = load_sample()
-                character = SkinnedGameObject.instance(SkinData.build(
-                    guy.data.mesh, _weights(guy), guy.data.skeleton, list(guy.data.clips),
-                    morphs=sample_morphs(guy, seed=seed)), f"guy {seed}")
+                character = morphed_character(seed=seed)
                 character.animator.set_clip("guy_walk")
                 character.morphs["shape0"], character.morphs["shape1"] = 1.0, 0.7
                 characters.append((character, GpuMeshRenderer(character)))
