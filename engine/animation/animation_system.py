@@ -44,7 +44,8 @@ class PoseGroup:
         self.world = np.array([c.pose.world for c in characters])
         self.palette = np.array([c.pose.palette_rows.reshape(2, joints + 1, 12) for c in characters], np.float32)
         for k, character in enumerate(characters):
-            character.pose.use_arrays(self.trs[k], self.local[k], self.world[k], self.palette[k].reshape(-1, 12))
+            character.pose.use_arrays(self.trs[k], self.local[k], self.world[k], self.palette[k].reshape(-1, 12),
+                                      self.world, k)
         self.roots = np.zeros((n, 4, 4))
         self.base = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_))
         self.second = (np.full(n, -1, np.int64), np.zeros(n), np.zeros(n))
@@ -152,14 +153,17 @@ class PoseGroup:
                           self.parents, self.roots, self.inverse_bind, self.trs, self.scratch, self.local, self.world,
                           self.palette)
         morphs = self.animators[0].owner.data.morphs is not None
-        for k in np.flatnonzero(self.active):
-            animator = self.animators[k]
+        animators = self.animators
+        for k in np.flatnonzero(self.active).tolist():
+            animator = animators[k]
             character = animator.owner
             if morphs:  # (their weights, per character: a face's few numbers)
                 animator.apply_morphs()
             character.pose.dirty, character._root_moved = False, False
-            character._invalidate_attachments()
-            animator.finish_fade()
+            if character._attachments is None or character._attachments:  # (none hang from its joints: no one to tell)
+                character._invalidate_attachments()
+            if animator.fade is not None:
+                animator.finish_fade()
 
 
 class AnimationSystem(System):

@@ -38,9 +38,13 @@ class FootSystem(System):
 
     def _step_rig(self, members: list, rows: list[int], legs: list[int], dt: float) -> None:
         feet = [members[m] for m in rows]
-        # (every joint's matrix copied at once, then the ankles picked: 4x quicker than picking each one's ankles)
-        worlds = np.array([foot.owner.computed_pose().world for foot in feet])  # (N, J, 4, 4)
-        ankles = worlds[:, legs][:, :, :3, 3]  # (N, L, 3)
+        poses = [foot.owner.computed_pose() for foot in feet]
+        batch = poses[0].batch_world
+        if batch is not None and all(pose.batch_world is batch for pose in poses):  # (the animation's rows: one index)
+            at = np.array([pose.batch_row for pose in poses], np.int64)
+            ankles = batch[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
+        else:  # (every joint's matrix copied at once, then the ankles picked: 4x quicker than each one's ankles)
+            ankles = np.array([pose.world for pose in poses])[:, legs][:, :, :3, 3]
         floors = np.array([foot.owner.world_matrix[1, 3] for foot in feet])
         floor = np.repeat(floors, len(legs))
         flat = ankles.reshape(-1, 3)

@@ -19,15 +19,26 @@ class SceneGraphError(EngineError):
 
 
 def world_matrices(objects: list) -> np.ndarray:
-    """(N,4,4) each object's :attr:`~GameObject.world_matrix`: those not cached composed in one numpy call (and
-    cached, as their own ``world_matrix`` would cache them)."""
+    """(N,4,4) each object's :attr:`~GameObject.world_matrix`: those not cached composed in one numpy call, each
+    under its parent's world matrix (each distinct parent asked once) in one more, and cached, as their own
+    ``world_matrix`` would cache them."""
     stale = [o for o in objects if o._world is None]
     if stale:
         local = compose(np.array([o._position for o in stale]), np.array([o._rotation for o in stale]),
                         np.array([o._scale for o in stale]))
-        for o, matrix in zip(stale, local, strict=True):
-            o._local = matrix
-            o._world = matrix if o.parent is None else o.parent.world_matrix @ matrix
+        above: dict[int, np.ndarray] = {}
+        for o in stale:
+            parent = o.parent
+            if parent is not None and id(parent) not in above:
+                above[id(parent)] = parent.world_matrix
+        world = local
+        if above:
+            eye = np.eye(4)
+            world = np.array([eye if o.parent is None else above[id(o.parent)] for o in stale]) @ local
+        for o, matrix, placed in zip(stale, local, world, strict=True):
+            o._local, o._world = matrix, placed
+        if len(stale) == len(objects):  # (every one moved, as a scene's walking characters all have)
+            return world.copy()
     return np.array([o._world for o in objects]).reshape(len(objects), 4, 4)
 
 
