@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from engine.gameplay.controller import CharacterController
@@ -284,6 +284,48 @@ def test_the_compiled_look_turn_is_the_numpy_steps(target, weight, frame, headin
               np.array(look.shares, float), look.forward_in_head, np.array(target, float), True, weight,
               look.yaw_limit, look.pitch_limit, got)
     np.testing.assert_allclose(got, look_turn_in_numpy(look, pose, root, np.array(target, float), weight), atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None, database=None)
+@given(target=st.tuples(st.floats(-60, 60), st.floats(-20, 60), st.floats(-60, 60)),
+       pole=st.tuples(st.floats(-200, 200), st.floats(-200, 200), st.floats(-200, 200)),
+       slope=st.tuples(st.floats(-0.6, 0.6), st.floats(-0.6, 0.6)), angle=st.floats(0.01, 30), frame=st.integers(0, 20),
+       heading=st.floats(-180, 180), leg=st.sampled_from(["Left", "Right"]))
+def test_the_compiled_foot_placement_is_the_numpy_steps(target, pole, slope, angle, frame, heading, leg):
+    """A leg's two-bone solve and a foot's turn to the slope, compiled, against the numpy steps FootIK used to take
+    (the IK module's :func:`two_bone_rotations` and :func:`chain_locals`; the slope's turn in numpy)."""
+    from engine.animation.foot_kernels import ground_turn, two_bone_chain
+    from engine.animation.ik import chain_locals, orthonormal, rotation_between, two_bone_rotations
+    from engine.maths import matrix_to_quat, quat_to_matrix
+    from engine.maths.rotation import axis_quat
+    from engine.skinning.sample import load_sample
+    guy = _sample_guy(load_sample)
+    guy.rotation = axis_quat(1, np.radians(heading))
+    guy.animator.seek(frame=frame)
+    guy.animator.apply_pose()
+    pose, root = guy.computed_pose(), np.ascontiguousarray(guy.world_matrix)
+    hip, knee, ankle = (guy.skeleton.index(f"{leg}{part}") for part in ("UpLeg", "Leg", "Foot"))
+    world = pose.world
+    aim = world[ankle, :3, 3] + np.array(target)
+    hint = world[knee, :3, 3] + np.array(pole)
+    q_root, q_middle = two_bone_rotations(world[hip, :3, 3], world[knee, :3, 3], world[ankle, :3, 3], aim, hint)
+    above = world[pose.parents[hip], :3, :3]
+    expected = np.array(chain_locals(above, world[hip, :3, :3], world[knee, :3, :3], world[ankle, :3, :3], q_root,
+                                     q_middle))
+    got = np.empty((3, 4))
+    two_bone_chain(world, pose.parents, hip, knee, ankle, aim, hint, root, got)
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+    assume(np.hypot(*slope) > 1e-3)  # (level ground: FootIK turns no foot)
+    normal = np.array([-slope[0], 1.0, -slope[1]]) / np.linalg.norm([slope[0], 1.0, slope[1]])
+    turn = rotation_between(np.array([0.0, 1.0, 0.0]), normal)
+    axis = turn[:3] / np.linalg.norm(turn[:3])
+    half = np.radians(angle) / 2.0
+    tilt = np.concatenate([axis * np.sin(half), [np.cos(half)]])
+    parent = orthonormal(world[pose.parents[ankle], :3, :3])
+    expected = matrix_to_quat(parent.T @ quat_to_matrix(tilt) @ orthonormal(world[ankle, :3, :3]))
+    got = np.empty(4)
+    ground_turn(world, pose.parents, root, ankle, normal, angle, got)
+    np.testing.assert_allclose(got, expected, atol=1e-9)
 
 
 _GUY = []

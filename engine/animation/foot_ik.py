@@ -13,12 +13,12 @@ bit for bit).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 
-from engine.animation.ik import orthonormal, rotation_between, solve_two_bone
-from engine.maths import matrix_to_quat, quat_to_matrix
+from engine.animation.foot_kernels import ground_turn, two_bone_chain
 from engine.scene.component import Component
 
 PLANTED_FADE = 8.0  # cm above its standing height over which a lifting foot leaves the ground's slope for the clip's
@@ -57,13 +57,33 @@ class FootIK(Component):
         character = self.owner
         pose = character.computed_pose()
         floor = float(character.world_position[1])
-        ankles = np.array([pose.world[a, :3, 3] for _, _, a in self.legs])
-        self.ground_under = [float(self.ground(x, z, floor)) for x, _, z in ankles]
-        targets = ankles[:, 1] - floor + np.array(self.ground_under)  # the clip's height above the floor, kept
+        ankles = np.array([pose.world[a, :3, 3] for _, _, a in self.legs]).reshape(-1, 3)
+        d = SLOPE_STEP
+        x, z = ankles[:, 0], ankles[:, 2]  # under each ankle, then either side of it (its slope)
+        heights = self.ground_heights(np.concatenate([x, x + d, x, x - d, x]), np.concatenate([z, z, z + d, z, z - d]),
+                                      floor).reshape(5, -1)
+        self.place(ankles, heights[0], ground_normals(heights[1:3].T, heights[3:5].T), floor)
+
+    def ground_heights(self, x: np.ndarray, z: np.ndarray, floor: float) -> np.ndarray:
+        """The ground's heights at points (x, z) for feet at ``floor``: in one call where the ground is a collision
+        world's (its compiled ``ground_heights``), else one ``ground`` call each."""
+        world = getattr(self.ground, "__self__", None)
+        many = getattr(world, "ground_heights", None)
+        if many is not None and getattr(self.ground, "__name__", "") == "ground_height":
+            return np.asarray(many(x, z, np.full(len(x), floor)), float)
+        return np.array([float(self.ground(a, b, floor)) for a, b in zip(x.tolist(), z.tolist(), strict=True)])
+
+    def place(self, ankles: np.ndarray, ground_under: np.ndarray, normals: np.ndarray, floor: float) -> None:
+        """The feet of the pose the Animator left, whose ``ankles`` (L,3) stand over ground at ``ground_under`` (L,)
+        sloped as ``normals`` (L,3), the character's feet at ``floor``: placed on it (what :meth:`update` does once
+        it has asked the ground; the foot system asks for every character at once)."""
+        character = self.owner
+        pose = character.pose
+        self.ground_under = [float(g) for g in ground_under]
+        targets = ankles[:, 1] - floor + ground_under  # the clip's height above the floor, kept
         change = targets - ankles[:, 1]
-        normals = [self.ground_normal(x, z, floor) for x, _, z in ankles]
         self.hips_drop, self.tilt = 0.0, [0.0] * len(self.legs)
-        sloped = any(1.0 - n[1] > LEVEL for n in normals)
+        sloped = bool((1.0 - normals[:, 1] > LEVEL).any()) if len(normals) else False
         if not len(change) or (np.all(np.abs(change) < self.tolerance) and not sloped):
             return
         drop = min(0.0, float(change.min()))
@@ -74,39 +94,36 @@ class FootIK(Component):
                 local = np.linalg.solve(root_world[:3, :3], np.array([0.0, drop, 0.0]))
                 pose.translations[joint] += local
             pose.dirty = True
-            pose = character.computed_pose()
-        root_world = character.world_matrix
-        facing = root_world[:3, :3] @ np.array([0.0, 0.0, 1.0])
-        for (hip, knee, ankle), height in zip(self.legs, targets, strict=True):
+        pose = character.computed_pose()
+        root_world = np.ascontiguousarray(character.world_matrix)
+        facing = root_world[:3, 2]  # (the model's +z in the world)
+        solved = np.empty((3, 4))
+        for (hip, knee, ankle), height in zip(self.legs, targets.tolist(), strict=True):
             now = pose.world[ankle, :3, 3]
             if abs(now[1] - height) < self.tolerance:
                 continue
             target = np.array([now[0], height, now[2]])
             pole = pose.world[knee, :3, 3] + facing * 50.0
-            solve_two_bone(pose, (hip, knee, ankle), target, pole, root_world)
+            two_bone_chain(pose.world, pose.parents, hip, knee, ankle, target, pole, root_world, solved)
+            pose.rotations[[hip, knee, ankle]] = solved
+            pose.dirty = True
         if sloped:
             self._turn_to_the_ground(character, ankles[:, 1] - floor, normals)
         character.computed_pose()
         character._invalidate_attachments()
 
-    def _turn_to_the_ground(self, character, heights: np.ndarray, normals: list[np.ndarray]) -> None:
+    def _turn_to_the_ground(self, character, heights: np.ndarray, normals: np.ndarray) -> None:
         """Turn each planted foot (its ankle ``heights`` above the floor in the clip) to its ground's normal."""
         pose = character.computed_pose()
-        root = character.world_matrix
-        up = np.array([0.0, 1.0, 0.0])
-        for k, ((_, _, ankle), height, normal) in enumerate(zip(self.legs, heights, normals, strict=True)):
-            standing = (root @ character.skeleton.bind_world[ankle])[1, 3] - root[1, 3]  # its height, standing
-            planted = float(np.clip(1.0 - (height - standing) / PLANTED_FADE, 0.0, 1.0))
-            angle = min(float(np.degrees(np.arccos(np.clip(normal[1], -1.0, 1.0)))), self.max_tilt) * planted
+        root = np.ascontiguousarray(character.world_matrix)
+        bind = character.skeleton.bind_world
+        for k, ((_, _, ankle), height, normal) in enumerate(zip(self.legs, heights.tolist(), normals, strict=True)):
+            standing = float(root[1, :3] @ bind[ankle, :3, 3])  # its height above the root, standing
+            planted = min(max(1.0 - (height - standing) / PLANTED_FADE, 0.0), 1.0)
+            angle = min(math.degrees(math.acos(min(max(float(normal[1]), -1.0), 1.0))), self.max_tilt) * planted
             if angle < 1e-3:
                 continue
-            turn = rotation_between(up, normal)  # (x, y, z, w): the axis, then scaled to ``angle``
-            axis = turn[:3] / np.linalg.norm(turn[:3])
-            half = np.radians(angle) / 2.0
-            tilt = np.concatenate([axis * np.sin(half), [np.cos(half)]])
-            parent = pose.parents[ankle]
-            above = orthonormal(pose.world[parent, :3, :3] if parent >= 0 else root[:3, :3])
-            turned = quat_to_matrix(tilt) @ orthonormal(pose.world[ankle, :3, :3])
-            pose.rotations[ankle] = matrix_to_quat(above.T @ turned)
+            ground_turn(pose.world, pose.parents, root, ankle, np.ascontiguousarray(normal, float), angle,
+                        pose.rotations[ankle])
             pose.dirty = True
             self.tilt[k] = angle

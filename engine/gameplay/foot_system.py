@@ -3,8 +3,9 @@
 Each step it asks the ground under every ankle of every character in one compiled call
 (:meth:`CollisionWorld.ground_heights <engine.gameplay.collision.CollisionWorld.ground_heights>`). A character
 whose feet are where the ground is (the floor under it, or a step it stands level on) and level keeps the Animator's
-pose, as its own update would leave it; only the others (on a ramp, by a step) go through the two-bone solve and the
-turn to the slope of their own update. The poses themselves are still computed one character at a time.
+pose, as its own update would leave it; the others (on a ramp, by a step) are placed as their own update places them
+(:meth:`FootIK.place <engine.animation.foot_ik.FootIK.place>`: the compiled two-bone solve and turn to the slope), on
+the ground already asked for.
 """
 
 from __future__ import annotations
@@ -51,19 +52,20 @@ class FootSystem(System):
         ground = self.world.ground_heights(flat[:, 0], flat[:, 2], floor).reshape(len(feet), len(legs))
         change = (ankles[:, :, 1] - floors[:, None] + ground) - ankles[:, :, 1]
         tolerance = np.array([foot.tolerance for foot in feet])
+        normals = self._normals(flat, floor).reshape(len(feet), len(legs), 3)
         moving = (np.abs(change) >= tolerance[:, None]).any(axis=1) if len(legs) else np.zeros(len(feet), bool)
-        moving |= self._sloped(flat, floor).reshape(len(feet), len(legs)).any(axis=1)
+        moving |= (1.0 - normals[:, :, 1] > LEVEL).any(axis=1)
         for k, foot in enumerate(feet):
-            if moving[k]:
-                foot.update(dt)
+            if moving[k]:  # (what its own update does, with the ground this step asked for all at once)
+                foot.place(ankles[k], ground[k], normals[k], float(floors[k]))
             else:  # as its own update leaves it: the Animator's pose, the ground noted
                 foot.ground_under = ground[k].tolist()
                 foot.hips_drop, foot.tilt = 0.0, [0.0] * len(legs)
 
-    def _sloped(self, points: np.ndarray, floor: np.ndarray) -> np.ndarray:
-        """Whether the ground under each point slopes, as :meth:`FootIK.ground_normal` finds it (an edge is not)."""
+    def _normals(self, points: np.ndarray, floor: np.ndarray) -> np.ndarray:
+        """(N,3) the ground's normal under each point, as :meth:`FootIK.update` finds it (an edge is no slope)."""
         d = SLOPE_STEP
         x, z = points[:, 0], points[:, 2]
         around = self.world.ground_heights(np.concatenate([x + d, x, x - d, x]), np.concatenate([z, z + d, z, z - d]),
                                            np.tile(floor, 4)).reshape(2, 2, -1).transpose(0, 2, 1)
-        return 1.0 - ground_normals(around[0], around[1])[:, 1] > LEVEL
+        return ground_normals(around[0], around[1])
