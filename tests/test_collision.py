@@ -461,3 +461,41 @@ def test_a_foot_is_turned_no_further_than_the_ankle_allows():
     foot.update(1 / 60)
     assert foot.tilt == pytest.approx([30.0, 30.0])
     assert np.allclose(foot.ground_normal(0.0, 0.0, 0.0), [0.0, np.cos(np.radians(40)), -np.sin(np.radians(40))])
+
+
+def _reachable_in_numpy(world: CollisionWorld, here: np.ndarray, point: np.ndarray, r: float) -> bool:
+    """A wanderer's test of a goal, as it was written over the world's own methods (the compiled one's reference)."""
+    if np.any(np.abs(point[[0, 2]]) > np.array(world.half_size) - r - 20.0):
+        return False
+    if any(shape.contains_xz(point[0], point[2], r + 20.0) for shape in world.shapes):
+        return False
+    return world.segment_clear(here, point, r + 5.0, float(here[1]))
+
+
+def test_the_compiled_test_of_a_wanderers_goal_is_the_worlds_own():
+    """Open floor, clear of the shapes, reached by a straight way no wall blocks: compiled, on random worlds of boxes,
+    steps and ramps, from the ground and from on top of a box, the same answer as the world's methods."""
+    from engine.gameplay.movement_kernels import open_way
+    rng = np.random.default_rng(7)
+    answers = []
+    for _ in range(60):
+        shapes = []
+        for _ in range(rng.integers(0, 6)):
+            kind = str(rng.choice(["box", "step", "ramp"]))
+            height = {"box": 90.0, "step": 20.0, "ramp": 60.0}[kind]
+            size = rng.uniform(40, 300, 3)
+            size[1] = height
+            shapes.append(Shape.of(kind, (rng.uniform(-600, 600), height / 2, rng.uniform(-600, 600)), size))
+        world = CollisionWorld(shapes=shapes, half_size=(800.0, 700.0))
+        arrays = world._arrays()[:5] if shapes else (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, bool),
+                                                     np.zeros(0, bool), np.ones(0))
+        for _ in range(20):
+            here = np.array([rng.uniform(-800, 800), float(rng.choice([0.0, 20.0, 90.0])), rng.uniform(-700, 700)])
+            point = np.array([rng.uniform(-900, 900), 0.0, rng.uniform(-800, 800)])
+            r = float(rng.uniform(20, 60))
+            got = open_way(point[0], point[2], here[0], here[2], here[1], r, 800.0, 700.0, *arrays,
+                           float(world.step_height))
+            expected = _reachable_in_numpy(world, here, point, r)
+            assert got == expected, (here, point, r)
+            answers.append(got)
+    assert 0.1 < np.mean(answers) < 0.9  # (both answers were asked for)

@@ -5,7 +5,9 @@ gives what each controller gives alone (the tests compare them):
 
 - :func:`move_body` is :meth:`CollisionWorld.move <engine.gameplay.collision.CollisionWorld.move>` (with
   ``_push_out_of_shapes``, ``_push_out_of_bodies``, ``_overlap``, ``resolve`` and ``ground_height``);
-- :func:`avoidance` and :func:`wander_desired` are :class:`~engine.gameplay.wander.WanderingController`'s;
+- :func:`avoidance` and :func:`wander_desired` are :class:`~engine.gameplay.wander.WanderingController`'s, and
+  :func:`open_way` is the test its ``reachable`` makes of a goal it might pick (with
+  :meth:`CollisionWorld.segment_clear <engine.gameplay.collision.CollisionWorld.segment_clear>`);
 - :func:`step_controllers` is :meth:`CharacterController.move <engine.gameplay.controller.CharacterController.move>`
   for each controller in turn, in the scene's order (each sees where the ones before it moved to).
 
@@ -288,3 +290,30 @@ def ground_heights(x, z, feet, lo, hi, ramp, walkable, depth, step_height):
     for k in range(len(x)):
         out[k] = ground_height(x[k], z[k], feet[k], True, lo, hi, ramp, walkable, depth, step_height)
     return out
+
+
+@njit(cache=True)
+def open_way(px, pz, ax, az, feet, radius, half_x, half_z, lo, hi, ramp, walkable, depth,
+             step_height):  # pragma: no cover - compiled
+    """Whether (``px``, ``pz``) is open floor for a capsule of ``radius`` (inside the ground, 20 cm clear of every
+    shape) that it can walk to straight from (``ax``, ``az``) with its feet at ``feet``: no shape it could not step onto
+    from there is within ``radius`` + 5 cm of the way, tried every 10 cm or less (as ``segment_clear``)."""
+    if abs(px) > half_x - radius - 20.0 or abs(pz) > half_z - radius - 20.0:
+        return False
+    clear = radius + 20.0
+    for k in range(len(lo)):
+        if lo[k, 0] - clear <= px <= hi[k, 0] + clear and lo[k, 2] - clear <= pz <= hi[k, 2] + clear:
+            return False
+    margin = radius + 5.0
+    n = max(2, int(math.hypot(px - ax, pz - az) / 10.0) + 2)
+    step = 1.0 / (n - 1)
+    for k in range(len(lo)):
+        top = shape_top(k, _clip(ax, lo[k, 0], hi[k, 0]), _clip(az, lo[k, 2], hi[k, 2]), lo, hi, ramp, walkable, depth)
+        if not top > feet + step_height:  # (a shape it can step onto from where it is: no wall)
+            continue
+        for q in range(n):
+            t = 1.0 if q == n - 1 else q * step
+            x, z = ax + t * (px - ax), az + t * (pz - az)
+            if lo[k, 0] - margin <= x <= hi[k, 0] + margin and lo[k, 2] - margin <= z <= hi[k, 2] + margin:
+                return False
+    return True

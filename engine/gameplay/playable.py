@@ -34,7 +34,7 @@ from engine.physics import PhysicsSystem
 from engine.physics.ragdoll import Ragdoll
 from engine.rendering.camera import OrbitCamera
 from engine.scene.component import Component
-from engine.scene.game_object import GameObject
+from engine.scene.game_object import GameObject, world_matrices
 from engine.scene.scene import Scene
 from engine.skinning import SkinnedGameObject
 from engine.skinning.skin_system import SkinSystem
@@ -369,7 +369,7 @@ def add_looks(game: Playable) -> None:
             if not game.npcs:
                 return None
             ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
-            offsets = (np.array([npc.world_matrix[:3, 3] for npc in game.npcs]) - player.world_position) * [1, 0, 1]
+            offsets = (world_matrices(game.npcs)[:, :3, 3] - player.world_position) * [1, 0, 1]  # (cached: one read)
             gaps = np.linalg.norm(offsets, axis=1)
             gaps[~(offsets @ ahead > 0)] = np.inf
             best = int(np.argmin(gaps))

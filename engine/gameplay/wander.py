@@ -15,6 +15,7 @@ import numpy as np
 
 from engine.gameplay.controller import CharacterController
 from engine.gameplay.input import InputState
+from engine.gameplay.movement_kernels import open_way
 from engine.scene.rows import OptionalVector, RowField
 
 GREET = 250.0        # cm: an NPC waves at the player this near (then not again for GREET_EVERY s)
@@ -52,12 +53,16 @@ class WanderingController(CharacterController):
         world = self.world
         if world is None:
             return True
-        r = self.body.radius
-        if np.any(np.abs(point[[0, 2]]) > np.array(world.half_size) - r - 20.0):
-            return False
-        if any(shape.contains_xz(point[0], point[2], r + 20.0) for shape in world.shapes):
-            return False
-        return world.segment_clear(self.owner.position, point, r + 5.0, float(self.owner.position[1]))
+        here = self.owner.position
+        if world.shapes:
+            lo, hi, ramp, walkable, depth = world._arrays()[:5]
+        else:
+            lo = hi = np.zeros((0, 3))
+            ramp = walkable = np.zeros(0, bool)
+            depth = np.ones(0)
+        return bool(open_way(float(point[0]), float(point[2]), float(here[0]), float(here[2]), float(here[1]),
+                             float(self.body.radius), float(world.half_size[0]), float(world.half_size[1]), lo, hi,
+                             ramp, walkable, depth, float(world.step_height)))
 
     def pick_goal(self) -> np.ndarray | None:
         for _ in range(16):
