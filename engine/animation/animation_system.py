@@ -52,7 +52,8 @@ class PoseGroup:
         self.fade = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_), np.zeros(n))
         self.layers = (np.full((n, LAYERS), -1, np.int64), np.zeros((n, LAYERS)), np.zeros((n, LAYERS, joints)))
         self.active = np.zeros(n, np.bool_)
-        self.speed, self.phase, self.known = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
+        self.speed, self.phase = np.zeros(n), np.zeros(n)
+        self.known = [0] * n  # the id of the blend space each row's arrays hold (0: none yet)
         self.values = np.zeros((n, 0))
         self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
         self._spaces_ours: dict[int, tuple] = {}  # by id: (the blend space, whether its clips are this data's)
@@ -69,9 +70,9 @@ class PoseGroup:
                            self.loco_clips, self.loco_frames, self.base[0], self.base[1], *self.second)
         self.base[2][rows], self.fade[0][rows], self.layers[0][rows] = True, -1, -1
         self.active[rows] = True
-        for k, animator in zip(quiet, animators, strict=True):
+        for animator, phase in zip(animators, self.phase[rows].tolist(), strict=True):
             animator._time += dt
-            animator.locomotion.phase = float(self.phase[k])
+            animator.locomotion.phase = phase
             animator.deferred = None
 
     def release(self) -> None:
@@ -99,16 +100,19 @@ class PoseGroup:
     def _locomotion_rows(self, rows: list[int]) -> None:
         """The blend spaces of ``rows`` as arrays (their points' values, clips' durations, indices and frames), again
         for a row whose blend space is a new one."""
-        widest = max(len(self.animators[k].locomotion.points) for k in rows)
+        animators, known = self.animators, self.known
+        new = [k for k in rows if known[k] != id(animators[k].locomotion)]  # (most rows: the space they had)
+        if not new:
+            return
+        widest = max(len(animators[k].locomotion.points) for k in new)
         if widest > self.values.shape[1]:
-            n = len(self.animators)
+            n = len(animators)
             self.values, self.durations = np.zeros((n, widest)), np.ones((n, widest))
             self.loco_clips, self.loco_frames = np.zeros((n, widest), np.int64), np.zeros((n, widest))
-            self.loco_counts, self.known[:] = np.zeros(n, np.int64), 0
-        for k in rows:
-            space = self.animators[k].locomotion
-            if self.known[k] == id(space):
-                continue
+            self.loco_counts, self.known[:] = np.zeros(n, np.int64), [0] * n
+            new = rows
+        for k in new:
+            space = animators[k].locomotion
             points = space.points
             count = len(points)
             self.values[k, :count] = space.values
@@ -122,16 +126,18 @@ class PoseGroup:
         changes), on clips of this data: then its step is :func:`advance_locomotion`'s."""
         space = animator.locomotion
         if animator.state is not None or space is None or animator.fade is not None or \
-                animator.on_change is not None or animator._batch is not None or \
-                any(layer.clip is not None for layer in animator.layers):
+                animator.on_change is not None or animator._batch is not None:
             return False
+        for layer in animator.layers:  # (a loop: quicker than any() over a generator, for a thousand a step)
+            if layer.clip is not None:
+                return False
         known = self._spaces_ours.get(id(space))  # (whether a blend space's clips are this data's: asked once each)
         if known is None or known[0] is not space:
             known = self._spaces_ours[id(space)] = (space, all(id(p.clip) in self.clip_index for p in space.points))
         return known[1]
 
     def step(self, dt: float) -> None:
-        quiet = [k for k, animator in enumerate(self.animators) if animator.enabled and self._quiet(animator)]
+        quiet = [k for k, animator in enumerate(self.animators) if animator._enabled and self._quiet(animator)]
         if quiet:
             self._step_quiet(dt, quiet)
         quiet_rows = set(quiet)
