@@ -381,3 +381,47 @@ def test_profile_without_headless_says_what_it_needs():
     assert run.returncode != 0
     assert run.stderr.strip() == ("error: --profile times a headless run: add --headless (a window's frames wait for "
                                   "the display)")
+
+
+def test_the_palette_batch_skins_into_the_buffer_its_characters_are_drawn_from():
+    """On the palette path the scene's NPCs are blended straight into one mapped GL buffer, each drawn from its row:
+    nothing is copied a frame, and the picture is the one each character's own upload draws, pixel for pixel, also
+    after the batch hands them their own arrays again."""
+    from engine.gameplay.playable import attach_view
+    from engine.rendering.context import headless_context
+    from engine.rendering.mapped_buffer import buffer_storage_available
+    from engine.rendering.offscreen import Offscreen
+    from game.scenes import SAMPLE_SCENE
+    window = headless_context()
+    try:
+        if not buffer_storage_available():
+            pytest.skip("this driver cannot map a buffer persistently (each character uploads its own)")
+        pictures = {}
+        for shared in (True, False):
+            game = build_scene(SAMPLE_SCENE, npcs=8, script=parse_script("hold W 2"))
+            view = attach_view(game)
+            if not shared:
+                view.skin_system.use_storage(None)
+            target = Offscreen(240, 180)
+            game.camera.aspect = 240 / 180
+            shots = []
+            for step in range(40):
+                if shared and step == 30:  # (the batch's array back to ordinary ones mid-run: own buffers again)
+                    view.skin_system.use_storage(None)
+                game.scene.advance(1 / 60)
+                target.bind()
+                game.scene.draw()
+                view.render()
+                if step in (20, 39):
+                    shots.append(target.read().astype(int))
+                if shared and step == 20:
+                    storage = view.storages[0]
+                    rows = [r for c, r in view.characters if np.shares_memory(c.vertices, storage.array)]
+                    assert len(rows) == len(game.characters) and all(r.shared is not None for r in rows)
+            pictures[shared] = shots
+            view.release()
+        for a, b in zip(pictures[True], pictures[False], strict=True):
+            assert (a != b).any(axis=2).sum() == 0
+            assert (a.std(axis=(0, 1)) > 5).all()  # (a picture with something in it)
+    finally:
+        window.close()

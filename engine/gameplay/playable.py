@@ -400,6 +400,9 @@ def attach_view(game: Playable, texture=None):
             continue
         shape = ramp if kind == "ramp" else box
         view.add_prop(*shape(prop["center"], prop["size"]), colour=colour)
+    skin = next((s for s in game.scene.systems if isinstance(s, SkinSystem)), None)
+    if skin is not None:  # (the palette path's batches skin straight into the buffers drawn)
+        view.skin_into(skin)
     game.view = view
     return view
 

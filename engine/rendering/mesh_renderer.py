@@ -72,6 +72,23 @@ class MeshRenderer:
         self.tint = (1.0, 1.0, 1.0)
         check_gl(f"{type(self).__name__} init")
 
+    shared: tuple[int, int] | None = None  # (buffer, first vertex) another array's GL buffer holds this mesh in
+
+    def draw_from(self, shared: tuple[int, int] | None) -> None:
+        """Draw the vertices from ``shared`` = (a buffer, the first vertex: a row of a skin batch's mapped array, which
+        the batch skins straight into, so :meth:`upload` has nothing to copy); None: from this renderer's own buffer
+        again, uploaded each frame."""
+        if shared == self.shared:
+            return
+        gl.glBindVertexArray(self.vao)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo if shared is None else shared[0])
+        stride, offset = sum(LAYOUT) * 4, 0
+        for location, size in enumerate(LAYOUT):
+            attribute(location, size, stride, offset)
+            offset += size * 4
+        gl.glBindVertexArray(0)
+        self.shared = shared
+
     def release(self) -> None:
         """Free this renderer's vertex array and buffers (its textures are shared with the view's others)."""
         names = (gl.GLuint * 2)(self.vbo, self.ibo)
@@ -131,6 +148,11 @@ class MeshRenderer:
     def upload(self, vertices: np.ndarray) -> None:
         """Once per frame: overwrite the vertex buffer with the newly skinned (G,8) float32 vertices (with a heat
         map shown, each vertex's weight in its texture coordinate)."""
+        if self.shared is not None:
+            if self.heat is None:  # (skinned straight into the buffer drawn: nothing to copy)
+                self.uploads += 1
+                return
+            self.draw_from(None)  # (a heat map is this mesh's own: its own buffer)
         if self.heat is not None:
             vertices = vertices.copy()
             vertices[:, 6], vertices[:, 7] = self.heat, 0.5
@@ -155,7 +177,11 @@ class MeshRenderer:
             gl.glBindTexture(gl.GL_TEXTURE_2D, part.texture)
 
     def draw_part(self, part: Part) -> None:
-        """The draw call of one part's triangles."""
+        """The draw call of one part's triangles (from the first vertex of a shared buffer's row, if drawn from one)."""
+        if self.shared is not None:
+            gl.glDrawElementsBaseVertex(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first),
+                                        self.shared[1])
+            return
         gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
 
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:

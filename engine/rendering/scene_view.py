@@ -79,6 +79,8 @@ class SceneView:
         self.marked = None  # (character, ShadowRenderer, radius): a coloured disc under it (the player)
         self._textures: dict = {}  # every character's textures, loaded once
         self.timing = {"draw_ms": 0.0}
+        self.skin_system = None  # the scene's SkinSystem whose batches skin into this view's buffers (see skin_into)
+        self.storages: list = []  # those buffers (SharedVertices), fenced after each frame's draws
 
     def add_character(self, character, texture: Path | None = None) -> MeshRenderer:
         """Draw ``character``: on the CPU paths its mesh listener uploads its vertices into a buffer of its own; on
@@ -93,8 +95,31 @@ class SceneView:
         self.characters.append((character, renderer))
         return renderer
 
+    def skin_into(self, skin_system) -> None:
+        """Let ``skin_system`` (a scene's :class:`~engine.skinning.skin_system.SkinSystem`) skin its batches straight
+        into buffers this view draws from (:meth:`vertex_storage`), where the driver can map a buffer persistently."""
+        from engine.rendering.mapped_buffer import buffer_storage_available
+        if not buffer_storage_available():
+            return
+        self.skin_system = skin_system
+        skin_system.use_storage(self.vertex_storage)
+
+    def vertex_storage(self, characters: list):
+        """A mapped buffer for the vertex array of a skin batch of ``characters``, drawn from by their renderers;
+        None unless each is drawn here by a plain (palette or tree path) renderer."""
+        from engine.rendering.shared_vertices import SharedVertices
+        renderers = {id(c): r for c, r in self.characters}
+        if not all(type(renderers.get(id(c))) is MeshRenderer for c in characters):
+            return None
+        storage = SharedVertices(renderers, on_disown=self.storages.remove)
+        self.storages.append(storage)
+        return storage
+
     def release(self) -> None:
         """Free every character's renderer (a benchmark makes many scenes in one context)."""
+        if self.skin_system is not None:  # (the batches' vertices out of this view's buffers first)
+            self.skin_system.use_storage(None)
+            self.skin_system = None
         for character, renderer in self.characters:
             renderer.release()
             if renderer.upload in character.mesh_listeners:
@@ -174,6 +199,8 @@ class SceneView:
             self.shadows.draw(vp)
         for _, renderer in self.characters + self.crowds:
             renderer.draw(vp, cam.eye, self.light)
+        for storage in self.storages:  # (the next skinning into them waits for these draws)
+            storage.fence()
         gl.glFinish()
         self.timing["draw_ms"] = (time.perf_counter() - start) * 1000
 

@@ -2,8 +2,9 @@
 
 Characters that share a :class:`~engine.skinning.skin_data.SkinData` are blended together by
 :func:`~engine.skinning.kernels.crowd_skin` (the very blend one character runs, one character per thread), into one
-array whose rows are the characters' own vertex arrays; each then only hands its vertices to its renderer. A
-character of a :class:`~engine.skinning.crowd.Crowd` is left to its crowd, and one on another path or method, or a
+array whose rows are the characters' own vertex arrays; each then only hands its vertices to its renderer (where a
+view keeps that array in a mapped GL buffer, :meth:`SkinSystem.use_storage`, its renderers draw from it and nothing
+is copied). A character of a :class:`~engine.skinning.crowd.Crowd` is left to its crowd, and one on another path or method, or a
 handout's (the lab's functions), skins itself as ever.
 """
 
@@ -22,19 +23,27 @@ BATCH_FROM = 4  # characters of one data from which one parallel call pays for i
 class SkinGroup:
     """The characters of one data, their vertices as rows of one array, and their palettes' rows."""
 
-    def __init__(self, characters: list):
+    def __init__(self, characters: list, storage=None):
         self.characters = characters
         self.data = characters[0].data
         joints = len(self.data.skeleton)
-        self.vertices = np.array([c.vertices for c in characters], np.float32)
+        shape = (len(characters), *characters[0].vertices.shape)
+        self.storage = storage  # (where the array lives: a view's mapped GL buffer, see SkinSystem.use_storage)
+        self.vertices = storage.allocate(shape) if storage is not None else np.empty(shape, np.float32)
         for k, character in enumerate(characters):
+            self.vertices[k] = character.vertices
             character.vertices = self.vertices[k]
+        if storage is not None:
+            storage.adopt(characters)
         self.palettes = np.zeros((len(characters), 2, joints + 1, 12), np.float32)
         self.active = np.zeros(len(characters), np.bool_)
 
     def release(self) -> None:
         for character in self.characters:
             character.vertices = np.array(character.vertices)
+        if self.storage is not None:  # (after the vertices are out of it)
+            self.storage.disown()
+            self.storage = None
 
     def skin(self) -> None:
         for k, character in enumerate(self.characters):
@@ -45,6 +54,8 @@ class SkinGroup:
                 self.palettes[k] = character.computed_pose().palette_rows.reshape(self.palettes.shape[1:])
         if not self.active.any():
             return
+        if self.storage is not None:  # (the GPU may still be drawing the last frame's vertices from it)
+            self.storage.wait()
         layout = self.data.blend_runs
         crowd_skin(self.palettes, layout, self.data.joints, self.data.weights, self.data.bind_columns, self.vertices,
                    self.active)
@@ -59,6 +70,16 @@ class SkinSystem(System):
         super().__init__()
         self.groups: list[SkinGroup] = []
         self._structure = -1
+        self.storage_for = None  # characters -> where their group's vertex array lives (None: an ordinary array)
+
+    def use_storage(self, storage_for) -> None:
+        """Keep each group's vertex array where ``storage_for(characters)`` puts it: an object with ``allocate(shape)``
+        (the array), ``adopt(characters)`` (their vertices are its rows now), ``wait()`` (before the batch writes it)
+        and ``disown()`` (they have left it), or None for an ordinary array. A scene's view gives its mapped GL
+        buffers, so that the batch skins straight into what is drawn. The groups are made again."""
+        for group in self.groups:
+            group.release()
+        self.groups, self.storage_for, self._structure = [], storage_for, -1
 
     def claims(self, component) -> bool:
         return False
@@ -70,7 +91,8 @@ class SkinSystem(System):
         for node in root.traverse():
             if isinstance(node, SkinnedGameObject) and node.is_root and node.crowd is None:
                 by_data.setdefault(id(node.data), []).append(node)
-        self.groups = [SkinGroup(characters) for characters in by_data.values() if len(characters) >= BATCH_FROM]
+        self.groups = [SkinGroup(characters, self.storage_for(characters) if self.storage_for else None)
+                       for characters in by_data.values() if len(characters) >= BATCH_FROM]
         self._structure = components.STRUCTURE[0]
 
     def before_draw(self, root, batched: bool = True) -> None:
