@@ -45,7 +45,7 @@ class PoseGroup:
         self.palette = np.array([c.pose.palette_rows.reshape(2, joints + 1, 12) for c in characters], np.float32)
         for k, character in enumerate(characters):
             character.pose.use_arrays(self.trs[k], self.local[k], self.world[k], self.palette[k].reshape(-1, 12),
-                                      self.world, k)
+                                      self, k)
         self.roots = np.zeros((n, 4, 4))
         self.base = (np.full(n, -1, np.int64), np.zeros(n), np.ones(n, np.bool_))
         self.second = (np.full(n, -1, np.int64), np.zeros(n), np.zeros(n))

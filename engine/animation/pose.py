@@ -49,7 +49,7 @@ class Pose:
         self.dirty = True
         self._pointers = None
         self.morph_weights = np.zeros(0)  # (M,) the character's morph target weights (set by the character)
-        self.batch_world, self.batch_row = None, -1  # a batch's (N,J,4,4) world array whose row ``world`` is
+        self.batch, self.batch_row = None, -1  # the batch (its ``world`` and ``palette`` arrays) whose row this pose is
 
     @classmethod
     def like(cls, other: Pose) -> Pose:
@@ -62,16 +62,16 @@ class Pose:
         pose._palette_views()
         pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
         pose.morph_weights = other.morph_weights.copy()
-        pose.batch_world, pose.batch_row = None, -1
+        pose.batch, pose.batch_row = None, -1
         return pose
 
     def use_arrays(self, trs: np.ndarray, local: np.ndarray, world: np.ndarray, palette_rows: np.ndarray,
-                   batch_world: np.ndarray | None = None, row: int = -1) -> None:
+                   batch=None, row: int = -1) -> None:
         """Keep the pose in these arrays (a crowd's rows, or copies of its own again): the named views follow.
-        ``batch_world``: the batch's (N,J,4,4) array whose row ``row`` is ``world`` (a system reads many poses'
-        joints from it in one index)."""
+        ``batch``: the batch whose row ``row`` they are, with its (N,J,4,4) ``world`` and (N,2,J+1,12) ``palette``
+        arrays (a system reads many poses' joints or palettes from them in one index)."""
         self.trs, self.local, self.world, self.palette_rows = trs, local, world, palette_rows
-        self.batch_world, self.batch_row = batch_world, row
+        self.batch, self.batch_row = batch, row
         self._views()
         self._palette_views()
         self._pointers = None

@@ -40,10 +40,10 @@ class FootSystem(System):
     def _step_rig(self, members: list, rows: list[int], legs: list[int], dt: float) -> None:
         feet = [members[m] for m in rows]
         poses = [foot.owner.computed_pose() for foot in feet]
-        batch = poses[0].batch_world
-        if batch is not None and all(pose.batch_world is batch for pose in poses):  # (the animation's rows: one index)
+        batch = poses[0].batch
+        if batch is not None and all(pose.batch is batch for pose in poses):  # (the animation's rows: one index)
             at = np.array([pose.batch_row for pose in poses], np.int64)
-            ankles = batch[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
+            ankles = batch.world[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
         else:  # (every joint's matrix copied at once, then the ankles picked: 4x quicker than each one's ankles)
             ankles = np.array([pose.world for pose in poses])[:, legs][:, :, :3, 3]
         floors = np.array([foot.owner.world_matrix[1, 3] for foot in feet])

@@ -9,7 +9,7 @@ import numpy as np
 
 from engine.errors import EngineError
 from engine.maths import compose, decompose, invert_affine
-from engine.scene.component import Component, run_update, structure_changed
+from engine.scene.component import STRUCTURE, Component, run_update, structure_changed
 
 C = TypeVar("C", bound=Component)
 
@@ -59,6 +59,8 @@ class GameObject:
     ``T @ R @ S``; the world matrix is ``parent.world @ local``, cached until this node or an
     ancestor changes. ``update(dt)`` and ``draw()`` run this node's components, then recurse.
     """
+
+    _drawn: tuple | None = None  # (the structure count, the component count, the components that draw)
 
     def __init__(self, name: str = "GameObject", position=(0.0, 0.0, 0.0), rotation=(0.0, 0.0, 0.0, 1.0),
                  scale=(1.0, 1.0, 1.0)):
@@ -250,8 +252,13 @@ class GameObject:
     update.runs_components_only = True  # (a subclass's own update may do more: the scene never skips that one)
 
     def draw_components(self) -> None:
-        """Draw this object's enabled components."""
-        for component in self.components:
+        """Draw this object's enabled components (those whose class draws anything: the list is made again when the
+        scene's structure changes)."""
+        drawn = self._drawn
+        if drawn is None or drawn[0] != STRUCTURE[0] or drawn[1] != len(self.components):
+            drawn = self._drawn = (STRUCTURE[0], len(self.components),
+                                   [c for c in self.components if type(c).draw is not Component.draw or "draw" in vars(c)])
+        for component in drawn[2]:
             if component.enabled:
                 component.draw()
 

@@ -46,14 +46,22 @@ class SkinGroup:
             self.storage = None
 
     def skin(self) -> None:
+        poses, rows = [], []
         for k, character in enumerate(self.characters):
             ready = character.skinning_path == "palette" and character.skinning_method == "linear" and \
                 not character.lab_functions and not character.batch_skinned and not character.morphing
             self.active[k] = ready
             if ready:
-                self.palettes[k] = character.computed_pose().palette_rows.reshape(self.palettes.shape[1:])
-        if not self.active.any():
+                poses.append(character.computed_pose())
+                rows.append(k)
+        if not poses:
             return
+        batch = poses[0].batch
+        if batch is not None and all(pose.batch is batch for pose in poses):  # (the animation's rows: one gather)
+            self.palettes[rows] = batch.palette[[pose.batch_row for pose in poses]]
+        else:
+            for k, pose in zip(rows, poses, strict=True):
+                self.palettes[k] = pose.palette_rows.reshape(self.palettes.shape[1:])
         if self.storage is not None:  # (the GPU may still be drawing the last frame's vertices from it)
             self.storage.wait()
         layout = self.data.blend_runs
