@@ -18,20 +18,33 @@ from engine.scene.system import System
 class LookSystem(System):
     kind = LookAt
     name = "look at"
+    _nearby: tuple = ([], [], [], [], np.zeros(0))
 
     def claims(self, component) -> bool:
         return type(component) is LookAt
 
-    def step_batch(self, members: list, dt: float) -> None:
+    def adopt(self, members: list) -> None:
+        super().adopt(members)
+        self._nearby = self._lookers(members)
+
+    @staticmethod
+    def _lookers(members: list) -> tuple:
+        """The members whose target is :class:`Nearby`: their rows, targets, lookers, whom they look for, ranges."""
         nearby = [m for m, c in enumerate(members) if isinstance(c.target, Nearby)]
+        targets = [members[m].target for m in nearby]
+        return (nearby, targets, [t.looker for t in targets], [t.whom for t in targets],
+                np.array([t.within for t in targets]))
+
+    def step_batch(self, members: list, dt: float) -> None:
+        # (every member enabled, as most steps: the lookers as the scene's structure last listed them)
+        looking = self._nearby if len(members) == len(self.members) else self._lookers(members)
+        nearby, targets, lookers, whom, within = looking
         busy = np.ones(len(members), bool)
         if nearby:
-            targets = [members[m].target for m in nearby]
-            lookers = np.array([t.looker.world_position for t in targets])
-            whom = world_positions([t.whom for t in targets])  # (the player for all: asked once)
-            within = np.array([t.within for t in targets])
-            gaps = np.linalg.norm((whom - lookers)[:, [0, 2]], axis=1)
+            here = world_positions(lookers)
+            there = world_positions(whom)  # (the player for all: asked once)
+            gaps = np.linalg.norm((there - here)[:, [0, 2]], axis=1)
             resting = np.array([members[m].weight == 0.0 for m in nearby], bool)
             busy[nearby] = (gaps < within) | ~resting
-        for m in np.flatnonzero(busy):
+        for m in np.flatnonzero(busy).tolist():
             members[m].update(dt)

@@ -14,6 +14,7 @@ import numpy as np
 
 from engine.animation.foot_ik import LEVEL, SLOPE_STEP, FootIK, ground_normals
 from engine.gameplay.collision import CollisionWorld
+from engine.scene.game_object import world_matrices
 from engine.scene.system import System
 
 
@@ -24,20 +25,33 @@ class FootSystem(System):
     def __init__(self, world: CollisionWorld):
         super().__init__()
         self.world = world
+        self._rigs: list[tuple[list[int], list[int], np.ndarray]] = []
 
     def claims(self, component) -> bool:
         ground = getattr(component, "ground", None)
         return type(component) is FootIK and getattr(ground, "__self__", None) is self.world and \
             getattr(ground, "__func__", None) is CollisionWorld.ground_height
 
-    def step_batch(self, members: list, dt: float) -> None:
-        by_legs: dict[tuple, list[int]] = {}  # members of one rig's legs are looked at together
+    def adopt(self, members: list) -> None:
+        super().adopt(members)
+        self._rigs = self._by_legs(members)
+
+    @staticmethod
+    def _by_legs(members: list) -> list[tuple[list[int], list[int], np.ndarray]]:
+        """The members of each rig's legs, looked at together: (their rows, the ankles, their tolerances)."""
+        by_legs: dict[tuple, list[int]] = {}
         for m, foot in enumerate(members):
             by_legs.setdefault(tuple(a for _, _, a in foot.legs), []).append(m)
-        for ankles_of, rows in by_legs.items():
-            self._step_rig(members, rows, list(ankles_of), dt)
+        return [(rows, list(ankles), np.array([members[m].tolerance for m in rows]))
+                for ankles, rows in by_legs.items()]
 
-    def _step_rig(self, members: list, rows: list[int], legs: list[int], dt: float) -> None:
+    def step_batch(self, members: list, dt: float) -> None:
+        # (every member enabled, as most steps: the rigs as the scene's structure last grouped them)
+        rigs = self._rigs if len(members) == len(self.members) else self._by_legs(members)
+        for rows, legs, tolerance in rigs:
+            self._step_rig(members, rows, legs, tolerance, dt)
+
+    def _step_rig(self, members: list, rows: list[int], legs: list[int], tolerance: np.ndarray, dt: float) -> None:
         feet = [members[m] for m in rows]
         poses = [foot.owner.computed_pose() for foot in feet]
         batch = poses[0].batch
@@ -46,12 +60,11 @@ class FootSystem(System):
             ankles = batch.world[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
         else:  # (every joint's matrix copied at once, then the ankles picked: 4x quicker than each one's ankles)
             ankles = np.array([pose.world for pose in poses])[:, legs][:, :, :3, 3]
-        floors = np.array([foot.owner.world_matrix[1, 3] for foot in feet])
+        floors = world_matrices([foot.owner for foot in feet])[:, 1, 3]  # (cached: read, not composed)
         floor = np.repeat(floors, len(legs))
         flat = ankles.reshape(-1, 3)
         ground = self.world.ground_heights(flat[:, 0], flat[:, 2], floor).reshape(len(feet), len(legs))
         change = (ankles[:, :, 1] - floors[:, None] + ground) - ankles[:, :, 1]
-        tolerance = np.array([foot.tolerance for foot in feet])
         normals = self._normals(flat, floor).reshape(len(feet), len(legs), 3)
         moving = (np.abs(change) >= tolerance[:, None]).any(axis=1) if len(legs) else np.zeros(len(feet), bool)
         moving |= (1.0 - normals[:, :, 1] > LEVEL).any(axis=1)
