@@ -181,13 +181,15 @@ def test_the_physics_benchmark_prints_both_engines_and_the_scene_and_sees_a_slow
     if plain["bullet"] is not None:
         assert "Bullet     |" in table and plain["bullet"][0] > 0
     step = mujoco.mj_step
+    again = bench_physics.scene_physics_ms(frames=20, ragdolls=False)  # (as the slowed one is measured, just before)
 
     def slowed(*args, **kw):
-        time.sleep(0.002)
+        time.sleep(0.005)
         return step(*args, **kw)
 
     monkeypatch.setattr(mujoco, "mj_step", slowed)
-    assert bench_physics.scene_physics_ms(frames=20, ragdolls=False) > plain["scene_ms"] + 1.5
+    # (5 ms more a step, seen as more than 3: a busy machine's noise in the plain figures stays under 2 ms)
+    assert bench_physics.scene_physics_ms(frames=20, ragdolls=False) > min(plain["scene_ms"], again) + 3.0
 
 
 @pytest.mark.slow
