@@ -425,3 +425,21 @@ def test_the_palette_batch_skins_into_the_buffer_its_characters_are_drawn_from()
             assert (a.std(axis=(0, 1)) > 5).all()  # (a picture with something in it)
     finally:
         window.close()
+
+
+def test_a_look_target_and_a_foot_tolerance_set_mid_run_are_honoured_by_the_systems():
+    """The look and foot systems list their members when the scene's structure changes; a target or a tolerance a
+    script sets later is still what each component does (the batch against the reference, and the look turned)."""
+    from engine.animation.foot_ik import FootIK
+    from engine.animation.look_at import LookAt
+    text = scene_text(4, 6, [("ramp", 0.0, 300.0, 200.0)], 150.0)
+    a, b = twin_scenes(text, "hold W 2.0")
+    for step in range(90):
+        for game in (a, b):
+            if step == 30:
+                point = game.npcs[0].world_position + [0.0, 150.0, 300.0]
+                game.npcs[0].get_component(LookAt).target = lambda point=point: point
+                game.npcs[1].get_component(FootIK).tolerance = 5.0
+            game.scene.update(1 / 60)
+        assert_same(a, b, step)
+    assert a.npcs[0].get_component(LookAt).weight > 0.5

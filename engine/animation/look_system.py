@@ -18,31 +18,36 @@ from engine.scene.system import System
 class LookSystem(System):
     kind = LookAt
     name = "look at"
-    _nearby: tuple = ([], [], [], [], np.zeros(0))
+    _nearby: tuple = ([], [])
+    _targets: list = []
 
     def claims(self, component) -> bool:
         return type(component) is LookAt
 
     def adopt(self, members: list) -> None:
         super().adopt(members)
-        self._nearby = self._lookers(members)
+        self._nearby, self._targets = self._lookers(members), [c.target for c in members]
 
     @staticmethod
-    def _lookers(members: list) -> tuple:
-        """The members whose target is :class:`Nearby`: their rows, targets, lookers, whom they look for, ranges."""
+    def _lookers(members: list) -> tuple[list[int], list[Nearby]]:
+        """The members whose target is :class:`Nearby`: their rows and targets."""
         nearby = [m for m, c in enumerate(members) if isinstance(c.target, Nearby)]
-        targets = [members[m].target for m in nearby]
-        return (nearby, targets, [t.looker for t in targets], [t.whom for t in targets],
-                np.array([t.within for t in targets]))
+        return nearby, [members[m].target for m in nearby]
 
     def step_batch(self, members: list, dt: float) -> None:
-        # (every member enabled, as most steps: the lookers as the scene's structure last listed them)
-        looking = self._nearby if len(members) == len(self.members) else self._lookers(members)
-        nearby, targets, lookers, whom, within = looking
+        if len(members) != len(self.members):  # (some are disabled: listed for this step)
+            looking = self._lookers(members)
+        else:  # (as the scene's structure last listed them, unless a target was set since)
+            targets = [c.target for c in members]
+            if targets != self._targets:
+                self._nearby, self._targets = self._lookers(members), targets
+            looking = self._nearby
+        nearby, targets = looking
         busy = np.ones(len(members), bool)
         if nearby:
-            here = world_positions(lookers)
-            there = world_positions(whom)  # (the player for all: asked once)
+            here = world_positions([t.looker for t in targets])
+            there = world_positions([t.whom for t in targets])  # (the player for all: asked once)
+            within = np.array([t.within for t in targets])
             gaps = np.linalg.norm((there - here)[:, [0, 2]], axis=1)
             resting = np.array([members[m].weight == 0.0 for m in nearby], bool)
             busy[nearby] = (gaps < within) | ~resting

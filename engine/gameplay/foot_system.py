@@ -26,6 +26,7 @@ class FootSystem(System):
         super().__init__()
         self.world = world
         self._rigs: list[tuple[list[int], list[int], np.ndarray]] = []
+        self._asked: list = []
 
     def claims(self, component) -> bool:
         ground = getattr(component, "ground", None)
@@ -34,7 +35,11 @@ class FootSystem(System):
 
     def adopt(self, members: list) -> None:
         super().adopt(members)
-        self._rigs = self._by_legs(members)
+        self._rigs, self._asked = self._by_legs(members), self._key(members)
+
+    @staticmethod
+    def _key(members: list) -> list:
+        return [(foot.legs, foot.tolerance) for foot in members]
 
     @staticmethod
     def _by_legs(members: list) -> list[tuple[list[int], list[int], np.ndarray]]:
@@ -46,8 +51,13 @@ class FootSystem(System):
                 for ankles, rows in by_legs.items()]
 
     def step_batch(self, members: list, dt: float) -> None:
-        # (every member enabled, as most steps: the rigs as the scene's structure last grouped them)
-        rigs = self._rigs if len(members) == len(self.members) else self._by_legs(members)
+        if len(members) != len(self.members):  # (some are disabled: grouped for this step)
+            rigs = self._by_legs(members)
+        else:  # (as the scene's structure last grouped them, unless a leg or a tolerance was set since)
+            key = self._key(members)
+            if key != self._asked:
+                self._rigs, self._asked = self._by_legs(members), key
+            rigs = self._rigs
         for rows, legs, tolerance in rigs:
             self._step_rig(members, rows, legs, tolerance, dt)
 
