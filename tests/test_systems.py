@@ -427,19 +427,27 @@ def test_the_palette_batch_skins_into_the_buffer_its_characters_are_drawn_from()
         window.close()
 
 
-def test_a_look_target_and_a_foot_tolerance_set_mid_run_are_honoured_by_the_systems():
-    """The look and foot systems list their members when the scene's structure changes; a target or a tolerance a
-    script sets later is still what each component does (the batch against the reference, and the look turned)."""
+def test_a_look_target_and_legs_set_mid_run_are_honoured_by_the_systems():
+    """The look and foot systems list their members when the scene's structure changes; a target or the legs a
+    script sets later are still what each component does (the batch against the reference, the look turned, the
+    player's feet no longer placed)."""
     from engine.animation.foot_ik import FootIK
     from engine.animation.look_at import LookAt
-    text = scene_text(4, 6, [("ramp", 0.0, 300.0, 200.0)], 150.0)
+    text = scene_text(4, 6, [("ramp", 0.0, 60.0, 100.0)], 600.0)  # (the player walks up it from the start)
     a, b = twin_scenes(text, "hold W 2.0")
+    chosen, placed = None, [0, 0]
     for step in range(90):
+        foot = a.player.get_component(FootIK)
+        placed[step > 30] += foot.hips_drop > 0 or any(t > 0 for t in foot.tilt)
+        if step == 30:  # (one not looking, far from the player: the system would have left it alone)
+            far = [k for k, n in enumerate(a.npcs) if n.get_component(LookAt).weight == 0.0]
+            chosen = max(far, key=lambda k: np.linalg.norm(a.npcs[k].world_position - a.player.world_position))
         for game in (a, b):
             if step == 30:
-                point = game.npcs[0].world_position + [0.0, 150.0, 300.0]
-                game.npcs[0].get_component(LookAt).target = lambda point=point: point
-                game.npcs[1].get_component(FootIK).tolerance = 5.0
+                point = game.npcs[chosen].world_position + [0.0, 150.0, 300.0]
+                game.npcs[chosen].get_component(LookAt).target = lambda point=point: point
+                game.player.get_component(FootIK).legs = []  # (its feet left as the clip has them from now on)
             game.scene.update(1 / 60)
         assert_same(a, b, step)
-    assert a.npcs[0].get_component(LookAt).weight > 0.5
+    assert a.npcs[chosen].get_component(LookAt).weight > 0.5
+    assert placed[0] > 0 and placed[1] == 0  # (the player's feet were placed on the ramp before, and not after)
