@@ -46,6 +46,8 @@ class SkinGroup:
             self.storage = None
 
     def skin(self) -> None:
+        if self.storage is not None:  # (the GPU may still be drawing the last frame's vertices: before any write,
+            self.storage.wait()       # this batch's or a character's own, that skins itself in its draw)
         poses, rows = [], []
         for k, character in enumerate(self.characters):
             ready = character.skinning_path == "palette" and character.skinning_method == "linear" and \
@@ -62,8 +64,6 @@ class SkinGroup:
         else:
             for k, pose in zip(rows, poses, strict=True):
                 self.palettes[k] = pose.palette_rows.reshape(self.palettes.shape[1:])
-        if self.storage is not None:  # (the GPU may still be drawing the last frame's vertices from it)
-            self.storage.wait()
         layout = self.data.blend_runs
         crowd_skin(self.palettes, layout, self.data.joints, self.data.weights, self.data.bind_columns, self.vertices,
                    self.active)
@@ -104,7 +104,10 @@ class SkinSystem(System):
         self._structure = components.STRUCTURE[0]
 
     def before_draw(self, root, batched: bool = True) -> None:
-        if not batched:
+        if not batched:  # (each character skins itself, into its row if a view's buffer holds it: drawn by now)
+            for group in self.groups:
+                if group.storage is not None:
+                    group.storage.wait()
             return
         if self._structure != components.STRUCTURE[0]:
             self._find(root)
