@@ -487,8 +487,7 @@ def test_the_compiled_test_of_a_wanderers_goal_is_the_worlds_own():
             size[1] = height
             shapes.append(Shape.of(kind, (rng.uniform(-600, 600), height / 2, rng.uniform(-600, 600)), size))
         world = CollisionWorld(shapes=shapes, half_size=(800.0, 700.0))
-        arrays = world._arrays()[:5] if shapes else (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, bool),
-                                                     np.zeros(0, bool), np.ones(0))
+        arrays = world._arrays()[:5]
         for _ in range(20):
             here = np.array([rng.uniform(-800, 800), float(rng.choice([0.0, 20.0, 90.0])), rng.uniform(-700, 700)])
             point = np.array([rng.uniform(-900, 900), 0.0, rng.uniform(-800, 800)])

@@ -35,6 +35,19 @@ def ground_normals(ahead: np.ndarray, behind: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
+def slope_points(x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (4N,) points ``SLOPE_STEP`` cm either side of each of N points, where :func:`normals_around` wants their
+    ground: ahead along x, ahead along z, behind along x, behind along z, each a block of N."""
+    d = SLOPE_STEP
+    return np.concatenate([x + d, x, x - d, x]), np.concatenate([z, z + d, z, z - d])
+
+
+def normals_around(heights: np.ndarray) -> np.ndarray:
+    """(N,3) the ground normals (:func:`ground_normals`) from the ground's heights at :func:`slope_points` (4N,)."""
+    around = np.asarray(heights, float).reshape(2, 2, -1).transpose(0, 2, 1)
+    return ground_normals(around[0], around[1])
+
+
 class FootIK(Component):
     """``ground(x, z, feet)`` gives the height of the ground (world cm) at (x, z) for a character whose feet are at
     ``feet``; ``legs`` are (hip, knee, ankle) joint indices, one chain a leg. Added after the Animator."""
@@ -49,20 +62,18 @@ class FootIK(Component):
 
     def ground_normal(self, x: float, z: float, feet: float) -> np.ndarray:
         """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side (:func:`ground_normals`)."""
-        d = SLOPE_STEP
-        return ground_normals(np.array([self.ground(x + d, z, feet), self.ground(x, z + d, feet)]),
-                              np.array([self.ground(x - d, z, feet), self.ground(x, z - d, feet)]))
+        xs, zs = slope_points(np.array([x], float), np.array([z], float))
+        return normals_around([self.ground(a, b, feet) for a, b in zip(xs, zs, strict=True)])[0]
 
     def update(self, dt: float) -> None:
         character = self.owner
         pose = character.computed_pose()
         floor = float(character.world_position[1])
         ankles = np.array([pose.world[a, :3, 3] for _, _, a in self.legs]).reshape(-1, 3)
-        d = SLOPE_STEP
         x, z = ankles[:, 0], ankles[:, 2]  # under each ankle, then either side of it (its slope)
-        heights = self.ground_heights(np.concatenate([x, x + d, x, x - d, x]), np.concatenate([z, z, z + d, z, z - d]),
-                                      floor).reshape(5, -1)
-        self.place(ankles, heights[0], ground_normals(heights[1:3].T, heights[3:5].T), floor)
+        xs, zs = slope_points(x, z)
+        heights = self.ground_heights(np.concatenate([x, xs]), np.concatenate([z, zs]), floor)
+        self.place(ankles, heights[:len(x)], normals_around(heights[len(x):]), floor)
 
     def ground_heights(self, x: np.ndarray, z: np.ndarray, floor: float) -> np.ndarray:
         """The ground's heights at points (x, z) for feet at ``floor``: in one call where the ground is a collision

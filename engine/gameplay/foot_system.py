@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.animation.foot_ik import LEVEL, SLOPE_STEP, FootIK, ground_normals
+from engine.animation.foot_ik import LEVEL, FootIK, normals_around, slope_points
 from engine.gameplay.collision import CollisionWorld
 from engine.scene.game_object import world_matrices
 from engine.scene.system import System
@@ -87,8 +87,4 @@ class FootSystem(System):
 
     def _normals(self, points: np.ndarray, floor: np.ndarray) -> np.ndarray:
         """(N,3) the ground's normal under each point, as :meth:`FootIK.update` finds it (an edge is no slope)."""
-        d = SLOPE_STEP
-        x, z = points[:, 0], points[:, 2]
-        around = self.world.ground_heights(np.concatenate([x + d, x, x - d, x]), np.concatenate([z, z + d, z, z - d]),
-                                           np.tile(floor, 4)).reshape(2, 2, -1).transpose(0, 2, 1)
-        return ground_normals(around[0], around[1])
+        return normals_around(self.world.ground_heights(*slope_points(points[:, 0], points[:, 2]), np.tile(floor, 4)))

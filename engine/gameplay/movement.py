@@ -92,8 +92,7 @@ class MovementSystem(System):
         rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
         before = grounded.copy(), vspeed.copy(), rested_set.copy()
         world = self.world
-        lo, hi, ramp, walkable, depth = world._arrays()[:5] if world.shapes else (
-            np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, bool), np.zeros(0, bool), np.ones(0))
+        lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
         step_controllers(dt, self.body, rows.velocity, rows.heading, rows.walk_speed, rows.acceleration,
                          rows.turn_rate, rows.covered_speed, self.wander, rows.goal, rows.goal_set, desired, walk_to,
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,

@@ -54,12 +54,7 @@ class WanderingController(CharacterController):
         if world is None:
             return True
         here = self.owner.position
-        if world.shapes:
-            lo, hi, ramp, walkable, depth = world._arrays()[:5]
-        else:
-            lo = hi = np.zeros((0, 3))
-            ramp = walkable = np.zeros(0, bool)
-            depth = np.ones(0)
+        lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
         return bool(open_way(float(point[0]), float(point[2]), float(here[0]), float(here[2]), float(here[1]),
                              float(self.body.radius), float(world.half_size[0]), float(world.half_size[1]), lo, hi,
                              ramp, walkable, depth, float(world.step_height)))

@@ -14,9 +14,9 @@ from pathlib import Path
 
 from pyglet import gl
 
-from engine.rendering.gl_utils import attribute, check_gl, load_program
+from engine.rendering.gl_utils import check_gl, load_program
 from engine.rendering.mapped_buffer import crowd_storage
-from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer, Part
+from engine.rendering.mesh_renderer import LAYOUT, MeshRenderer, Part, interleaved
 
 
 class CrowdMeshRenderer(MeshRenderer):
@@ -44,10 +44,7 @@ class CrowdMeshRenderer(MeshRenderer):
             return
         gl.glBindVertexArray(self.vao)
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.storage.name)
-        stride, offset = sum(LAYOUT) * 4, 0
-        for location, size in enumerate(LAYOUT):
-            attribute(location, size, stride, offset)
-            offset += size * 4
+        interleaved(LAYOUT)
         gl.glBindVertexArray(0)
         self._bound = self.storage.name
 

@@ -20,6 +20,15 @@ from engine.rendering.gl_utils import BufferUpload, attribute, buffer, check_gl,
 LAYOUT = (3, 3, 2)  # position, normal, uv floats per vertex
 
 
+def interleaved(layout: tuple[int, ...]) -> None:
+    """Point the bound vertex array's attributes 0, 1, ... at the bound buffer's interleaved floats, ``layout`` floats
+    each (position, normal, uv: :data:`LAYOUT`)."""
+    stride, offset = sum(layout) * 4, 0
+    for location, size in enumerate(layout):
+        attribute(location, size, stride, offset)
+        offset += size * 4
+
+
 @dataclass
 class Part:
     """The triangles of one material: indices ``first`` to ``first + count``, drawn in ``colour``/``texture``."""
@@ -58,10 +67,7 @@ class MeshRenderer:
             self.vbo = buffer(gl.GL_ARRAY_BUFFER, vertices, usage)
         self._upload = BufferUpload(gl.GL_ARRAY_BUFFER, self.vbo)
         self.ibo = buffer(gl.GL_ELEMENT_ARRAY_BUFFER, indices.astype(np.uint32), gl.GL_STATIC_DRAW)
-        stride, offset = sum(layout) * 4, 0
-        for location, size in enumerate(layout):
-            attribute(location, size, stride, offset)
-            offset += size * 4
+        interleaved(layout)
         gl.glBindVertexArray(0)
         self.uploads = 0
         self.base_colour = base_colour
@@ -82,10 +88,7 @@ class MeshRenderer:
             return
         gl.glBindVertexArray(self.vao)
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self.vbo if shared is None else shared[0])
-        stride, offset = sum(LAYOUT) * 4, 0
-        for location, size in enumerate(LAYOUT):
-            attribute(location, size, stride, offset)
-            offset += size * 4
+        interleaved(LAYOUT)
         gl.glBindVertexArray(0)
         self.shared = shared
 
