@@ -112,14 +112,12 @@ def clips_stretch(npc) -> float:
     return worst
 
 
-def check_fall(frames: list[dict], own_stretch: float, rest_within: float = 3.0) -> None:
+def check_fall(frames: list[dict], stretch_below: float, rest_within: float = 3.0) -> None:
     limp = [f for f in frames if f["state"] == "ragdoll"]
     assert limp, "it never went limp"
     assert min(f["lowest"] for f in limp) > -1.0  # no capsule more than 1 cm below the floor
     assert max(f["past_limit"] for f in limp) < 1.0  # every joint within its range (to a fraction of a degree)
-    # the skin follows without tearing: no edge stretched further than the rig's own clips stretch one, and a half (the
-    # issue's 2x against the bind mesh is not reached: the sample's own wave stretches its armpit 2.9x)
-    assert max(f["stretch"] for f in limp) < 1.5 * own_stretch
+    assert max(f["stretch"] for f in limp) < stretch_below  # the skin follows without tearing
     states = [f["state"] for f in frames]
     start = states.index("ragdoll")
     assert states.index("getting_up", start) - start <= rest_within * 60  # at rest, and getting up
@@ -127,7 +125,7 @@ def check_fall(frames: list[dict], own_stretch: float, rest_within: float = 3.0)
 
 def test_the_sample_falls_lies_still_stands_up_and_walks_again_within_six_seconds(tmp_path):
     game, npc, frames = knocked(tmp_path)
-    check_fall(frames, clips_stretch(npc))
+    check_fall(frames, 2.0)  # no edge stretched to twice its bind length
     states = [f["state"] for f in frames]
     start = states.index("ragdoll")
     back = next(k for k in range(start, len(states)) if states[k] == "animated")
@@ -142,12 +140,14 @@ KENNEY = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
 @pytest.mark.slow
 @pytest.mark.parametrize("model, z", [(GREENMAN, 700.0), (KENNEY, 450.0)], ids=["gltf greenman", "fbx kenney"])
 def test_a_gltf_and_an_fbx_rig_fall_within_the_same_targets_but_rest_later(tmp_path, model, z):
-    """The floor, the joints' ranges and the skin hold; at rest they are later than 3 s (greenman, a 2.7 m blob,
-    3.7 s; Kenney's 3.8 m Maya character 3.1 s: docs/game-makers.md), up by the ragdoll's longest, 4 s."""
+    """The floor and the joints' ranges hold; the skin stretches no further than the rig's own clips stretch it, and a
+    half (Kenney's own weights: 2.2x in its own clip, 2.9x lying; the issue's 2x is not reached); at
+    rest they are later than 3 s (greenman, a 2.7 m blob, 3.7 s; Kenney's 3.8 m Maya character 3.1 s:
+    docs/game-makers.md), up by the ragdoll's longest, 4 s."""
     if not model.exists():
         pytest.skip(f"{model} is not here")
     _, npc, frames = knocked(tmp_path, str(model), seconds=5.0, z=z)  # (room to fall)
-    check_fall(frames, clips_stretch(npc), rest_within=4.0)
+    check_fall(frames, 1.5 * clips_stretch(npc), rest_within=4.0)
 
 
 def test_the_compiled_pose_from_the_bodies_is_the_numpy_one(tmp_path):

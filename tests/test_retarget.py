@@ -206,7 +206,7 @@ def edge_stretch(character, clip: int) -> float:
 
 
 @pytest.mark.parametrize("source", ["lab jab (a Mixamo rig, 41 joints)", "Kenney (Maya FBX, 45 joints)"])
-def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_path, source):
+def test_the_viewer_plays_a_clip_from_another_rig_stretching_the_skin_as_its_own_clips_do(tmp_path, source):
     import warnings
 
     from engine.skinning import SkinnedGameObject
@@ -225,10 +225,13 @@ def test_the_viewer_plays_a_clip_from_another_rig_without_tearing_the_mesh(tmp_p
              "--htr", str(clip)]
     assert game(["view", "--headless", *files, "--clip", "1", "--frames", "20", "--size", "96x96", "--screenshot",
                  str(tmp_path / "shot.png")]) == 0
+    own = sorted(ASSETS.glob("guy_*.htr"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [WALK, clip])
-    assert edge_stretch(guy, 1) < 5.0  # the lab's own jab reaches 3x
+        guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [*own, clip])
+    # the target's own bone lengths: the skin stretches about as far as the sample's own clips stretch it (the lab's
+    # jab: 1.90x at the shoulder, against 1.88x in the sample's own jab; Kenney's clip 1.80x)
+    assert edge_stretch(guy, len(own)) <= 1.02 * max(edge_stretch(guy, k) for k in range(len(own)))
 
 
 def contact_feet_error(out: AnimationClip, target: Skeleton, source_world: np.ndarray, joints) -> float:

@@ -6,6 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+BLEND = 14.0  # cm at most either side of a joint over which its two bones' weights blend
+SHARE = 0.5  # at most this share of either bone is in a joint's blend (two blends may meet, never overlap)
+SINK = 15.0  # cm from a limb's root end over which it blends into the bone it sinks into
+
 
 @dataclass
 class Tube:
@@ -134,14 +138,16 @@ def _tube_weights(tube: Tube, s_points: np.ndarray, s: np.ndarray) -> dict[str, 
     owner = np.searchsorted(np.array(knots), s, side="right") - 1
     for k, bone in enumerate(bones):
         weights[bone][owner == k] = 1.0
-    blend = 3.0  # cm either side of a joint
-    for k in range(1, len(bones)):
-        t = _smoothstep((s - (knots[k] - blend)) / (2 * blend))
-        zone = np.abs(s - knots[k]) < blend
+    ends = [*knots, float(s_points[-1])]
+    for k in range(1, len(bones)):  # each side of a joint blends over a share of its own bone (no two zones overlap)
+        lo = knots[k] - min(BLEND, SHARE * (knots[k] - knots[k - 1]))
+        hi = knots[k] + min(BLEND, SHARE * (ends[k + 1] - knots[k]))
+        t = _smoothstep((s - lo) / (hi - lo))
+        zone = (s > lo) & (s < hi)
         weights[bones[k - 1]][zone] = 1 - t[zone]
         weights[bones[k]][zone] = t[zone]
     if tube.start_bone is not None:  # the root end of a limb sinks into the torso: blend into its bone
-        t = _smoothstep(s / 6.0)
+        t = _smoothstep(s / SINK)
         for bone in bones:
             weights[bone] *= t
         weights[tube.start_bone] = weights.get(tube.start_bone, np.zeros(len(s))) + (1 - t)

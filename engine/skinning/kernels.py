@@ -9,7 +9,7 @@ Two forms of the same sum:
   Python (``prange`` is ``range`` there): the benchmark's naive baseline runs it uncompiled, and the tests read it as
   the readable form.
 - :func:`run_blend` (what the palette path runs): the lab's own order, ``sum_j w_j (M_j v)``, over **runs** of
-  consecutive vertices that the same joints move (:func:`blend_runs`; the sample's 5,211 vertices are 57 runs). In
+  consecutive vertices that the same joints move (:func:`blend_runs`; the sample's 5,211 vertices are 51 runs). In
   a run every joint's matrix is one constant, so the loop over its vertices is a straight line over columns
   (:attr:`SkinData.bind_columns <engine.skinning.skin_data.SkinData.bind_columns>`) that LLVM turns into SIMD: about
   2.7 times the per-vertex form's speed on one core. Indices are unsigned, as LLVM vectorises no loop whose index
