@@ -120,17 +120,28 @@ def blend_runs(joints: np.ndarray, weights: np.ndarray, run_length: int = RUN_LE
 
 
 @njit(fastmath=True, inline="always")
-def _row(column, a, b, c, w, x, y, z, u, start, first, n, add):  # pragma: no cover - compiled
-    """``column[q] (=|+=) w[g] (x a[i] + y b[i] + z c[i] + u)`` for the run's ``n`` vertices ``g = start + q``, whose
-    bind components are at ``i = first + q`` (the bind columns: ``first = start``; a run's own copy: 0)."""
+def _rows(r0, r1, r2, a, b, c, w, m, moved, start, first, n, add):  # pragma: no cover - compiled
+    """``r_k[q] (=|+=) w[g] (m[4k] a[i] + m[4k+1] b[i] + m[4k+2] c[i] + m[4k+3])`` for k = 0, 1, 2 (the fourth column
+    only if ``moved``: positions are moved, normals turned) for the run's ``n`` vertices ``g = start + q``, whose bind
+    components are at ``i = first + q`` (the bind columns: ``first = start``; a run's own copy: 0). The three rows in
+    one pass read each bind component once (six passes of one row read it three times: 20% slower)."""
+    m0, m1, m2, m4, m5, m6, m8, m9, m10 = m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]
+    zero = np.float32(0.0)
+    m3, m7, m11 = (m[3], m[7], m[11]) if moved else (zero, zero, zero)
     if add:
         for q in range(n):
             g, i = start + q, first + q
-            column[q] += w[g] * (x * a[i] + y * b[i] + z * c[i] + u)
+            x, y, z, wg = a[i], b[i], c[i], w[g]
+            r0[q] += wg * (x * m0 + y * m1 + z * m2 + m3)
+            r1[q] += wg * (x * m4 + y * m5 + z * m6 + m7)
+            r2[q] += wg * (x * m8 + y * m9 + z * m10 + m11)
     else:
         for q in range(n):
             g, i = start + q, first + q
-            column[q] = w[g] * (x * a[i] + y * b[i] + z * c[i] + u)
+            x, y, z, wg = a[i], b[i], c[i], w[g]
+            r0[q] = wg * (x * m0 + y * m1 + z * m2 + m3)
+            r1[q] = wg * (x * m4 + y * m5 + z * m6 + m7)
+            r2[q] = wg * (x * m8 + y * m9 + z * m10 + m11)
 
 
 @njit(fastmath=True, inline="always")
@@ -158,13 +169,9 @@ def _blend_run_from(skin, normal, runs, run_joints, run_weights, columns, first,
         result[:, :n] = zero
     for k in range(runs[r, 3]):
         j = np.uint64(run_joints[runs[r, 2] + k])
-        m, v, w, add = skin[j], normal[j], run_weights[np.uint64(k)], k > 0
-        _row(result[0], bx, by, bz, w, m[0], m[1], m[2], m[3], start, first, n, add)
-        _row(result[1], bx, by, bz, w, m[4], m[5], m[6], m[7], start, first, n, add)
-        _row(result[2], bx, by, bz, w, m[8], m[9], m[10], m[11], start, first, n, add)
-        _row(result[3], nx, ny, nz, w, v[0], v[1], v[2], zero, start, first, n, add)
-        _row(result[4], nx, ny, nz, w, v[4], v[5], v[6], zero, start, first, n, add)
-        _row(result[5], nx, ny, nz, w, v[8], v[9], v[10], zero, start, first, n, add)
+        w, add = run_weights[np.uint64(k)], k > 0
+        _rows(result[0], result[1], result[2], bx, by, bz, w, skin[j], True, start, first, n, add)
+        _rows(result[3], result[4], result[5], nx, ny, nz, w, normal[j], False, start, first, n, add)
     _unit(result[3], result[4], result[5], n)
     for q in range(n):
         g = start + q
