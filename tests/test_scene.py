@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from engine.maths import euler_to_quat
 from engine.scene import Component, GameObject, SceneGraphError
@@ -92,3 +94,38 @@ def test_components_update_and_draw_recursively():
     assert spin.updates == 2
     c.remove_component(spin)
     assert spin.owner is None and c.get_component(Spin) is None
+
+
+def fresh_world(o: GameObject) -> np.ndarray:
+    """``o``'s world matrix made anew from its local parts and its ancestors' (no cache read)."""
+    from engine.maths import compose
+    local = compose(o._position, o._rotation, o._scale)
+    return local if o.parent is None else fresh_world(o.parent) @ local
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=25, deadline=None)
+def test_a_placer_caches_what_each_object_would_compute(seed):
+    """Characters under one parent placed at once: each one's cached matrices are its own, also where one's scale
+    was set anew (it keeps no cache that step) or one moved under another parent."""
+    from engine.scene.game_object import Placer, world_matrices
+    rng = np.random.default_rng(seed)
+    scene = GameObject("scene", position=rng.normal(0, 50, 3), rotation=euler_to_quat(rng.uniform(-90, 90, 3)))
+    objects = [scene.add_child(GameObject(f"c{k}", scale=rng.uniform(0.5, 2.0, 3))) for k in range(int(rng.integers(1, 9)))]
+    for o in objects:
+        o.add_child(GameObject("hat", position=(0, 10, 0)))
+    placer = Placer(objects)
+    other = GameObject("other", position=(3, 0, 0))
+    for step in range(4):
+        if step == 2:
+            objects[0].scale = 3.0  # (a new scale array: no cache from the batch this step)
+            other.add_child(objects[-1])
+        positions = rng.normal(0, 100, (len(objects), 3))
+        rotations = euler_to_quat(rng.uniform(-180, 180, (len(objects), 3)))
+        rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+        placer.place(positions.copy(), rotations.copy())
+        for k, o in enumerate(objects):
+            np.testing.assert_array_equal(o._position, positions[k])
+            np.testing.assert_allclose(o.world_matrix, fresh_world(o), atol=1e-9)
+            np.testing.assert_allclose(o.children[0].world_matrix, fresh_world(o.children[0]), atol=1e-9)
+        np.testing.assert_allclose(world_matrices(objects), [fresh_world(o) for o in objects], atol=1e-9)

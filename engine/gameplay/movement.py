@@ -20,7 +20,7 @@ from engine.gameplay.controller import CharacterController, clip_speeds
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
-from engine.scene.game_object import world_positions
+from engine.scene.game_object import Placer, world_positions
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
@@ -52,6 +52,7 @@ class MovementSystem(System):
             if controller.animator is None:
                 controller.animator = controller.owner.get_component(Animator)
         self.rows, self.members = rows, members
+        self.placer = Placer([controller.owner for controller in members])
         self.wander = np.array([isinstance(c, WanderingController) for c in members], bool)
         self._bodies_known = -1
 
@@ -90,7 +91,7 @@ class MovementSystem(System):
         vspeed = np.array([b.vertical_speed for b in bodies], float)
         rested_set = np.array([b._rested is not None for b in bodies], bool)
         rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
-        before = grounded.copy(), vspeed.copy(), rested_set.copy()
+        before = grounded.copy(), vspeed.copy(), rested_set.copy(), rested.copy()
         world = self.world
         lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
         step_controllers(dt, self.body, rows.velocity, rows.heading, rows.walk_speed, rows.acceleration,
@@ -101,22 +102,20 @@ class MovementSystem(System):
                          GRID_MARGIN / 2)
         turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)
-        # the bodies whose state changed (most walk on, grounded, never resting), then every owner's place and turn
-        # (its arrays are rows of this step's own: nothing else holds them) and its Animator's speed
-        changed = (grounded != before[0]) | (vspeed != before[1]) | rested_set | before[2]
+        # the bodies whose state changed (most walk on, grounded, or stand where they rested), then every owner's place
+        # and turn (their matrices composed at once) and its Animator's speed
+        changed = (grounded != before[0]) | (vspeed != before[1]) | (rested_set != before[2]) | \
+            (rested_set & (rested != before[3]).any(axis=1))
         for k in np.flatnonzero(changed):
             body = bodies[k]
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
         speeds = clip_speeds(rows.covered_speed)
-        places = pos[self.body]  # (one row each: nothing else holds them)
-        for m, controller in enumerate(members):
-            owner = controller.owner
-            owner._position, owner._rotation = places[m], turned[m]
-            owner._invalidate()
+        self.placer.place(pos[self.body], turned)  # (rows of this step's own)
+        for controller, speed in zip(members, speeds, strict=True):
             animator = controller.animator
             if animator is not None:
-                animator.parameters["speed"] = speeds[m]
+                animator.parameters["speed"] = speed
 
     def _think(self, dt: float, here: np.ndarray) -> None:
         """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step

@@ -24,22 +24,68 @@ def world_matrices(objects: list) -> np.ndarray:
     ``world_matrix`` would cache them."""
     stale = [o for o in objects if o._world is None]
     if stale:
-        local = compose(np.array([o._position for o in stale]), np.array([o._rotation for o in stale]),
-                        np.array([o._scale for o in stale]))
+        local = compose(_stacked([o._position for o in stale], 3), _stacked([o._rotation for o in stale], 4),
+                        _stacked([o._scale for o in stale], 3))
         above: dict[int, np.ndarray] = {}
+        roots = 0
         for o in stale:
             parent = o.parent
-            if parent is not None and id(parent) not in above:
+            if parent is None:
+                roots += 1
+            elif id(parent) not in above:
                 above[id(parent)] = parent.world_matrix
-        world = local
-        if above:
+        if not above:
+            world = local
+        elif len(above) == 1 and not roots:  # (one parent, as a scene's characters have: one product)
+            world = next(iter(above.values())) @ local
+        else:
             eye = np.eye(4)
             world = np.array([eye if o.parent is None else above[id(o.parent)] for o in stale]) @ local
         for o, matrix, placed in zip(stale, local, world, strict=True):
             o._local, o._world = matrix, placed
         if len(stale) == len(objects):  # (every one moved, as a scene's walking characters all have)
             return world.copy()
-    return np.array([o._world for o in objects]).reshape(len(objects), 4, 4)
+    return _stacked([o._world for o in objects], 4).reshape(len(objects), 4, 4)
+
+
+class Placer:
+    """Sets the local positions and rotations of a fixed list of objects at once, each step (a system's members'
+    owners), each object told as its setters tell it. Under their parent, their local and world matrices are
+    composed in one batch and cached, as :func:`world_matrices` caches them, in the same single pass over the objects
+    (a thousand characters' attributes are far apart in memory: each pass over them costs more than the numpy). An
+    object whose scale or parent is not the one the batch assumed keeps no matrices: they are made when asked."""
+
+    def __init__(self, objects: list):
+        self.objects = objects
+        self._ids = {id(o) for o in objects}
+        self._scales: list | None = None  # each object's scale array as last gathered, and (N,3) of them
+        self._stacked = np.zeros((0, 3))
+
+    def place(self, positions: np.ndarray, rotations: np.ndarray) -> None:
+        """``positions`` (N,3) and ``rotations`` (N,4): rows of arrays that nothing else holds."""
+        objects = self.objects
+        if self._scales is None:
+            self._scales = [o._scale for o in objects]
+            self._stacked = _stacked(self._scales, 3)
+        parent = objects[0].parent if objects else None
+        world = None
+        if parent is not None and id(parent) not in self._ids:
+            local = compose(positions, rotations, self._stacked)
+            world = parent.world_matrix @ local
+        scales = self._scales
+        for k, o in enumerate(objects):
+            o._position, o._rotation = positions[k], rotations[k]
+            o._invalidate()
+            if world is not None and o.parent is parent:
+                if o._scale is scales[k]:
+                    o._local, o._world = local[k], world[k]
+                else:  # (its scale was set anew: gathered again next step)
+                    self._scales = None
+
+
+def _stacked(rows: list, width: int) -> np.ndarray:
+    """(N, width) of N arrays of ``width`` numbers (or (4N, 4) of N 4x4 ones): one copy, quicker than ``np.array``'s."""
+    return np.concatenate(rows).reshape(-1, width) if rows else np.zeros((0, width))
 
 
 def world_positions(objects: list) -> np.ndarray:
