@@ -111,7 +111,7 @@ def test_a_placer_caches_what_each_object_would_compute(seed):
     from engine.scene.game_object import Placer, world_matrices
     rng = np.random.default_rng(seed)
     scene = GameObject("scene", position=rng.normal(0, 50, 3), rotation=euler_to_quat(rng.uniform(-90, 90, 3)))
-    objects = [scene.add_child(GameObject(f"c{k}", scale=rng.uniform(0.5, 2.0, 3))) for k in range(int(rng.integers(1, 9)))]
+    objects = [scene.add_child(GameObject(f"c{k}", scale=rng.uniform(0.5, 2.0, 3))) for k in range(int(rng.integers(1, 17)))]
     for o in objects:
         o.add_child(GameObject("hat", position=(0, 10, 0)))
     placer = Placer(objects)

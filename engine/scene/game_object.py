@@ -48,6 +48,9 @@ def world_matrices(objects: list) -> np.ndarray:
     return _stacked([o._world for o in objects], 4).reshape(len(objects), 4, 4)
 
 
+PLACE_FROM = 8  # objects from which a Placer composes their matrices at once (fewer: each when it is asked)
+
+
 class Placer:
     """Sets the local positions and rotations of a fixed list of objects at once, each step (a system's members'
     owners), each object told as its setters tell it. Under their parent, their local and world matrices are
@@ -69,7 +72,7 @@ class Placer:
             self._stacked = _stacked(self._scales, 3)
         parent = objects[0].parent if objects else None
         world = None
-        if parent is not None and id(parent) not in self._ids:
+        if len(objects) >= PLACE_FROM and parent is not None and id(parent) not in self._ids:
             local = compose(positions, rotations, self._stacked)
             world = parent.world_matrix @ local
         scales = self._scales
