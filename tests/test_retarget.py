@@ -206,7 +206,7 @@ def edge_stretch(character, clip: int) -> float:
 
 
 @pytest.mark.parametrize("source", ["lab jab (a Mixamo rig, 41 joints)", "Kenney (Maya FBX, 45 joints)"])
-def test_the_viewer_plays_a_clip_from_another_rig_stretching_the_skin_as_its_own_clips_do(tmp_path, source):
+def test_the_viewer_plays_a_clip_from_another_rig_stretching_the_skin_no_more_than_its_own_clips(tmp_path, source):
     import warnings
 
     from engine.skinning import SkinnedGameObject
@@ -229,9 +229,8 @@ def test_the_viewer_plays_a_clip_from_another_rig_stretching_the_skin_as_its_own
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", [*own, clip])
-    # the target's own bone lengths: the skin stretches about as far as the sample's own clips stretch it (the lab's
-    # jab: 1.90x at the shoulder, against 1.88x in the sample's own jab; Kenney's clip 1.80x)
-    assert edge_stretch(guy, len(own)) <= 1.02 * max(edge_stretch(guy, k) for k in range(len(own)))
+    # the target's own bone lengths: the skin stretches no further than the sample's own clips stretch it
+    assert edge_stretch(guy, len(own)) <= max(edge_stretch(guy, k) for k in range(len(own)))
 
 
 def contact_feet_error(out: AnimationClip, target: Skeleton, source_world: np.ndarray, joints) -> float:

@@ -8,7 +8,7 @@ import numpy as np
 
 BLEND = 14.0  # cm at most either side of a joint over which its two bones' weights blend
 SHARE = 0.5  # at most this share of either bone is in a joint's blend (two blends may meet, never overlap)
-SINK = 15.0  # cm from a limb's root end over which it blends into the bone it sinks into
+SINK = 16.0  # cm from a limb's root end over which it blends into the bone it sinks into
 
 
 @dataclass
