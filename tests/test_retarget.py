@@ -349,3 +349,26 @@ def test_a_boxers_guard_on_a_t_posed_rig_holds_the_fists_up():
         raised = np.median(world[:, hand, 1, 3] - world[:, elbow, 1, 3])
         s_raised = np.median(s_world[:, s_hand, 1, 3] - s_world[:, s_elbow, 1, 3])
         assert s_raised > 15.0 and raised > 0.6 * s_raised, (raised, s_raised)
+
+
+@pytest.mark.parametrize("source", ["lab jab", "Kenney"])
+def test_the_retargeted_skin_stands_on_the_targets_ground(tmp_path, source):
+    """The sample's skin, posed over a clip of another rig: its lowest vertex within 3 cm of the floor wherever a source
+    foot is down (no floating), and never 3 cm under it, a foot in the air included (the lab's boxer rises on his
+    toes: his heel up, the sample's toes went 8 cm under the floor)."""
+    from engine.animation.retarget import _contacts
+    from engine.convert.rig_files import load_rig
+    from engine.skinning import SkinnedGameObject
+    files = {"lab jab": LAB / "jab.HTR", "Kenney": SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"}
+    if not files[source].exists():
+        pytest.skip(f"{files[source]} is not here")
+    s_skeleton, clips = load_rig(files[source], 30.0)
+    t_skeleton, _ = AnimationClip.load(WALK)
+    out, joints = retarget(clips[0], s_skeleton, t_skeleton)
+    down = np.any([contact for _, contact in _contacts(t_skeleton, worlds(clips[0], s_skeleton), joints)], axis=0)
+    guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", WALK)
+    guy.animator.set_clip(guy.add_clip(out))
+    lowest = np.array([guy.pose_mesh(frame=f).positions[:, 1].min() for f in range(out.num_frames)])
+    ground = guy.bind_mesh.positions[:, 1].min()
+    assert (lowest - ground > -3.0).all(), (lowest - ground).min()
+    assert (np.abs(lowest - ground)[down] < 3.0).all(), np.abs(lowest - ground)[down].max()

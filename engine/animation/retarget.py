@@ -12,7 +12,8 @@ orientations), as three.js's ``SkeletonUtils.retargetClip`` and Unity's Humanoid
   then stand, crouch and raise their fists alike. The hips' path is scaled by the ratio of the two rigs' leg
   lengths; every other joint keeps the target's bone lengths.
 - **Feet** (``keep_feet``): while a source foot is in contact, the target's ankle is held where the contact
-  began, at its bind height above the ground, by :mod:`engine.animation.ik`.
+  began, at its bind height above the ground, by :mod:`engine.animation.ik`; a foot in the air that would go under
+  the ground (a boxer on his toes, his heel up) is lifted onto it where it is.
 
 A source needs only its rest orientations and its frames: an HTR whose base pose has every translation 0
 (offsets in the frames) is a fine source; its hip height is then taken from its first frame.
@@ -422,23 +423,26 @@ def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world
     """While a source ankle is in contact, put the target's where the source's goes, carried as the hips' path is
     (``carry``: source world points → target world points; a planted foot of a clip that travels stays still, one of
     an in-place cycle slides back as its source's does), its lowest joint (the ankle or a toe) on the ground as in
-    the bind pose. The leg is solved by two-bone IK (the knee bends towards where it pointed, the foot keeps its
-    orientation). ``world`` and ``s_world`` (F,J,4,4): the clip's joints on the target and the source clip's on its
+    the bind pose; a foot in the air whose lowest joint would go under that height is lifted to it, where it is. The
+    leg is solved by two-bone IK (the knee bends towards where it pointed, the foot keeps its orientation). ``world``
+    and ``s_world`` (F,J,4,4): the clip's joints on the target and the source clip's on its
     own rig (the legs are separate chains, so solving one leaves the other's world matrices as they are)."""
     for (hip, knee, ankle), contact in _contacts(target, s_world, joints):
-        if not contact.any():
-            continue
         s_ankle = int(joints.source[ankle])
         foot = descendants(target.parents, ankle)
+        lift = target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)  # (> 0: below its ground)
+        sinking = ~contact & (lift > 0)  # a foot in the air that would go under the floor: lifted onto it, where it is
+        solved = contact | sinking
+        if not solved.any():
+            continue
         goal = world[:, ankle, :3, 3].copy()
         if carry is not None:
-            goal[:, [0, 2]] = carry(s_world[:, s_ankle, :3, 3])[:, [0, 2]]
-        goal[:, 1] += target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)
-        goal[~contact] = world[~contact, ankle, :3, 3]
+            goal[contact, 0:3:2] = carry(s_world[:, s_ankle, :3, 3])[contact][:, [0, 2]]
+        goal[solved, 1] += lift[solved]
         pole = world[:, knee, :3, 3] + (world[:, knee, :3, 3] - 0.5 * (world[:, hip, :3, 3] + world[:, ankle, :3, 3]))
         q_hip, q_knee = two_bone_rotations(world[:, hip, :3, 3], world[:, knee, :3, 3], world[:, ankle, :3, 3], goal, pole)
-        q_hip[~contact] = [0.0, 0.0, 0.0, 1.0]
-        q_knee[~contact] = [0.0, 0.0, 0.0, 1.0]
+        q_hip[~solved] = [0.0, 0.0, 0.0, 1.0]
+        q_knee[~solved] = [0.0, 0.0, 0.0, 1.0]
         parent = target.parents[hip]
         above = world[:, parent, :3, :3] if parent >= 0 else np.tile(np.eye(3), (clip.num_frames, 1, 1))
         for joint, q in zip((hip, knee, ankle), chain_locals(above, world[:, hip, :3, :3], world[:, knee, :3, :3],
