@@ -62,18 +62,18 @@ class Placer:
         self.objects = objects
         self._ids = {id(o) for o in objects}
         self._scales: list | None = None  # each object's scale array as last gathered, and (N,3) of them
-        self._stacked = np.zeros((0, 3))
+        self._scale_rows = np.zeros((0, 3))
 
     def place(self, positions: np.ndarray, rotations: np.ndarray) -> None:
         """``positions`` (N,3) and ``rotations`` (N,4): rows of arrays that nothing else holds."""
         objects = self.objects
         if self._scales is None:
             self._scales = [o._scale for o in objects]
-            self._stacked = _stacked(self._scales, 3)
+            self._scale_rows = _stacked(self._scales, 3)
         parent = objects[0].parent if objects else None
         world = None
         if len(objects) >= PLACE_FROM and parent is not None and id(parent) not in self._ids:
-            local = compose(positions, rotations, self._stacked)
+            local = compose(positions, rotations, self._scale_rows)
             world = parent.world_matrix @ local
         scales = self._scales
         for k, o in enumerate(objects):
