@@ -351,24 +351,36 @@ def test_a_boxers_guard_on_a_t_posed_rig_holds_the_fists_up():
         assert s_raised > 15.0 and raised > 0.6 * s_raised, (raised, s_raised)
 
 
-@pytest.mark.parametrize("source", ["lab jab", "Kenney"])
-def test_the_retargeted_skin_stands_on_the_targets_ground(tmp_path, source):
-    """The sample's skin, posed over a clip of another rig: its lowest vertex within 3 cm of the floor wherever a source
-    foot is down (no floating), and never 3 cm under it, a foot in the air included (the lab's boxer rises on his
-    toes: his heel up, the sample's toes went 8 cm under the floor)."""
+@pytest.mark.parametrize("source, target", [("lab jab", "sample"), ("Kenney", "sample"), ("lab jab", "Kenney")])
+def test_the_retargeted_skin_stands_on_the_targets_ground(tmp_path, source, target):
+    """A character's skin, posed over a clip of another rig (retargeted as it loads): its lowest vertex within 3 cm of
+    the floor wherever a source foot is down (no floating), and never 3 cm under it, a foot in the air included (the
+    lab's boxer rises on his toes: his heel up, the sample's toes went 8 cm under the floor, Kenney's 11 cm)."""
+    import warnings
+
     from engine.animation.retarget import _contacts
     from engine.convert.rig_files import load_rig
     from engine.skinning import SkinnedGameObject
-    files = {"lab jab": LAB / "jab.HTR", "Kenney": SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"}
-    if not files[source].exists():
-        pytest.skip(f"{files[source]} is not here")
-    s_skeleton, clips = load_rig(files[source], 30.0)
-    t_skeleton, _ = AnimationClip.load(WALK)
-    out, joints = retarget(clips[0], s_skeleton, t_skeleton)
-    down = np.any([contact for _, contact in _contacts(t_skeleton, worlds(clips[0], s_skeleton), joints)], axis=0)
-    guy = SkinnedGameObject.load(ASSETS / "guy.obj", ASSETS / "guy_weights.xml", WALK)
-    guy.animator.set_clip(guy.add_clip(out))
-    lowest = np.array([guy.pose_mesh(frame=f).positions[:, 1].min() for f in range(out.num_frames)])
-    ground = guy.bind_mesh.positions[:, 1].min()
-    assert (lowest - ground > -3.0).all(), (lowest - ground).min()
-    assert (np.abs(lowest - ground)[down] < 3.0).all(), np.abs(lowest - ground)[down].max()
+    kenney = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
+    clips = {"lab jab": LAB / "jab.HTR", "Kenney": tmp_path / "kenney.htr"}
+    if not (LAB / "jab.HTR").exists() or not kenney.exists():
+        pytest.skip("no lab or FBX files")
+    if target == "Kenney":
+        assert main(["convert", str(kenney), "--out", str(tmp_path / "k")]) == 0
+        files = [tmp_path / "k" / f"{kenney.stem}{suffix}" for suffix in (".obj", "_weights.xml", "_Take_001.htr")]
+    else:
+        files = [ASSETS / "guy.obj", ASSETS / "guy_weights.xml", WALK]
+        assert main(["retarget", str(kenney), "--to", str(WALK), "--out", str(clips["Kenney"])]) == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        character = SkinnedGameObject.load(files[0], files[1], [files[2], clips[source]])
+    s_skeleton, s_clips = load_rig(clips[source], 30.0)
+    t_skeleton = AnimationClip.load(files[2])[0]
+    _, joints = retarget(s_clips[0], s_skeleton, t_skeleton)
+    down = np.any([contact for _, contact in _contacts(t_skeleton, worlds(s_clips[0], s_skeleton), joints)], axis=0)
+    character.animator.set_clip(1)
+    frames = character.animator.current.num_frames
+    lowest = np.array([character.pose_mesh(frame=f).positions[:, 1].min() for f in range(frames)])
+    above = lowest - character.bind_mesh.positions[:, 1].min()
+    assert (above > -3.0).all(), above.min()
+    assert (np.abs(above)[down[:frames]] < 3.0).all(), np.abs(above)[down[:frames]].max()

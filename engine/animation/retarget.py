@@ -13,7 +13,8 @@ orientations), as three.js's ``SkeletonUtils.retargetClip`` and Unity's Humanoid
   lengths; every other joint keeps the target's bone lengths.
 - **Feet** (``keep_feet``): while a source foot is in contact, the target's ankle is held where the contact
   began, at its bind height above the ground, by :mod:`engine.animation.ik`; a foot in the air that would go under
-  the ground (a boxer on his toes, his heel up) is lifted onto it where it is.
+  the ground (a boxer on his toes, his heel up) is lifted onto it where it is. Given the target's skin on its feet
+  (``soles``), its lowest point is what stands on the ground, not its lowest joint.
 
 A source needs only its rest orientations and its frames: an HTR whose base pose has every translation 0
 (offsets in the frames) is a fine source; its hip height is then taken from its first frame.
@@ -225,14 +226,16 @@ def _lowest(world: np.ndarray) -> float:
 
 
 def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: dict[str, str] | None = None,
-             keep_feet: bool = True, name: str | None = None) -> tuple[AnimationClip, JointMap]:
+             keep_feet: bool = True, name: str | None = None,
+             soles: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[AnimationClip, JointMap]:
     """``clip`` (of the ``source`` rig) as a clip of the ``target`` rig, and the joint map used.
 
     The source is first turned Y-up (its hips-to-spine direction), its hips' path carried in the target's units
     (the ratio of the hip heights above each rig's ground) from where the target's bind pose stands. With
     ``keep_feet`` (the default) the target's feet touch its ground where the source's touch theirs: the hips are
     moved up or down so that the lowest foot in contact stands at its bind height, and each contact foot is held
-    there by two-bone IK."""
+    there by two-bone IK. ``soles`` (:func:`sole_points`): the target's skin on its feet, so that its lowest point, not
+    its lowest joint, is what stands on the ground (a toe pitched down reaches below its joint)."""
     joints = match_joints(target.names, source.names, mapping)
     clip = clip.reordered(source.names)
     frames = clip.num_frames
@@ -294,8 +297,8 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
             moved[:, 1] = t_ground + scale * (points[:, 1] - s_ground)
             moved[:, [0, 2]] = t_rest[[0, 2]] + scale * (points[:, [0, 2]] - s_rest[[0, 2]])
             return moved
-        ground_feet(out, target, world, s_world, joints, hip, carry)
-        plant_feet(out, target, world, s_world, joints, carry)
+        ground_feet(out, target, world, s_world, joints, hip, carry, soles)
+        plant_feet(out, target, world, s_world, joints, carry, soles)
     warn_if_astray(out, target, hip, s_world, s_hip, source, name or clip.name)
     return out, joints
 
@@ -319,7 +322,7 @@ def _any_leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
 
 
 def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,
-                hip: int, carry=None) -> None:
+                hip: int, carry=None, soles: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """Move the hips up or down, frame by frame, so that the highest target foot whose source ankle is in contact
     touches the ground as it does in the bind pose (its lowest joint, the ankle or a toe, at its bind height;
     between contacts the move is interpolated): no sinking, no floating, and the legs can reach their plants.
@@ -331,7 +334,7 @@ def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_worl
     need = np.full(frames, np.inf)
     for (leg_hip, knee, ankle), contact in legs:
         foot = descendants(target.parents, ankle)  # the ankle, the toes below it: the lowest of them is what touches
-        deficit = target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)
+        deficit = _foot_low(target.bind_world[None], foot, soles)[0] - _foot_low(world, foot, soles)
         if carry is not None:  # and low enough for the leg to reach where its foot will be planted
             s_ankle = int(joints.source[ankle])
             goal = world[:, ankle, :3, 3].copy()
@@ -419,7 +422,7 @@ def _chains(skeleton: Skeleton, limbs) -> list[tuple[int, int, int]]:
 
 
 def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,
-               carry=None) -> None:
+               carry=None, soles: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """While a source ankle is in contact, put the target's where the source's goes, carried as the hips' path is
     (``carry``: source world points → target world points; a planted foot of a clip that travels stays still, one of
     an in-place cycle slides back as its source's does), its lowest joint (the ankle or a toe) on the ground as in
@@ -430,7 +433,7 @@ def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world
     for (hip, knee, ankle), contact in _contacts(target, s_world, joints):
         s_ankle = int(joints.source[ankle])
         foot = descendants(target.parents, ankle)
-        lift = target.bind_world[foot, 1, 3].min() - world[:, foot, 1, 3].min(axis=1)  # (> 0: below its ground)
+        lift = _foot_low(target.bind_world[None], foot, soles)[0] - _foot_low(world, foot, soles)  # (> 0: too low)
         sinking = ~contact & (lift > 0)  # a foot in the air that would go under the floor: lifted onto it, where it is
         solved = contact | sinking
         if not solved.any():
@@ -451,5 +454,28 @@ def plant_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world
     clip.__dict__.pop("packed_tracks", None)  # the tracks changed
 
 
-__all__ = ["JointMap", "match_joints", "normalised", "retarget", "plant_feet", "ground_feet", "leg_chains",
+def sole_points(target: Skeleton, points: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The skin's points that the target's feet carry (``points`` (P,3) in the bind pose, each with ``owners`` (P,),
+    its heaviest joint's index; those whose joint is an ankle of a leg chain or a joint below it), as their joints
+    and their places in those joints' bind frames: what :func:`retarget` keeps on the ground instead of the joints."""
+    feet = sorted({j for _, _, ankle in _any_leg_chains(target) for j in descendants(target.parents, ankle)})
+    keep = np.isin(owners, feet)
+    at = owners[keep]
+    local = np.einsum("pij,pj->pi", np.linalg.inv(target.bind_world[at]),
+                      np.column_stack([points[keep], np.ones(int(keep.sum()))]))[:, :3]
+    return at, local
+
+
+def _foot_low(world: np.ndarray, foot, soles) -> np.ndarray:
+    """(F,) how high a foot (its joints ``foot``) reaches down in each of ``world``'s frames (F,J,4,4): the lowest of
+    the skin points it carries (``soles``), or, without them, its lowest joint."""
+    if soles is not None:
+        on = np.isin(soles[0], foot)
+        if on.any():
+            at, local = soles[0][on], soles[1][on]
+            return (np.einsum("fpk,pk->fp", world[:, at, 1, :3], local) + world[:, at, 1, 3]).min(axis=1)
+    return world[:, foot, 1, 3].min(axis=1)
+
+
+__all__ = ["JointMap", "match_joints", "normalised", "retarget", "plant_feet", "ground_feet", "sole_points", "leg_chains",
            "up_rotation"]

@@ -33,7 +33,7 @@ from engine.animation.animator import Animator
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.animation.pose import Pose
 from engine.animation.rebind import rebind
-from engine.animation.retarget import retarget
+from engine.animation.retarget import retarget, sole_points
 from engine.errors import FormatError, MismatchError, listed
 from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh, read_obj
@@ -87,6 +87,26 @@ def _crowd_watched(name: str, doc: str) -> property:
     return property(attrgetter(own), set_, doc=doc)
 
 
+def _soles(skin: SkinWeights, skeleton: Skeleton) -> tuple:
+    """The weights file's bind points that the skeleton's feet carry (:func:`~engine.animation.retarget.sole_points`,
+    each by its heaviest joint); () when the file has no points."""
+    points = np.asarray(skin.points, float)
+    if not len(points):
+        return ()
+    index = {name: k for k, name in enumerate(skeleton.names)}
+    best, owner = np.zeros(len(points)), np.full(len(points), -1, np.int64)
+    for joint in skin.joints:
+        j = index.get(joint.name)
+        if j is None:
+            continue
+        at, w = np.asarray(joint.indices, np.int64), np.asarray(joint.weights, float)
+        inside = at < len(points)
+        at, w = at[inside], w[inside]
+        heavier = w > best[at]
+        best[at[heavier]], owner[at[heavier]] = w[heavier], j
+    return sole_points(skeleton, points, owner)
+
+
 def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
                bind: Skeleton | None = None) -> tuple[Skeleton, list[AnimationClip]]:
     """The character's skeleton and every HTR's clip for it. The skeleton is the first HTR whose joints include
@@ -105,11 +125,14 @@ def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
                             f"joints {weights_name} names ({listed(lacking, 5)}): it cannot be this mesh's skeleton "
                             "(with --bind-pose FILE of the mesh's rig, it is retargeted onto that rig)")
     clips = []
+    soles = None
     for path, (rig, clip) in zip(paths, loaded, strict=True):
         if all(n in clip.joint_names for n in skeleton.names):
             clips.append(clip)
             continue
-        moved, joints = retarget(clip, rig, skeleton)
+        if soles is None and bind is None:  # (the skin's points on its feet stand on the ground, not the joints)
+            soles = _soles(skin, skeleton)
+        moved, joints = retarget(clip, rig, skeleton, soles=soles or None)
         warnings.warn(f"{path}: a clip for another rig ({len(rig)} joints): {joints.line()}", stacklevel=3)
         clips.append(moved)
     return skeleton, clips
