@@ -324,9 +324,9 @@ def _any_leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
 def ground_feet(clip: AnimationClip, target: Skeleton, world: np.ndarray, s_world: np.ndarray, joints: JointMap,
                 hip: int, carry=None, soles: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """Move the hips up or down, frame by frame, so that the highest target foot whose source ankle is in contact
-    touches the ground as it does in the bind pose (its lowest joint, the ankle or a toe, at its bind height;
-    between contacts the move is interpolated): no sinking, no floating, and the legs can reach their plants.
-    ``world`` follows."""
+    touches the ground as it does in the bind pose (its lowest joint, the ankle or a toe, or with ``soles`` its skin's
+    lowest point, at its bind height; between contacts the move is interpolated): no sinking, no floating, and the
+    legs can reach their plants. ``world`` follows."""
     legs = _contacts(target, s_world, joints)
     if not legs:
         return

@@ -87,24 +87,15 @@ def _crowd_watched(name: str, doc: str) -> property:
     return property(attrgetter(own), set_, doc=doc)
 
 
-def _soles(skin: SkinWeights, skeleton: Skeleton) -> tuple:
+def _soles(skin: SkinWeights, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray] | None:
     """The weights file's bind points that the skeleton's feet carry (:func:`~engine.animation.retarget.sole_points`,
-    each by its heaviest joint); () when the file has no points."""
+    each by its heaviest joint); None when the file has no points."""
+    from engine.skinning.weights_error import weight_table
     points = np.asarray(skin.points, float)
     if not len(points):
-        return ()
-    index = {name: k for k, name in enumerate(skeleton.names)}
-    best, owner = np.zeros(len(points)), np.full(len(points), -1, np.int64)
-    for joint in skin.joints:
-        j = index.get(joint.name)
-        if j is None:
-            continue
-        at, w = np.asarray(joint.indices, np.int64), np.asarray(joint.weights, float)
-        inside = at < len(points)
-        at, w = at[inside], w[inside]
-        heavier = w > best[at]
-        best[at[heavier]], owner[at[heavier]] = w[heavier], j
-    return sole_points(skeleton, points, owner)
+        return None
+    owners = weight_table(skin, skeleton, skin.vertex_count())[: len(points)].argmax(axis=1)
+    return sole_points(skeleton, points, owners)
 
 
 def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
@@ -125,14 +116,14 @@ def _clips_for(paths: list[str | Path], skin: SkinWeights, weights_name: str,
                             f"joints {weights_name} names ({listed(lacking, 5)}): it cannot be this mesh's skeleton "
                             "(with --bind-pose FILE of the mesh's rig, it is retargeted onto that rig)")
     clips = []
-    soles = None
-    for path, (rig, clip) in zip(paths, loaded, strict=True):
-        if all(n in clip.joint_names for n in skeleton.names):
+    own = [all(n in clip.joint_names for n in skeleton.names) for _, clip in loaded]
+    # (a clip of another rig stands the skin's lowest point on its feet on the ground, not the feet's lowest joint)
+    soles = _soles(skin, skeleton) if bind is None and not all(own) else None
+    for path, (rig, clip), fits in zip(paths, loaded, own, strict=True):
+        if fits:
             clips.append(clip)
             continue
-        if soles is None and bind is None:  # (the skin's points on its feet stand on the ground, not the joints)
-            soles = _soles(skin, skeleton)
-        moved, joints = retarget(clip, rig, skeleton, soles=soles or None)
+        moved, joints = retarget(clip, rig, skeleton, soles=soles)
         warnings.warn(f"{path}: a clip for another rig ({len(rig)} joints): {joints.line()}", stacklevel=3)
         clips.append(moved)
     return skeleton, clips
