@@ -63,13 +63,18 @@ class MorphTargets:
                             and np.array_equal(self._single_channel, np.arange(len(self.names)))
                             and bool((self._single_full == 1.0).all()))  # (shape k is channel k, whole at 1)
 
+    @property
+    def one_to_one(self) -> bool:
+        """Whether shape k is channel k, whole at weight 1 (no in-betweens): the channel weights are the shapes'."""
+        return self._one_to_one
+
     def shape_weights(self, channel_weights: np.ndarray) -> np.ndarray:
         """(S,) how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
         the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two of these
         passes from one to the other linearly, and one beyond them all carries on along the nearest two (a channel of
-        one shape: ``w / t``)."""
+        one shape: ``w / t``). Where shape k is channel k, the channel weights themselves (to read, not to write)."""
         if self._one_to_one:
-            return np.array(channel_weights, np.float64)
+            return np.asarray(channel_weights, np.float64)
         out = np.zeros(len(self.shapes))
         if len(self._single_shape):
             out[self._single_shape] = channel_weights[self._single_channel] / self._single_full

@@ -44,6 +44,9 @@ class GpuMeshRenderer(MeshRenderer):
         self._morph_uniforms = (np.zeros(MAX_MORPHS, np.int32), np.zeros(MAX_MORPHS, np.float32))
         self._morph_pointers = (self._morph_uniforms[0].ctypes.data_as(ctypes.POINTER(gl.GLint)),
                                 self._morph_uniforms[1].ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
+        # (shape k is channel k and they fit: the pose's weights go straight into the uniform's array, no copy between)
+        self._direct = None if self.morph_texture is None or not data.morphs.targets.one_to_one or \
+            data.morphs.shape_count > MAX_MORPHS else self._morph_uniforms[1][:data.morphs.shape_count]
         self.program.use()
         self.locate(self.program.id)
 
@@ -93,12 +96,18 @@ class GpuMeshRenderer(MeshRenderer):
 
     def upload_morphs(self, character: SkinnedGameObject) -> None:
         """The morph shapes' weights, the deltas' texture bound on its unit. Up to :data:`MAX_MORPHS` shapes the shader
-        reads every shape's weight (skipping the zero ones): one upload. A mesh with more sends its active shapes,
-        the heaviest :data:`MAX_MORPHS` of them, with a warning if more are active."""
-        weights = character.shape_weights()
+        reads every shape's weight (skipping the zero ones): one upload, and where shape k is channel k the pose's
+        weights go straight into the uniform's array. A mesh with more sends its active shapes, the heaviest
+        :data:`MAX_MORPHS` of them, with a warning if more are active."""
         count_at, shape_at, weight_at = self.morph_locations
         shapes, values = self._morph_uniforms
         shape_pointer, weight_pointer = self._morph_pointers
+        if self._direct is not None and self._morph_count:  # (the usual frame: one copy, one call)
+            self._direct[:] = character.pose.morph_weights
+            gl.glUniform1fv(weight_at, self._morph_count, weight_pointer)
+            self._bind_deltas()
+            return
+        weights = character.shape_weights()
         if len(weights) <= MAX_MORPHS:
             if not self._morph_count:  # (shape k is shape k, once)
                 shapes[:] = np.arange(MAX_MORPHS)
@@ -121,7 +130,11 @@ class GpuMeshRenderer(MeshRenderer):
                 shapes[:count], values[:count] = active, weights[active]
                 gl.glUniform1iv(shape_at, count, shape_pointer)
                 gl.glUniform1fv(weight_at, count, weight_pointer)
-        context = gl.current_context  # (a texture unit keeps its texture between draws; only this binds MORPH_UNIT)
+        self._bind_deltas()
+
+    def _bind_deltas(self) -> None:
+        """The deltas' texture on :data:`MORPH_UNIT` (a unit keeps its texture between draws; only this binds it)."""
+        context = gl.current_context
         if getattr(context, "morph_unit_holds", None) != self.morph_texture:
             gl.glActiveTexture(gl.GL_TEXTURE0 + MORPH_UNIT)
             gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.morph_texture)

@@ -542,10 +542,10 @@ class SkinnedGameObject(GameObject):
     def skin_palette(self) -> None:
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method = self.computed_pose(), self.data, self.skinning_method
-        if method == "linear" and self.morphing and runs_pay(data.blend_runs, data.vertex_count):
-            weights = self.pose.morph_weights.tobytes()
-            if weights != self._blended_for:  # changing weights: each run morphed where the blend reads it
-                self._blended_for = weights
+        if method == "linear" and data.morphs is not None:
+            weights = self.pose.morph_weights.tobytes()  # (a bytes compare: the quickest test of 50 floats)
+            if weights != self._blended_for and self.morphing and runs_pay(data.blend_runs, data.vertex_count):
+                self._blended_for = weights  # changing weights: each run morphed where the blend reads it
                 morphed_blend(pose.skin, pose.normal, data.blend_runs, data.morph_pieces, self.shape_weights(),
                               data.bind_columns, self.vertices)
                 return
