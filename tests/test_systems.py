@@ -131,6 +131,32 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
     assert a.npcs[6].get_component(WanderingController).system is not None  # back in the batch
 
 
+def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():
+    """Thirty NPCs among props, ten of them set down in a heap and five inside a box: they push each other and are
+    pushed out. Each sweep tests only the capsules and props it could touch (within ``close_margin`` of its move),
+    and is made again with all of them when it is pushed farther: the same steps as the reference, and as a batch
+    that always makes them again."""
+    from engine.gameplay.movement import MovementSystem
+    text = scene_text(11, 30, [("box", 120.0, 0.0, 80.0), ("step", -100.0, 60.0, 60.0), ("ramp", 0.0, -150.0, 90.0)],
+                      90.0)
+    a, b = twin_scenes(text, "hold W 1.0; hold A 1.0")
+    c = build_scene(read_scene_text(text), script=parse_script("hold W 1.0; hold A 1.0"))
+    system = next(s for s in c.scene.systems if isinstance(s, MovementSystem))
+    system.close_margin = 0.0  # (every sweep goes farther than this: each made again with every neighbour)
+    for step in range(120):
+        for game in (a, b, c):
+            if step in (10, 70):
+                for k in range(10):
+                    game.npcs[k].position = (150.0 + 4.0 * k, 0.0, 40.0 - 3.0 * k)
+            if step == 40:
+                for k in range(10, 15):
+                    game.npcs[k].position = (120.0 + 5.0 * (k - 10), 0.0, 10.0)
+            game.scene.update(1 / 60)
+        if step % 40 == 39:
+            assert_same(a, b, step)
+            assert_same(c, b, step)
+
+
 def test_a_controller_keeps_its_numbers_in_and_out_of_the_systems_rows():
     game = build_scene(read_scene_text(scene_text(1, 3, [], 200.0)), script=parse_script("hold W 1"))
     for _ in range(30):

@@ -24,6 +24,8 @@ from engine.scene.game_object import Placer, world_positions
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
+CLOSE_MARGIN = 30.0  # cm a capsule's centre may be pushed beyond its own move before its sweep is made again with every
+# neighbour and prop (pushes out of props and capsules are a few cm; only a squeeze goes farther)
 GRID_MARGIN = 100.0  # cm the grid's cells allow beyond what a capsule reaches: half for each of two moving bodies
 
 
@@ -37,6 +39,7 @@ class MovementSystem(System):
         super().__init__()
         self.world = world
         self.rows = Rows(row_spec(WanderingController))
+        self.close_margin = CLOSE_MARGIN  # (a test sets it to nothing: every sweep then made again with everything)
 
     def claims(self, component) -> bool:
         return type(component) in (CharacterController, WanderingController) and component.world is self.world
@@ -99,7 +102,7 @@ class MovementSystem(System):
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
                          lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
                          float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE,
-                         GRID_MARGIN / 2)
+                         GRID_MARGIN / 2, self.close_margin)
         turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)
         # the bodies whose state changed (most walk on, grounded, or stand where they rested), then every owner's place

@@ -53,9 +53,12 @@ def ground_height(x, z, feet, has_feet, lo, hi, ramp, walkable, depth, step_heig
 
 
 @njit(cache=True)
-def push_out_of_shapes(cx, cz, feet, r, h, lo, hi, ramp, walkable, depth, step_height, half_x, half_z):
+def push_out_of_shapes(cx, cz, feet, r, h, lo, hi, ramp, walkable, depth, step_height, half_x, half_z,
+                       bounded=True):
+    """(cx, cz) pushed out of the shapes it touches, then kept inside the ground's edges, as a world with shapes
+    keeps it (``bounded``: it has some, though these may be only the ones near)."""
     n = len(lo)
-    if n == 0:
+    if n == 0 and not bounded:
         return cx, cz
     touching = np.empty(n, np.bool_)
     for _ in range(3):
@@ -98,7 +101,9 @@ def push_out_of_shapes(cx, cz, feet, r, h, lo, hi, ramp, walkable, depth, step_h
 
 
 @njit(cache=True)
-def push_out_of_bodies(cx, cz, feet, i, pos, radius, height, near, count):
+def push_out_of_bodies(cx, cz, feet, i, pos, radius, height, near, count, sx, sz, worst):
+    """Body ``i`` at (cx, cz) pushed out of each of the ``near`` bodies it overlaps, in turn; also the farthest from
+    (sx, sz) it stood at any test (``worst`` or more)."""
     for q in range(count):
         k = near[q]
         if not (pos[k, 1] < feet + height[i] and feet < pos[k, 1] + height[k]):
@@ -112,7 +117,8 @@ def push_out_of_bodies(cx, cz, feet, i, pos, radius, height, near, count):
             else:
                 ax, az = 1.0, 0.0
             cx, cz = pos[k, 0] + ax * gap, pos[k, 2] + az * gap
-    return cx, cz
+            worst = max(worst, math.hypot(cx - sx, cz - sz))
+    return cx, cz, worst
 
 
 @njit(cache=True)
@@ -148,8 +154,8 @@ def make_grid(pos, cell, half_x, half_z):
 
 @njit(cache=True)
 def neighbours(i, cells, starts, items, nz, nx, out):
-    """Into ``out``: every body but ``i`` in ``i``'s cell and the eight around it (as the grid was made), in body
-    order; how many."""
+    """Into ``out``: every body but ``i`` in ``i``'s cell and the eight around it (as the grid was made), cell by
+    cell (:func:`close_bodies` puts the ones a sweep tests in body order); how many."""
     ix, iz = cells[i] // nz, cells[i] % nz
     count = 0
     for x in range(max(ix - 1, 0), min(ix + 2, nx)):
@@ -159,7 +165,6 @@ def neighbours(i, cells, starts, items, nz, nx, out):
                 if items[q] != i:
                     out[count] = items[q]
                     count += 1
-    out[:count].sort()
     return count
 
 
@@ -199,28 +204,84 @@ def wander_desired(i, goal, walk_speed, pos, near, count, look_ahead, arrive):
 
 
 @njit(cache=True)
-def move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rested_set, near, count,
-              lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity):
-    """``CollisionWorld.move`` of body ``i`` by (mx, mz); writes its new feet into ``pos[i]``."""
+def close_bodies(i, pos, radius, near, count, allow, out):
+    """Into ``out``: those of the ``near`` bodies that body ``i`` could touch without its centre going farther than
+    ``allow`` from where it is, in body order (as the per-object path visits them); how many."""
+    cx, cz, kept = pos[i, 0], pos[i, 2], 0
+    for q in range(count):
+        k = near[q]
+        if math.hypot(pos[k, 0] - cx, pos[k, 2] - cz) < radius[i] + radius[k] + allow:
+            out[kept] = k
+            kept += 1
+    out[:kept].sort()
+    return kept
+
+
+@njit(cache=True)
+def _sweep(i, mx, mz, pos, radius, height, near, count, lo, hi, ramp, walkable, depth, step_height, half_x, half_z,
+           bounded):
+    """The sweep of :func:`move_body` against the ``near`` bodies: the centre and feet it ends at, and the farthest
+    from its start its centre stood while it tested a body."""
     cx, feet, cz = pos[i, 0], pos[i, 1], pos[i, 2]
-    still = mx == 0.0 and mz == 0.0
-    if grounded[i] and still and rested_set[i] and rested[i, 0] == cx and rested[i, 1] == feet \
-            and rested[i, 2] == cz:
-        return
+    sx, sz, worst = cx, cz, 0.0
     r, h = radius[i], height[i]
     steps = max(1, int(math.ceil(math.hypot(mx, mz) / (0.4 * r))))
     for _ in range(steps):
         cx, cz = cx + mx / steps, cz + mz / steps
         for _ in range(3):  # resolve
             cx, cz = push_out_of_shapes(cx, cz, feet, r, h, lo, hi, ramp, walkable, depth, step_height, half_x,
-                                        half_z)
-            cx, cz = push_out_of_bodies(cx, cz, feet, i, pos, radius, height, near, count)
+                                        half_z, bounded)
+            worst = max(worst, math.hypot(cx - sx, cz - sz))
+            cx, cz, worst = push_out_of_bodies(cx, cz, feet, i, pos, radius, height, near, count, sx, sz, worst)
             cx, cz = push_out_of_shapes(cx, cz, feet, r, h, lo, hi, ramp, walkable, depth, step_height, half_x,
-                                        half_z)
+                                        half_z, bounded)
+            worst = max(worst, math.hypot(cx - sx, cz - sz))
             if not overlaps(cx, cz, feet, i, pos, radius, height, near, count):
                 break
         feet = max(feet, ground_height(cx, cz, feet, True, lo, hi, ramp, walkable, depth, step_height))
-    ground = ground_height(cx, cz, feet, True, lo, hi, ramp, walkable, depth, step_height)
+    return cx, cz, feet, worst
+
+
+@njit(cache=True)
+def close_shapes(cx, cz, reach, lo, hi, ramp, walkable, depth, near_shapes):
+    """The shapes whose footprint comes within ``reach`` of (cx, cz), in their order, copied into ``near_shapes``
+    (five arrays as the world's, of its length); how many."""
+    f_lo, f_hi, f_ramp, f_walkable, f_depth = near_shapes
+    kept = 0
+    for k in range(len(lo)):
+        if math.hypot(cx - _clip(cx, lo[k, 0], hi[k, 0]), cz - _clip(cz, lo[k, 2], hi[k, 2])) < reach:
+            f_lo[kept], f_hi[kept] = lo[k], hi[k]
+            f_ramp[kept], f_walkable[kept], f_depth[kept] = ramp[k], walkable[k], depth[k]
+            kept += 1
+    return kept
+
+
+@njit(cache=True)
+def move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rested_set, near, count, close, allow,
+              lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity, near_shapes):
+    """``CollisionWorld.move`` of body ``i`` by (mx, mz); writes its new feet into ``pos[i]``. The sweep tests only
+    the bodies and shapes it could touch with its centre within ``allow`` cm of its start (:func:`close_bodies`, into
+    ``close``; :func:`close_shapes`, into ``near_shapes``), and again against all of them if its centre went
+    farther: the same result, for a thousand capsules among seventy neighbours each."""
+    cx, feet, cz = pos[i, 0], pos[i, 1], pos[i, 2]
+    still = mx == 0.0 and mz == 0.0
+    if grounded[i] and still and rested_set[i] and rested[i, 0] == cx and rested[i, 1] == feet \
+            and rested[i, 2] == cz:
+        return
+    kept = close_bodies(i, pos, radius, near, count, allow, close)
+    shapes = close_shapes(cx, cz, radius[i] + allow, lo, hi, ramp, walkable, depth, near_shapes)
+    f_lo, f_hi, f_ramp, f_walkable, f_depth = near_shapes
+    f_lo, f_hi, f_ramp, f_walkable, f_depth = f_lo[:shapes], f_hi[:shapes], f_ramp[:shapes], f_walkable[:shapes], \
+        f_depth[:shapes]
+    bounded = len(lo) > 0
+    cx, cz, feet, worst = _sweep(i, mx, mz, pos, radius, height, close, kept, f_lo, f_hi, f_ramp, f_walkable, f_depth,
+                                 step_height, half_x, half_z, bounded)
+    if worst >= allow:  # (it went where a body or shape left out might touch it)
+        near[:count].sort()
+        f_lo, f_hi, f_ramp, f_walkable, f_depth = lo, hi, ramp, walkable, depth
+        cx, cz, feet, worst = _sweep(i, mx, mz, pos, radius, height, near, count, lo, hi, ramp, walkable, depth,
+                                     step_height, half_x, half_z, bounded)
+    ground = ground_height(cx, cz, feet, True, f_lo, f_hi, f_ramp, f_walkable, f_depth, step_height)
     if feet - ground <= step_height and grounded[i]:
         feet, vspeed[i] = ground, 0.0
     else:
@@ -238,14 +299,18 @@ def move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rest
 @njit(cache=True)
 def step_controllers(dt, body, velocity, heading, walk_speed, acceleration, turn_rate, covered, wander, goal,
                      goal_set, desired, walk_to, pos, radius, height, grounded, vspeed, rested, rested_set, cell,
-                     lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity, look_ahead, arrive, slack):
+                     lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity, look_ahead, arrive, slack,
+                     margin):
     """Every controller ``m`` in order: its desired velocity (given, or its wander goal's with avoidance), the
     velocity and heading changed within its limits, the move along its facing swept through the world. A body that
     moves more than ``slack`` cm from where the grid has it (pushed out of a prop through its far side) has the grid
-    made again, so that the bodies after it still find it."""
+    made again, so that the bodies after it still find it. A sweep tests the bodies and shapes it could touch with
+    its centre pushed ``margin`` cm beyond its own move (:func:`move_body`)."""
     cells, starts, items, nx, nz = make_grid(pos, cell, half_x, half_z)
     gridded = pos.copy()
-    near = np.empty(len(pos), np.int64)
+    near, close = np.empty(len(pos), np.int64), np.empty(len(pos), np.int64)
+    near_shapes = (np.empty_like(lo), np.empty_like(hi), np.empty_like(ramp), np.empty_like(walkable),
+                   np.empty_like(depth))
     for m in range(len(body)):
         i = body[m]
         count = neighbours(i, cells, starts, items, nz, nx, near)
@@ -274,8 +339,9 @@ def step_controllers(dt, body, velocity, heading, walk_speed, acceleration, turn
                 fx, fz = 0.0, 0.0
             mx, mz = fx * speed * dt, fz * speed * dt
         bx, bz = pos[i, 0], pos[i, 2]
-        move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rested_set, near, count,
-                  lo, hi, ramp, walkable, depth, step_height, half_x, half_z, gravity)
+        move_body(i, mx, mz, dt, pos, radius, height, grounded, vspeed, rested, rested_set, near, count, close,
+                  math.hypot(mx, mz) + margin, lo, hi, ramp, walkable, depth, step_height, half_x, half_z,
+                  gravity, near_shapes)
         ox, oz = pos[i, 0] - bx, pos[i, 2] - bz
         covered[m] = math.sqrt(ox * ox + oz * oz) / dt if dt > 0 else 0.0
         if math.hypot(pos[i, 0] - gridded[i, 0], pos[i, 2] - gridded[i, 2]) > slack:
