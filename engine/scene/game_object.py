@@ -92,13 +92,14 @@ def _stacked(rows: list, width: int) -> np.ndarray:
 
 
 def world_positions(objects: list) -> np.ndarray:
-    """(N,3) each object's world position, each distinct object asked once (a thousand NPCs greeting or looking at one
-    player ask its place once)."""
-    places: dict[int, np.ndarray] = {}
-    for o in objects:
-        if id(o) not in places:
-            places[id(o)] = o.world_matrix[:3, 3]
-    return np.array([places[id(o)] for o in objects]).reshape(len(objects), 3)
+    """(N,3) each object's world position: one object asked once however often it is listed (a thousand NPCs
+    greeting or looking at one player), and many through :func:`world_matrices` (cached matrices read at once)."""
+    if not objects:
+        return np.zeros((0, 3))
+    first = objects[0]
+    if objects.count(first) == len(objects):
+        return np.tile(first.world_matrix[:3, 3], (len(objects), 1))
+    return world_matrices(objects)[:, :3, 3].copy()
 
 
 class GameObject:
