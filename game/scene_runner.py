@@ -54,7 +54,7 @@ def make_game(args):
 def untextured(view, args) -> None:
     """--no-texture: every character in its materials' colours."""
     if args.no_texture or texture_missing(args):
-        for _, renderer in view.characters:
+        for renderer in view.renderers():
             renderer.use_texture = False
 
 

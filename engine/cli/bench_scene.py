@@ -40,7 +40,7 @@ def scene_frames(scene_file, npcs: int, path: str, frames: int, repeats: int = R
     game = build_scene(scene_file or default_scene(), npcs=npcs, script=parse_script("hold W 3; hold D 1; hold W 30"),
                        path=path)
     view = attach_view(game)
-    renderers = [r for _, r in view.characters] if path == "gpu" else None
+    renderers = view.palette_uploaders() if path == "gpu" else None
     if renderers:
         renderers[0].program.use()  # (their uniforms go to the program they share)
     warm, chunks = int(WARM_UP * 60), []

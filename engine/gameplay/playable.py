@@ -383,9 +383,7 @@ def attach_view(game: Playable, texture=None):
     from engine.rendering.shapes import box, ramp
 
     view = SceneView(game.camera, sky=tuple(game.light["sky"]), light=tuple(game.light["direction"]))
-    for character in game.characters:
-        renderer = view.add_character(character, texture)
-        renderer.tint = game.tints.get(id(character), (1.0, 1.0, 1.0))
+    view.add_characters(game.characters, texture, [game.tints.get(id(c), (1.0, 1.0, 1.0)) for c in game.characters])
     if game.player is not None and game.npcs:
         view.mark(game.player)  # the player among look-alikes: a gold disc under it
     width, depth = game.ground["size"]

@@ -42,24 +42,21 @@ def _buffer_texture(name: int, texture: int = 0) -> int:
     return texture
 
 
-class CrowdRenderer(MeshRenderer):
-    """Draws every member of ``crowd`` (their poses as the crowd's batch left them) in one instanced call.
-    ``mapped``: keep the palettes in a persistently mapped buffer (None: where the driver can)."""
+class InstancedRenderer(MeshRenderer):
+    """Every instance of one bind mesh in one instanced draw: the palettes (per instance as (2, J+1, 12): skinning
+    rows, then normal rows) read from the texture buffer :attr:`palette_texture`, a tint each from another. A
+    subclass says how many instances there are (:meth:`instance_count`) and puts their palettes where the shader
+    reads them (:meth:`upload_palettes`)."""
 
-    def __init__(self, crowd, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64), textures: dict | None = None,
-                 mapped: bool | None = None):
-        self.crowd = crowd
-        data = crowd.data
+    def _setup_instanced(self, data, materials, texture, base_colour, textures, palette_buffer: int,
+                         count: int) -> None:
         joints, weights = data.top_influences(INFLUENCES)
         vertices = np.hstack([data.vertices, joints, weights]).astype(np.float32)
-        materials = crowd.members[0].bind_mesh if crowd.members else None
         self._setup(load_program("mesh_gpu_instanced", "mesh"), vertices, LAYOUT + (INFLUENCES, INFLUENCES),
                     data.indices, texture, base_colour, gl.GL_STATIC_DRAW, materials, textures)
         self.joint_rows = len(data.skeleton) + 1
-        self.storage = crowd_storage(crowd.palette_storage, mapped, crowd.use_palette_storage)
-        self.palette_texture = _buffer_texture(self.storage.name)
-        self._bound = self.storage.name
-        self.tints = np.ones((max(len(crowd.members), 1), 4), np.float32)
+        self.palette_texture = _buffer_texture(palette_buffer)
+        self.tints = np.ones((max(count, 1), 4), np.float32)
         self.tint_buffer = buffer(gl.GL_TEXTURE_BUFFER, self.tints, gl.GL_STREAM_DRAW)
         self.tint_texture = _buffer_texture(self.tint_buffer)
         self.program.use()
@@ -67,13 +64,21 @@ class CrowdRenderer(MeshRenderer):
         gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"palettes"), 1)
         gl.glUniform1i(gl.glGetUniformLocation(self.program.id, b"tints"), 2)
         self.program.stop()
-        check_gl("CrowdRenderer init")
 
     def upload(self, vertices) -> None:  # the members' CPU arrays are not used on this path
         return
 
+    def instance_count(self) -> int:
+        raise NotImplementedError
+
+    def upload_palettes(self) -> None:
+        raise NotImplementedError
+
+    def drawn(self) -> None:
+        """After the draw (a mapped buffer is fenced here)."""
+
     def set_tints(self, tints) -> None:
-        """Each member's colour (N,3), 1 1 1 for none."""
+        """Each instance's colour (N,3), 1 1 1 for none."""
         self._grow_tints(len(tints))
         self.tints[: len(tints), :3] = np.asarray(tints, np.float32)
         update_buffer(gl.GL_TEXTURE_BUFFER, self.tint_buffer, self.tints)
@@ -87,18 +92,8 @@ class CrowdRenderer(MeshRenderer):
         gl.glBufferData(gl.GL_TEXTURE_BUFFER, self.tints.nbytes, self.tints.ctypes.data_as(ctypes.c_void_p),
                         gl.GL_STREAM_DRAW)
 
-    def upload_palettes(self) -> None:
-        """Every member's palette where the shader reads it: nothing to copy when the buffer is mapped, else the
-        crowd's array in one call (the texture re-pointed if the crowd grew into a new buffer)."""
-        if self._bound != self.storage.name:
-            _buffer_texture(self.storage.name, self.palette_texture)
-            self._bound = self.storage.name
-        self._grow_tints(len(self.crowd.members))
-        self.storage.upload()
-        self.uploads += 1
-
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
-        count = len(self.crowd.members)
+        count = self.instance_count()
         if not count:
             return
         p = self.program
@@ -117,9 +112,48 @@ class CrowdRenderer(MeshRenderer):
         gl.glBindVertexArray(self.vao)
         for part in self.parts:
             self.set_part(part)
+            see_through = part.opacity < 1.0 and opacity >= 1.0  # (as MeshRenderer.draw: blended, after the opaque)
+            if see_through:
+                p["opacity"] = float(part.opacity)
+                gl.glEnable(gl.GL_BLEND)
+                gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
             gl.glDrawElementsInstanced(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first),
                                        count)
+            if see_through:
+                gl.glDisable(gl.GL_BLEND)
+                p["opacity"] = float(opacity)
         gl.glBindVertexArray(0)
         p.stop()
+        self.drawn()
+        check_gl(f"{type(self).__name__} draw")
+
+
+class CrowdRenderer(InstancedRenderer):
+    """Draws every member of ``crowd`` (their poses as the crowd's batch left them) in one instanced call.
+    ``mapped``: keep the palettes in a persistently mapped buffer (None: where the driver can)."""
+
+    def __init__(self, crowd, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64), textures: dict | None = None,
+                 mapped: bool | None = None):
+        self.crowd = crowd
+        self.storage = crowd_storage(crowd.palette_storage, mapped, crowd.use_palette_storage)
+        materials = crowd.members[0].bind_mesh if crowd.members else None
+        self._setup_instanced(crowd.data, materials, texture, base_colour, textures, self.storage.name,
+                              len(crowd.members))
+        self._bound = self.storage.name
+        check_gl("CrowdRenderer init")
+
+    def instance_count(self) -> int:
+        return len(self.crowd.members)
+
+    def upload_palettes(self) -> None:
+        """Every member's palette where the shader reads it: nothing to copy when the buffer is mapped, else the
+        crowd's array in one call (the texture re-pointed if the crowd grew into a new buffer)."""
+        if self._bound != self.storage.name:
+            _buffer_texture(self.storage.name, self.palette_texture)
+            self._bound = self.storage.name
+        self._grow_tints(len(self.crowd.members))
+        self.storage.upload()
+        self.uploads += 1
+
+    def drawn(self) -> None:
         self.storage.fence()  # the crowd's next pose waits for this draw
-        check_gl("CrowdRenderer draw")

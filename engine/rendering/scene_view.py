@@ -17,8 +17,10 @@ from engine.rendering.gl_utils import attribute, buffer, check_gl, load_program,
 from engine.rendering.line_renderer import LineRenderer, grid
 from engine.rendering.mesh_renderer import MeshRenderer
 from engine.rendering.shapes import disc_fan
+from engine.scene.game_object import world_positions
 
 SKY = (0.55, 0.62, 0.70)
+GROUP_FROM = 2  # characters of one data on the gpu path from which they are drawn as one instanced group
 LIGHT = (0.4, 0.9, 0.6)  # towards the light
 
 
@@ -67,6 +69,7 @@ class SceneView:
         self.camera = camera or OrbitCamera()
         self.sky, self.light = tuple(sky), tuple(light)
         self.characters: list[tuple[object, MeshRenderer]] = []
+        self.groups: list = []  # CharacterGroupRenderers: characters of one data drawn in one instanced call
         self.crowds: list[tuple[object, MeshRenderer]] = []
         self.props: list[MeshRenderer] = []
         self.moving: list[tuple] = []  # (renderer, vertices about its origin, owner) of the props that move
@@ -94,6 +97,37 @@ class SceneView:
         character.mesh_listeners.append(renderer.upload)
         self.characters.append((character, renderer))
         return renderer
+
+    def add_characters(self, characters: list, texture: Path | None = None, tints: list | None = None,
+                       group_from: int = GROUP_FROM) -> None:
+        """Draw ``characters`` (each with its ``tints`` colour): those on the gpu path that share a bind data, skinned
+        linearly with no morph targets, ``group_from`` or more of them, in one instanced call
+        (:class:`~engine.rendering.group_renderer.CharacterGroupRenderer`); each other with a renderer of its own."""
+        from engine.rendering.group_renderer import CharacterGroupRenderer, groupable
+        tints = list(tints) if tints is not None else [(1.0, 1.0, 1.0)] * len(characters)
+        by_data: dict[int, list[int]] = {}
+        for k, character in enumerate(characters):
+            if groupable(character):
+                by_data.setdefault(id(character.data), []).append(k)
+        grouped = set()
+        for rows in by_data.values():
+            if len(rows) >= group_from:
+                group = CharacterGroupRenderer([characters[k] for k in rows], texture, textures=self._textures)
+                group.set_tints([tints[k] for k in rows])
+                self.groups.append(group)
+                grouped.update(rows)
+        for k, character in enumerate(characters):
+            if k not in grouped:
+                self.add_character(character, texture).tint = tuple(tints[k])
+
+    def renderers(self) -> list[MeshRenderer]:
+        """Every character's renderer (a group's once), then the crowds'."""
+        return [r for _, r in self.characters] + self.groups + [r for _, r in self.crowds]
+
+    def palette_uploaders(self) -> list:
+        """The renderers that send palettes each frame (the gpu path's: each character's own, and the groups)."""
+        from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+        return [r for _, r in self.characters if isinstance(r, GpuMeshRenderer)] + self.groups
 
     def skin_into(self, skin_system) -> None:
         """Let ``skin_system`` (a scene's :class:`~engine.skinning.skin_system.SkinSystem`) skin its batches straight
@@ -124,7 +158,9 @@ class SceneView:
             renderer.release()
             if renderer.upload in character.mesh_listeners:
                 character.mesh_listeners.remove(renderer.upload)
-        self.characters = []
+        for group in self.groups:
+            group.release()
+        self.characters, self.groups = [], []
 
     def add_crowd(self, crowd, texture: Path | None = None) -> MeshRenderer:
         """Draw every member of ``crowd`` (a :class:`~engine.skinning.crowd.Crowd`) in one call: instanced from the
@@ -192,12 +228,13 @@ class SceneView:
             character, marker, radius = self.marked
             marker.set(np.array([character.world_position]), radius)
             marker.draw(vp)
-        if self.characters or self.crowds:
+        if self.characters or self.groups or self.crowds:
             centres = [np.array([c.world_position for c, _ in self.characters]).reshape(-1, 3)]
+            centres += [world_positions(group.characters) for group in self.groups]
             centres += [crowd.world_positions() for crowd, _ in self.crowds]
             self.shadows.set(np.concatenate(centres), self.shadow_radius)
             self.shadows.draw(vp)
-        for _, renderer in self.characters + self.crowds:
+        for renderer in self.renderers():
             renderer.draw(vp, cam.eye, self.light)
         for storage in self.storages:  # (the next skinning into them waits for these draws)
             storage.fence()

@@ -14,6 +14,7 @@ import numpy as np
 
 from engine.scene import component as components
 from engine.scene.system import System
+from engine.skinning import skinned_game_object
 from engine.skinning.kernels import crowd_skin
 from engine.skinning.skinned_game_object import SkinnedGameObject
 
@@ -37,6 +38,7 @@ class SkinGroup:
             storage.adopt(characters)
         self.palettes = np.zeros((len(characters), 2, joints + 1, 12), np.float32)
         self.active = np.zeros(len(characters), np.bool_)
+        self._linear: tuple[int, list[int]] = (-1, [])  # (SETTINGS when listed, the rows on the palette path, linear)
 
     def release(self) -> None:
         for character in self.characters:
@@ -48,10 +50,14 @@ class SkinGroup:
     def skin(self) -> None:
         if self.storage is not None:  # (the GPU may still be drawing the last frame's vertices: before any write,
             self.storage.wait()       # this batch's or a character's own, that skins itself in its draw)
+        if self._linear[0] != skinned_game_object.SETTINGS[0]:  # (a path or method was set since they were listed)
+            self._linear = (skinned_game_object.SETTINGS[0], [
+                k for k, c in enumerate(self.characters) if c.skinning_path == "palette" and c.skinning_method == "linear"])
         poses, rows = [], []
-        for k, character in enumerate(self.characters):
-            ready = character.skinning_path == "palette" and character.skinning_method == "linear" and \
-                not character.lab_functions and not character.batch_skinned and not character.morphing
+        self.active[:] = False
+        for k in self._linear[1]:
+            character = self.characters[k]
+            ready = not character.lab_functions and not character.batch_skinned and not character.morphing
             self.active[k] = ready
             if ready:
                 poses.append(character.computed_pose())

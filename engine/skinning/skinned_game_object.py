@@ -76,12 +76,16 @@ def _pose_property(field: str, base: property) -> property:
     return property(get, set_)
 
 
+SETTINGS = [0]  # counts every change of any character's skinning path or method (a batch's lists are made again)
+
+
 def _crowd_watched(name: str, doc: str) -> property:
-    """A character's setting its crowd's batch relies on: setting it tells the crowd."""
+    """A character's setting its crowd's batch relies on: setting it tells the crowd (and :data:`SETTINGS`)."""
     own = "_" + name
 
     def set_(self, value: str) -> None:
         setattr(self, own, value)
+        SETTINGS[0] += 1
         self._tell_crowd()
 
     return property(attrgetter(own), set_, doc=doc)
@@ -481,6 +485,14 @@ class SkinnedGameObject(GameObject):
         start = time.perf_counter()
         stats, method, path = self.stats, self.skinning_method, self.skinning_path
         stats["joint_visits"] = 0
+        if path == "gpu" and method == "linear":  # (the shader skins: the pose is all there is to make)
+            self.computed_pose()
+            for child in self._extras_list():
+                child.draw()
+            stats["skin_ms"] = (time.perf_counter() - start) * 1000.0
+            if self.components:
+                self.draw_components()
+            return
         pose = self.computed_pose()
         if method not in SKINNING_METHODS:
             raise ValueError(f"unknown skinning method {method!r}; expected one of {SKINNING_METHODS}")
