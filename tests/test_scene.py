@@ -107,8 +107,9 @@ def fresh_world(o: GameObject) -> np.ndarray:
 @settings(max_examples=25, deadline=None)
 def test_a_placer_caches_what_each_object_would_compute(seed):
     """Characters under one parent placed at once: each one's cached matrices are its own, also where one's scale
-    was set anew (it keeps no cache that step) or one moved under another parent."""
-    from engine.scene.game_object import Placer, world_matrices
+    was set anew (it keeps no cache that step) or one moved under another parent; world_matrices reads the Placer's
+    matrices while nothing moved, and each object's own once one of them or their parent moved."""
+    from engine.scene.game_object import MOVES, PLACE_FROM, Placer, world_matrices
     rng = np.random.default_rng(seed)
     scene = GameObject("scene", position=rng.normal(0, 50, 3), rotation=euler_to_quat(rng.uniform(-90, 90, 3)))
     objects = [scene.add_child(GameObject(f"c{k}", scale=rng.uniform(0.5, 2.0, 3))) for k in range(int(rng.integers(1, 17)))]
@@ -129,3 +130,9 @@ def test_a_placer_caches_what_each_object_would_compute(seed):
             np.testing.assert_allclose(o.world_matrix, fresh_world(o), atol=1e-9)
             np.testing.assert_allclose(o.children[0].world_matrix, fresh_world(o.children[0]), atol=1e-9)
         np.testing.assert_allclose(world_matrices(objects), [fresh_world(o) for o in objects], atol=1e-9)
+        whole = len(objects) >= PLACE_FROM and step < 2  # (every one placed under the one parent: its matrices hold)
+        assert (placer.generation == MOVES[0]) == whole
+        mover = objects[int(rng.integers(len(objects)))] if step % 2 else scene  # one moved, or all with their parent
+        mover.position = mover.position + rng.normal(0, 20, 3)
+        assert placer.generation != MOVES[0]  # (read anew, not from the Placer)
+        np.testing.assert_allclose(world_matrices(list(objects)), [fresh_world(o) for o in objects], atol=1e-9)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Iterator
 from typing import TypeVar
 
@@ -22,6 +23,9 @@ def world_matrices(objects: list) -> np.ndarray:
     """(N,4,4) each object's :attr:`~GameObject.world_matrix`: those not cached composed in one numpy call, each
     under its parent's world matrix (each distinct parent asked once) in one more, and cached, as their own
     ``world_matrix`` would cache them."""
+    for placer in PLACERS:  # (the objects a Placer has just placed, unmoved since: its matrices as they stand)
+        if placer.generation == MOVES[0] and (objects is placer.objects or objects == placer.objects):
+            return placer.world.copy()
     stale = [o for o in objects if o._world is None]
     if stale:
         local = compose(_stacked([o._position for o in stale], 3), _stacked([o._rotation for o in stale], 4),
@@ -49,6 +53,8 @@ def world_matrices(objects: list) -> np.ndarray:
 
 
 PLACE_FROM = 8  # objects from which a Placer composes their matrices at once (fewer: each when it is asked)
+MOVES = [0]  # counts every world matrix dropped anywhere (a Placer's matrices hold while it has not moved)
+PLACERS: weakref.WeakSet = weakref.WeakSet()  # the live Placers, whose objects world_matrices may read at once
 
 
 class Placer:
@@ -61,6 +67,9 @@ class Placer:
     def __init__(self, objects: list):
         self.objects = objects
         self._ids = {id(o) for o in objects}
+        self.world = np.zeros((len(objects), 4, 4))  # the objects' world matrices, as last placed
+        self.generation = -1  # MOVES when they were placed (all of them), -1 when some keep none
+        PLACERS.add(self)
         self._scales: list | None = None  # each object's scale array as last gathered, and (N,3) of them
         self._scale_rows = np.zeros((0, 3))
 
@@ -76,6 +85,7 @@ class Placer:
             local = compose(positions, rotations, self._scale_rows)
             world = parent.world_matrix @ local
         scales = self._scales
+        every = world is not None
         for k, o in enumerate(objects):
             o._position, o._rotation = positions[k], rotations[k]
             o._invalidate()
@@ -83,7 +93,13 @@ class Placer:
                 if o._scale is scales[k]:
                     o._local, o._world = local[k], world[k]
                 else:  # (its scale was set anew: gathered again next step)
-                    self._scales = None
+                    self._scales, every = None, False
+            else:
+                every = False
+        if every:
+            self.world, self.generation = world, MOVES[0]
+        else:
+            self.generation = -1
 
 
 def _stacked(rows: list, width: int) -> np.ndarray:
@@ -194,6 +210,7 @@ class GameObject:
         if self._world is None and all(c._world is None for c in self.children):
             return
         self._world = None
+        MOVES[0] += 1
         for child in self.children:
             child._invalidate_world()
 

@@ -39,7 +39,7 @@ from engine.formats.morph_targets import MorphTargets
 from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.component import run_update
-from engine.scene.game_object import GameObject, SceneGraphError
+from engine.scene.game_object import MOVES, GameObject, SceneGraphError
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
@@ -363,6 +363,7 @@ class SkinnedGameObject(GameObject):
             self._root_moved = True
             self._tell_crowd()
             self._world = None
+            MOVES[0] += 1
             for child in self._extras_list():
                 child._invalidate_world()
             self._invalidate_attachments()
