@@ -132,8 +132,8 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
 
 
 def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():
-    """Thirty NPCs among props, ten of them set down in a heap and five inside a box: they push each other and are
-    pushed out. Each sweep tests only the capsules and props it could touch (within ``close_margin`` of its move),
+    """Thirty NPCs among props, ten of them set down in a heap and five inside a box, one thrown up: they push each
+    other and are pushed out. Each sweep tests only the capsules and props it could touch (within ``close_margin`` of its move),
     and is made again with all of them when it is pushed farther: the same steps as the reference, and as a batch
     that always makes them again."""
     from engine.gameplay.movement import MovementSystem
@@ -151,6 +151,9 @@ def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():
             if step == 40:
                 for k in range(10, 15):
                     game.npcs[k].position = (120.0 + 5.0 * (k - 10), 0.0, 10.0)
+            if step == 55:  # a body's state set from outside (a jump): the batch reads it, not its own copy
+                body = game.npcs[20].get_component(WanderingController).body
+                body.vertical_speed, body.grounded = 300.0, False
             game.scene.update(1 / 60)
         if step % 40 == 39:
             assert_same(a, b, step)

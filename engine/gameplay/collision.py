@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from operator import attrgetter
 
 import numpy as np
 
@@ -65,16 +66,33 @@ class Shape:
                 "max": [round(float(v), 3) for v in self.hi]}
 
 
-@dataclass
+BODY_CHANGES = [0]  # counts every change of any body's state (a system's copy of the states holds while it does not)
+
+
+def _counted(name: str, doc: str) -> property:
+    """A body's state: setting it counts in :data:`BODY_CHANGES`."""
+    own = "_" + name
+
+    def set_(self, value) -> None:
+        setattr(self, own, value)
+        BODY_CHANGES[0] += 1
+
+    return property(attrgetter(own), set_, doc=doc)
+
+
 class Body:
     """A character's capsule: ``radius`` and ``height`` in cm, standing on its owner's position (the feet)."""
 
-    owner: object
-    radius: float
-    height: float
-    vertical_speed: float = 0.0
-    grounded: bool = True
-    _rested: np.ndarray | None = None  # where it last stood still (a still body is not swept again)
+    vertical_speed = _counted("vertical_speed", "cm/s, up (falling: below zero).")
+    grounded = _counted("grounded", "Whether it stands on the ground.")
+    _rested = _counted("rested_at", "Where it last stood still (a still body is not swept again), or None.")
+
+    def __init__(self, owner, radius: float, height: float, vertical_speed: float = 0.0, grounded: bool = True):
+        self.owner, self.radius, self.height = owner, radius, height
+        self.vertical_speed, self.grounded, self._rested = vertical_speed, grounded, None
+
+    def __repr__(self) -> str:
+        return f"Body({getattr(self.owner, 'name', self.owner)!r}, radius={self.radius}, height={self.height})"
 
     @property
     def position(self) -> np.ndarray:

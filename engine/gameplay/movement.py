@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.gameplay.collision import CollisionWorld
+from engine.gameplay.collision import BODY_CHANGES, CollisionWorld
 from engine.gameplay.controller import CharacterController, clip_speeds
 from engine.gameplay.movement_kernels import step_controllers
 from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
-from engine.scene.game_object import Placer, world_positions
+from engine.scene.game_object import MOVES, Placer, world_positions
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
@@ -40,6 +40,7 @@ class MovementSystem(System):
         self.world = world
         self.rows = Rows(row_spec(WanderingController))
         self.close_margin = CLOSE_MARGIN  # (a test sets it to nothing: every sweep then made again with everything)
+        self._forget()
 
     def claims(self, component) -> bool:
         return type(component) in (CharacterController, WanderingController) and component.world is self.world
@@ -58,6 +59,7 @@ class MovementSystem(System):
         self.placer = Placer([controller.owner for controller in members])
         self.wander = np.array([isinstance(c, WanderingController) for c in members], bool)
         self._bodies_known = -1
+        self._forget()
 
     def _know_bodies(self) -> None:
         """Each member's body's index in the world, and the bodies' sizes (again when bodies came or went)."""
@@ -68,6 +70,33 @@ class MovementSystem(System):
         self.height = np.array([b.height for b in bodies], float)
         self.cell = max(LOOK_AHEAD, 2.0 * float(self.radius.max(initial=0.0))) + GRID_MARGIN
         self._bodies_known = len(bodies)
+        self._forget()
+
+    def _forget(self) -> None:
+        """No positions or body states kept from a step (the bodies or members changed)."""
+        self._placed: np.ndarray | None = None
+        self._kept_states: tuple = (None, -1)
+
+    def _positions(self, bodies: list) -> np.ndarray:
+        """(B,3) every body's owner's position: as this system placed them last step if nothing moved since and
+        every body is a member's (no pass over the owners), else read from each."""
+        if self._placed is not None and self.placer.generation == MOVES[0] and len(self.body) == len(bodies):
+            pos = np.empty((len(bodies), 3))
+            pos[self.body] = self._placed
+            return pos
+        return np.array([b.owner._position for b in bodies], float).reshape(-1, 3)
+
+    def _states(self, bodies: list) -> tuple[np.ndarray, ...]:
+        """Every body's grounded, vertical speed, whether it rested and where: this system's own arrays of last step
+        if no body's state was set since (:data:`~engine.gameplay.collision.BODY_CHANGES`), else read from each."""
+        kept, at = self._kept_states
+        if kept is not None and at == BODY_CHANGES[0] and len(kept[0]) == len(bodies):
+            return kept
+        grounded = np.array([b.grounded for b in bodies], bool)
+        vspeed = np.array([b.vertical_speed for b in bodies], float)
+        rested_set = np.array([b._rested is not None for b in bodies], bool)
+        rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
+        return grounded, vspeed, rested_set, rested
 
     def step_each(self, members: list, dt: float) -> None:
         for controller in members:
@@ -82,7 +111,7 @@ class MovementSystem(System):
         if self._bodies_known != len(self.world.bodies):
             self._know_bodies()
         bodies = self.world.bodies
-        pos = np.array([b.owner._position for b in bodies], float).reshape(-1, 3)
+        pos = self._positions(bodies)
         self._think(dt, pos[self.body])
         rows, count = self.rows, len(members)
         desired, walk_to = np.zeros((count, 3)), np.zeros(count, bool)
@@ -90,10 +119,7 @@ class MovementSystem(System):
             controller = members[m]
             desired[m] = controller.desired_velocity()
             walk_to[m] = controller.walking_to()
-        grounded = np.array([b.grounded for b in bodies], bool)
-        vspeed = np.array([b.vertical_speed for b in bodies], float)
-        rested_set = np.array([b._rested is not None for b in bodies], bool)
-        rested = np.array([b._rested if b._rested is not None else (0.0, 0.0, 0.0) for b in bodies], float)
+        grounded, vspeed, rested_set, rested = self._states(bodies)
         before = grounded.copy(), vspeed.copy(), rested_set.copy(), rested.copy()
         world = self.world
         lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
@@ -113,8 +139,11 @@ class MovementSystem(System):
             body = bodies[k]
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
+        self._kept_states = (grounded, vspeed, rested_set, rested), BODY_CHANGES[0]
         speeds = clip_speeds(rows.covered_speed)
-        self.placer.place(pos[self.body], turned)  # (rows of this step's own)
+        placed = pos[self.body]
+        self.placer.place(placed, turned)  # (rows of this step's own)
+        self._placed = placed
         for controller, speed in zip(members, speeds, strict=True):
             animator = controller.animator
             if animator is not None:
