@@ -54,10 +54,15 @@ def twin_scenes(text: str, script: str):
 
 
 def assert_same(a, b, step: int) -> None:
+    from engine.animation.foot_ik import FootIK
     for x, y in zip(a.characters, b.characters, strict=True):
         np.testing.assert_allclose(x.world_position, y.world_position, rtol=0, atol=CM, err_msg=f"step {step}")
         np.testing.assert_allclose(x.computed_pose().world[:, :3, 3], y.computed_pose().world[:, :3, 3], rtol=0,
                                    atol=CM, err_msg=f"{x.name}'s joints, step {step}")
+        p, q = x.get_component(FootIK), y.get_component(FootIK)  # (what the feet did: the log's fields)
+        for name in ("ground_under", "hips_drop", "tilt"):
+            np.testing.assert_allclose(getattr(p, name), getattr(q, name), rtol=0, atol=CM,
+                                       err_msg=f"{x.name}'s {name}, step {step}")
 
 
 props = st.lists(st.tuples(st.sampled_from(["box", "step", "ramp"]), st.floats(-700, 700), st.floats(-700, 700),
@@ -151,6 +156,8 @@ def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():
             if step == 40:
                 for k in range(10, 15):
                     game.npcs[k].position = (120.0 + 5.0 * (k - 10), 0.0, 10.0)
+            if step == 72:  # set on top of the step: level feet over raised ground (ground_under is its top)
+                game.npcs[25].position = (-100.0, 20.0, 60.0)
             if step == 55:  # a body's state set from outside (a jump): the batch reads it, not its own copy
                 body = game.npcs[20].get_component(WanderingController).body
                 body.vertical_speed, body.grounded = 300.0, False

@@ -48,17 +48,86 @@ def normals_around(heights: np.ndarray) -> np.ndarray:
     return ground_normals(around[0], around[1])
 
 
+SETTINGS = [0]  # counts every change of any FootIK's legs or tolerance (a system groups its feet again)
+
+
 class FootIK(Component):
     """``ground(x, z, feet)`` gives the height of the ground (world cm) at (x, z) for a character whose feet are at
     ``feet``; ``legs`` are (hip, knee, ankle) joint indices, one chain a leg. Added after the Animator."""
 
     def __init__(self, ground: Callable[[float, float, float], float], legs: list[tuple[int, int, int]],
                  tolerance: float = 0.01, max_tilt: float = 30.0):
-        self.ground, self.legs, self.tolerance = ground, [tuple(int(j) for j in leg) for leg in legs], tolerance
+        self.ground, self.legs, self.tolerance = ground, legs, tolerance
         self.max_tilt = max_tilt      # degrees: the most a foot is turned to the ground (the ankle's range)
-        self.hips_drop = 0.0          # cm the hips were lowered this frame
-        self.ground_under: list[float] = [0.0] * len(self.legs)  # the ground's height under each ankle
-        self.tilt: list[float] = [0.0] * len(self.legs)  # degrees each foot was turned to the ground this frame
+        self._shared: tuple | None = None  # (the foot system's LevelFeet, this foot's row) while it steps this foot
+        self._hips_drop = 0.0
+        self._ground_under: list[float] = [0.0] * len(self.legs)
+        self._tilt: list[float] = [0.0] * len(self.legs)
+
+    # what a frame did: a foot the foot system found level (its pose the Animator's) keeps them in the system's arrays
+    def _level(self) -> int:
+        """This foot's row in the foot system's arrays if the system found it level this step, else -1."""
+        shared = self._shared
+        return shared[1] if shared is not None and shared[0].level[shared[1]] else -1
+
+    def _own(self) -> None:
+        """What the foot system holds for this foot, into its own fields (before one of them is set)."""
+        k = self._level()
+        if k >= 0:
+            level = self._shared[0]
+            self._ground_under, self._hips_drop, self._tilt = level.ground[k].tolist(), 0.0, [0.0] * len(self._legs)
+            level.level[k] = False
+
+    @property
+    def hips_drop(self) -> float:
+        """cm the hips were lowered this frame."""
+        return 0.0 if self._level() >= 0 else self._hips_drop
+
+    @hips_drop.setter
+    def hips_drop(self, value: float) -> None:
+        self._own()
+        self._hips_drop = value
+
+    @property
+    def ground_under(self) -> list[float]:
+        """The ground's height under each ankle."""
+        k = self._level()
+        return self._shared[0].ground[k].tolist() if k >= 0 else self._ground_under
+
+    @ground_under.setter
+    def ground_under(self, value: list[float]) -> None:
+        self._own()
+        self._ground_under = value
+
+    @property
+    def tilt(self) -> list[float]:
+        """Degrees each foot was turned to the ground this frame (set anew, not changed in place)."""
+        return [0.0] * len(self._legs) if self._level() >= 0 else self._tilt
+
+    @tilt.setter
+    def tilt(self, value: list[float]) -> None:
+        self._own()
+        self._tilt = value
+
+    @property
+    def legs(self) -> tuple[tuple[int, int, int], ...]:
+        """(hip, knee, ankle) joint indices, one chain a leg (set anew, not changed in place)."""
+        return self._legs
+
+    @legs.setter
+    def legs(self, legs) -> None:
+        self._legs = tuple(tuple(int(j) for j in leg) for leg in legs)
+        SETTINGS[0] += 1
+
+    @property
+    def tolerance(self) -> float:
+        """cm an ankle may be off its target before its leg is solved."""
+        return self._tolerance
+
+    @tolerance.setter
+    def tolerance(self, tolerance: float) -> None:
+        self._tolerance = float(tolerance)
+        SETTINGS[0] += 1
 
     def ground_normal(self, x: float, z: float, feet: float) -> np.ndarray:
         """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side (:func:`ground_normals`)."""
@@ -137,4 +206,4 @@ class FootIK(Component):
             ground_turn(pose.world, pose.parents, root, ankle, np.ascontiguousarray(normal, float), angle,
                         pose.rotations[ankle])
             pose.dirty = True
-            self.tilt[k] = angle
+            self._tilt[k] = angle  # (place has made them its own)

@@ -12,10 +12,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.animation import foot_ik
 from engine.animation.foot_ik import LEVEL, FootIK, normals_around, slope_points
 from engine.gameplay.collision import CollisionWorld
 from engine.scene.game_object import world_matrices
 from engine.scene.system import System
+
+
+class LevelFeet:
+    """A rig's feet as the system found them this step: the ground under each ankle (N,L) and whether each stood
+    level (its pose the Animator's, nothing placed). A level foot's ``ground_under``, ``hips_drop`` and ``tilt``
+    are read from here (no pass over a thousand feet to write them)."""
+
+    def __init__(self, count: int, legs: int):
+        self.ground = np.zeros((count, legs))
+        self.level = np.zeros(count, bool)
 
 
 class FootSystem(System):
@@ -26,7 +37,7 @@ class FootSystem(System):
         super().__init__()
         self.world = world
         self._rigs: list[tuple[list[int], list[int], np.ndarray]] = []
-        self._asked: list = []
+        self._asked = -1
 
     def claims(self, component) -> bool:
         ground = getattr(component, "ground", None)
@@ -34,43 +45,55 @@ class FootSystem(System):
             getattr(ground, "__func__", None) is CollisionWorld.ground_height
 
     def adopt(self, members: list) -> None:
+        for foot in self.members:  # (what the system held for each, theirs again)
+            foot._own()
+            foot._shared = None
         super().adopt(members)
         self._rigs, self._asked = self._by_legs(members), self._key(members)
 
     @staticmethod
-    def _key(members: list) -> list:
-        return [(foot.legs, foot.tolerance) for foot in members]
+    def _key(members: list) -> int:
+        """What the grouping depends on: every foot's legs and tolerance, as counted by their setters."""
+        return foot_ik.SETTINGS[0]
 
     @staticmethod
-    def _by_legs(members: list) -> list[tuple[list[int], list[int], np.ndarray]]:
-        """The members of each rig's legs, looked at together: (their rows, the ankles, their tolerances)."""
+    def _by_legs(members: list) -> list[tuple]:
+        """The members of each rig's legs, looked at together: (their rows, the ankles, their tolerances, their
+        LevelFeet, the feet and their owners)."""
         by_legs: dict[tuple, list[int]] = {}
         for m, foot in enumerate(members):
+            foot._own()
             by_legs.setdefault(tuple(a for _, _, a in foot.legs), []).append(m)
-        return [(rows, list(ankles), np.array([members[m].tolerance for m in rows]))
-                for ankles, rows in by_legs.items()]
+        rigs = []
+        for ankles, rows in by_legs.items():
+            level, feet = LevelFeet(len(rows), len(ankles)), [members[m] for m in rows]
+            for k, foot in enumerate(feet):
+                foot._shared = (level, k)
+            rigs.append((rows, list(ankles), np.array([foot.tolerance for foot in feet]), level, feet,
+                         [foot.owner for foot in feet]))
+        return rigs
 
     def step_batch(self, members: list, dt: float) -> None:
-        if len(members) != len(self.members):  # (some are disabled: grouped for this step)
-            rigs = self._by_legs(members)
+        if len(members) != len(self.members):  # (some are disabled: grouped for this step, and again after)
+            rigs, self._asked = self._by_legs(members), -1
         else:  # (as the scene's structure last grouped them, unless a leg or a tolerance was set since)
             key = self._key(members)
             if key != self._asked:
                 self._rigs, self._asked = self._by_legs(members), key
             rigs = self._rigs
-        for rows, legs, tolerance in rigs:
-            self._step_rig(members, rows, legs, tolerance, dt)
+        for rig in rigs:
+            self._step_rig(*rig)
 
-    def _step_rig(self, members: list, rows: list[int], legs: list[int], tolerance: np.ndarray, dt: float) -> None:
-        feet = [members[m] for m in rows]
-        poses = [foot.owner.computed_pose() for foot in feet]
+    def _step_rig(self, rows: list[int], legs: list[int], tolerance: np.ndarray, level: LevelFeet, feet: list,
+                  owners: list) -> None:
+        poses = [owner.computed_pose() for owner in owners]
         batch = poses[0].batch
         if batch is not None and all(pose.batch is batch for pose in poses):  # (the animation's rows: one index)
             at = np.array([pose.batch_row for pose in poses], np.int64)
             ankles = batch.world[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
         else:  # (every joint's matrix copied at once, then the ankles picked: 4x quicker than each one's ankles)
             ankles = np.array([pose.world for pose in poses])[:, legs][:, :, :3, 3]
-        floors = world_matrices([foot.owner for foot in feet])[:, 1, 3]  # (cached: read, not composed)
+        floors = world_matrices(owners)[:, 1, 3]  # (cached: read, not composed)
         floor = np.repeat(floors, len(legs))
         flat = ankles.reshape(-1, 3)
         ground = self.world.ground_heights(flat[:, 0], flat[:, 2], floor).reshape(len(feet), len(legs))
@@ -78,12 +101,9 @@ class FootSystem(System):
         normals = self._normals(flat, floor).reshape(len(feet), len(legs), 3)
         moving = (np.abs(change) >= tolerance[:, None]).any(axis=1) if len(legs) else np.zeros(len(feet), bool)
         moving |= (1.0 - normals[:, :, 1] > LEVEL).any(axis=1)
-        for k, foot in enumerate(feet):
-            if moving[k]:  # (what its own update does, with the ground this step asked for all at once)
-                foot.place(ankles[k], ground[k], normals[k], float(floors[k]))
-            else:  # as its own update leaves it: the Animator's pose, the ground noted
-                foot.ground_under = ground[k].tolist()
-                foot.hips_drop, foot.tilt = 0.0, [0.0] * len(legs)
+        level.ground[:], level.level[:] = ground, ~moving  # (the level ones as their own update leaves them: the
+        for k in np.flatnonzero(moving).tolist():       # Animator's pose, the ground noted, read from here)
+            feet[k].place(ankles[k], ground[k], normals[k], float(floors[k]))  # (what its own update does)
 
     def _normals(self, points: np.ndarray, floor: np.ndarray) -> np.ndarray:
         """(N,3) the ground's normal under each point, as :meth:`FootIK.update` finds it (an edge is no slope)."""
