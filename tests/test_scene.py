@@ -109,7 +109,7 @@ def test_a_placer_caches_what_each_object_would_compute(seed):
     """Characters under one parent placed at once: each one's cached matrices are its own, also where one's scale
     was set anew (it keeps no cache that step) or one moved under another parent; world_matrices reads the Placer's
     matrices while nothing moved, and each object's own once one of them or their parent moved."""
-    from engine.scene.game_object import MOVES, PLACE_FROM, Placer, world_matrices
+    from engine.scene.game_object import MOVES, PLACE_FROM, PlacedRows, Placer, world_matrices
     rng = np.random.default_rng(seed)
     scene = GameObject("scene", position=rng.normal(0, 50, 3), rotation=euler_to_quat(rng.uniform(-90, 90, 3)))
     objects = [scene.add_child(GameObject(f"c{k}", scale=rng.uniform(0.5, 2.0, 3))) for k in range(int(rng.integers(1, 17)))]
@@ -132,7 +132,11 @@ def test_a_placer_caches_what_each_object_would_compute(seed):
         np.testing.assert_allclose(world_matrices(objects), [fresh_world(o) for o in objects], atol=1e-9)
         whole = len(objects) >= PLACE_FROM and step < 2  # (every one placed under the one parent: its matrices hold)
         assert (placer.generation == MOVES[0]) == whole
+        some = PlacedRows(objects[::-2] + objects[:1])  # (some of them, in another order, one twice)
+        np.testing.assert_allclose(some.world_positions(), [fresh_world(o)[:3, 3] for o in some.objects], atol=1e-9)
+        assert (some.placer is placer) == whole
         mover = objects[int(rng.integers(len(objects)))] if step % 2 else scene  # one moved, or all with their parent
         mover.position = mover.position + rng.normal(0, 20, 3)
         assert placer.generation != MOVES[0]  # (read anew, not from the Placer)
         np.testing.assert_allclose(world_matrices(list(objects)), [fresh_world(o) for o in objects], atol=1e-9)
+        np.testing.assert_allclose(some.world_positions(), [fresh_world(o)[:3, 3] for o in some.objects], atol=1e-9)

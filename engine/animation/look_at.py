@@ -15,6 +15,7 @@ import numpy as np
 from engine.animation.ik import orthonormal
 from engine.animation.look_kernels import look_turn
 from engine.scene.component import Component
+from engine.scene.rows import RowComponent, RowField
 
 
 class Nearby:
@@ -31,17 +32,33 @@ class Nearby:
         return self.point() if self.in_range() else None
 
 
-class LookAt(Component):
+TARGETS = [0]  # counts every target set on any LookAt (a system lists its lookers again)
+
+
+class LookAt(RowComponent, Component):
     """Turns ``joints`` (names, neck first, head last) toward ``target()`` (world cm, or None: look ahead)."""
+
+    weight = RowField()  # how far it is turned to its target now (0 to 1), kept in the look system's rows
 
     def __init__(self, target: Callable[[], np.ndarray | None], joints: tuple[str, ...] = ("Neck", "Head"),
                  shares: tuple[float, ...] = (0.4, 1.0), yaw_limit: float = 70.0, pitch_limit: float = 35.0,
                  ease: float = 0.25):
+        self._own_rows()
         self.target, self.names, self.shares = target, joints, shares
         self.yaw_limit, self.pitch_limit, self.ease = yaw_limit, pitch_limit, ease
         self.weight = 0.0
         self.joints: list[int] | None = None
         self.looking = np.zeros(3)  # the head's look direction after this update (world)
+
+    @property
+    def target(self) -> Callable[[], np.ndarray | None]:
+        """What it looks at: a callable giving a world point (cm), or None (look ahead)."""
+        return self._target
+
+    @target.setter
+    def target(self, target: Callable[[], np.ndarray | None]) -> None:
+        self._target = target
+        TARGETS[0] += 1
 
     def _joints(self) -> list[int]:
         if self.joints is None:

@@ -10,46 +10,55 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.animation.look_at import LookAt, Nearby
-from engine.scene.game_object import world_positions
+from engine.animation.look_at import TARGETS, LookAt, Nearby
+from engine.scene.game_object import PlacedRows
+from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
 
 class LookSystem(System):
     kind = LookAt
     name = "look at"
-    _nearby: tuple = ([], [])
-    _targets: list = []
+    _listed: tuple | None = None  # (TARGETS when listed, rows with a Nearby target, their lookers, whoms, ranges)
+
+    def __init__(self):
+        super().__init__()
+        self.rows = Rows(row_spec(LookAt))
 
     def claims(self, component) -> bool:
         return type(component) is LookAt
 
     def adopt(self, members: list) -> None:
+        for old in self.members:
+            if not any(old is m for m in members):
+                old.move_home()
+        rows = Rows(row_spec(LookAt), capacity=len(members))
+        for look in members:
+            look.move_to(rows)
+        self.rows = rows
         super().adopt(members)
-        self._nearby, self._targets = self._lookers(members), [c.target for c in members]
+        self._listed = None
 
     @staticmethod
-    def _lookers(members: list) -> tuple[list[int], list[Nearby]]:
-        """The members whose target is :class:`Nearby`: their rows and targets."""
+    def _lookers(members: list) -> tuple:
+        """(TARGETS now, the members whose target is :class:`Nearby`, their lookers, whom they look at (each
+        distinct one once) and ranges)."""
         nearby = [m for m, c in enumerate(members) if isinstance(c.target, Nearby)]
-        return nearby, [members[m].target for m in nearby]
+        targets = [members[m].target for m in nearby]
+        return (TARGETS[0], np.array(nearby, np.int64), PlacedRows([t.looker for t in targets]),
+                PlacedRows([t.whom for t in targets]), np.array([t.within for t in targets]))
 
     def step_batch(self, members: list, dt: float) -> None:
-        if len(members) != len(self.members):  # (some are disabled: listed for this step)
-            looking = self._lookers(members)
-        else:  # (as the scene's structure last listed them, unless a target was set since)
-            targets = [c.target for c in members]
-            if targets != self._targets:
-                self._nearby, self._targets = self._lookers(members), targets
-            looking = self._nearby
-        nearby, targets = looking
+        if len(members) != len(self.members):  # (some are disabled: listed for this step, weights read from each)
+            listed, weights = self._lookers(members), np.array([c.weight for c in members])
+        else:  # (as the scene's structure last listed them, unless a target was set since; weights: the rows')
+            if self._listed is None or self._listed[0] != TARGETS[0]:
+                self._listed = self._lookers(members)
+            listed, weights = self._listed, self.rows.weight
+        _, nearby, lookers, whoms, within = listed
         busy = np.ones(len(members), bool)
-        if nearby:
-            here = world_positions([t.looker for t in targets])
-            there = world_positions([t.whom for t in targets])  # (the player for all: asked once)
-            within = np.array([t.within for t in targets])
-            gaps = np.linalg.norm((there - here)[:, [0, 2]], axis=1)
-            resting = np.array([members[m].weight == 0.0 for m in nearby], bool)
-            busy[nearby] = (gaps < within) | ~resting
+        if len(nearby):
+            gaps = np.linalg.norm((whoms.world_positions() - lookers.world_positions())[:, [0, 2]], axis=1)
+            busy[nearby] = (gaps < within) | (weights[nearby] != 0.0)
         for m in np.flatnonzero(busy).tolist():
             members[m].update(dt)

@@ -72,6 +72,15 @@ class Placer:
         PLACERS.add(self)
         self._scales: list | None = None  # each object's scale array as last gathered, and (N,3) of them
         self._scale_rows = np.zeros((0, 3))
+        self._simple_list: list[bool] = []
+        self._simple_at = -1
+
+    def _simple(self) -> list[bool]:
+        """Whether each object is moved by setting its parts, its matrices and its moved flag alone
+        (:meth:`GameObject._simple_move`), as the scene's structure last had it."""
+        if self._simple_at != STRUCTURE[0]:
+            self._simple_list, self._simple_at = [o._simple_move() for o in self.objects], STRUCTURE[0]
+        return self._simple_list
 
     def place(self, positions: np.ndarray, rotations: np.ndarray) -> None:
         """``positions`` (N,3) and ``rotations`` (N,4): rows of arrays that nothing else holds."""
@@ -86,16 +95,25 @@ class Placer:
             world = parent.world_matrix @ local
         scales = self._scales
         every = world is not None
-        for k, o in enumerate(objects):
-            o._position, o._rotation = positions[k], rotations[k]
-            o._invalidate()
-            if world is not None and o.parent is parent:
-                if o._scale is scales[k]:
-                    o._local, o._world = local[k], world[k]
+        if world is None:
+            for k, o in enumerate(objects):
+                o._position, o._rotation = positions[k], rotations[k]
+                o._invalidate()
+        else:
+            for o, p, r, m, w, scale, simple in zip(objects, list(positions), list(rotations), list(local),
+                                                    list(world), scales, self._simple(), strict=True):
+                if simple and o.parent is parent and o._scale is scale:  # (all its setters would do)
+                    o._position, o._rotation, o._local, o._world, o._root_moved = p, r, m, w, True
+                    continue
+                o._position, o._rotation = p, r
+                o._invalidate()
+                if o.parent is not parent:
+                    every = False
+                elif o._scale is scale:
+                    o._local, o._world = m, w
                 else:  # (its scale was set anew: gathered again next step)
                     self._scales, every = None, False
-            else:
-                every = False
+            MOVES[0] += 1  # (their matrices changed)
         if every:
             self.world, self.generation = world, MOVES[0]
         else:
@@ -105,6 +123,39 @@ class Placer:
 def _stacked(rows: list, width: int) -> np.ndarray:
     """(N, width) of N arrays of ``width`` numbers (or (4N, 4) of N 4x4 ones): one copy, quicker than ``np.array``'s."""
     return np.concatenate(rows).reshape(-1, width) if rows else np.zeros((0, width))
+
+
+class PlacedRows:
+    """Where a fixed list of objects stands among a Placer's objects, found once (again after the scene's structure
+    changed), so that their world positions are read from its matrices at once while they hold."""
+
+    def __init__(self, objects: list):
+        self.objects = objects
+        self.placer: Placer | None = None
+        self.rows = np.zeros(0, np.int64)
+        self._found_at = -1
+
+    def _find(self) -> None:
+        self.placer, self._found_at = None, STRUCTURE[0]
+        for placer in PLACERS:
+            if placer.generation != MOVES[0]:
+                continue
+            index = {id(o): k for k, o in enumerate(placer.objects)}
+            rows = [index.get(id(o), -1) for o in self.objects]
+            if -1 not in rows:
+                self.placer, self.rows = placer, np.array(rows, np.int64)
+                return
+
+    def world_positions(self) -> np.ndarray:
+        """(N,3) the objects' world positions (as :func:`world_positions` gives them)."""
+        placer = self.placer
+        if placer is None or placer.generation != MOVES[0]:
+            if self._found_at != STRUCTURE[0]:
+                self._find()
+                placer = self.placer
+        if placer is not None and placer.generation == MOVES[0]:
+            return placer.world[self.rows, :3, 3]
+        return world_positions(self.objects)
 
 
 def world_positions(objects: list) -> np.ndarray:
@@ -205,6 +256,12 @@ class GameObject:
     def _invalidate(self) -> None:
         self._local = None
         self._invalidate_world()
+
+    def _simple_move(self) -> bool:
+        """Whether a move of this object needs nothing but its local parts and matrices set, and its ``_root_moved``
+        flag (a character's: nothing hangs from it to be told): a Placer then sets just those. Asked again when the
+        scene's structure changes."""
+        return False
 
     def _invalidate_world(self) -> None:
         if self._world is None and all(c._world is None for c in self.children):

@@ -358,6 +358,9 @@ class SkinnedGameObject(GameObject):
             return super().world_matrix
         return self.character.computed_pose().world[self.joint_index]
 
+    def _simple_move(self) -> bool:
+        return self.is_root and self.crowd is None and not self._extras_list() and not self._attachment_list()
+
     def _invalidate_world(self) -> None:
         if self.is_root:  # the joints read the pose (no cache of their own): what hangs from them is told once
             self._root_moved = True
