@@ -167,6 +167,29 @@ def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():
             assert_same(c, b, step)
 
 
+def test_a_clip_played_or_a_layer_triggered_with_nothing_else_changing_leaves_the_quiet_batch():
+    """The animation batch lists the Animators that play their blend space alone only when what one plays changes:
+    a clip played (with and without a crossfade), a layer triggered and an Animator disabled, each on its own step,
+    are each seen at once (the batch against the reference)."""
+    a, b = twin_scenes(scene_text(5, 6, [], 300.0), "hold W 2.0")
+    for step in range(100):
+        for game in (a, b):
+            if step == 10:
+                game.npcs[1].animator.play("wave")
+            if step == 30:
+                game.npcs[2].animator.play("wave", fade=0.2)
+            if step == 50:
+                game.npcs[3].animator.trigger("upper", "jab")
+            if step == 70:
+                game.npcs[4].animator.enabled = False
+            if step == 85:
+                game.npcs[4].animator.enabled = True
+        a.scene.update(1 / 60)
+        b.scene.update(1 / 60)
+        if step % 5 == 4:
+            assert_same(a, b, step)
+
+
 def test_a_controller_keeps_its_numbers_in_and_out_of_the_systems_rows():
     game = build_scene(read_scene_text(scene_text(1, 3, [], 200.0)), script=parse_script("hold W 1"))
     for _ in range(30):

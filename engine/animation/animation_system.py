@@ -16,7 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.animator import Animator
+from engine.animation.layers import PLAYING
 from engine.animation.pose_kernels import advance_locomotion, animate_poses
+from engine.scene.component import STRUCTURE
 from engine.scene.game_object import world_matrices
 from engine.scene.system import System
 
@@ -57,6 +59,8 @@ class PoseGroup:
         self.values = np.zeros((n, 0))
         self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
         self._spaces_ours: dict[int, tuple] = {}  # by id: (the blend space, whether its clips are this data's)
+        self._quiet_key: tuple = (-1, -1)
+        self._quiet_lists: tuple[list[int], list[int]] = ([], [])
 
     def _step_quiet(self, dt: float, quiet: list[int]) -> None:
         """Every blend space playing alone advanced and its two clips chosen in one compiled call; only each
@@ -136,14 +140,23 @@ class PoseGroup:
             known = self._spaces_ours[id(space)] = (space, all(id(p.clip) in self.clip_index for p in space.points))
         return known[1]
 
+    def _listed(self) -> tuple[list[int], list[int]]:
+        """The rows whose Animators play their blend space alone (:meth:`_quiet`), and the others: listed again only
+        when what any Animator or layer plays changed (:data:`~engine.animation.layers.PLAYING`) or the scene's
+        structure did."""
+        key = (PLAYING[0], STRUCTURE[0])
+        if self._quiet_key != key:
+            quiet = [k for k, animator in enumerate(self.animators) if animator._enabled and self._quiet(animator)]
+            loud = sorted(set(range(len(self.animators))) - set(quiet))
+            self._quiet_lists, self._quiet_key = (quiet, loud), key
+        return self._quiet_lists
+
     def step(self, dt: float) -> None:
-        quiet = [k for k, animator in enumerate(self.animators) if animator._enabled and self._quiet(animator)]
+        quiet, loud = self._listed()
         if quiet:
             self._step_quiet(dt, quiet)
-        quiet_rows = set(quiet)
-        for k, animator in enumerate(self.animators):
-            if k in quiet_rows:
-                continue
+        for k in loud:
+            animator = self.animators[k]
             animator.advance(dt)
             steps = animator.pose_steps(self.clip_index) if animator.enabled else None
             self.active[k] = steps is not None and self._write(k, steps)

@@ -11,11 +11,12 @@ character one, playing its first clip; the character itself only holds its joint
 from __future__ import annotations
 
 from collections.abc import Callable
+from operator import attrgetter
 
 from engine.animation.blend import Crossfade
 from engine.animation.blend_space import BlendPoint, BlendSpace1D
 from engine.animation.clip import AnimationClip
-from engine.animation.layers import Event, Layer, joint_mask
+from engine.animation.layers import PLAYING, Event, Layer, joint_mask
 from engine.animation.playback import Playback
 from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose import Pose
@@ -40,11 +41,29 @@ def unique_names(clips: list[AnimationClip]) -> dict[str, AnimationClip]:
     return out
 
 
+def _counted(name: str, doc: str) -> property:
+    """What an Animator plays (its clip, blend space, crossfade, batch or listener): setting it counts in
+    :data:`~engine.animation.layers.PLAYING`."""
+    own = "_" + name
+
+    def set_(self, value) -> None:
+        setattr(self, own, value)
+        PLAYING[0] += 1
+
+    return property(attrgetter(own), set_, doc=doc)
+
+
 class Animator(Component):
     """Clips by name, a locomotion blend space, layers and events for one :class:`SkinnedGameObject`.
 
     ``clips``: a dict of names to clips, or a list (named by their own names), in the order ``set_clip`` counts
     them."""
+
+    state = _counted("state", "The base clip's name, or None for the blend space.")
+    locomotion = _counted("locomotion", "The locomotion blend space, or None.")
+    fade = _counted("fade", "The crossfade from what played before, while it lasts.")
+    on_change = _counted("on_change", "Told when what plays changes (a Crowd listens), or None.")
+    _batch = _counted("playback_batch", "Where the clock and playback live while a Crowd advances them, or None.")
 
     def __init__(self, clips: dict[str, AnimationClip] | list[AnimationClip]):
         self.clips = dict(clips) if isinstance(clips, dict) else unique_names(clips)
@@ -84,6 +103,7 @@ class Animator(Component):
     @enabled.setter
     def enabled(self, value: bool) -> None:
         self._enabled = value
+        PLAYING[0] += 1
         self._changed()
 
     def bind(self, batch: PlaybackBatch, row: int) -> None:
@@ -153,6 +173,7 @@ class Animator(Component):
         self._changed()
         layer = Layer(name, joint_mask(self.owner.skeleton, top_joint, ramp), fade)
         self.layers.append(layer)
+        PLAYING[0] += 1
         return layer
 
     def add_event(self, layer: str, clip: str, at: float, name: str) -> None:

@@ -49,9 +49,17 @@ class Event:
     name: str
 
 
+PLAYING = [0]  # counts every change of what an Animator or a layer plays (a batch lists its quiet ones again)
+
+
 @dataclass
 class Layer:
     """One masked layer. ``play(clip)`` starts a one-shot clip; ``apply`` blends it over a base pose."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name == "clip":  # (what it plays: counted)
+            PLAYING[0] += 1
+        object.__setattr__(self, name, value)
 
     name: str
     mask: np.ndarray
