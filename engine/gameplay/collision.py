@@ -19,6 +19,9 @@ from operator import attrgetter
 
 import numpy as np
 
+from engine.scene.component import STRUCTURE
+from engine.scene.game_object import PlacedRows
+
 KINDS = ("box", "step", "ramp")
 
 
@@ -52,6 +55,17 @@ class Shape:
     def contains_xz(self, x: float, z: float, margin: float = 0.0) -> bool:
         return bool(self.lo[0] - margin <= x <= self.hi[0] + margin and self.lo[2] - margin <= z <= self.hi[2] + margin)
 
+    def _capsules(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every body's feet (B,3), radius and height: the sizes kept until one is set or bodies come or go, the
+        feet read at once from the Placer that placed their owners, while its matrices hold (PlacedRows)."""
+        bodies = self.bodies
+        key = (len(bodies), BODY_SIZES[0], STRUCTURE[0])
+        if self._kept is None or self._kept[0] != key:
+            self._kept = (key, np.array([b.radius for b in bodies]), np.array([b.height for b in bodies]),
+                          PlacedRows([b.owner for b in bodies]))
+        _, radius, height, owners = self._kept
+        return owners.world_positions(), radius, height
+
     def inside(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N,) whether each point (N,3) is within ``margin`` of the solid."""
         p = np.asarray(points, float)
@@ -67,15 +81,16 @@ class Shape:
 
 
 BODY_CHANGES = [0]  # counts every change of any body's state (a system's copy of the states holds while it does not)
+BODY_SIZES = [0]  # counts every change of any body's radius or height
 
 
-def _counted(name: str, doc: str) -> property:
-    """A body's state: setting it counts in :data:`BODY_CHANGES`."""
+def _counted(name: str, doc: str, counter: list[int] = BODY_CHANGES) -> property:
+    """A body's state or size: setting it counts in ``counter``."""
     own = "_" + name
 
     def set_(self, value) -> None:
         setattr(self, own, value)
-        BODY_CHANGES[0] += 1
+        counter[0] += 1
 
     return property(attrgetter(own), set_, doc=doc)
 
@@ -83,6 +98,8 @@ def _counted(name: str, doc: str) -> property:
 class Body:
     """A character's capsule: ``radius`` and ``height`` in cm, standing on its owner's position (the feet)."""
 
+    radius = _counted("radius", "cm.", BODY_SIZES)
+    height = _counted("height", "cm, from its feet up.", BODY_SIZES)
     vertical_speed = _counted("vertical_speed", "cm/s, up (falling: below zero).")
     grounded = _counted("grounded", "Whether it stands on the ground.")
     _rested = _counted("rested_at", "Where it last stood still (a still body is not swept again), or None.")
@@ -121,6 +138,7 @@ class CollisionWorld:
     step_height: float = 25.0
     max_slope: float = 40.0
     gravity: float = 981.0
+    _kept: tuple | None = field(default=None, repr=False, compare=False)  # (what it was for, the bodies' sizes, feet)
 
     def add_body(self, owner, radius: float, height: float) -> Body:
         body = Body(owner, float(radius), float(height))
@@ -281,9 +299,7 @@ class CollisionWorld:
         rows = [p[:, 1] < margin] + [shape.inside(p, margin) for shape in self.shapes]
         if not self.bodies:
             return np.array(rows)
-        feet = np.array([b.owner._position for b in self.bodies])
-        radius = np.array([b.radius for b in self.bodies])
-        height = np.array([b.height for b in self.bodies])
+        feet, radius, height = self._capsules()
         if len(feet) <= 16:  # (few: all of them at once costs less than choosing)
             capsules = capsules_distance(p, feet, radius, height) <= margin
         else:
@@ -293,6 +309,17 @@ class CollisionWorld:
                           (feet[:, [0, 2]] <= p[:, [0, 2]].max(axis=0) + reach[:, None]), axis=1)
             capsules[near] = capsules_distance(p, feet[near], radius[near], height[near]) <= margin
         return np.concatenate([np.array(rows).reshape(-1, len(p)), capsules])
+
+    def _capsules(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every body's feet (B,3), radius and height: the sizes kept until one is set or bodies come or go, the
+        feet read at once from the Placer that placed their owners, while its matrices hold (PlacedRows)."""
+        bodies = self.bodies
+        key = (len(bodies), BODY_SIZES[0], STRUCTURE[0])
+        if self._kept is None or self._kept[0] != key:
+            self._kept = (key, np.array([b.radius for b in bodies]), np.array([b.height for b in bodies]),
+                          PlacedRows([b.owner for b in bodies]))
+        _, radius, height, owners = self._kept
+        return owners.world_positions(), radius, height
 
     def inside(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N,) whether each point is within ``margin`` of a shape, a capsule or below the floor."""
