@@ -18,9 +18,10 @@ import numpy as np
 from engine.gameplay.collision import BODY_CHANGES, CollisionWorld
 from engine.gameplay.controller import CharacterController, clip_speeds
 from engine.gameplay.movement_kernels import step_controllers
-from engine.gameplay.wander import ARRIVE, GREET, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
+from engine.gameplay.wander import ARRIVE, GREET, GREETS, LOOK_AHEAD, PROGRESS, STUCK_AFTER, WanderingController
 from engine.maths.rotation import axis_quat
-from engine.scene.game_object import MOVES, Placer, world_positions
+from engine.scene.component import STRUCTURE
+from engine.scene.game_object import MOVES, PlacedRows, Placer
 from engine.scene.rows import Rows, row_spec
 from engine.scene.system import System
 
@@ -73,7 +74,8 @@ class MovementSystem(System):
         self._forget()
 
     def _forget(self) -> None:
-        """No positions or body states kept from a step (the bodies or members changed)."""
+        """No positions, body states or greeters kept from a step (the bodies or members changed)."""
+        self._greet_key: tuple = (-1, -1)
         self._placed: np.ndarray | None = None
         self._kept_states: tuple = (None, -1)
 
@@ -149,6 +151,18 @@ class MovementSystem(System):
             if animator is not None:
                 animator.parameters["speed"] = speed
 
+    def _greeters(self) -> tuple[np.ndarray, PlacedRows]:
+        """Which members are wanderers that greet someone and have an Animator to wave with, and whom they greet:
+        listed again when a ``greet`` is set or the scene's structure changes."""
+        key = (GREETS[0], STRUCTURE[0])
+        if self._greet_key != key:
+            members = self.members
+            greeters = self.wander & np.array([getattr(c, "greet", None) is not None and c.animator is not None
+                                               for c in members], bool)
+            self._greet_lists = greeters, PlacedRows([members[m].greet for m in np.flatnonzero(greeters)])
+            self._greet_key = key
+        return self._greet_lists
+
     def _think(self, dt: float, here: np.ndarray) -> None:
         """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
         (timers counted, progress noted), through ``think`` itself for the others."""
@@ -157,11 +171,11 @@ class MovementSystem(System):
             return
         greet_wait = rows.greet_wait - dt
         greeting = np.zeros(len(members), bool)
-        due = [m for m in np.flatnonzero(wander & (greet_wait <= 0))
-               if members[m].greet is not None and members[m].animator is not None]
-        if due:
-            whom = world_positions([members[m].greet for m in due])  # (each one greeted, the player: asked once)
-            greeting[due] = np.linalg.norm((whom - here[due])[:, [0, 2]], axis=1) < GREET
+        greeters, whom = self._greeters()
+        due = greeters & (greet_wait <= 0)
+        if due.any():  # (whom each greets, read at once: the player, for all)
+            greeting[due] = np.linalg.norm((whom.world_positions()[due[greeters]] - here[due])[:, [0, 2]],
+                                           axis=1) < GREET
         goal_set = rows.goal_set
         flat = np.array([1.0, 0.0, 1.0])
         reached = goal_set & (np.linalg.norm((rows.goal - here) * flat, axis=1) < ARRIVE)

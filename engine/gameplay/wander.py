@@ -26,6 +26,9 @@ PROGRESS = 20.0
 ARRIVE = 20.0        # cm: a goal this near is reached
 
 
+GREETS = [0]  # counts every ``greet`` set on any wanderer (a system lists whom they greet again)
+
+
 class WanderingController(CharacterController):
     """A controller whose move stick is a little brain: idle a while, walk to a point, sometimes wave."""
 
@@ -43,7 +46,17 @@ class WanderingController(CharacterController):
         self.home, self.rng, self.radius = np.asarray(home, float), rng, radius
         self.wait = float(rng.uniform(0.5, 3.0))
         self.waves = 0
-        self.greet = None  # whom it waves at when they come near (a GameObject: the player)
+        self.greet = None
+
+    @property
+    def greet(self):
+        """Whom it waves at when they come near (a GameObject: the player), or None."""
+        return self._greet
+
+    @greet.setter
+    def greet(self, whom) -> None:
+        self._greet = whom
+        GREETS[0] += 1
 
     def walking_to(self) -> bool:
         return False
