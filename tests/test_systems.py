@@ -59,6 +59,10 @@ def assert_same(a, b, step: int) -> None:
         np.testing.assert_allclose(x.world_position, y.world_position, rtol=0, atol=CM, err_msg=f"step {step}")
         np.testing.assert_allclose(x.computed_pose().world[:, :3, 3], y.computed_pose().world[:, :3, 3], rtol=0,
                                    atol=CM, err_msg=f"{x.name}'s joints, step {step}")
+        p, q = x.animator, y.animator  # (the clock and the blend space's phase, kept in the batch's rows or not)
+        assert p.time == pytest.approx(q.time, abs=1e-12), f"{x.name}'s clock, step {step}"
+        if p.locomotion is not None:
+            assert p.locomotion.phase == pytest.approx(q.locomotion.phase, abs=1e-12), f"{x.name}'s phase, step {step}"
         p, q = x.get_component(FootIK), y.get_component(FootIK)  # (what the feet did: the log's fields)
         for name in ("ground_under", "hips_drop", "tilt"):
             np.testing.assert_allclose(getattr(p, name), getattr(q, name), rtol=0, atol=CM,

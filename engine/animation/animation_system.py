@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.animator import Animator
-from engine.animation.layers import PLAYING
+from engine.animation.layers import CHANGED
 from engine.animation.pose_kernels import advance_locomotion, animate_poses
 from engine.scene.component import STRUCTURE
 from engine.scene.game_object import world_matrices
@@ -24,6 +24,18 @@ from engine.scene.system import System
 
 LAYERS = 2  # layers per character the batch blends (more: that character is posed by its own Animator)
 BATCH_FROM = 4  # characters of one data from which the batch pays for its arrays and threads (fewer: one by one)
+
+
+class QuietRows:
+    """The rows of a PoseGroup whose Animators play their blend space alone, as the group last listed them: the
+    rows, their Animators, characters, poses, and the characters with something hanging from a joint to tell."""
+
+    def __init__(self, group, rows: np.ndarray):
+        self.rows = rows
+        self.animators = [group.animators[k] for k in rows.tolist()]
+        self.characters = [group.owners[k] for k in rows.tolist()]
+        self.poses = [c.pose for c in self.characters]
+        self.told = [c for c in self.characters if c._attachments is None or c._attachments]
 
 
 class PoseGroup:
@@ -59,28 +71,29 @@ class PoseGroup:
         self.values = np.zeros((n, 0))
         self.parents, self.inverse_bind = characters[0].pose.parents, characters[0].pose.inverse_bind
         self._spaces_ours: dict[int, tuple] = {}  # by id: (the blend space, whether its clips are this data's)
-        self._quiet_key: tuple = (-1, -1)
-        self._quiet_lists: tuple[list[int], list[int]] = ([], [])
+        self.owners = characters
+        self.index = {id(a): k for k, a in enumerate(animators)}
+        self.clock = np.zeros(n)  # a quiet row's Animator's clock (it keeps it here while quiet, as its phase)
+        self.quiet = np.zeros(n, np.bool_)  # the rows whose Animators play their blend space alone
+        self._kept_spaces: list = [None] * n  # the blend space each quiet row keeps its phase for
+        self._listed_at = -1  # the scene's structure count when every row was last asked
+        self._quiet_lists: tuple[QuietRows, list[int]] = (QuietRows(self, np.zeros(0, np.int64)), list(range(n)))
 
-    def _step_quiet(self, dt: float, quiet: list[int]) -> None:
+    def _step_quiet(self, dt: float, quiet: QuietRows) -> None:
         """Every blend space playing alone advanced and its two clips chosen in one compiled call; only each
         Animator's clock and phase are written back."""
-        self._locomotion_rows(quiet)
-        rows = np.array(quiet, np.int64)
-        animators = [self.animators[k] for k in quiet]
-        self.speed[rows] = [a.parameters["speed"] for a in animators]
-        self.phase[rows] = [a.locomotion.phase for a in animators]
+        rows = quiet.rows
+        self.speed[rows] = [a.parameters["speed"] for a in quiet.animators]
         advance_locomotion(dt, rows, self.phase, self.speed, self.values, self.durations, self.loco_counts,
                            self.loco_clips, self.loco_frames, self.base[0], self.base[1], *self.second)
         self.base[2][rows], self.fade[0][rows], self.layers[0][rows] = True, -1, -1
         self.active[rows] = True
-        for animator, phase in zip(animators, self.phase[rows].tolist(), strict=True):
-            animator._time += dt
-            animator.locomotion.phase = phase
-            animator.deferred = None
+        self.clock[rows] += dt  # (their clocks and phases are these rows while they are quiet)
 
     def release(self) -> None:
-        """Every pose back in arrays of its own, as it stands."""
+        """Every pose back in arrays of its own, as it stands (and every clock and phase kept here)."""
+        for k in np.flatnonzero(self.quiet).tolist():
+            self._set_quiet(k, False)
         for animator in self.animators:
             pose = animator.owner.pose
             pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())
@@ -140,20 +153,51 @@ class PoseGroup:
             known = self._spaces_ours[id(space)] = (space, all(id(p.clip) in self.clip_index for p in space.points))
         return known[1]
 
-    def _listed(self) -> tuple[list[int], list[int]]:
-        """The rows whose Animators play their blend space alone (:meth:`_quiet`), and the others: listed again only
-        when what any Animator or layer plays changed (:data:`~engine.animation.layers.PLAYING`) or the scene's
-        structure did."""
-        key = (PLAYING[0], STRUCTURE[0])
-        if self._quiet_key != key:
-            quiet = [k for k, animator in enumerate(self.animators) if animator._enabled and self._quiet(animator)]
-            loud = sorted(set(range(len(self.animators))) - set(quiet))
-            self._quiet_lists, self._quiet_key = (quiet, loud), key
+    def _set_quiet(self, k: int, quiet: bool) -> None:
+        """Row ``k`` quiet (its Animator's clock and blend space's phase kept in the group's rows) or not (back in
+        the objects)."""
+        animator, kept = self.animators[k], self._kept_spaces[k]
+        if kept is not None:
+            kept.keep_phase_here()
+            animator.keep_time_here()
+            self._kept_spaces[k] = None
+        self.quiet[k] = quiet
+        if quiet:
+            animator.keep_time_in(self.clock, k)
+            animator.locomotion.keep_phase_in(self.phase, k)
+            self._kept_spaces[k] = animator.locomotion
+            animator.deferred = None  # (nothing is left to a Crowd while the batch steps it)
+
+    def _listed(self) -> tuple[QuietRows, list[int]]:
+        """The rows whose Animators play their blend space alone (:meth:`_quiet`), and the others. Every row is
+        asked when the scene's structure changed; otherwise only those whose playing changed since
+        (:data:`~engine.animation.layers.CHANGED`)."""
+        changed = False
+        if self._listed_at != STRUCTURE[0]:
+            for k, animator in enumerate(self.animators):
+                CHANGED.discard(animator)
+                self._set_quiet(k, animator._enabled and self._quiet(animator))
+            self._listed_at, changed = STRUCTURE[0], True
+        elif CHANGED:
+            index, animators = self.index, self.animators
+            for animator in list(CHANGED):
+                k = index.get(id(animator), -1)
+                if k < 0 or animators[k] is not animator:
+                    continue
+                CHANGED.discard(animator)
+                quiet = animator._enabled and self._quiet(animator)
+                if quiet != self.quiet[k] or (quiet and self._kept_spaces[k] is not animator.locomotion):
+                    self._set_quiet(k, quiet)
+                    changed = True
+        if changed:
+            rows = np.flatnonzero(self.quiet)
+            self._locomotion_rows(rows.tolist())
+            self._quiet_lists = (QuietRows(self, rows), np.flatnonzero(~self.quiet).tolist())
         return self._quiet_lists
 
     def step(self, dt: float) -> None:
         quiet, loud = self._listed()
-        if quiet:
+        if len(quiet.rows):
             self._step_quiet(dt, quiet)
         for k in loud:
             animator = self.animators[k]
@@ -166,14 +210,24 @@ class PoseGroup:
                 animator.finish_fade()
                 continue
             animator._changed()
-        self.roots[:] = world_matrices([a.owner for a in self.animators])
+        self.roots[:] = world_matrices(self.owners)
         if self.active.any():
             animate_poses(self.tracks, self.starts, *self.base, *self.second, *self.fade, *self.layers, self.active,
                           self.parents, self.roots, self.inverse_bind, self.trs, self.scratch, self.local, self.world,
                           self.palette)
         morphs = self.animators[0].owner.data.morphs is not None
         animators = self.animators
-        for k in np.flatnonzero(self.active).tolist():
+        if morphs:
+            others = np.flatnonzero(self.active).tolist()
+        else:  # (the quiet ones' poses are made: as each row of the batch, in a few plain loops)
+            for pose in quiet.poses:
+                pose.dirty = False
+            for character in quiet.characters:
+                character._root_moved = False
+            for character in quiet.told:
+                character._invalidate_attachments()
+            others = [k for k in loud if self.active[k]]
+        for k in others:
             animator = animators[k]
             character = animator.owner
             if morphs:  # (their weights, per character: a face's few numbers)

@@ -10,13 +10,14 @@ character one, playing its first clip; the character itself only holds its joint
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from operator import attrgetter
 
 from engine.animation.blend import Crossfade
 from engine.animation.blend_space import BlendPoint, BlendSpace1D
 from engine.animation.clip import AnimationClip
-from engine.animation.layers import PLAYING, Event, Layer, joint_mask
+from engine.animation.layers import Event, Layer, joint_mask, playing_changed
 from engine.animation.playback import Playback
 from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose import Pose
@@ -42,13 +43,13 @@ def unique_names(clips: list[AnimationClip]) -> dict[str, AnimationClip]:
 
 
 def _counted(name: str, doc: str) -> property:
-    """What an Animator plays (its clip, blend space, crossfade, batch or listener): setting it counts in
-    :data:`~engine.animation.layers.PLAYING`."""
+    """What an Animator plays (its clip, blend space, crossfade, batch or listener): setting it is told
+    (:func:`~engine.animation.layers.playing_changed`)."""
     own = "_" + name
 
     def set_(self, value) -> None:
         setattr(self, own, value)
-        PLAYING[0] += 1
+        playing_changed(self)
 
     return property(attrgetter(own), set_, doc=doc)
 
@@ -76,6 +77,7 @@ class Animator(Component):
         self.listeners: list[Callable[[str], None]] = []
         self.fired: list[tuple[float, str]] = []
         self._time = 0.0
+        self._kept_time: tuple | None = None  # (array, row) where the animation batch keeps the clock, or None
         self._batch: PlaybackBatch | None = None  # where the clock and playback live while a Crowd advances them
         self._row = -1
         self.on_change: Callable[[], None] | None = None  # told when what plays changes (a Crowd listens)
@@ -87,14 +89,30 @@ class Animator(Component):
     @property
     def time(self) -> float:
         """Seconds this Animator has been updated for (the time of the events it fires)."""
-        return self._time if self._batch is None else float(self._batch.clock[self._row])
+        if self._batch is not None:
+            return float(self._batch.clock[self._row])
+        kept = self._kept_time
+        return self._time if kept is None else float(kept[0][kept[1]])
 
     @time.setter
     def time(self, value: float) -> None:
-        if self._batch is None:
-            self._time = value
-        else:
+        if self._batch is not None:
             self._batch.clock[self._row] = value
+        elif self._kept_time is not None:
+            self._kept_time[0][self._kept_time[1]] = value
+        else:
+            self._time = value
+
+    def keep_time_in(self, array, row: int) -> None:
+        """Keep the clock in ``array[row]`` (the animation batch's, while it steps this Animator's blend space)."""
+        time = self.time
+        self._kept_time = (array, row)
+        array[row] = time
+
+    def keep_time_here(self) -> None:
+        """The clock back in this object, as the batch's row has it."""
+        if self._kept_time is not None:
+            self._time, self._kept_time = float(self._kept_time[0][self._kept_time[1]]), None
 
     @property
     def enabled(self) -> bool:
@@ -103,7 +121,7 @@ class Animator(Component):
     @enabled.setter
     def enabled(self, value: bool) -> None:
         self._enabled = value
-        PLAYING[0] += 1
+        playing_changed(self)
         self._changed()
 
     def bind(self, batch: PlaybackBatch, row: int) -> None:
@@ -120,7 +138,7 @@ class Animator(Component):
         if self._batch is None:
             return
         time, self._batch, self._row = self.time, None, -1
-        self._time = time
+        self.time = time
         if self.playback is not None:
             self.playback.unbind()
 
@@ -172,8 +190,9 @@ class Animator(Component):
         """A layer over ``top_joint`` and everything below it (``ramp`` joints above it blend halfway)."""
         self._changed()
         layer = Layer(name, joint_mask(self.owner.skeleton, top_joint, ramp), fade)
+        layer._animator = weakref.ref(self)  # (its clip's changes told to this Animator's batch)
         self.layers.append(layer)
-        PLAYING[0] += 1
+        playing_changed(self)
         return layer
 
     def add_event(self, layer: str, clip: str, at: float, name: str) -> None:

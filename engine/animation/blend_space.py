@@ -36,8 +36,33 @@ class BlendSpace1D:
         self.values = np.array([p.value for p in self.points])
         if (np.diff(self.values) <= 0).any():
             raise ValueError("the blend space's clips need distinct parameter values")
-        self.phase = 0.0
+        self._phase = 0.0
+        self._kept: tuple | None = None  # (array, row) where a batch keeps the phase while it steps this space
         self._scratch: Pose | None = None
+
+    @property
+    def phase(self) -> float:
+        """How far through its cycle it is (0 to 1): its own, or a batch's row while a batch steps it."""
+        kept = self._kept
+        return self._phase if kept is None else float(kept[0][kept[1]])
+
+    @phase.setter
+    def phase(self, value: float) -> None:
+        kept = self._kept
+        if kept is None:
+            self._phase = value
+        else:
+            kept[0][kept[1]] = value
+
+    def keep_phase_in(self, array, row: int) -> None:
+        """Keep the phase in ``array[row]`` (a batch's), from now on."""
+        phase = self.phase
+        self._kept = (array, row)
+        array[row] = phase
+
+    def keep_phase_here(self) -> None:
+        """The phase back in this object, as the batch's row has it."""
+        self._phase, self._kept = self.phase, None
 
     def neighbours(self, x: float) -> tuple[int, int, float]:
         """The two points around ``x`` and how far from the first to the second (clamped at the ends)."""

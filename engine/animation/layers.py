@@ -8,6 +8,7 @@ normalised times of the clip (``"jab_hit"`` at 0.4) fire once per play.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -49,7 +50,16 @@ class Event:
     name: str
 
 
-PLAYING = [0]  # counts every change of what an Animator or a layer plays (a batch lists its quiet ones again)
+PLAYING = [0]  # counts every change of what an Animator or a layer plays
+CHANGED: weakref.WeakSet = weakref.WeakSet()  # the Animators whose playing changed, until a batch looks at them
+
+
+def playing_changed(animator) -> None:
+    """What ``animator`` plays changed (its clip, blend space, crossfade, batch, listener, layers or enabled): a
+    batch that steps it looks at it again."""
+    PLAYING[0] += 1
+    if animator is not None:
+        CHANGED.add(animator)
 
 
 @dataclass
@@ -57,8 +67,9 @@ class Layer:
     """One masked layer. ``play(clip)`` starts a one-shot clip; ``apply`` blends it over a base pose."""
 
     def __setattr__(self, name: str, value) -> None:
-        if name == "clip":  # (what it plays: counted)
-            PLAYING[0] += 1
+        if name == "clip":  # (what it plays: told to its Animator's batch)
+            owner = self.__dict__.get("_animator")
+            playing_changed(owner() if owner is not None else None)
         object.__setattr__(self, name, value)
 
     name: str
