@@ -77,13 +77,14 @@ class PoseGroup:
         self.quiet = np.zeros(n, np.bool_)  # the rows whose Animators play their blend space alone
         self._kept_spaces: list = [None] * n  # the blend space each quiet row keeps its phase for
         self._listed_at = -1  # the scene's structure count when every row was last asked
+        for k, animator in enumerate(animators):  # (every Animator's speed parameter is its row of self.speed)
+            animator.parameters.keep_speed_in(self.speed, k)
         self._quiet_lists: tuple[QuietRows, list[int]] = (QuietRows(self, np.zeros(0, np.int64)), list(range(n)))
 
     def _step_quiet(self, dt: float, quiet: QuietRows) -> None:
         """Every blend space playing alone advanced and its two clips chosen in one compiled call; only each
         Animator's clock and phase are written back."""
-        rows = quiet.rows
-        self.speed[rows] = [a.parameters["speed"] for a in quiet.animators]
+        rows = quiet.rows  # (their speeds are kept in self.speed: a system has written them there)
         advance_locomotion(dt, rows, self.phase, self.speed, self.values, self.durations, self.loco_counts,
                            self.loco_clips, self.loco_frames, self.base[0], self.base[1], *self.second)
         self.base[2][rows], self.fade[0][rows], self.layers[0][rows] = True, -1, -1
@@ -94,6 +95,8 @@ class PoseGroup:
         """Every pose back in arrays of its own, as it stands (and every clock and phase kept here)."""
         for k in np.flatnonzero(self.quiet).tolist():
             self._set_quiet(k, False)
+        for animator in self.animators:
+            animator.parameters.keep_speed_here()
         for animator in self.animators:
             pose = animator.owner.pose
             pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())

@@ -11,7 +11,7 @@ character one, playing its first clip; the character itself only holds its joint
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, MutableMapping
 from operator import attrgetter
 
 from engine.animation.blend import Crossfade
@@ -42,6 +42,58 @@ def unique_names(clips: list[AnimationClip]) -> dict[str, AnimationClip]:
     return out
 
 
+class Parameters(MutableMapping):
+    """An Animator's parameters by name (``speed``, cm/s, drives its blend space). While an animation batch holds
+    the Animator, ``speed`` is kept in the batch's row, where a system writes all of them at once."""
+
+    def __init__(self, values: dict[str, float]):
+        self._values = dict(values)
+        self._kept: tuple | None = None  # (array, row) that holds the speed, or None
+
+    def __getitem__(self, name: str) -> float:
+        kept = self._kept
+        if kept is not None and name == "speed":
+            return float(kept[0][kept[1]])
+        return self._values[name]
+
+    def __setitem__(self, name: str, value: float) -> None:
+        kept = self._kept
+        if kept is not None and name == "speed":
+            kept[0][kept[1]] = value
+        else:
+            self._values[name] = value
+
+    def __delitem__(self, name: str) -> None:
+        if name == "speed":
+            raise KeyError("an Animator's speed cannot be removed (set it to 0)")
+        del self._values[name]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
+
+    @property
+    def kept(self) -> tuple | None:
+        """(array, row) where the speed is kept, or None."""
+        return self._kept
+
+    def keep_speed_in(self, array, row: int) -> None:
+        """Keep the speed in ``array[row]`` (a batch's), from now on."""
+        speed = self["speed"]
+        self._kept = (array, row)
+        array[row] = speed
+
+    def keep_speed_here(self) -> None:
+        """The speed back in this object, as the batch's row has it."""
+        if self._kept is not None:
+            self._values["speed"], self._kept = self["speed"], None
+
+
 def _counted(name: str, doc: str) -> property:
     """What an Animator plays (its clip, blend space, crossfade, batch or listener): setting it is told
     (:func:`~engine.animation.layers.playing_changed`)."""
@@ -68,7 +120,7 @@ class Animator(Component):
 
     def __init__(self, clips: dict[str, AnimationClip] | list[AnimationClip]):
         self.clips = dict(clips) if isinstance(clips, dict) else unique_names(clips)
-        self.parameters: dict[str, float] = {"speed": 0.0}
+        self.parameters = Parameters({"speed": 0.0})
         self.locomotion: BlendSpace1D | None = None
         self.state: str | None = None  # the base clip's name, or None for the blend space
         self.playback: Playback | None = None

@@ -76,6 +76,8 @@ class MovementSystem(System):
     def _forget(self) -> None:
         """No positions, body states or greeters kept from a step (the bodies or members changed)."""
         self._greet_key: tuple = (-1, -1)
+        self._speeds_at = -1
+        self._speeds_alone: list[int] = []
         self._placed: np.ndarray | None = None
         self._kept_states: tuple = (None, -1)
 
@@ -142,14 +144,36 @@ class MovementSystem(System):
             body.grounded, body.vertical_speed = bool(grounded[k]), float(vspeed[k])
             body._rested = pos[k].copy() if rested_set[k] else None
         self._kept_states = (grounded, vspeed, rested_set, rested), BODY_CHANGES[0]
-        speeds = clip_speeds(rows.covered_speed)
+        speeds = np.asarray(clip_speeds(rows.covered_speed))
         placed = pos[self.body]
         self.placer.place(placed, turned)  # (rows of this step's own)
         self._placed = placed
-        for controller, speed in zip(members, speeds, strict=True):
-            animator = controller.animator
-            if animator is not None:
-                animator.parameters["speed"] = speed
+        for array, at, which in self._speed_rows():  # (the batches' rows that hold their Animators' speeds)
+            array[at] = speeds[which]
+        for m in self._speeds_alone:
+            members[m].animator.parameters["speed"] = float(speeds[m])
+
+    def _speed_rows(self) -> list[tuple]:
+        """Where the members' Animators keep their speed parameters: for each batch array that holds some, (the
+        array, their rows in it, the members); the others (their own) in ``_speeds_alone``. Found again when the
+        scene's structure changes (the batches are made again only then)."""
+        if self._speeds_at != STRUCTURE[0]:
+            by_array: dict[int, tuple] = {}
+            alone = []
+            for m, controller in enumerate(self.members):
+                animator = controller.animator
+                kept = animator.parameters.kept if animator is not None else None
+                if kept is None:
+                    if animator is not None:
+                        alone.append(m)
+                    continue
+                entry = by_array.setdefault(id(kept[0]), (kept[0], [], []))
+                entry[1].append(kept[1])
+                entry[2].append(m)
+            self._speed_lists = [(array, np.array(rows, np.int64), np.array(which, np.int64))
+                                 for array, rows, which in by_array.values()]
+            self._speeds_alone, self._speeds_at = alone, STRUCTURE[0]
+        return self._speed_lists
 
     def _greeters(self) -> tuple[np.ndarray, PlacedRows]:
         """Which members are wanderers that greet someone and have an Animator to wave with, and whom they greet:
