@@ -59,6 +59,9 @@ class Shape:
         """Every body's feet (B,3), radius and height: the sizes kept until one is set or bodies come or go, the
         feet read at once from the Placer that placed their owners, while its matrices hold (PlacedRows)."""
         bodies = self.bodies
+        if len(bodies) <= 16:  # (a few: read from each, as quick as keeping them)
+            return (np.array([b.owner._position for b in bodies]), np.array([b.radius for b in bodies]),
+                    np.array([b.height for b in bodies]))
         key = (len(bodies), BODY_SIZES[0], STRUCTURE[0])
         if self._kept is None or self._kept[0] != key:
             self._kept = (key, np.array([b.radius for b in bodies]), np.array([b.height for b in bodies]),
@@ -314,6 +317,9 @@ class CollisionWorld:
         """Every body's feet (B,3), radius and height: the sizes kept until one is set or bodies come or go, the
         feet read at once from the Placer that placed their owners, while its matrices hold (PlacedRows)."""
         bodies = self.bodies
+        if len(bodies) <= 16:  # (a few: read from each, as quick as keeping them)
+            return (np.array([b.owner._position for b in bodies]), np.array([b.radius for b in bodies]),
+                    np.array([b.height for b in bodies]))
         key = (len(bodies), BODY_SIZES[0], STRUCTURE[0])
         if self._kept is None or self._kept[0] != key:
             self._kept = (key, np.array([b.radius for b in bodies]), np.array([b.height for b in bodies]),

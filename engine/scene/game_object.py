@@ -23,9 +23,10 @@ def world_matrices(objects: list) -> np.ndarray:
     """(N,4,4) each object's :attr:`~GameObject.world_matrix`: those not cached composed in one numpy call, each
     under its parent's world matrix (each distinct parent asked once) in one more, and cached, as their own
     ``world_matrix`` would cache them."""
-    for placer in PLACERS:  # (the objects a Placer has just placed, unmoved since: its matrices as they stand)
-        if placer.generation == MOVES[0] and (objects is placer.objects or objects == placer.objects):
-            return placer.world.copy()
+    if len(objects) >= PLACE_FROM:  # (the objects a Placer has just placed, unmoved since: its matrices as they stand)
+        for placer in PLACERS:
+            if placer.generation == MOVES[0] and (objects is placer.objects or objects == placer.objects):
+                return placer.world.copy()
     stale = [o for o in objects if o._world is None]
     if stale:
         local = compose(_stacked([o._position for o in stale], 3), _stacked([o._rotation for o in stale], 4),
@@ -148,6 +149,8 @@ class PlacedRows:
 
     def world_positions(self) -> np.ndarray:
         """(N,3) the objects' world positions (as :func:`world_positions` gives them)."""
+        if len(self.objects) < PLACE_FROM:  # (a few: asked each, no Placer composes so few)
+            return world_positions(self.objects)
         placer = self.placer
         if placer is None or placer.generation != MOVES[0]:
             if self._found_at != STRUCTURE[0]:
@@ -164,6 +167,8 @@ def world_positions(objects: list) -> np.ndarray:
     if not objects:
         return np.zeros((0, 3))
     first = objects[0]
+    if len(objects) == 1:
+        return first.world_matrix[None, :3, 3].copy()
     if objects.count(first) == len(objects):
         return np.tile(first.world_matrix[:3, 3], (len(objects), 1))
     return world_matrices(objects)[:, :3, 3].copy()
