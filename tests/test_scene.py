@@ -134,7 +134,7 @@ def test_a_placer_caches_what_each_object_would_compute(seed):
         assert (placer.generation == MOVES[0]) == whole
         some = PlacedRows(objects[::-2] + objects[:1])  # (some of them, in another order, one twice)
         np.testing.assert_allclose(some.world_positions(), [fresh_world(o)[:3, 3] for o in some.objects], atol=1e-9)
-        assert (some.placer is placer) == whole
+        assert (some.placer is placer) == (whole and len(some.objects) >= PLACE_FROM)  # (a few: each asked)
         mover = objects[int(rng.integers(len(objects)))] if step % 2 else scene  # one moved, or all with their parent
         mover.position = mover.position + rng.normal(0, 20, 3)
         assert placer.generation != MOVES[0]  # (read anew, not from the Placer)
