@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.animation.animator import Animator
-from engine.animation.layers import CHANGED
+from engine.animation.layers import CHANGED, PLAYING
 from engine.animation.pose_kernels import advance_locomotion, animate_poses
 from engine.scene.component import STRUCTURE
 from engine.scene.game_object import world_matrices
@@ -77,6 +77,7 @@ class PoseGroup:
         self.quiet = np.zeros(n, np.bool_)  # the rows whose Animators play their blend space alone
         self._kept_spaces: list = [None] * n  # the blend space each quiet row keeps its phase for
         self._listed_at = -1  # the scene's structure count when every row was last asked
+        self._seen = -1  # PLAYING when it last looked at what changed
         for k, animator in enumerate(animators):  # (every Animator's speed parameter is its row of self.speed)
             animator.parameters.keep_speed_in(self.speed, k)
         self._quiet_lists: tuple[QuietRows, list[int]] = (QuietRows(self, np.zeros(0, np.int64)), list(range(n)))
@@ -180,8 +181,9 @@ class PoseGroup:
             for k, animator in enumerate(self.animators):
                 CHANGED.discard(animator)
                 self._set_quiet(k, animator._enabled and self._quiet(animator))
-            self._listed_at, changed = STRUCTURE[0], True
-        elif CHANGED:
+            self._listed_at, changed, self._seen = STRUCTURE[0], True, PLAYING[0]
+        elif self._seen != PLAYING[0] and len(CHANGED):  # (something changed since the group last looked)
+            self._seen = PLAYING[0]
             index, animators = self.index, self.animators
             for animator in list(CHANGED):
                 k = index.get(id(animator), -1)
