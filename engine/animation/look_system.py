@@ -12,7 +12,7 @@ import numpy as np
 
 from engine.animation.look_at import TARGETS, LookAt, Nearby
 from engine.scene.game_object import PlacedRows
-from engine.scene.rows import Rows, row_spec
+from engine.scene.rows import Rows, row_spec, rows_for
 from engine.scene.system import System
 
 
@@ -29,13 +29,7 @@ class LookSystem(System):
         return type(component) is LookAt
 
     def adopt(self, members: list) -> None:
-        for old in self.members:
-            if not any(old is m for m in members):
-                old.move_home()
-        rows = Rows(row_spec(LookAt), capacity=len(members))
-        for look in members:
-            look.move_to(rows)
-        self.rows = rows
+        self.rows = rows_for(members, self.members, row_spec(LookAt))
         super().adopt(members)
         self._listed = None
 

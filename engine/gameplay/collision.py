@@ -55,20 +55,6 @@ class Shape:
     def contains_xz(self, x: float, z: float, margin: float = 0.0) -> bool:
         return bool(self.lo[0] - margin <= x <= self.hi[0] + margin and self.lo[2] - margin <= z <= self.hi[2] + margin)
 
-    def _capsules(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Every body's feet (B,3), radius and height: the sizes kept until one is set or bodies come or go, the
-        feet read at once from the Placer that placed their owners, while its matrices hold (PlacedRows)."""
-        bodies = self.bodies
-        if len(bodies) <= 16:  # (a few: read from each, as quick as keeping them)
-            return (np.array([b.owner._position for b in bodies]), np.array([b.radius for b in bodies]),
-                    np.array([b.height for b in bodies]))
-        key = (len(bodies), BODY_SIZES[0], STRUCTURE[0])
-        if self._kept is None or self._kept[0] != key:
-            self._kept = (key, np.array([b.radius for b in bodies]), np.array([b.height for b in bodies]),
-                          PlacedRows([b.owner for b in bodies]))
-        _, radius, height, owners = self._kept
-        return owners.world_positions(), radius, height
-
     def inside(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N,) whether each point (N,3) is within ``margin`` of the solid."""
         p = np.asarray(points, float)

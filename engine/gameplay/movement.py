@@ -22,7 +22,7 @@ from engine.gameplay.wander import ARRIVE, GREET, GREETS, LOOK_AHEAD, PROGRESS, 
 from engine.maths.rotation import axis_quat
 from engine.scene.component import STRUCTURE
 from engine.scene.game_object import MOVES, PlacedRows, Placer
-from engine.scene.rows import Rows, row_spec
+from engine.scene.rows import Rows, row_spec, rows_for
 from engine.scene.system import System
 
 CLOSE_MARGIN = 30.0  # cm a capsule's centre may be pushed beyond its own move before its sweep is made again with every
@@ -48,12 +48,8 @@ class MovementSystem(System):
 
     def adopt(self, members: list) -> None:
         from engine.animation.animator import Animator
-        for old in self.members:
-            if not any(old is m for m in members):
-                old.move_home()
-        rows = Rows(row_spec(WanderingController), capacity=len(members))
+        rows = rows_for(members, self.members, row_spec(WanderingController))
         for controller in members:
-            controller.move_to(rows)
             if controller.animator is None:
                 controller.animator = controller.owner.get_component(Animator)
         self.rows, self.members = rows, members

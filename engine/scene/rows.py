@@ -131,3 +131,15 @@ class RowComponent:
         source, row = self._rows, self._row
         self._own_rows()
         self._rows.copy_row(source, row, 0)
+
+
+def rows_for(members: list, before: list, spec: Spec) -> Rows:
+    """A system's store for ``members`` (components with :class:`RowComponent`): the components of ``before`` that
+    are not members any more go back to stores of their own, and each member's fields move in."""
+    for old in before:
+        if not any(old is m for m in members):
+            old.move_home()
+    rows = Rows(spec, capacity=len(members))
+    for component in members:
+        component.move_to(rows)
+    return rows
