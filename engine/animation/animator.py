@@ -22,7 +22,7 @@ from engine.animation.playback import Playback
 from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose import Pose
 from engine.errors import EngineError
-from engine.scene.component import Component
+from engine.scene.component import ENABLED, Component
 
 
 def unique_name(name: str, taken) -> str:
@@ -173,6 +173,7 @@ class Animator(Component):
     @enabled.setter
     def enabled(self, value: bool) -> None:
         self._enabled = value
+        ENABLED[0] += 1
         playing_changed(self)
         self._changed()
 

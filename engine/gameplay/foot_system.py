@@ -15,6 +15,7 @@ import numpy as np
 from engine.animation import foot_ik
 from engine.animation.foot_ik import LEVEL, FootIK, normals_around, slope_points
 from engine.gameplay.collision import CollisionWorld
+from engine.scene.component import STRUCTURE
 from engine.scene.game_object import world_matrices
 from engine.scene.system import System
 
@@ -24,9 +25,22 @@ class LevelFeet:
     level (its pose the Animator's, nothing placed). A level foot's ``ground_under``, ``hips_drop`` and ``tilt``
     are read from here (no pass over a thousand feet to write them)."""
 
-    def __init__(self, count: int, legs: int):
-        self.ground = np.zeros((count, legs))
-        self.level = np.zeros(count, bool)
+    def __init__(self, owners: list, legs: int):
+        self.ground = np.zeros((len(owners), legs))
+        self.level = np.zeros(len(owners), bool)
+        self.poses = [owner.pose for owner in owners]
+        self._rows: tuple = (-1, None, None)
+
+    def batch_rows(self) -> tuple:
+        """The batch all these feet's poses are rows of, and their rows there (None, None: they are not); asked again
+        when the scene's structure changes (the batches are made again only then)."""
+        if self._rows[0] != STRUCTURE[0]:
+            batch = self.poses[0].batch if self.poses else None
+            if batch is None or any(pose.batch is not batch for pose in self.poses):
+                self._rows = (STRUCTURE[0], None, None)
+            else:
+                self._rows = (STRUCTURE[0], batch, np.array([pose.batch_row for pose in self.poses], np.int64))
+        return self._rows[1:]
 
 
 class FootSystem(System):
@@ -66,7 +80,8 @@ class FootSystem(System):
             by_legs.setdefault(tuple(a for _, _, a in foot.legs), []).append(m)
         rigs = []
         for ankles, rows in by_legs.items():
-            level, feet = LevelFeet(len(rows), len(ankles)), [members[m] for m in rows]
+            feet = [members[m] for m in rows]
+            level = LevelFeet([foot.owner for foot in feet], len(ankles))
             for k, foot in enumerate(feet):
                 foot._shared = (level, k)
             rigs.append((rows, list(ankles), np.array([foot.tolerance for foot in feet]), level, feet,
@@ -86,10 +101,12 @@ class FootSystem(System):
 
     def _step_rig(self, rows: list[int], legs: list[int], tolerance: np.ndarray, level: LevelFeet, feet: list,
                   owners: list) -> None:
-        poses = [owner.computed_pose() for owner in owners]
-        batch = poses[0].batch
-        if batch is not None and all(pose.batch is batch for pose in poses):  # (the animation's rows: one index)
-            at = np.array([pose.batch_row for pose in poses], np.int64)
+        poses = level.poses
+        for owner, pose in zip(owners, poses, strict=True):  # (each pose brought up to date: most are)
+            if pose.dirty or owner._root_moved:
+                owner.computed_pose()
+        batch, at = level.batch_rows()
+        if batch is not None:  # (the animation's rows: one index)
             ankles = batch.world[at[:, None], np.array(legs, np.int64)[None, :], :3, 3]  # (N, L, 3)
         else:  # (every joint's matrix copied at once, then the ankles picked: 4x quicker than each one's ankles)
             ankles = np.array([pose.world for pose in poses])[:, legs][:, :, :3, 3]

@@ -33,6 +33,7 @@ class CharacterGroupRenderer(InstancedRenderer):
     def __init__(self, characters: list, texture: Path | None = None, base_colour=(0.62, 0.62, 0.64),
                  textures: dict | None = None):
         self.characters = list(characters)
+        self._poses = [c.pose for c in self.characters]  # (a character keeps its Pose object; its arrays may move)
         first = self.characters[0]
         joints = len(first.data.skeleton)
         self.palettes = np.zeros((len(self.characters), 2, joints + 1, 12), np.float32)
@@ -69,8 +70,8 @@ class CharacterGroupRenderer(InstancedRenderer):
 
     def upload_palette(self) -> None:
         """Every character's pose brought up to date, and all their palettes sent in one call."""
-        for character in self.characters:  # (drawn characters are up to date already: each asks a flag)
-            if character.pose.dirty or character._root_moved:
+        for character, pose in zip(self.characters, self._poses, strict=True):  # (drawn ones are up to date)
+            if pose.dirty or character._root_moved:
                 character.computed_pose()
         batch, rows = self._batch_rows()
         if batch is None:

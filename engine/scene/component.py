@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from operator import attrgetter
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -17,13 +18,23 @@ def structure_changed() -> None:
     STRUCTURE[0] += 1
 
 
+ENABLED = [0]  # counts every change of any component's ``enabled``
+
+
 class Component:
     """A behaviour with its own ``update(dt)`` and ``draw()``; ``owner`` is the GameObject it is on. ``system``: the
     :class:`~engine.scene.system.System` that steps it with the others of its kind (None: its owner updates it)."""
 
     owner: GameObject | None = None
-    enabled: bool = True
     system = None
+    _on = True
+
+    def _set_enabled(self, value: bool) -> None:
+        self._on = value
+        ENABLED[0] += 1
+
+    enabled = property(attrgetter("_on"), _set_enabled, doc="Whether it updates (and draws); setting it is counted "
+                       "in ENABLED, so that a system lists its enabled members again.")
 
     def on_attach(self, owner: GameObject) -> None:
         """Called when the component is added to ``owner``."""

@@ -9,7 +9,7 @@ Components of other kinds (a user's own) still run per object, after the systems
 
 from __future__ import annotations
 
-from engine.scene.component import Component
+from engine.scene.component import ENABLED, Component
 
 
 class System:
@@ -30,8 +30,19 @@ class System:
         """The components this system steps from now on (the scene's structure changed): kept in order."""
         self.members = members
 
+    def enabled_members(self) -> list:
+        """The members that are enabled, listed again only when one's ``enabled`` was set (ENABLED) or the members
+        changed."""
+        at, of, listed = self._enabled_list
+        if at != ENABLED[0] or of is not self.members:
+            listed = [c for c in self.members if c.enabled]
+            self._enabled_list = (ENABLED[0], self.members, listed)
+        return listed
+
+    _enabled_list: tuple = (-1, None, [])  # (ENABLED when listed, of which members, the enabled ones)
+
     def step(self, dt: float, batched: bool = True) -> None:
-        members = [c for c in self.members if c.enabled]
+        members = self.enabled_members()
         if not members:
             return
         if batched:
