@@ -77,6 +77,11 @@ class InstancedRenderer(MeshRenderer):
     def drawn(self) -> None:
         """After the draw (a mapped buffer is fenced here)."""
 
+    def draw_part(self, part) -> None:
+        """The part's triangles for every instance, in one call."""
+        gl.glDrawElementsInstanced(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first),
+                                   self._count)
+
     def set_tints(self, tints) -> None:
         """Each instance's colour (N,3), 1 1 1 for none."""
         self._grow_tints(len(tints))
@@ -110,18 +115,8 @@ class InstancedRenderer(MeshRenderer):
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self.tint_texture)
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)
-        for part in self.parts:
-            self.set_part(part)
-            see_through = part.opacity < 1.0 and opacity >= 1.0  # (as MeshRenderer.draw: blended, after the opaque)
-            if see_through:
-                p["opacity"] = float(part.opacity)
-                gl.glEnable(gl.GL_BLEND)
-                gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
-            gl.glDrawElementsInstanced(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first),
-                                       count)
-            if see_through:
-                gl.glDisable(gl.GL_BLEND)
-                p["opacity"] = float(opacity)
+        self._count = count
+        self.draw_parts(opacity)
         gl.glBindVertexArray(0)
         p.stop()
         self.drawn()

@@ -187,6 +187,22 @@ class MeshRenderer:
             return
         gl.glDrawElements(gl.GL_TRIANGLES, part.count, gl.GL_UNSIGNED_INT, ctypes.c_void_p(4 * part.first))
 
+    def draw_parts(self, opacity: float) -> None:
+        """Each part's colour and texture, then its draw call (:meth:`draw_part`); a see-through part blended over
+        the opaque ones (the parts are in that order)."""
+        p = self.program
+        for part in self.parts:
+            self.set_part(part)
+            see_through = part.opacity < 1.0 and opacity >= 1.0
+            if see_through:
+                p["opacity"] = float(part.opacity)
+                gl.glEnable(gl.GL_BLEND)
+                gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+            self.draw_part(part)
+            if see_through:
+                gl.glDisable(gl.GL_BLEND)
+                p["opacity"] = float(opacity)
+
     def draw(self, view_projection: np.ndarray, eye: np.ndarray, light=(0.4, 0.9, 0.6), opacity: float = 1.0) -> None:
         """Draw lit; with ``opacity`` below 1 the mesh is blended over what is behind it and writes no depth."""
         p = self.program
@@ -203,17 +219,7 @@ class MeshRenderer:
         p["diffuse_map"] = 0
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindVertexArray(self.vao)
-        for part in self.parts:
-            self.set_part(part)
-            see_through = part.opacity < 1.0 and opacity >= 1.0
-            if see_through:
-                p["opacity"] = float(part.opacity)
-                gl.glEnable(gl.GL_BLEND)
-                gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
-            self.draw_part(part)
-            if see_through:
-                gl.glDisable(gl.GL_BLEND)
-                p["opacity"] = float(opacity)
+        self.draw_parts(opacity)
         gl.glBindVertexArray(0)
         p.stop()
         if opacity < 1.0:
