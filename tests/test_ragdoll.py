@@ -139,15 +139,15 @@ KENNEY = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
 
 @pytest.mark.slow
 @pytest.mark.parametrize("model, z", [(GREENMAN, 700.0), (KENNEY, 450.0)], ids=["gltf greenman", "fbx kenney"])
-def test_a_gltf_and_an_fbx_rig_fall_within_the_same_targets_but_rest_later(tmp_path, model, z):
+def test_a_gltf_and_an_fbx_rig_fall_and_rest_within_the_same_targets(tmp_path, model, z):
     """The floor and the joints' ranges hold; the skin stretches no further than the rig's own clips stretch it, and a
-    half (Kenney's own weights: 2.2x in its own clip, 2.9x lying; the issue's 2x is not reached); at
-    rest they are later than 3 s (greenman, a 2.7 m blob, 3.7 s; Kenney's 3.8 m Maya character 3.1 s:
-    docs/game-makers.md), up by the ragdoll's longest, 4 s."""
+    half (Kenney's own weights: 2.2x in its own clip, 3.1x lying; the issue's 2x is not reached); at rest within 3 s
+    (greenman, a 2.7 m blob, 2.9 s; Kenney's 3.8 m Maya character 2.5 s; from other starts a little over 3 s:
+    docs/game-makers.md)."""
     if not model.exists():
         pytest.skip(f"{model} is not here")
     _, npc, frames = knocked(tmp_path, str(model), seconds=5.0, z=z)  # (room to fall)
-    check_fall(frames, 1.5 * clips_stretch(npc), rest_within=4.0)
+    check_fall(frames, 1.5 * clips_stretch(npc))
 
 
 def test_the_compiled_pose_from_the_bodies_is_the_numpy_one(tmp_path):

@@ -45,6 +45,16 @@ def _geom(body: RigidBody, k: int, assets: list[str]) -> str:
 
 
 RAGDOLL_TYPE, RAGDOLL_AFFINITY = 2, 1  # a ragdoll's capsules meet the world and the props, not each other
+TWIST_PATCH = 1.0  # a lying capsule's contact patch for turning on the spot (torsional friction): its radius
+ROLLING = 0.02  # rolling resistance over the radius, as a soft tyre's (without it a limb rolls on for a second)
+
+
+def ragdoll_friction(radius: float) -> str:
+    """A ragdoll capsule's friction (radius in m): sliding 0.9, and turning and rolling resisted as a body lying on its
+    flesh is (MuJoCo's ``condim`` 6), so a limp character comes to rest rather than spinning or rolling slowly on."""
+    return f'condim="6" friction="0.9 {TWIST_PATCH * radius:.6g} {ROLLING * radius:.6g}"'
+
+
 SETTLE = 0.3  # seconds: each joint's damping stops its body's turning in about this time (a limp body, not a spinning one)
 DENSITY = 1000.0  # kg/m³ (MuJoCo's default: water, about a body's)
 
@@ -74,7 +84,7 @@ def ragdoll_bodies(r: int, rig, world: np.ndarray) -> str:
     def body(b: int, place: str) -> str:
         tip = rig.tips[b] * CM
         geom = (f'<geom name="r{r}_g{b}" type="capsule" fromto="0 0 0 {numbers(tip)}" size="{rig.radius[b] * CM:.9g}" '
-                f'contype="{RAGDOLL_TYPE}" conaffinity="{RAGDOLL_AFFINITY}" friction="0.9 0.005 0.0001" {STIFF}/>')
+                f'contype="{RAGDOLL_TYPE}" conaffinity="{RAGDOLL_AFFINITY}" {ragdoll_friction(rig.radius[b] * CM)} {STIFF}/>')
         if rig.parent_body[b] < 0:
             joint = '<freejoint/>'
         elif rig.hinge_axis[b].any():
