@@ -106,7 +106,11 @@ class PhysicsSystem(System):
                 lifted = True
         if lifted:
             mujoco.mj_forward(self.model, self.data)
-        self.limp_last = [self.data.xpos[ids].copy() for ids in self.limp_bodies]
+        self._limp_ids = np.concatenate([*self.limp_bodies, np.zeros(0, np.int64)]).astype(np.int64)
+        ends = np.cumsum([0, *map(len, self.limp_bodies)])
+        self._limp_rows = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:], strict=True)]
+        self._limp_world = np.tile(np.eye(4), (len(self._limp_ids), 1, 1))  # (the bottom rows stay 0 0 0 1)
+        self._limp_last = self.data.xpos[self._limp_ids].copy()
 
     def _states(self) -> tuple:
         return tuple(r.state for r in self.ragdolls) + tuple(b.enabled for b in self.members if isinstance(b, RigidBody))
@@ -201,19 +205,21 @@ class PhysicsSystem(System):
         self._write_ragdolls(dt)
 
     def _write_ragdolls(self, dt: float) -> None:
-        """Every limp ragdoll's bodies into its character's pose; each ragdoll told how fast its bodies move."""
+        """Every limp ragdoll's bodies into its character's pose; each ragdoll told how fast its bodies move (all the
+        limp bodies read from the engine at once)."""
         data = self.data
-        for r, doll in enumerate(self.limp):
-            ids = self.limp_bodies[r]
+        if self.limp:
+            ids, world = self._limp_ids, self._limp_world
             positions = data.xpos[ids]
-            world = np.tile(np.eye(4), (len(ids), 1, 1))
             world[:, :3, :3] = data.xmat[ids].reshape(-1, 3, 3)
             world[:, :3, 3] = positions / CM
-            if doll.state == "ragdoll":
-                doll.write_pose(world)
-            speeds = np.linalg.norm(positions - self.limp_last[r], axis=1) / CM / max(dt, 1e-9)
-            self.limp_last[r] = positions.copy()
-            doll.after_step(dt, speeds)
+            speeds = np.linalg.norm(positions - self._limp_last, axis=1) / (CM * max(dt, 1e-9))
+            self._limp_last = positions
+            for r, doll in enumerate(self.limp):
+                rows = self._limp_rows[r]
+                if doll.state == "ragdoll":
+                    doll.write_pose(world[rows])
+                doll.after_step(dt, speeds[rows])
         for doll in self.ragdolls:
             if doll.state == "getting_up":
                 doll.after_step(dt, np.zeros(0))

@@ -34,22 +34,27 @@ RIGS: dict[int, RagdollRig] = {}  # by id of a character's data (while it lives)
 def world_to_local(world, parents, root, out):  # pragma: no cover - compiled
     """``out`` (J,7): each joint's translation and rotation quaternion (x, y, z, w; w >= 0) in its parent's frame (the
     root's for a root joint), the joints' and the parents' scale taken out of the rotation."""
+    a, c, m, inverse = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     for j in range(world.shape[0]):
         p = parents[j]
         above = root if p < 0 else world[p]
-        a = np.empty((3, 3))
-        c = np.empty((3, 3))
         for k in range(3):  # unit columns: rotations
             na = np.sqrt(above[0, k] ** 2 + above[1, k] ** 2 + above[2, k] ** 2)
             nc = np.sqrt(world[j, 0, k] ** 2 + world[j, 1, k] ** 2 + world[j, 2, k] ** 2)
             for i in range(3):
                 a[i, k] = above[i, k] / na
                 c[i, k] = world[j, i, k] / nc
-        inverse = np.linalg.inv(above[:3, :3])
-        d = world[j, :3, 3] - above[:3, 3]
+        for i in range(3):  # the parent's 3x3 inverted by its cofactors
+            for k in range(3):
+                inverse[k, i] = (above[(i + 1) % 3, (k + 1) % 3] * above[(i + 2) % 3, (k + 2) % 3]
+                                 - above[(i + 1) % 3, (k + 2) % 3] * above[(i + 2) % 3, (k + 1) % 3])
+        det = above[0, 0] * inverse[0, 0] + above[0, 1] * inverse[1, 0] + above[0, 2] * inverse[2, 0]
+        d0, d1, d2 = world[j, 0, 3] - above[0, 3], world[j, 1, 3] - above[1, 3], world[j, 2, 3] - above[2, 3]
         for i in range(3):
-            out[j, i] = inverse[i, 0] * d[0] + inverse[i, 1] * d[1] + inverse[i, 2] * d[2]
-        matrix_quat(a.T @ c, out[j, 3:])  # the local rotation
+            out[j, i] = (inverse[i, 0] * d0 + inverse[i, 1] * d1 + inverse[i, 2] * d2) / det
+            for k in range(3):
+                m[i, k] = a[0, i] * c[0, k] + a[1, i] * c[1, k] + a[2, i] * c[2, k]
+        matrix_quat(m, out[j, 3:])  # the local rotation
 
 
 @njit(cache=True)
@@ -67,8 +72,11 @@ def pose_from_bodies(body_world, body_of, scales, riders, ride, held, parents, r
                     world[j, i, k] = body_world[b, i, k] * scales[j, k]
                 world[j, i, 3] = body_world[b, i, 3]
     for r in range(riders.shape[0]):
-        j = riders[r]
-        world[j] = world[parents[j]] @ ride[j]
+        j, p = riders[r], parents[riders[r]]
+        for i in range(4):
+            for k in range(4):
+                world[j, i, k] = (world[p, i, 0] * ride[j, 0, k] + world[p, i, 1] * ride[j, 1, k]
+                                  + world[p, i, 2] * ride[j, 2, k] + world[p, i, 3] * ride[j, 3, k])
     world_to_local(world, parents, root, out)
 
 
