@@ -9,11 +9,13 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import sparse
 
 from engine.animation.clip import AnimationClip, Skeleton
 from engine.errors import MismatchError
 from engine.formats import read_htr, read_obj, read_weights
 from engine.skinning.auto_weights import compute_weights
+from engine.skinning.bind_fit import far_weights
 from engine.skinning.weights_error import weight_table, weights_error
 from tests.conftest import ASSETS, ROOT, SHARED
 
@@ -41,6 +43,7 @@ def test_the_samples_weights_computed_from_scratch_pose_it_as_its_own_do(sample)
     assert error.mean <= 1.0 and error.p95 <= 3.0, error.line()
     end_sites = [j for j, n in enumerate(skeleton.names) if n.endswith("_End")]
     assert end_sites and not ours[:, end_sites].any()  # end sites deform nothing
+    assert far_weights(points, sparse.csr_matrix(ours), skeleton) == []  # no finger moved by a thigh
 
 
 def test_a_shared_maya_characters_weights_computed_pose_it_as_its_artists_do():
@@ -54,6 +57,7 @@ def test_a_shared_maya_characters_weights_computed_pose_it_as_its_artists_do():
     theirs = weight_table(character.weights, skeleton, len(points))
     error = weights_error(points, ours, theirs, skeleton, list(character.exact.values()))
     assert error.mean <= 1.0 and error.p95 <= 3.0, error.line()
+    assert far_weights(points, sparse.csr_matrix(ours), skeleton) == []
 
 
 def box(center, size):
@@ -181,3 +185,27 @@ def test_a_gltf_gets_its_new_weights_in_place_and_keeps_everything_else(tmp_path
     assert main(["weights", "--obj", str(ASSETS / "guy.obj"), "--htr", str(ASSETS / "guy_jab.htr"), "--out",
                  str(tmp_path / "x.glb")]) == 1
     assert "a .glb is written for a glTF/GLB model" in capsys.readouterr().err
+
+
+def test_a_weight_painted_on_the_wrong_part_is_found_and_validate_names_it(tmp_path, sample, capsys):
+    """A slip of the brush (a fingertip weighted to the opposite foot) is what ``far_weights`` finds and ``validate``
+    warns of, naming the vertex and both joints; the sample's own weights have none."""
+    from engine.cli import main
+    from engine.formats.weights import write_weights
+    points, _, skeleton = sample
+    weights = read_weights(WEIGHTS)
+    table = weight_table(weights, skeleton, len(points))
+    assert far_weights(points, sparse.csr_matrix(table), skeleton) == []
+    hand, foot = skeleton.index("RightHand"), skeleton.index("LeftFoot")
+    tip = int(np.argmax(points[:, 0] * np.sign(skeleton.bind_world[hand, 0, 3])))  # the farthest point on the hand's side
+    assert table[tip, hand] > 0.5
+    table[tip] = 0.0
+    table[tip, foot] = 1.0
+    slips = far_weights(points, sparse.csr_matrix(table), skeleton)
+    assert [(s.vertex, s.joint) for s in slips] == [(tip, "LeftFoot")] and slips[0].nearest != "LeftFoot"
+    from engine.skinning.auto_weights import weights_file
+    path = tmp_path / "slipped.xml"
+    write_weights(weights_file(table, skeleton, points), path)
+    assert main(["validate", "--obj", str(OBJ), "--weights", str(path), "--htr", str(CLIPS[0])]) == 0
+    out = capsys.readouterr().out
+    assert f"v {tip + 1} at" in out and "to LeftFoot" in out and "WARNING 1 weights move a vertex" in out, out
