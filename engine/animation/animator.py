@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Callable, MutableMapping
-from operator import attrgetter
 
 from engine.animation.blend import Crossfade
 from engine.animation.blend_space import BlendPoint, BlendSpace1D
@@ -23,6 +22,7 @@ from engine.animation.playback_batch import PlaybackBatch
 from engine.animation.pose import Pose
 from engine.errors import EngineError
 from engine.scene.component import ENABLED, Component
+from engine.scene.told import told_property
 
 
 def unique_name(name: str, taken) -> str:
@@ -97,13 +97,7 @@ class Parameters(MutableMapping):
 def _counted(name: str, doc: str) -> property:
     """What an Animator plays (its clip, blend space, crossfade, batch or listener): setting it is told
     (:func:`~engine.animation.layers.playing_changed`)."""
-    own = "_" + name
-
-    def set_(self, value) -> None:
-        setattr(self, own, value)
-        playing_changed(self)
-
-    return property(attrgetter(own), set_, doc=doc)
+    return told_property(name, doc, playing_changed)
 
 
 class Animator(Component):
@@ -166,16 +160,13 @@ class Animator(Component):
         if self._kept_time is not None:
             self._time, self._kept_time = float(self._kept_time[0][self._kept_time[1]]), None
 
-    @property
-    def enabled(self) -> bool:
-        return self._enabled
-
-    @enabled.setter
-    def enabled(self, value: bool) -> None:
-        self._enabled = value
+    def _enabled_set(self) -> None:
         ENABLED[0] += 1
         playing_changed(self)
         self._changed()
+
+    enabled = told_property("enabled", "Whether it updates (counted in ENABLED; what it plays changed).",
+                            _enabled_set)
 
     def bind(self, batch: PlaybackBatch, row: int) -> None:
         """Keep the clock and the base clip's playback in ``batch``'s row ``row``: a Crowd advances them with the

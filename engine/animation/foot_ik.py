@@ -20,6 +20,7 @@ import numpy as np
 
 from engine.animation.foot_kernels import ground_turn, two_bone_chain
 from engine.scene.component import Component
+from engine.scene.told import counted, told_property
 
 PLANTED_FADE = 8.0  # cm above its standing height over which a lifting foot leaves the ground's slope for the clip's
 SLOPE_STEP = 3.0  # cm either side of the ankle where the ground's slope is measured
@@ -109,25 +110,10 @@ class FootIK(Component):
         self._own()
         self._tilt = value
 
-    @property
-    def legs(self) -> tuple[tuple[int, int, int], ...]:
-        """(hip, knee, ankle) joint indices, one chain a leg (set anew, not changed in place)."""
-        return self._legs
-
-    @legs.setter
-    def legs(self, legs) -> None:
-        self._legs = tuple(tuple(int(j) for j in leg) for leg in legs)
-        SETTINGS[0] += 1
-
-    @property
-    def tolerance(self) -> float:
-        """cm an ankle may be off its target before its leg is solved."""
-        return self._tolerance
-
-    @tolerance.setter
-    def tolerance(self, tolerance: float) -> None:
-        self._tolerance = float(tolerance)
-        SETTINGS[0] += 1
+    legs = told_property("legs", "(hip, knee, ankle) joint indices, one chain a leg (set anew, not changed in place).",
+                         counted(SETTINGS), lambda legs: tuple(tuple(int(j) for j in leg) for leg in legs))
+    tolerance = told_property("tolerance", "cm an ankle may be off its target before its leg is solved.",
+                              counted(SETTINGS), float)
 
     def ground_normal(self, x: float, z: float, feet: float) -> np.ndarray:
         """The ground's unit normal at (x, z), from its heights ``SLOPE_STEP`` cm either side (:func:`ground_normals`)."""

@@ -16,6 +16,7 @@ from engine.animation.ik import orthonormal
 from engine.animation.look_kernels import look_turn
 from engine.scene.component import Component
 from engine.scene.rows import RowComponent, RowField
+from engine.scene.told import counted, told_property
 
 
 class Nearby:
@@ -50,15 +51,8 @@ class LookAt(RowComponent, Component):
         self.joints: list[int] | None = None
         self.looking = np.zeros(3)  # the head's look direction after this update (world)
 
-    @property
-    def target(self) -> Callable[[], np.ndarray | None]:
-        """What it looks at: a callable giving a world point (cm), or None (look ahead)."""
-        return self._target
-
-    @target.setter
-    def target(self, target: Callable[[], np.ndarray | None]) -> None:
-        self._target = target
-        TARGETS[0] += 1
+    target = told_property("target", "What it looks at: a callable giving a world point (cm), or None (look ahead).",
+                           counted(TARGETS))
 
     def _joints(self) -> list[int]:
         if self.joints is None:

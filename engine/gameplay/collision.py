@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from operator import attrgetter
 
 import numpy as np
 
 from engine.scene.component import STRUCTURE
 from engine.scene.game_object import PlacedRows
+from engine.scene.told import counted, told_property
 
 KINDS = ("box", "step", "ramp")
 
@@ -73,25 +73,15 @@ BODY_CHANGES = [0]  # counts every change of any body's state (a system's copy o
 BODY_SIZES = [0]  # counts every change of any body's radius or height
 
 
-def _counted(name: str, doc: str, counter: list[int] = BODY_CHANGES) -> property:
-    """A body's state or size: setting it counts in ``counter``."""
-    own = "_" + name
-
-    def set_(self, value) -> None:
-        setattr(self, own, value)
-        counter[0] += 1
-
-    return property(attrgetter(own), set_, doc=doc)
-
-
 class Body:
     """A character's capsule: ``radius`` and ``height`` in cm, standing on its owner's position (the feet)."""
 
-    radius = _counted("radius", "cm.", BODY_SIZES)
-    height = _counted("height", "cm, from its feet up.", BODY_SIZES)
-    vertical_speed = _counted("vertical_speed", "cm/s, up (falling: below zero).")
-    grounded = _counted("grounded", "Whether it stands on the ground.")
-    _rested = _counted("rested_at", "Where it last stood still (a still body is not swept again), or None.")
+    radius = told_property("radius", "cm.", counted(BODY_SIZES))
+    height = told_property("height", "cm, from its feet up.", counted(BODY_SIZES))
+    vertical_speed = told_property("vertical_speed", "cm/s, up (falling: below zero).", counted(BODY_CHANGES))
+    grounded = told_property("grounded", "Whether it stands on the ground.", counted(BODY_CHANGES))
+    _rested = told_property("rested_at", "Where it last stood still (a still body is not swept again), or None.",
+                            counted(BODY_CHANGES))
 
     def __init__(self, owner, radius: float, height: float, vertical_speed: float = 0.0, grounded: bool = True):
         self.owner, self.radius, self.height = owner, radius, height

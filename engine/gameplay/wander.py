@@ -17,6 +17,7 @@ from engine.gameplay.controller import CharacterController
 from engine.gameplay.input import InputState
 from engine.gameplay.movement_kernels import open_way
 from engine.scene.rows import OptionalVector, RowField
+from engine.scene.told import counted, told_property
 
 GREET = 250.0        # cm: an NPC waves at the player this near (then not again for GREET_EVERY s)
 GREET_EVERY = 8.0
@@ -48,15 +49,8 @@ class WanderingController(CharacterController):
         self.waves = 0
         self.greet = None
 
-    @property
-    def greet(self):
-        """Whom it waves at when they come near (a GameObject: the player), or None."""
-        return self._greet
-
-    @greet.setter
-    def greet(self, whom) -> None:
-        self._greet = whom
-        GREETS[0] += 1
+    greet = told_property("greet", "Whom it waves at when they come near (a GameObject: the player), or None.",
+                          counted(GREETS))
 
     def walking_to(self) -> bool:
         return False

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import sys
 import time
-from operator import attrgetter
 from typing import TYPE_CHECKING
+
+from engine.scene.told import counted, told_property
 
 if TYPE_CHECKING:
     from engine.scene.game_object import GameObject
@@ -28,13 +29,8 @@ class Component:
     owner: GameObject | None = None
     system = None
     _on = True
-
-    def _set_enabled(self, value: bool) -> None:
-        self._on = value
-        ENABLED[0] += 1
-
-    enabled = property(attrgetter("_on"), _set_enabled, doc="Whether it updates (and draws); setting it is counted "
-                       "in ENABLED, so that a system lists its enabled members again.")
+    enabled = told_property("on", "Whether it updates (and draws); setting it is counted in ENABLED, so that a system "
+                            "lists its enabled members again.", counted(ENABLED))
 
     def on_attach(self, owner: GameObject) -> None:
         """Called when the component is added to ``owner``."""

@@ -24,7 +24,6 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +39,7 @@ from engine.formats.obj import OBJMesh, read_obj
 from engine.formats.weights import JointWeights, SkinWeights, read_weights
 from engine.scene.component import run_update
 from engine.scene.game_object import MOVES, GameObject, SceneGraphError
+from engine.scene.told import told_property
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
@@ -79,16 +79,10 @@ def _pose_property(field: str, base: property) -> property:
 SETTINGS = [0]  # counts every change of any character's skinning path or method (a batch's lists are made again)
 
 
-def _crowd_watched(name: str, doc: str) -> property:
-    """A character's setting its crowd's batch relies on: setting it tells the crowd (and :data:`SETTINGS`)."""
-    own = "_" + name
-
-    def set_(self, value: str) -> None:
-        setattr(self, own, value)
-        SETTINGS[0] += 1
-        self._tell_crowd()
-
-    return property(attrgetter(own), set_, doc=doc)
+def _settings_changed(character) -> None:
+    """A setting its crowd's batch relies on was set: counted in :data:`SETTINGS`, and its crowd told."""
+    SETTINGS[0] += 1
+    character._tell_crowd()
 
 
 def _soles(skin: SkinWeights, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray] | None:
@@ -179,8 +173,10 @@ class SkinnedGameObject(GameObject):
         if crowd is not None:
             crowd.touch(self.character)
 
-    skinning_path = _crowd_watched("skinning_path", "``tree``, ``palette`` or ``gpu`` (:data:`SKINNING_PATHS`).")
-    skinning_method = _crowd_watched("skinning_method", "``linear``, ``dq`` or ``blend`` (:data:`SKINNING_METHODS`).")
+    skinning_path = told_property("skinning_path", "``tree``, ``palette`` or ``gpu`` (:data:`SKINNING_PATHS`).",
+                                  _settings_changed)
+    skinning_method = told_property("skinning_method", "``linear``, ``dq`` or ``blend`` (:data:`SKINNING_METHODS`).",
+                                    _settings_changed)
 
     # -- building the character ------------------------------------------------------------------
     @classmethod
