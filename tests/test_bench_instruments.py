@@ -176,7 +176,8 @@ def test_the_physics_benchmark_prints_both_engines_and_the_scene_and_sees_a_slow
     from engine.cli import bench_physics
     plain = bench_physics.run_physics()
     table = capsys.readouterr().out
-    assert "MuJoCo     |" in table and "8 ragdolls falling" in table
+    assert "MuJoCo     |" in table and "8 ragdolls falling" in table and "one knocked down" in table
+    assert plain["crowd_movement_ms"] > 0 and plain["crowd_one_down_movement_ms"] > 0
     assert plain["mujoco"][1] < 1.0 and 0 < plain["scene_ms"] < plain["ragdolls_ms"]  # (stacks stand; limp costs more)
     if plain["bullet"] is not None:
         assert "Bullet     |" in table and plain["bullet"][0] > 0

@@ -106,6 +106,11 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
     the batch still gives the reference's steps."""
     text = scene_text(3, 10, [("box", 200.0, -150.0, 90.0), ("ramp", -300.0, 200.0, 120.0)], 150.0)
     a, b = twin_scenes(text, "hold W 1.0; hold D 1.0; hold W 1.0")
+    from engine.gameplay.movement import MovementSystem
+    movement = next(s for s in a.scene.systems if isinstance(s, MovementSystem))
+    one_by_one = []
+    movement.step_each = lambda members, dt: one_by_one.append(len(members))  # (the batch steps a disabled one's
+    # neighbours too: never the per-object reference)
     for step in range(180):
         for game in (a, b):
             if step == 20:
@@ -138,6 +143,7 @@ def test_characters_entering_and_leaving_the_batch_keep_their_state():
         if step % 30 == 29:
             assert_same(a, b, step)
     assert a.npcs[6].get_component(WanderingController).system is not None  # back in the batch
+    assert one_by_one == []
 
 
 def test_a_sweep_among_its_close_neighbours_only_moves_as_one_among_all():

@@ -5,6 +5,8 @@
    frame (median of the frames) and how far the stacked boxes drift (a stable solver leaves them standing).
 2. The sample scene with 8 NPCs and 20 dynamic boxes dropped among them: the physics system's milliseconds a frame
    (median), from the scene's profile, with the NPCs walking, and with all 8 knocked down at once (8 ragdolls).
+3. The same scene with 300 NPCs: the movement system's milliseconds a frame with all walking, and with one knocked
+   down (a character whose controller is off must not make the others step one by one).
 """
 
 from __future__ import annotations
@@ -87,11 +89,11 @@ ring = [250, 400]
 """
 
 
-def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 120, ragdolls: bool = True) -> float:
-    """The physics system's median milliseconds a frame in the sample scene with ``npcs`` NPCs and ``boxes`` boxes
-    dropped among them (the player walking), every NPC knocked down at once when ``ragdolls`` (the frames while they
-    fall and lie)."""
-    from engine.gameplay.frame_budget import step_frame
+def scene_parts(npcs: int = 8, boxes: int = 20, frames: int = 120, knocked: int | None = None) -> dict[str, float]:
+    """The median milliseconds a frame, by part (the scene's profile), of the sample scene with ``npcs`` NPCs and
+    ``boxes`` boxes dropped among them (the player walking), the first ``knocked`` NPCs knocked down at once (all
+    when None; the frames while they fall and lie)."""
+    from engine.gameplay.frame_budget import medians, step_frame
     from engine.gameplay.input import parse_script
     from engine.gameplay.playable import build_scene
     rng = np.random.default_rng(3)
@@ -101,12 +103,20 @@ def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 120, ragdolls
     with tempfile.TemporaryDirectory(prefix="physics_scene_") as folder:
         path = Path(folder) / "scene.toml"
         path.write_text(text)
-        knock = "".join(f"ragdoll {npc}; " for npc in [f"npc{k}" for k in range(npcs)]) if ragdolls else ""
+        knock = "".join(f"ragdoll npc{k}; " for k in range(npcs if knocked is None else knocked))
         game = build_scene(path, script=parse_script(f"wait 0.1; {knock}hold W 10"))
     for _ in range(8):  # (the knock-down, and the model made with the ragdolls in it)
         step_frame(game)
-    physics = [step_frame(game)["physics"] for _ in range(frames)]
-    return float(np.median(physics))
+    return medians([step_frame(game) for _ in range(frames)])
+
+
+def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 120, ragdolls: bool = True) -> float:
+    """The physics system's median milliseconds a frame in :func:`scene_parts`, every NPC knocked down when
+    ``ragdolls``."""
+    return scene_parts(npcs, boxes, frames, None if ragdolls else 0)["physics"]
+
+
+CROWD = 300  # NPCs walking while one of them is knocked down (the others step as one batch all the same)
 
 
 def run_physics() -> dict:
@@ -127,5 +137,10 @@ def run_physics() -> dict:
     results["scene_ms"], results["ragdolls_ms"] = walking, falling
     print("\nthe sample scene with 8 NPCs and 20 dynamic boxes dropped among them, physics ms a frame (median of 120):")
     print(f"  the NPCs walking (kinematic capsules): {walking:.3f}")
-    print(f"  all 8 knocked down at once (8 ragdolls falling and lying): {falling:.3f}\n")
+    print(f"  all 8 knocked down at once (8 ragdolls falling and lying): {falling:.3f}")
+    walking, one = scene_parts(CROWD, frames=60, knocked=0), scene_parts(CROWD, frames=60, knocked=1)
+    results["crowd_movement_ms"], results["crowd_one_down_movement_ms"] = walking["movement"], one["movement"]
+    print(f"\nthe same scene with {CROWD} NPCs, the movement system's ms a frame (median of 60):")
+    print(f"  all walking: {walking['movement']:.3f}")
+    print(f"  one knocked down (its controller off, the others stepped as one): {one['movement']:.3f}\n")
     return results

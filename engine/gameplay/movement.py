@@ -76,6 +76,7 @@ class MovementSystem(System):
         self._speeds_alone: list[int] = []
         self._placed: np.ndarray | None = None
         self._kept_states: tuple = (None, -1)
+        self._subset: tuple | None = None  # (the enabled members, which of the members they are, their Placer)
 
     def _positions(self, bodies: list) -> np.ndarray:
         """(B,3) every body's owner's position: as this system placed them last step if nothing moved since and
@@ -104,32 +105,49 @@ class MovementSystem(System):
         for controller in members:
             controller.move(dt)
 
+    def _active(self, members: list) -> tuple[np.ndarray | None, Placer]:
+        """Which of the members are enabled (None: all of them) and the Placer of their owners: made again when the
+        enabled list changes (a limp or disabled character stays where it is, an obstacle to the others)."""
+        if len(members) == len(self.members):
+            return None, self.placer
+        if self._subset is None or self._subset[0] is not members:
+            enabled = {id(c) for c in members}
+            active = np.array([id(c) in enabled for c in self.members], bool)
+            self._subset = (members, active, Placer([c.owner for c in members]))
+        return self._subset[1], self._subset[2]
+
     def step_batch(self, members: list, dt: float) -> None:
-        if len(members) != len(self.members):  # some are disabled: they are stepped as the reference steps them
-            self.step_each(members, dt)
-            return
         if self._bodies_known != len(self.world.bodies):
             self._know_bodies()
+        active, placer = self._active(members)
         bodies = self.world.bodies
         pos = self._positions(bodies)
-        self._think(dt, pos[self.body])
-        rows, count = self.rows, len(members)
+        self._think(dt, pos[self.body], active)
+        rows, count = self.rows, len(self.members)
         desired, walk_to = np.zeros((count, 3)), np.zeros(count, bool)
-        for m in np.flatnonzero(~self.wander):
-            controller = members[m]
+        for m in np.flatnonzero(~self.wander if active is None else ~self.wander & active):
+            controller = self.members[m]
             desired[m] = controller.desired_velocity()
             walk_to[m] = controller.walking_to()
         grounded, vspeed, rested_set, rested = self._states(bodies)
         before = grounded.copy(), vspeed.copy(), rested_set.copy(), rested.copy()
         world = self.world
         lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
-        step_controllers(dt, self.body, rows.velocity, rows.heading, rows.walk_speed, rows.acceleration,
-                         rows.turn_rate, rows.covered_speed, self.wander, rows.goal, rows.goal_set, desired, walk_to,
+        stepped = [rows.velocity, rows.heading, rows.walk_speed, rows.acceleration, rows.turn_rate, rows.covered_speed,
+                   self.wander, rows.goal, rows.goal_set, desired, walk_to]
+        if active is not None:  # (the enabled members' rows, stepped, then put back)
+            stepped = [array[active] for array in stepped]
+        step_controllers(dt, self.body if active is None else self.body[active], *stepped,
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
                          lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
                          float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE,
                          GRID_MARGIN / 2, self.close_margin)
-        turned = axis_quat(1, np.radians(rows.heading))  # as show_move turns each, the rotation setter's unit length
+        if active is not None:
+            for array, rows_stepped in zip([rows.velocity, rows.heading, rows.covered_speed], stepped[:2] + stepped[5:6],
+                                           strict=True):
+                array[active] = rows_stepped
+        heading = rows.heading if active is None else rows.heading[active]
+        turned = axis_quat(1, np.radians(heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)
         # the bodies whose state changed (most walk on, grounded, or stand where they rested), then every owner's place
         # and turn (their matrices composed at once) and its Animator's speed
@@ -141,13 +159,22 @@ class MovementSystem(System):
             body._rested = pos[k].copy() if rested_set[k] else None
         self._kept_states = (grounded, vspeed, rested_set, rested), BODY_CHANGES[0]
         speeds = np.asarray(clip_speeds(rows.covered_speed))
-        placed = pos[self.body]
-        self.placer.place(placed, turned)  # (rows of this step's own)
-        self._placed = placed
+        if active is None:
+            placed = pos[self.body]
+            placer.place(placed, turned)  # (rows of this step's own)
+            self._placed = placed
+        else:  # (the owners' places read from each of them next step: not all are this system's to place)
+            placer.place(pos[self.body[active]], turned)
+            self._placed = None
         for array, at, which in self._speed_rows():  # (the batches' rows that hold their Animators' speeds)
-            array[at] = speeds[which]
+            if active is None:
+                array[at] = speeds[which]
+            else:
+                on = active[which]
+                array[at[on]] = speeds[which[on]]
         for m in self._speeds_alone:
-            members[m].animator.parameters["speed"] = float(speeds[m])
+            if active is None or active[m]:
+                self.members[m].animator.parameters["speed"] = float(speeds[m])
 
     def _speed_rows(self) -> list[tuple]:
         """Where the members' Animators keep their speed parameters: for each batch array that holds some, (the
@@ -183,16 +210,17 @@ class MovementSystem(System):
             self._greet_key = key
         return self._greet_lists
 
-    def _think(self, dt: float, here: np.ndarray) -> None:
-        """Every wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing to decide this step
-        (timers counted, progress noted), through ``think`` itself for the others."""
-        rows, members, wander = self.rows, self.members, self.wander
+    def _think(self, dt: float, here: np.ndarray, active: np.ndarray | None = None) -> None:
+        """Every (enabled, ``active``) wanderer's :meth:`~WanderingController.think`: in numpy for those with nothing
+        to decide this step (timers counted, progress noted), through ``think`` itself for the others."""
+        rows, members = self.rows, self.members
+        wander = self.wander if active is None else self.wander & active
         if not wander.any():
             return
         greet_wait = rows.greet_wait - dt
         greeting = np.zeros(len(members), bool)
         greeters, whom = self._greeters()
-        due = greeters & (greet_wait <= 0)
+        due = greeters & (greet_wait <= 0) & wander
         if due.any():  # (whom each greets, read at once: the player, for all)
             greeting[due] = np.linalg.norm((whom.world_positions()[due[greeters]] - here[due])[:, [0, 2]],
                                            axis=1) < GREET
