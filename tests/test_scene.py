@@ -103,6 +103,55 @@ def fresh_world(o: GameObject) -> np.ndarray:
     return local if o.parent is None else fresh_world(o.parent) @ local
 
 
+class Walker(GameObject):
+    """A character-like object: a move of it is simple (nothing hangs from it), and it keeps a moved flag."""
+
+    _root_moved = False
+
+    def _simple_move(self) -> bool:
+        return True
+
+    def _invalidate_world(self) -> None:  # (as a character's root: moved)
+        self._root_moved = True
+        super()._invalidate_world()
+
+
+def test_a_placer_writes_its_rows_alone_while_nothing_else_moves_and_binds_again_after_a_setter():
+    """Objects bound to a Placer's rows: a step in which nothing else moved them writes the arrays alone (each
+    object's moved flag set), and each object still reads as placed; a setter between two steps (a position, a
+    rotation, a scale) is honoured, and the next step's placing takes over again."""
+    from engine.scene.component import STRUCTURE
+    from engine.scene.game_object import MOVES, Placer
+    rng = np.random.default_rng(7)
+    scene = GameObject("scene", position=(10.0, 0.0, -5.0), rotation=euler_to_quat((0.0, 30.0, 0.0)))
+    objects = [scene.add_child(Walker(f"w{k}")) for k in range(12)]
+    placer = Placer(objects)
+    for step in range(8):
+        outside = objects[step % len(objects)]
+        if step in (3, 5, 6):  # a setter from outside between two steps
+            if step == 3:
+                outside.position = (1.0, 2.0, 3.0)
+            elif step == 5:
+                outside.rotation = euler_to_quat((10.0, 0.0, 0.0))
+            else:
+                outside.scale = 2.0
+            np.testing.assert_allclose(outside.world_matrix, fresh_world(outside), atol=1e-9)
+        fast = placer.generation == MOVES[0] and placer._bound_at == STRUCTURE[0]
+        assert fast == (step not in (0, 3, 5, 6, 7))  # (the first step binds; a setter, or a scale changed, rebinds)
+        for o in objects:
+            o._root_moved = False
+        positions = rng.normal(0, 100, (len(objects), 3))
+        rotations = euler_to_quat(rng.uniform(-180, 180, (len(objects), 3)))
+        rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+        placer.place(positions, rotations)
+        positions[:] = 0.0  # (the Placer keeps its own copy)
+        for k, o in enumerate(objects):
+            assert o._root_moved
+            np.testing.assert_allclose(o.world_matrix, fresh_world(o), atol=1e-9)
+            np.testing.assert_allclose(o.position, placer._positions[k])
+        assert (placer.generation == MOVES[0]) == (step != 6)  # (a new scale: gathered again, bound next step)
+
+
 @given(st.integers(0, 2**32 - 1))
 @settings(max_examples=25, deadline=None)
 def test_a_placer_caches_what_each_object_would_compute(seed):

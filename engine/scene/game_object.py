@@ -68,8 +68,14 @@ class Placer:
     def __init__(self, objects: list):
         self.objects = objects
         self._ids = {id(o) for o in objects}
-        self.world = np.zeros((len(objects), 4, 4))  # the objects' world matrices, as last placed
+        count = len(objects)
+        # the objects' positions, rotations, local and world matrices as last placed: each object's own are views of
+        # its rows (bound once), so that a step in which nothing else moved them writes the arrays alone
+        self._positions, self._rotations = np.zeros((count, 3)), np.zeros((count, 4))
+        self._local, self.world = np.zeros((count, 4, 4)), np.zeros((count, 4, 4))
+        self._views = list(zip(self._positions, self._rotations, self._local, self.world, strict=True))
         self.generation = -1  # MOVES when they were placed (all of them), -1 when some keep none
+        self._bound_at = -1  # STRUCTURE when every object was last bound to its rows (a simple move each)
         PLACERS.add(self)
         self._scales: list | None = None  # each object's scale array as last gathered, and (N,3) of them
         self._scale_rows = np.zeros((0, 3))
@@ -84,41 +90,48 @@ class Placer:
         return self._simple_list
 
     def place(self, positions: np.ndarray, rotations: np.ndarray) -> None:
-        """``positions`` (N,3) and ``rotations`` (N,4): rows of arrays that nothing else holds."""
+        """``positions`` (N,3) and ``rotations`` (N,4), copied. When nothing else moved any of the objects since the
+        last step (``MOVES`` as this Placer left it) and every one is still bound to its rows, the arrays are
+        written and each object's moved flag set: no other pass over the objects."""
         objects = self.objects
         if self._scales is None:
             self._scales = [o._scale for o in objects]
             self._scale_rows = _stacked(self._scales, 3)
         parent = objects[0].parent if objects else None
-        world = None
-        if len(objects) >= PLACE_FROM and parent is not None and id(parent) not in self._ids:
-            local = compose(positions, rotations, self._scale_rows)
-            world = parent.world_matrix @ local
-        scales = self._scales
-        every = world is not None
-        if world is None:
+        if not (len(objects) >= PLACE_FROM and parent is not None and id(parent) not in self._ids):
             for k, o in enumerate(objects):
-                o._position, o._rotation = positions[k], rotations[k]
+                o._position, o._rotation = positions[k].copy(), rotations[k].copy()
                 o._invalidate()
-        else:
-            for o, p, r, m, w, scale, simple in zip(objects, list(positions), list(rotations), list(local),
-                                                    list(world), scales, self._simple(), strict=True):
-                if simple and o.parent is parent and o._scale is scale:  # (all its setters would do)
-                    o._position, o._rotation, o._local, o._world, o._root_moved = p, r, m, w, True
-                    continue
-                o._position, o._rotation = p, r
-                o._invalidate()
-                if o.parent is not parent:
-                    every = False
-                elif o._scale is scale:
-                    o._local, o._world = m, w
-                else:  # (its scale was set anew: gathered again next step)
-                    self._scales, every = None, False
-            MOVES[0] += 1  # (their matrices changed)
-        if every:
-            self.world, self.generation = world, MOVES[0]
-        else:
-            self.generation = -1
+            self.generation = self._bound_at = -1
+            return
+        self._positions[:] = positions
+        self._rotations[:] = rotations
+        self._local[:] = compose(positions, rotations, self._scale_rows)
+        np.matmul(parent.world_matrix, self._local, out=self.world)
+        if self.generation == MOVES[0] and self._bound_at == STRUCTURE[0]:  # (each object's parts are its rows)
+            for o in objects:
+                o._root_moved = True
+            MOVES[0] += 1
+            self.generation = MOVES[0]
+            return
+        scales = self._scales
+        every = bound = True
+        for o, (p, r, m, w), scale, simple in zip(objects, self._views, scales, self._simple(), strict=True):
+            if simple and o.parent is parent and o._scale is scale:  # (all its setters would do)
+                o._position, o._rotation, o._local, o._world, o._root_moved = p, r, m, w, True
+                continue
+            bound = False
+            o._position, o._rotation = p.copy(), r.copy()
+            o._invalidate()
+            if o.parent is not parent:
+                every = False
+            elif o._scale is scale:
+                o._local, o._world = m.copy(), w.copy()
+            else:  # (its scale was set anew: gathered again next step)
+                self._scales, every = None, False
+        MOVES[0] += 1  # (their matrices changed)
+        self.generation = MOVES[0] if every else -1
+        self._bound_at = STRUCTURE[0] if every and bound else -1
 
 
 def _stacked(rows: list, width: int) -> np.ndarray:
@@ -249,6 +262,7 @@ class GameObject:
 
     @property
     def world_matrix(self) -> np.ndarray:
+        """The cached world matrix itself: copy it to keep it past a move (a Placer writes its objects' in place)."""
         if self._world is None:
             local = self.local_matrix
             self._world = local if self.parent is None else self.parent.world_matrix @ local
