@@ -34,7 +34,7 @@ from engine.physics import PhysicsSystem
 from engine.physics.ragdoll import Ragdoll
 from engine.rendering.camera import OrbitCamera
 from engine.scene.component import Component
-from engine.scene.game_object import GameObject, world_matrices
+from engine.scene.game_object import GameObject, PlacedRows
 from engine.scene.scene import Scene
 from engine.skinning import SkinnedGameObject
 from engine.skinning.skin_system import SkinSystem
@@ -365,11 +365,16 @@ def add_looks(game: Playable) -> None:
             npc.add_component(LookAt(Nearby(npc, player, player_head, LOOK_RANGE)))
             npc.get_component(WanderingController).greet = player
     if "Head" in player.skeleton:
+        placed: list = [None, None]  # (the NPCs as last listed, where they stand among a Placer's rows)
+
         def nearest():
-            if not game.npcs:
+            npcs = game.npcs
+            if not npcs:
                 return None
+            if placed[0] != npcs:
+                placed[:] = list(npcs), PlacedRows(list(npcs))
             ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
-            offsets = (world_matrices(game.npcs)[:, :3, 3] - player.world_position) * [1, 0, 1]  # (cached: one read)
+            offsets = (placed[1].world_positions() - player.world_position) * [1, 0, 1]  # (the Placer's rows: one read)
             gaps = np.linalg.norm(offsets, axis=1)
             gaps[~(offsets @ ahead > 0)] = np.inf
             best = int(np.argmin(gaps))
