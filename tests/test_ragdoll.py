@@ -141,8 +141,8 @@ KENNEY = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
 @pytest.mark.parametrize("model, z", [(GREENMAN, 700.0), (KENNEY, 450.0)], ids=["gltf greenman", "fbx kenney"])
 def test_a_gltf_and_an_fbx_rig_fall_and_rest_within_the_same_targets(tmp_path, model, z):
     """The floor and the joints' ranges hold; the skin stretches no further than the rig's own clips stretch it, and a
-    half (Kenney's own weights: 2.2x in its own clip, 3.1x lying; the issue's 2x is not reached); at rest within 3 s
-    (greenman, a 2.7 m blob, 2.9 s; Kenney's 3.8 m Maya character 2.5 s; from other starts a little over 3 s:
+    half (Kenney's own weights: 2.2x in its own clip, 2.6x lying; the issue's 2x is not reached); at rest within 3 s
+    (greenman, a 2.7 m blob, 2.9 s; Kenney's 3.8 m Maya character 2.2 s; from other starts it can take longer:
     docs/game-makers.md)."""
     if not model.exists():
         pytest.skip(f"{model} is not here")

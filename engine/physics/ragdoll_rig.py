@@ -1,9 +1,10 @@
 """A ragdoll made from any rig: one capsule per bone that moves skin, ball joints with limits, from the bind pose.
 
 A joint gets a body when it moves skin (at least :data:`MIN_SHARE` of the mesh's vertices weigh on it by half or
-more) and has a bone: the segment to its child with the most joints below it (a leaf: along its parent's bone, as far
-as its vertices reach). The capsule's radius is where most of those vertices are (their 75th percentile of distance
-to the bone), at least 1% of the height. Every body but the root's hangs from its nearest ancestor with a body by a
+more) and has a bone of :data:`MIN_LENGTH` of the height or more (a hand and its fingers ride on the forearm): the
+segment to its child with the most joints below it (a leaf: along its parent's bone, as far as its vertices
+reach). The capsule's radius is where most of those vertices are (their 75th percentile of distance to the bone),
+at least 1% of the height. Every body but the root's hangs from its nearest ancestor with a body by a
 ball joint whose range is an anatomical default by the bone's kind (:data:`LIMITS`, matched by name), widened to
 what the rig's own clips do (their largest turn of that joint from the bind pose, plus :data:`MARGIN`). Joints
 without a body ride along with their parent.
@@ -20,6 +21,8 @@ from engine.errors import EngineError
 from engine.maths import decompose, invert_affine
 
 MIN_SHARE = 0.004  # of the mesh's vertices, for a joint to get a body
+MIN_LENGTH = 0.04  # of the height: a shorter bone (and every bone below it) rides on its parent, as the major bones
+# alone make a game's ragdoll (a capsule of a few centimetres flops at a 240 Hz step and tears the skin over it)
 MARGIN = 5.0  # degrees past the clips' largest turn
 LIMITS = [  # (a bone name's pattern, its ball joint's range in degrees), the first that matches
     (r"upleg|thigh|hip(?!s)", 70.0), (r"(up|upper)?arm", 80.0), (r"shoulder|clavicle|collar", 20.0),
@@ -66,7 +69,11 @@ class RagdollRig:
             if parents[j] >= 0:
                 below[parents[j]] += below[j] + 1
         chosen, tips, radius = [], [], []
+        small = np.zeros(len(parents), bool)  # a bone too short to simulate, or under one: it rides on its parent
         for j in range(len(parents)):
+            if parents[j] >= 0 and small[parents[j]]:
+                small[j] = True
+                continue
             column = weights[:, j].toarray().ravel()
             mine = np.flatnonzero(column >= 0.5)
             if len(mine) < MIN_SHARE * len(points):
@@ -81,6 +88,9 @@ class RagdollRig:
                 reach = float(((points[mine] - start) @ along).max()) if len(mine) else 0.0
                 end = start + along * max(reach, 0.02 * height)
             if np.linalg.norm(end - start) < 1e-6 * height:
+                continue
+            if np.linalg.norm(end - start) < MIN_LENGTH * height:  # (a hand, its fingers: they ride on the forearm)
+                small[j] = True
                 continue
             distance = _segment_distance(points[mine], start, end) if len(mine) else np.zeros(1)
             chosen.append(j)
