@@ -133,19 +133,18 @@ class MovementSystem(System):
         before = grounded.copy(), vspeed.copy(), rested_set.copy(), rested.copy()
         world = self.world
         lo, hi, ramp, walkable, depth = world._arrays()[:5]  # (empty arrays for a world with no shapes)
-        stepped = [rows.velocity, rows.heading, rows.walk_speed, rows.acceleration, rows.turn_rate, rows.covered_speed,
-                   self.wander, rows.goal, rows.goal_set, desired, walk_to]
-        if active is not None:  # (the enabled members' rows, stepped, then put back)
-            stepped = [array[active] for array in stepped]
+        fields = [rows.velocity, rows.heading, rows.walk_speed, rows.acceleration, rows.turn_rate, rows.covered_speed,
+                  self.wander, rows.goal, rows.goal_set, desired, walk_to]
+        written = (0, 1, 5)  # (what the kernel writes: velocity, heading, covered speed)
+        stepped = fields if active is None else [array[active] for array in fields]  # (the enabled members' rows)
         step_controllers(dt, self.body if active is None else self.body[active], *stepped,
                          pos, self.radius, self.height, grounded, vspeed, rested, rested_set, self.cell,
                          lo, hi, ramp, walkable, depth, float(world.step_height), float(world.half_size[0]),
                          float(world.half_size[1]), float(world.gravity), LOOK_AHEAD, ARRIVE,
                          GRID_MARGIN / 2, self.close_margin)
-        if active is not None:
-            for array, rows_stepped in zip([rows.velocity, rows.heading, rows.covered_speed], stepped[:2] + stepped[5:6],
-                                           strict=True):
-                array[active] = rows_stepped
+        if active is not None:  # (put back)
+            for k in written:
+                fields[k][active] = stepped[k]
         heading = rows.heading if active is None else rows.heading[active]
         turned = axis_quat(1, np.radians(heading))  # as show_move turns each, the rotation setter's unit length
         turned /= np.linalg.norm(turned, axis=1, keepdims=True)

@@ -372,7 +372,8 @@ def add_looks(game: Playable) -> None:
             if not npcs:
                 return None
             if placed[0] != npcs:
-                placed[:] = list(npcs), PlacedRows(list(npcs))
+                listed = list(npcs)
+                placed[:] = listed, PlacedRows(listed)
             ahead = player.world_matrix[:3, :3] @ np.array([0.0, 0.0, 1.0])
             offsets = (placed[1].world_positions() - player.world_position) * [1, 0, 1]  # (the Placer's rows: one read)
             gaps = np.linalg.norm(offsets, axis=1)

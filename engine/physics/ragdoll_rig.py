@@ -87,9 +87,10 @@ class RagdollRig:
                 along = along / (np.linalg.norm(along) or 1.0)
                 reach = float(((points[mine] - start) @ along).max()) if len(mine) else 0.0
                 end = start + along * max(reach, 0.02 * height)
-            if np.linalg.norm(end - start) < 1e-6 * height:
+            length = float(np.linalg.norm(end - start))
+            if length < 1e-6 * height:
                 continue
-            if np.linalg.norm(end - start) < MIN_LENGTH * height:  # (a hand, its fingers: they ride on the forearm)
+            if length < MIN_LENGTH * height:  # (a hand, its fingers: they ride on the forearm)
                 small[j] = True
                 continue
             distance = _segment_distance(points[mine], start, end) if len(mine) else np.zeros(1)
