@@ -60,6 +60,38 @@ def test_a_shared_maya_characters_weights_computed_pose_it_as_its_artists_do():
     assert far_weights(points, sparse.csr_matrix(ours), skeleton) == []
 
 
+def test_a_root_on_the_floor_whose_bone_runs_between_the_legs_moves_nothing(tmp_path):
+    """An exporter's root at the feet (the sample as a GLB: ``guy_root`` at the origin, the hips its child): its
+    bone runs up between the legs, outside the mesh, so it takes no vertex. Before it did, it took the inner knees
+    (0.87) and the run's p95 was 3.8% of the height; now the GLB is weighted as the OBJ and HTR are."""
+    from engine.convert.gltf import convert
+    from engine.convert.gltf_writer import export_glb
+    from engine.skinning.sample import load_sample
+    character = convert(export_glb(load_sample().data, tmp_path / "guy.glb", "guy"))
+    mesh, skeleton = character.mesh, character.skeleton
+    assert skeleton.names[0] == "guy_root" and skeleton.parents[1] == 0  # (the root the GLB adds, on the floor)
+    points = mesh.positions.astype(float)
+    ours = compute_weights(points, mesh.corners[:, 0][mesh.triangles], skeleton)
+    assert not ours[:, 0].any()
+    error = weights_error(points, ours, weight_table(character.weights, skeleton, len(points)), skeleton,
+                          [character.exact["guy_run"]])
+    assert error.mean <= 0.5 and error.p95 <= 1.5, error.line()
+
+
+def test_winding_numbers_say_inside_and_outside_of_closed_and_open_meshes():
+    from engine.skinning.auto_weights import winding_numbers
+    v, f = box((0, 0, 0), (2, 2, 2))
+    corners = v[f]
+    inside, outside = np.array([[0.0, 0.0, 0.0], [0.9, -0.5, 0.3]]), np.array([[3.0, 0.0, 0.0], [0.0, -1.5, 0.0]])
+    assert np.allclose(winding_numbers(inside, corners), 1.0) and np.allclose(winding_numbers(outside, corners), 0.0)
+    flipped = winding_numbers(inside, corners[:, ::-1])
+    assert np.allclose(flipped, -1.0)  # (the faces' order says which side is in)
+    open_top = corners[[k for k, face in enumerate(f) if not (v[face][:, 1] > 0.5).all()]]
+    assert 0.3 < winding_numbers(np.array([[0.0, 0.0, 0.0]]), open_top)[0] < 0.9  # a hole: between
+    small = winding_numbers(inside, corners, chunk=1)  # (chunked by triangle: the same)
+    assert np.allclose(small, 1.0)
+
+
 def box(center, size):
     c, s = np.asarray(center, float), np.asarray(size, float) / 2
     v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s + c

@@ -159,10 +159,14 @@ def test_the_weights_comparison_prints_the_engine_and_blender_beside_it(capsys, 
     monkeypatch.setattr(bench_weights, "weights_files", lambda folder: sample)
     rows = bench_weights.run_weights_vs_blender()
     table = capsys.readouterr().out
-    assert len(rows) == 1 and rows[0]["ours"]["unweighted"] == 0 and 0 < rows[0]["ours"]["mean"] < 1.0
-    assert "guy.glb" in table and "| engine  |" in table
+    clips = ["guy_idle", "guy_walk", "guy_run", "guy_jab", "guy_wave"]  # (each clip, not only the first: a copy each)
+    assert [row["clip"] for row in rows] == clips and all(row["file"] == "guy.glb" for row in rows)
+    assert all(row["ours"]["unweighted"] == 0 and 0 < row["ours"]["mean"] < 1.0 for row in rows)
+    assert rows[2]["ours"]["mean"] > rows[0]["ours"]["mean"]  # (the run moves more than the idle: another clip)
+    assert "guy.glb" in table and "| guy_run        | engine  |" in table
     if shutil.which("blender") and bench_weights.BLENDER_SCRIPT.exists():
-        assert rows[0]["blender"]["vertices"] > 0 and "| blender |" in table
+        assert all(row["blender"]["vertices"] > 0 for row in rows) and "| blender |" in table
+        assert rows[2]["blender"]["err_mean"] > rows[0]["blender"]["err_mean"]  # (Blender measured the run too)
     else:
         assert "not here (apt-get install blender)" in table
 

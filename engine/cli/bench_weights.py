@@ -61,6 +61,26 @@ def weights_files(folder: Path) -> list[Path]:
     return files
 
 
+def clip_files(path: Path, folder: Path) -> list[Path]:
+    """The file once per clip, each copy with that clip first (Blender's script measures the first action): a glTF's
+    animations reordered into copies in ``folder``; an FBX (or a glTF of one clip) as it is, its first clip."""
+    if path.suffix.lower() not in (".glb", ".gltf"):
+        return [path]
+    from pygltflib import GLTF2
+    gltf = GLTF2().load(str(path))
+    animations = list(gltf.animations or [])
+    if len(animations) < 2:
+        return [path]
+    out = []
+    for k, animation in enumerate(animations):
+        gltf.animations = [animation, *animations[:k], *animations[k + 1:]]
+        copy = folder / f"{path.stem}__{k}.glb"
+        gltf.save_binary(str(copy))
+        out.append(copy)
+    gltf.animations = animations
+    return out
+
+
 def ours_on_first_clip(path: Path, frames: int = 8) -> dict:
     """The engine's weights against the file's own, posed at ``frames`` frames of its first clip (as Blender's script
     measures), in % of the largest extent of the mesh; with the seconds and the vertices left unweighted."""
@@ -107,25 +127,30 @@ def run_weights_vs_blender() -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="weights_vs_blender_") as tmp:
         folder = Path(tmp)
-        print("automatic weights against each file's own (artist) weights: vertex error over 8 frames of the file's")
-        print("first clip, % of the mesh's largest extent; the engine (bone heat on robust-laplacian's Laplacian)")
-        print("beside Blender's own 'With Automatic Weights', run by ../shared/anchors/blender_autoweights.py\n")
-        header = (f"{'file':<40} | {'who':<7} | {'mean %':>7} | {'p95 %':>7} | {'max %':>7} | {'unweighted':>10} | "
-                  f"{'seconds':>7}")
+        print("automatic weights against each file's own (artist) weights: vertex error over 8 frames of each of a")
+        print("glTF's clips (an FBX's first), % of the mesh's largest extent; the engine (bone heat on robust-laplacian's")
+        print("Laplacian) beside Blender's own 'With Automatic Weights', run by ../shared/anchors/blender_autoweights.py")
+        print("on a copy of the file with that clip first\n")
+        header = (f"{'file':<34} | {'clip':<14} | {'who':<7} | {'mean %':>7} | {'p95 %':>7} | {'max %':>7} | "
+                  f"{'unweighted':>10} | {'seconds':>7}")
         print(header)
         print("-" * len(header))
-        for path in weights_files(folder):
-            ours = ours_on_first_clip(path)
-            theirs = blender_on(path, folder)
-            rows.append({"file": path.name, "ours": ours, "blender": theirs})
-            print(f"{path.name[:40]:<40} | {'engine':<7} | {ours['mean']:>7.2f} | {ours['p95']:>7.2f} | "
-                  f"{ours['max']:>7.1f} | {ours['unweighted']:>10,} | {ours['seconds']:>7.2f}")
-            if theirs is None:
-                print(f"{'':<40} | {'blender':<7} | not here (apt-get install blender)")
-            elif "err_mean" not in theirs:
-                print(f"{'':<40} | {'blender':<7} | {theirs.get('error', 'no result')}")
-            else:
-                print(f"{'':<40} | {'blender':<7} | {theirs['err_mean'] * 100:>7.2f} | {theirs['err_p95'] * 100:>7.2f} "
-                      f"| {theirs['err_max'] * 100:>7.1f} | {theirs['unweighted']:>10,} | {theirs['seconds']:>7.2f}")
+        for original in weights_files(folder):
+            for path in clip_files(original, folder):
+                ours = ours_on_first_clip(path)
+                theirs = blender_on(path, folder)
+                rows.append({"file": original.name, "clip": ours["clip"], "ours": ours, "blender": theirs})
+                where = f"{original.name[:34]:<34} | {ours['clip'][:14]:<14}"
+                print(f"{where} | {'engine':<7} | {ours['mean']:>7.2f} | {ours['p95']:>7.2f} | "
+                      f"{ours['max']:>7.1f} | {ours['unweighted']:>10,} | {ours['seconds']:>7.2f}")
+                blank = f"{'':<34} | {'':<14}"
+                if theirs is None:
+                    print(f"{blank} | {'blender':<7} | not here (apt-get install blender)")
+                elif "err_mean" not in theirs:
+                    print(f"{blank} | {'blender':<7} | {theirs.get('error', 'no result')}")
+                else:
+                    print(f"{blank} | {'blender':<7} | {theirs['err_mean'] * 100:>7.2f} | "
+                          f"{theirs['err_p95'] * 100:>7.2f} | {theirs['err_max'] * 100:>7.1f} | "
+                          f"{theirs['unweighted']:>10,} | {theirs['seconds']:>7.2f}")
         print()
     return rows

@@ -11,8 +11,10 @@ sword, a doubled shell) has its own well-posed solve: no part is left unweighted
 parts it "failed to find a solution" for. One sparse factorisation serves every joint. The result is scale free
 (``L`` is, and ``M H`` is), so a 0.2 m character and a 500-unit one are weighted alike.
 
-Joints with no children (end sites) and joints away from the mesh get nothing; each vertex keeps its
-``max_influences`` heaviest joints, renormalised to sum to 1.
+Joints with no children (end sites) and joints away from the mesh get nothing, and so does a root whose bones lie
+mostly outside the mesh (an exporter's root on the floor, whose bone runs up between the legs: a generalised winding
+number says which points are inside); each vertex keeps its ``max_influences`` heaviest joints, renormalised to sum
+to 1.
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ class Bones:
 
 END_SITE = re.compile(r"(end|nub|site|target|ik|ctrl|control|pole)$|socket|^(root|armature|scene)$", re.I)
 LEAF_TAIL = 0.5  # a leaf joint's bone runs on from it, along its parent's, for this share of the parent's length
+ROOT_INSIDE = 0.5  # the share of its bones inside the mesh for the skeleton's root to deform (an exporter's root on
+# the floor, whose bone runs up between the legs to the hips, is outside: it would take the inner knees)
 
 
 def _main_tree(skeleton: Skeleton) -> np.ndarray:
@@ -56,14 +60,49 @@ def _main_tree(skeleton: Skeleton) -> np.ndarray:
     return root == np.bincount(root).argmax()
 
 
-def bones_of(skeleton: Skeleton) -> Bones:
+def winding_numbers(queries: np.ndarray, corners: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+    """The generalised winding number (Jacobson et al. 2013) of each query point for the triangles ``corners``
+    (T,3,3): 1 inside a closed mesh, 0 outside, in between near the holes of an open one."""
+    total = np.zeros(len(queries))
+    step = max(1, chunk // max(len(queries), 1))
+    for start in range(0, len(corners), step):
+        a, b, c = (corners[None, start:start + step, k] - queries[:, None] for k in range(3))
+        la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
+        det = np.einsum("qti,qti->qt", a, np.cross(b, c))
+        dots = (np.einsum("qti,qti->qt", a, b) * lc + np.einsum("qti,qti->qt", b, c) * la +
+                np.einsum("qti,qti->qt", c, a) * lb)
+        total += 2 * np.arctan2(det, la * lb * lc + dots).sum(axis=1)
+    return total / (4 * np.pi)
+
+
+def _root_outside(skeleton: Skeleton, deforms: np.ndarray, main: np.ndarray, corners: np.ndarray) -> int | None:
+    """The skeleton's root when less than :data:`ROOT_INSIDE` of its bones lies inside the mesh (``corners``, its
+    triangles), else None."""
+    parents = np.asarray(skeleton.parents)
+    roots = np.flatnonzero(main & (parents < 0) & deforms)
+    children = np.flatnonzero(np.isin(parents, roots) & main)
+    if len(roots) != 1 or not len(children) or not len(corners):
+        return None
+    world = skeleton.bind_world[:, :3, 3]
+    t = (np.arange(8) + 0.5)[:, None, None] / 8
+    samples = (world[roots[0]] + t * (world[children] - world[roots[0]])[None]).reshape(-1, 3)
+    inside = np.abs(winding_numbers(samples, corners)) > 0.5  # (a mesh whose faces wind inwards: -1 inside)
+    return int(roots[0]) if inside.mean() < ROOT_INSIDE else None
+
+
+def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
     """The bones that may deform: in the skeleton's largest tree, one segment from each joint to each child, and
     for a leaf joint that is no end site (``…_End``, ``…Nub``, a socket, an IK target) a segment running on along
-    its parent's bone; a skeleton of one joint is one point."""
+    its parent's bone; a skeleton of one joint is one point. With the mesh's triangles ``corners`` (T,3,3), a root
+    whose bones lie mostly outside the mesh deforms nothing."""
     world = skeleton.bind_world[:, :3, 3]
     parents = np.asarray(skeleton.parents)
     main = _main_tree(skeleton)
     deforms = main & np.array([not END_SITE.search(name) for name in skeleton.names])
+    if corners is not None and len(parents) > 2:
+        outside = _root_outside(skeleton, deforms, main, corners)
+        if outside is not None:
+            deforms[outside] = False
     has_child = np.zeros(len(parents), bool)
     has_child[parents[parents >= 0]] = True
     ends, owner = [], []
@@ -146,7 +185,7 @@ def compute_weights(points: np.ndarray, faces: np.ndarray | None, skeleton: Skel
     if faces is None or not len(faces):
         warnings.warn(f"{where}: the mesh has no faces: weighted on its points as a cloud", stacklevel=2)
     unique, welded_faces, back = _welded(points, None if faces is None else np.asarray(faces, np.int64))
-    bones = bones_of(skeleton)
+    bones = bones_of(skeleton, None if welded_faces is None or not len(welded_faces) else unique[welded_faces])
     distance = segment_distances(unique, bones.ends)
     joints = len(skeleton)
     per_joint = np.full((len(unique), joints), np.inf)
