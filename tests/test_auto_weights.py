@@ -78,6 +78,20 @@ def test_a_root_on_the_floor_whose_bone_runs_between_the_legs_moves_nothing(tmp_
     assert error.mean <= 0.5 and error.p95 <= 1.5, error.line()
 
 
+def test_ik_and_control_joints_named_as_engines_name_them_move_nothing(sample):
+    """Unreal's mannequin keeps IK joints at the hands and feet (``ik_hand_r``, ``ik_foot_root``); other rigs say
+    ``hand_IK`` or ``attach_R``: leaves at a hand that would take its vertices. They deform nothing."""
+    points, faces, skeleton = sample
+    hand = skeleton.index("RightHand")
+    extra = ["ik_hand_r", "Hand.IK", "attach_R"]
+    local = np.repeat(np.linalg.inv(skeleton.bind_world[0]) @ skeleton.bind_world[hand][None], len(extra), axis=0)
+    rig = Skeleton([*skeleton.names, *extra], np.r_[skeleton.parents, [0] * len(extra)],
+                   np.concatenate([skeleton.bind_local, local]))
+    ours = compute_weights(points, faces, rig)
+    assert not ours[:, len(skeleton):].any()
+    assert np.allclose(ours[:, :len(skeleton)], compute_weights(points, faces, skeleton))  # (as if they were not there)
+
+
 def test_winding_numbers_say_inside_and_outside_of_closed_and_open_meshes():
     from engine.skinning.auto_weights import winding_numbers
     v, f = box((0, 0, 0), (2, 2, 2))

@@ -11,7 +11,7 @@ sword, a doubled shell) has its own well-posed solve: no part is left unweighted
 parts it "failed to find a solution" for. One sparse factorisation serves every joint. The result is scale free
 (``L`` is, and ``M H`` is), so a 0.2 m character and a 500-unit one are weighted alike.
 
-Joints with no children (end sites) and joints away from the mesh get nothing, and so does a root whose bones lie
+End sites, IK controls and joints away from the mesh get nothing, and so does a root whose bones lie
 mostly outside the mesh (an exporter's root on the floor, whose bone runs up between the legs: a generalised winding
 number says which points are inside); each vertex keeps its ``max_influences`` heaviest joints, renormalised to sum
 to 1.
@@ -43,7 +43,10 @@ class Bones:
     joint: np.ndarray
 
 
-END_SITE = re.compile(r"(end|nub|site|target|ik|ctrl|control|pole)$|socket|^(root|armature|scene)$", re.I)
+END_SITE = re.compile(r"(end|nub|site)$|socket", re.I)  # a bone's tip (a socket on it): its parent's bone runs to it
+CONTROL = re.compile(r"(target|ik|ctrl|control|pole)$|^(root|armature|scene)$"
+                     r"|(^|[_\W])(ik|ctrl|control|pole|attach)([_\W]|$)", re.I)
+# (IK targets and controls: Unreal's ik_hand_r and ik_foot_root, hand_IK, attach_R; no bone runs to them)
 LEAF_TAIL = 0.5  # a leaf joint's bone runs on from it, along its parent's, for this share of the parent's length
 ROOT_INSIDE = 0.5  # the share of its bones inside the mesh for the skeleton's root to deform (an exporter's root on
 # the floor, whose bone runs up between the legs to the hips, is outside: it would take the inner knees)
@@ -91,23 +94,25 @@ def _root_outside(skeleton: Skeleton, deforms: np.ndarray, main: np.ndarray, cor
 
 
 def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
-    """The bones that may deform: in the skeleton's largest tree, one segment from each joint to each child, and
-    for a leaf joint that is no end site (``…_End``, ``…Nub``, a socket, an IK target) a segment running on along
-    its parent's bone; a skeleton of one joint is one point. With the mesh's triangles ``corners`` (T,3,3), a root
-    whose bones lie mostly outside the mesh deforms nothing."""
+    """The bones that may deform: in the skeleton's largest tree, one segment from each joint to each child that is
+    no control (an IK target or control), and for a leaf joint that is no end site (``…_End``, ``…Nub``, a socket)
+    a segment running on along its parent's bone; a skeleton of one joint is one point. With the mesh's triangles
+    ``corners`` (T,3,3), a root whose bones lie mostly outside the mesh deforms nothing."""
     world = skeleton.bind_world[:, :3, 3]
     parents = np.asarray(skeleton.parents)
     main = _main_tree(skeleton)
-    deforms = main & np.array([not END_SITE.search(name) for name in skeleton.names])
+    control = np.array([bool(CONTROL.search(name)) for name in skeleton.names])
+    deforms = main & ~control & np.array([not END_SITE.search(name) for name in skeleton.names])
     if corners is not None and len(parents) > 2:
         outside = _root_outside(skeleton, deforms, main, corners)
         if outside is not None:
             deforms[outside] = False
+    bone_tip = main & ~control  # (a child a bone runs to: a deforming joint or an end site)
     has_child = np.zeros(len(parents), bool)
-    has_child[parents[parents >= 0]] = True
+    has_child[parents[bone_tip & (parents >= 0)]] = True
     ends, owner = [], []
     for child, parent in enumerate(parents):
-        if parent >= 0 and deforms[parent] and main[child]:
+        if parent >= 0 and deforms[parent] and bone_tip[child]:
             ends.append((world[parent], world[child]))
             owner.append(int(parent))
     for joint in np.flatnonzero(deforms & ~has_child):
