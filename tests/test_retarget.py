@@ -66,6 +66,65 @@ def test_a_rig_renamed_and_reoriented_gets_the_same_world_joint_positions():
     assert error <= 1e-6 * height(skeleton), error
 
 
+UNREAL = {"Hips": "pelvis", "Spine": "spine_01", "Spine1": "spine_02", "Spine2": "spine_03", "Neck": "neck_01",
+          "Head": "head", "HeadTop_End": "head_end", "Shoulder": "clavicle", "Arm": "upperarm", "ForeArm": "lowerarm",
+          "Hand": "hand", "HandEnd": "hand_end", "UpLeg": "thigh", "Leg": "calf", "Foot": "foot", "ToeBase": "ball",
+          "Toe_End": "ball_end"}
+BIPED = {"Hips": "Pelvis", "Spine": "Spine", "Spine1": "Spine1", "Spine2": "Spine2", "Neck": "Neck", "Head": "Head",
+         "HeadTop_End": "HeadNub", "Shoulder": "Clavicle", "Arm": "UpperArm", "ForeArm": "Forearm", "Hand": "Hand",
+         "HandEnd": "HandNub", "UpLeg": "Thigh", "Leg": "Calf", "Foot": "Foot", "ToeBase": "Toe0", "Toe_End": "Toe0Nub"}
+
+
+def renamed(skeleton: Skeleton, convention: str) -> Skeleton:
+    """The rig (reoriented) with its joints named as Unreal's mannequin or 3ds Max's Biped name them."""
+    turned = reoriented(skeleton, prefix="")
+    names = []
+    for name in skeleton.names:
+        side = "l" if name.startswith("Left") else "r" if name.startswith("Right") else ""
+        part = UNREAL[name.removeprefix("Left").removeprefix("Right")] if convention == "unreal" else \
+            BIPED[name.removeprefix("Left").removeprefix("Right")]
+        if convention == "unreal":
+            names.append(f"{part}_{side}" if side else part)
+        else:
+            names.append(f"Bip01 {side.upper()} {part}" if side else f"Bip01 {part}")
+    return Skeleton(names, turned.parents, turned.bind_local)
+
+
+def test_humanoid_joints_are_one_name_across_conventions():
+    from engine.animation.humanoid_names import humanoid_index, humanoid_name
+    same = {"LeftUpLeg": ["thigh_l", "Bip01 L Thigh", "DEF-thigh.L", "UpperLeg.L", "LeftUpperLeg", "L_Thigh",
+                          "mixamorig:LeftUpLeg", "Character1_LeftUpLeg"],
+            "RightForeArm": ["lowerarm_r", "Bip001 R Forearm", "DEF-forearm.R", "LowerArm.R", "RightForeArm"],
+            "Spine": ["spine_01", "Bip01 Spine", "Spine"], "Spine1": ["spine_02", "Bip01 Spine1", "Spine1"],
+            "Hips": ["pelvis", "Bip01 Pelvis", "Hips"], "LeftToeBase": ["ball_l", "Bip01 L Toe0", "DEF-toe.L"],
+            "LeftHandIndex2": ["index_02_l", "LeftHandIndex2"], "RightShoulder": ["clavicle_r", "Bip01 R Clavicle"]}
+    for part, names in same.items():
+        assert [humanoid_name(n) for n in names] == [part] * len(names), part
+    for name in ["upperarm_twist_01_l", "ik_foot_l", "ik_hand_root", "root", "Bip01", "Bip01 HeadNub", "DEF-spine",
+                 "DEF-thigh.L.001", "ORG-thigh.L", "LeftToe_End", "HeadTop_End", "leg_joint_L_1", "Chest"]:
+        assert humanoid_name(name) is None, name  # (twist bones, IK targets, end sites, a root: no humanoid part)
+    assert humanoid_index(["thigh_l", "LeftUpLeg", "calf_l"]) == {"LeftLeg": 2}  # (two joints say one part: neither)
+
+
+@pytest.mark.parametrize("convention", ["unreal", "biped"])
+def test_a_clip_plays_on_a_rig_named_as_unreal_or_biped_name_it_with_no_joint_map(convention):
+    """Mixamo's names on one side, Unreal's mannequin's (or 3ds Max Biped's) on the other: every humanoid joint is
+    matched by its part, both ways, and the poses are the same (before this, nothing matched but a few by name)."""
+    skeleton, walk = sample()
+    target = renamed(skeleton, convention)
+    out, joints = retarget(walk, skeleton, target, keep_feet=False)
+    ends = [j for j, n in enumerate(skeleton.names) if n.endswith(("_End", "End"))]
+    assert joints.matched == len(target) - len(ends) and set(joints.how) <= {"humanoid", "name", ""}
+    assert [target.names[j] for j in range(len(target)) if joints.source[j] < 0] == [target.names[j] for j in ends]
+    error = np.abs(worlds(out, target)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-6 * height(skeleton), error
+    back, joints = retarget(out, target, skeleton, keep_feet=False)  # (and the other way)
+    assert joints.matched == len(skeleton) - len(ends)
+    error = np.abs(worlds(back, skeleton)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-6 * height(skeleton), error
+    assert len(leg_chains(target)) == 2  # (the legs are found by their parts' names too)
+
+
 def test_bones_half_as_long_again_scale_the_root_path_and_keep_the_rotations():
     skeleton, walk = sample()
     local = skeleton.bind_local.copy()

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton, descendants, joint_depths, world_from_local
+from engine.animation.humanoid_names import humanoid_index
 from engine.animation.ik import chain_locals, rotation_between, two_bone_rotations
 from engine.errors import EngineError, listed
 from engine.maths import compose, invert_affine, polar, quat_multiply, quat_to_matrix
@@ -68,7 +69,7 @@ class JointMap:
 
     def line(self) -> str:
         """One line: how many target joints were matched."""
-        ways = {k: self.how.count(k) for k in ("exact", "name", "map") if self.how.count(k)}
+        ways = {k: self.how.count(k) for k in ("exact", "name", "humanoid", "map") if self.how.count(k)}
         detail = ", ".join(f"{v} {k}" for k, v in ways.items())
         return (f"retargeted: {self.matched} of {len(self.target_names)} joints matched ({detail}); the other "
                 f"{len(self.target_names) - self.matched} keep their bind pose; {len(self.unmatched_sources)} source "
@@ -82,7 +83,9 @@ class JointMap:
 
 
 def match_joints(target: list[str], source: list[str], mapping: dict[str, str] | None = None) -> JointMap:
-    """Target joint → source joint, by exact name, then normalised name, then ``mapping`` (target = source)."""
+    """Target joint → source joint, by exact name, then normalised name, then humanoid part across naming
+    conventions (:func:`~engine.animation.humanoid_names.humanoid_name`: Unreal's ``thigh_l``, Biped's
+    ``Bip01 L Thigh`` and Mixamo's ``LeftUpLeg`` are one), then ``mapping`` (target = source)."""
     index = {n: k for k, n in enumerate(source)}
     stripped_source = _without_common_prefix(source)
     stripped_target = _without_common_prefix(target)
@@ -95,6 +98,12 @@ def match_joints(target: list[str], source: list[str], mapping: dict[str, str] |
             out[j], how[j] = index[name], "exact"
         elif normalised(stripped_target[j]) in by_norm:
             out[j], how[j] = by_norm[normalised(stripped_target[j])], "name"
+    by_part, taken = humanoid_index(source), set(out[out >= 0].tolist())
+    for part, j in humanoid_index(target).items():  # (a part only one joint of each rig has)
+        s = by_part.get(part)
+        if out[j] < 0 and s is not None and s not in taken:
+            out[j], how[j] = s, "humanoid"
+            taken.add(s)
     for t, s in (mapping or {}).items():
         if t not in target:
             raise EngineError(f"the map names target joint {t!r}, which the target rig does not have")
@@ -413,9 +422,10 @@ def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
 
 def _chains(skeleton: Skeleton, limbs) -> list[tuple[int, int, int]]:
     by_norm = {normalised(n): k for k, n in enumerate(_without_common_prefix(skeleton.names))}
+    by_part = humanoid_index(skeleton.names)  # (Unreal's thigh_l, calf_l, foot_l; Biped's; Rigify's)
     chains = []
     for leg in limbs:
-        found = [by_norm.get(normalised(n)) for n in leg]
+        found = [by_norm.get(normalised(n), by_part.get(n)) for n in leg]
         if None not in found:
             chains.append(tuple(found))
     return chains
