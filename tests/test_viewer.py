@@ -178,3 +178,20 @@ def test_long_name_lists_say_how_many_more_and_no_empty_weight_warning(tmp_path)
         warnings.simplefilter("always")
         SkinBinding.build(mesh, weights, Skeleton.from_htr(htr))
     assert not caught  # weights that sum to 1 everywhere: nothing to say, not "0 vertices have ..."
+
+
+@pytest.mark.render
+def test_a_clip_named_exactly_is_chosen_before_one_whose_name_ends_so(tmp_path, capsys):
+    """``--clip jab`` beside the sample's own ``guy_jab`` plays the clip called ``jab`` (one given with ``--htr``);
+    ``--clip wave`` still finds ``guy_wave`` by its ending."""
+    import shutil
+
+    from game.app import main as game
+    own = sorted(ASSETS.glob("guy_*.htr"))
+    shutil.copy(ASSETS / "guy_walk.htr", tmp_path / "jab.htr")
+    files = ["--obj", str(ASSETS / "guy.obj"), "--weights", str(ASSETS / "guy_weights.xml"),
+             *[a for h in [*own, tmp_path / "jab.htr"] for a in ("--htr", str(h))]]
+    for clip, played in (("jab", "of jab)"), ("wave", "of guy_wave)")):
+        assert game(["view", "--headless", *files, "--clip", clip, "--frames", "2", "--size", "64x64",
+                     "--screenshot", str(tmp_path / "shot.png")]) == 0
+        assert played in capsys.readouterr().out
