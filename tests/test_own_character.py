@@ -122,7 +122,10 @@ def test_a_textured_model_in_a_scene_is_drawn_textured_and_no_line_names_a_tempo
     assert (difference > 30).sum() > 200, "the texture changes no pixel of the character"
 
 
-def test_a_clip_named_as_in_the_file_or_as_converted_is_found():
-    from engine.gameplay.playable import _same_name
-    assert _same_name("mixamo_com", "mixamo.com") and _same_name("mixamo.com", "mixamo_com")
-    assert _same_name("guy_walk", "walk") and _same_name("Walk", "walk") and not _same_name("guy_walk", "run")
+def test_a_clip_named_as_in_the_file_or_as_converted_is_found_the_exact_name_first():
+    from engine.gameplay.playable import _name_rank
+    assert _name_rank("mixamo_com", "mixamo.com") == _name_rank("mixamo.com", "mixamo_com") == 1
+    assert _name_rank("guy_walk", "walk") == 2 and _name_rank("Walk", "walk") == 1 and _name_rank("walk", "walk") == 0
+    assert _name_rank("guy_walk", "run") is None
+    # (a scene's clip = "jab" beside the sample's own guy_jab and a retargeted jab: the one called jab)
+    assert min((_name_rank(n, "jab"), k) for k, n in enumerate(["guy_jab", "jab"]))[1] == 1

@@ -46,7 +46,7 @@ def read_map(path: Path) -> dict[str, str]:
 def pick(clips: list, name: str | None, path: Path):
     if name is None:
         return clips[0]
-    match = [c for c in clips if c.name == name or c.name.endswith("_" + name)]
+    match = [c for c in clips if c.name == name] or [c for c in clips if c.name.endswith("_" + name)]
     if not match:
         raise EngineError(f"{path}: no clip {name!r}; it has {', '.join(c.name for c in clips)}")
     return match[0]

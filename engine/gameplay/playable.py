@@ -138,12 +138,16 @@ def _model(spec: SceneSpec, entry: dict, cache: dict):
     return cache[key]
 
 
-def _same_name(name: str, wanted: str) -> bool:
-    """A clip named as the scene file says: exactly, in another case, as the converter sanitises it (``mixamo.com``
-    is ``mixamo_com``), or as the end of the name after ``_``."""
+def _name_rank(name: str, wanted: str) -> int | None:
+    """How well a clip's name matches what the scene file says: 0 exactly, 1 in another case or as the converter
+    sanitises it (``mixamo.com`` is ``mixamo_com``), 2 as the end of the name after ``_``; None not at all."""
     def plain(text: str) -> str:
         return "".join(ch if ch.isalnum() else "_" for ch in text).lower()
-    return name == wanted or plain(name) == plain(wanted) or plain(name).endswith("_" + plain(wanted))
+    if name == wanted:
+        return 0
+    if plain(name) == plain(wanted):
+        return 1
+    return 2 if plain(name).endswith("_" + plain(wanted)) else None
 
 
 def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data, notes: list[str] | None = None,
@@ -154,10 +158,10 @@ def _clip_names(spec: SceneSpec, table: str, index: int, entry: dict, data, note
     model = entry.get("model", entry.get("obj", "sample"))
 
     def find(wanted: str, key: str):
-        match = [c for c in data.clips if _same_name(c.name, wanted)]
-        if not match:
+        ranked = [(rank, k) for k, c in enumerate(data.clips) if (rank := _name_rank(c.name, wanted)) is not None]
+        if not ranked:
             raise scene_error(spec, table, index, key, f"the model has no clip {wanted!r}; it has {', '.join(names)}")
-        return match[0]
+        return data.clips[min(ranked)[1]]  # (the best match, then the first: ``jab`` before ``guy_jab``)
     given = {**entry.get("clips", {}), **entry.get("actions", {})}
     out = {role: find(str(name), "clips" if role in entry.get("clips", {}) else "actions")
            for role, name in given.items()}
