@@ -76,6 +76,12 @@ def test_a_root_on_the_floor_whose_bone_runs_between_the_legs_moves_nothing(tmp_
     error = weights_error(points, ours, weight_table(character.weights, skeleton, len(points)), skeleton,
                           [character.exact["guy_run"]])
     assert error.mean <= 0.5 and error.p95 <= 1.5, error.line()
+    from engine.skinning.auto_weights import _main_tree, _root_outside
+    deforms = np.ones(len(skeleton), bool)
+    corners = points[mesh.corners[:, 0][mesh.triangles]]
+    assert _root_outside(skeleton, deforms, _main_tree(skeleton), corners) == 0
+    v, f = box(skeleton.bind_world[1, :3, 3], (40, 40, 40))  # (a mesh that holds the hips alone says nothing)
+    assert _root_outside(skeleton, deforms, _main_tree(skeleton), v[f]) is None
 
 
 def test_ik_and_control_joints_named_as_engines_name_them_move_nothing(sample):

@@ -50,6 +50,7 @@ CONTROL = re.compile(r"(target|ik|ctrl|control|pole)$|^(root|armature|scene)$"
 LEAF_TAIL = 0.5  # a leaf joint's bone runs on from it, along its parent's, for this share of the parent's length
 ROOT_INSIDE = 0.5  # the share of its bones inside the mesh for the skeleton's root to deform (an exporter's root on
 # the floor, whose bone runs up between the legs to the hips, is outside: it would take the inner knees)
+HELD = 0.75  # the share of the other deforming joints inside the mesh for it to say what is outside
 
 
 def _main_tree(skeleton: Skeleton) -> np.ndarray:
@@ -80,17 +81,21 @@ def winding_numbers(queries: np.ndarray, corners: np.ndarray, chunk: int = 1 << 
 
 def _root_outside(skeleton: Skeleton, deforms: np.ndarray, main: np.ndarray, corners: np.ndarray) -> int | None:
     """The skeleton's root when less than :data:`ROOT_INSIDE` of its bones lies inside the mesh (``corners``, its
-    triangles), else None."""
+    triangles), else None; only where the mesh holds most of the other deforming joints (an open mesh, a shirt
+    alone, says little of inside and outside)."""
     parents = np.asarray(skeleton.parents)
     roots = np.flatnonzero(main & (parents < 0) & deforms)
     children = np.flatnonzero(np.isin(parents, roots) & main)
-    if len(roots) != 1 or not len(children) or not len(corners):
+    others = np.flatnonzero(deforms & (parents >= 0))
+    if len(roots) != 1 or not len(children) or not len(corners) or not len(others):
         return None
     world = skeleton.bind_world[:, :3, 3]
     t = (np.arange(8) + 0.5)[:, None, None] / 8
     samples = (world[roots[0]] + t * (world[children] - world[roots[0]])[None]).reshape(-1, 3)
-    inside = np.abs(winding_numbers(samples, corners)) > 0.5  # (a mesh whose faces wind inwards: -1 inside)
-    return int(roots[0]) if inside.mean() < ROOT_INSIDE else None
+    inside = np.abs(winding_numbers(np.vstack([samples, world[others]]), corners)) > 0.5  # (inward faces: -1)
+    if inside[len(samples):].mean() < HELD:
+        return None
+    return int(roots[0]) if inside[:len(samples)].mean() < ROOT_INSIDE else None
 
 
 def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
