@@ -128,12 +128,30 @@ def test_info_joints_lists_the_joint_tree_under_each_parent(capsys):
     from engine.cli import main
     assert main(["info", "--joints", str(ROOT / "assets" / "guy_walk.htr"), "--json"]) == 0
     joints = json.loads(capsys.readouterr().out)["joints"]
-    assert joints[0] == {"name": "Hips", "parent": None, "depth": 0, "position": [0.0, 95.0, 0.0]}
+    assert joints[0] == {"name": "Hips", "parent": None, "depth": 0, "position": [0.0, 95.0, 0.0], "humanoid": "Hips"}
     by_name = {j["name"]: j for j in joints}
     assert all(j["depth"] == by_name[j["parent"]]["depth"] + 1 for j in joints if j["parent"])
+    assert by_name["HeadTop_End"]["humanoid"] is None and by_name["LeftUpLeg"]["humanoid"] == "LeftUpLeg"
     assert main(["info", "--joints", str(ROOT / "assets" / "guy_walk.htr")]) == 0
     text = capsys.readouterr().out.splitlines()
-    assert text[0].endswith(": 27 joints") and text[1] == "  Hips  (0.0, 95.0, 0.0)" and text[2].startswith("    Spine  (")
+    assert text[0].endswith(": 27 joints, 22 of them humanoid parts (matched by part when retargeting: no map needed "
+                            "for those)")
+    assert text[1] == "  Hips  (0.0, 95.0, 0.0)" and text[2].startswith("    Spine  (")  # (Mixamo's: no "= part")
+
+
+def test_info_joints_says_each_joints_humanoid_part_in_another_convention(tmp_path, capsys):
+    from engine.animation.clip import AnimationClip
+    from engine.animation.htr_export import clip_to_htr
+    from engine.animation.retarget import retarget
+    from engine.cli import main
+    from engine.formats.htr import write_htr
+    from tests.test_retarget import renamed
+    skeleton, walk = AnimationClip.load(ROOT / "assets" / "guy_walk.htr")
+    unreal = renamed(skeleton, "unreal")
+    write_htr(clip_to_htr(unreal, retarget(walk, skeleton, unreal, keep_feet=False)[0]), tmp_path / "unreal.htr")
+    assert main(["info", "--joints", str(tmp_path / "unreal.htr")]) == 0
+    text = capsys.readouterr().out
+    assert "thigh_l  (" in text and "= LeftUpLeg" in text and "head_end  (" in text
 
 
 def test_export_grid_help_gives_the_range_its_refusal_gives(capsys):

@@ -18,7 +18,8 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--joints", action="store_true",
                    help="list the joint tree of an HTR, FBX, glTF or the lab's OBJ (with its HTR beside it) instead: "
-                        "each joint under its parent, with its bind-pose position in cm, as a retarget map needs them")
+                        "each joint under its parent, with its bind-pose position in cm and its humanoid part (Unreal's thigh_l "
+                        "= LeftUpLeg), as a retarget map needs them")
     p.set_defaults(run=run)
 
 
@@ -144,11 +145,13 @@ def summarise_gltf(path: Path) -> dict:
 def joint_tree(path: Path) -> list[dict]:
     """Every joint of the rig in ``path``: name, parent, depth and bind-pose world position (cm), parents first."""
     from engine.animation.clip import joint_depths
+    from engine.animation.humanoid_names import humanoid_index
     from engine.convert.rig_files import load_bind_skeleton
     skeleton = load_bind_skeleton(path)
     depth = [int(d) for d in joint_depths(skeleton.parents)]
+    part = {j: name for name, j in humanoid_index(skeleton.names).items()}
     return [{"name": name, "parent": skeleton.names[p] if p >= 0 else None, "depth": d,
-             "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]]}
+             "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]], "humanoid": part.get(j)}
             for j, (name, p, d) in enumerate(zip(skeleton.names, skeleton.parents, depth, strict=True))]
 
 
@@ -158,10 +161,13 @@ def run(args) -> int:
         if args.json:
             print(json.dumps({"joints": joints}, indent=2))
             return 0
-        print(f"{args.file}: {len(joints)} joint{'s' if len(joints) != 1 else ''}")
+        parts = sum(1 for joint in joints if joint["humanoid"])
+        print(f"{args.file}: {len(joints)} joint{'s' if len(joints) != 1 else ''}, {parts} of them humanoid parts "
+              "(matched by part when retargeting: no map needed for those)")
         for joint in joints:
             x, y, z = joint["position"]
-            print(f"  {'  ' * joint['depth']}{joint['name']}  ({x:.1f}, {y:.1f}, {z:.1f})")
+            part = f"  = {joint['humanoid']}" if joint["humanoid"] and joint["humanoid"] != joint["name"] else ""
+            print(f"  {'  ' * joint['depth']}{joint['name']}  ({x:.1f}, {y:.1f}, {z:.1f}){part}")
         return 0
     summary = summarise(args.file)
     if args.json:
