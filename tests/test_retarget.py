@@ -95,13 +95,15 @@ def test_humanoid_joints_are_one_name_across_conventions():
     same = {"LeftUpLeg": ["thigh_l", "Bip01 L Thigh", "DEF-thigh.L", "UpperLeg.L", "LeftUpperLeg", "L_Thigh",
                           "mixamorig:LeftUpLeg", "Character1_LeftUpLeg"],
             "RightForeArm": ["lowerarm_r", "Bip001 R Forearm", "DEF-forearm.R", "LowerArm.R", "RightForeArm"],
-            "Spine": ["spine_01", "Bip01 Spine", "Spine"], "Spine1": ["spine_02", "Bip01 Spine1", "Spine1"],
-            "Hips": ["pelvis", "Bip01 Pelvis", "Hips"], "LeftToeBase": ["ball_l", "Bip01 L Toe0", "DEF-toe.L"],
+            "Spine": ["spine_01", "Bip01 Spine", "Spine"], "Spine1": ["spine_02", "Bip01 Spine1", "Spine1", "Chest"],
+            "Hips": ["pelvis", "Bip01 Pelvis", "Hips"], "LeftToeBase": ["ball_l", "Bip01 L Toe0", "DEF-toe.L", "LeftToes"],
+            "Spine2": ["spine_03", "Bip01 Spine2", "UpperChest"], "Neck": ["neck_01", "Bip01 Neck", "Neck"],
             "LeftHandIndex2": ["index_02_l", "LeftHandIndex2"], "RightShoulder": ["clavicle_r", "Bip01 R Clavicle"]}
     for part, names in same.items():
         assert [humanoid_name(n) for n in names] == [part] * len(names), part
     for name in ["upperarm_twist_01_l", "ik_foot_l", "ik_hand_root", "root", "Bip01", "Bip01 HeadNub", "DEF-spine",
-                 "DEF-thigh.L.001", "ORG-thigh.L", "LeftToe_End", "HeadTop_End", "leg_joint_L_1", "Chest"]:
+                 "DEF-thigh.L.001", "ORG-thigh.L", "LeftToe_End", "HeadTop_End", "leg_joint_L_1", "LeftFootIK",
+                 "LeftKneeCtrl", "LeftHeelRoll"]:
         assert humanoid_name(name) is None, name  # (twist bones, IK targets, end sites, a root: no humanoid part)
     assert humanoid_index(["thigh_l", "LeftUpLeg", "calf_l"]) == {"LeftLeg": 2}  # (two joints say one part: neither)
 

@@ -3,7 +3,8 @@ Unreal's mannequin, 3ds Max's Biped, Blender's Rigify and Unity's, so that a cli
 another with no joint map (as Unity's Humanoid avatar maps bones by name).
 
 The name is Mixamo's (``LeftUpLeg``, ``Spine1``, ``RightHandIndex2``): ``thigh_l`` (Unreal), ``Bip01 L Thigh``
-(Biped), ``DEF-thigh.L`` (Rigify), ``UpperLeg.L`` and ``LeftUpperLeg`` (Unity) are all ``LeftUpLeg``. Joints with no
+(Biped), ``DEF-thigh.L`` (Rigify), ``UpperLeg.L`` and ``LeftUpperLeg`` (Unity) are all ``LeftUpLeg``; Unity's
+``Chest`` and ``UpperChest`` are ``Spine1`` and ``Spine2``. Joints with no
 humanoid part (twist bones, IK targets, end sites, a root) have none.
 """
 
@@ -22,7 +23,8 @@ PARTS = {  # a sided part's words -> its Mixamo name
     "ToeBase": ("toebase", "toe", "toes", "toe0", "ball"),
 }
 SIDED = {word: part for part, words in PARTS.items() for word in words}
-MIDDLE = {"hips": "Hips", "pelvis": "Hips", "neck": "Neck", "neck01": "Neck", "neck1": "Neck", "head": "Head"}
+MIDDLE = {"hips": "Hips", "pelvis": "Hips", "neck": "Neck", "neck01": "Neck", "neck1": "Neck", "head": "Head",
+          "chest": "Spine1", "upperchest": "Spine2"}  # (Unity's Chest and UpperChest are Mixamo's Spine1 and Spine2)
 FINGER = re.compile(r"(?:hand)?(thumb|index|middle|ring|pinky)0?([1-4])")
 SPINE = re.compile(r"spine(0?)([0-9]?)")
 PREFIXES = re.compile(r"^(?:bip(?:ed)?\d*\s*|def[-_.]|character\d*_)", re.I)
