@@ -4,8 +4,8 @@ another with no joint map (as Unity's Humanoid avatar maps bones by name).
 
 The name is Mixamo's (``LeftUpLeg``, ``Spine1``, ``RightHandIndex2``): ``thigh_l`` (Unreal), ``Bip01 L Thigh``
 (Biped), ``DEF-thigh.L`` (Rigify), ``UpperLeg.L`` and ``LeftUpperLeg`` (Unity) are all ``LeftUpLeg``; Unity's
-``Chest`` and ``UpperChest`` are ``Spine1`` and ``Spine2``. Joints with no
-humanoid part (twist bones, IK targets, end sites, a root) have none.
+``Chest`` and ``UpperChest`` are ``Spine1`` and ``Spine2``. Joints with no humanoid part (twist bones, IK targets,
+end sites, a root) have none.
 """
 
 from __future__ import annotations

@@ -64,9 +64,10 @@ def _main_tree(skeleton: Skeleton) -> np.ndarray:
     return root == np.bincount(root).argmax()
 
 
-def winding_numbers(queries: np.ndarray, corners: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+def winding_numbers(queries: np.ndarray, corners: np.ndarray, chunk: int = 1 << 18) -> np.ndarray:
     """The generalised winding number (Jacobson et al. 2013) of each query point for the triangles ``corners``
-    (T,3,3): 1 inside a closed mesh, 0 outside, in between near the holes of an open one."""
+    (T,3,3): 1 inside a closed mesh, 0 outside, in between near the holes of an open one (``chunk`` point-triangle
+    pairs at a time: a few MB)."""
     total = np.zeros(len(queries))
     step = max(1, chunk // max(len(queries), 1))
     for start in range(0, len(corners), step):
