@@ -127,6 +127,32 @@ def test_a_clip_plays_on_a_rig_named_as_unreal_or_biped_name_it_with_no_joint_ma
     assert len(leg_chains(target)) == 2  # (the legs are found by their parts' names too)
 
 
+def test_a_rig_whose_names_say_nothing_has_its_humanoid_parts_found_from_its_shape():
+    """Joints called ``j0`` … ``j26`` (and the lab's 41-joint rig, so renamed): the legs from the bind pose, the hips
+    where they meet, the spine to the highest joint, the arms where two chains leave it sideways, out to the hands.
+    The same parts as the names give, and a clip retargets onto the rig with no map, as onto the named one."""
+    from engine.animation.humanoid_names import humanoid_index
+    from engine.animation.humanoid_structure import structural_parts
+    skeleton, walk = sample()
+    rigs = [skeleton]
+    if (LAB / "jab.HTR").exists():
+        from engine.formats import read_htr
+        rigs.append(Skeleton.from_htr(read_htr(LAB / "jab.HTR")))
+    for rig in rigs:
+        by_name, by_shape = humanoid_index(rig.names), structural_parts(reoriented(rig, prefix=""))
+        assert len(by_shape) == 22 and all(by_name[part] == j for part, j in by_shape.items())
+    nameless = reoriented(skeleton, prefix="")
+    nameless = Skeleton([f"j{k}" for k in range(len(skeleton))], nameless.parents, nameless.bind_local)
+    out, joints = retarget(walk, skeleton, nameless, keep_feet=False)
+    assert joints.matched == 22 and joints.how.count("structure") == 22 and "22 structure" in joints.line()
+    error = np.abs(worlds(out, nameless)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max()
+    assert error <= 1e-6 * height(skeleton), error
+    back, joints = retarget(out, nameless, skeleton, keep_feet=False)  # (and from it)
+    assert joints.matched == 22
+    assert np.abs(worlds(back, skeleton)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max() <= 1e-6 * height(skeleton)
+    assert structural_parts(Skeleton(["a", "b"], np.array([-1, 0]), skeleton.bind_local[:2])) == {}  # (no legs: none)
+
+
 def test_bones_half_as_long_again_scale_the_root_path_and_keep_the_rotations():
     skeleton, walk = sample()
     local = skeleton.bind_local.copy()

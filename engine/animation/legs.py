@@ -46,6 +46,12 @@ def find_legs(skeleton: Skeleton, deforming: np.ndarray | None = None, floor: fl
     named = leg_chains(skeleton)
     if len(named) == 2:
         return Legs([c[2] for c in named], list(named))
+    return legs_from_pose(skeleton, deforming, floor, height)
+
+
+def legs_from_pose(skeleton: Skeleton, deforming: np.ndarray | None = None, floor: float | None = None,
+                   height: float | None = None) -> Legs:
+    """:func:`find_legs` from the bind pose alone, whatever the joints are called."""
     world = skeleton.bind_world[:, :3, 3]
     parents = np.asarray(skeleton.parents)
     use = np.zeros(len(skeleton), bool)

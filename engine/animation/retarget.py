@@ -69,7 +69,7 @@ class JointMap:
 
     def line(self) -> str:
         """One line: how many target joints were matched."""
-        ways = {k: self.how.count(k) for k in ("exact", "name", "humanoid", "map") if self.how.count(k)}
+        ways = {k: self.how.count(k) for k in ("exact", "name", "humanoid", "structure", "map") if self.how.count(k)}
         detail = ", ".join(f"{v} {k}" for k, v in ways.items())
         return (f"retargeted: {self.matched} of {len(self.target_names)} joints matched ({detail}); the other "
                 f"{len(self.target_names) - self.matched} keep their bind pose; {len(self.unmatched_sources)} source "
@@ -82,10 +82,26 @@ class JointMap:
         return out + [f"  (unused source joint {n})" for n in self.unmatched_sources]
 
 
-def match_joints(target: list[str], source: list[str], mapping: dict[str, str] | None = None) -> JointMap:
+STRUCTURE_BELOW = 8  # a rig whose names give fewer humanoid parts has them found from its shape as well
+
+
+def _parts(names: list[str], rig: Skeleton | None) -> tuple[dict[str, int], set[str]]:
+    """A rig's humanoid parts by name, and where its names give fewer than :data:`STRUCTURE_BELOW`, from its shape
+    (:func:`~engine.animation.humanoid_structure.structural_parts`); with the parts its shape gave."""
+    parts = humanoid_index(names)
+    if rig is None or len(parts) >= STRUCTURE_BELOW:
+        return parts, set()
+    from engine.animation.humanoid_structure import structural_parts
+    found = {part: j for part, j in structural_parts(rig).items() if part not in parts and j not in parts.values()}
+    return {**parts, **found}, set(found)
+
+
+def match_joints(target: list[str], source: list[str], mapping: dict[str, str] | None = None,
+                 target_rig: Skeleton | None = None, source_rig: Skeleton | None = None) -> JointMap:
     """Target joint → source joint, by exact name, then normalised name, then humanoid part across naming
     conventions (:func:`~engine.animation.humanoid_names.humanoid_name`: Unreal's ``thigh_l``, Biped's
-    ``Bip01 L Thigh`` and Mixamo's ``LeftUpLeg`` are one), then ``mapping`` (target = source)."""
+    ``Bip01 L Thigh`` and Mixamo's ``LeftUpLeg`` are one; with the rigs given, a rig whose names say little has its
+    parts found from its shape: ``structure``), then ``mapping`` (target = source)."""
     index = {n: k for k, n in enumerate(source)}
     stripped_source = _without_common_prefix(source)
     stripped_target = _without_common_prefix(target)
@@ -98,11 +114,12 @@ def match_joints(target: list[str], source: list[str], mapping: dict[str, str] |
             out[j], how[j] = index[name], "exact"
         elif normalised(stripped_target[j]) in by_norm:
             out[j], how[j] = by_norm[normalised(stripped_target[j])], "name"
-    by_part, taken = humanoid_index(source), set(out[out >= 0].tolist())
-    for part, j in humanoid_index(target).items():  # (a part only one joint of each rig has)
+    (by_part, shaped), taken = _parts(source, source_rig), set(out[out >= 0].tolist())
+    target_parts, target_shaped = _parts(target, target_rig)
+    for part, j in target_parts.items():  # (a part only one joint of each rig has)
         s = by_part.get(part)
         if out[j] < 0 and s is not None and s not in taken:
-            out[j], how[j] = s, "humanoid"
+            out[j], how[j] = s, "structure" if part in shaped or part in target_shaped else "humanoid"
             taken.add(s)
     for t, s in (mapping or {}).items():
         if t not in target:
@@ -245,7 +262,7 @@ def retarget(clip: AnimationClip, source: Skeleton, target: Skeleton, mapping: d
     moved up or down so that the lowest foot in contact stands at its bind height, and each contact foot is held
     there by two-bone IK. ``soles`` (:func:`sole_points`): the target's skin on its feet, so that its lowest point, not
     its lowest joint, is what stands on the ground (a toe pitched down reaches below its joint)."""
-    joints = match_joints(target.names, source.names, mapping)
+    joints = match_joints(target.names, source.names, mapping, target, source)
     clip = clip.reordered(source.names)
     frames = clip.num_frames
     hip = _hip(target, joints)
@@ -411,18 +428,21 @@ ARMS = (("LeftArm", "LeftForeArm", "LeftHand"), ("RightArm", "RightForeArm", "Ri
 
 
 def leg_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
-    """(hip, knee, ankle) joint indices of each leg, found by normalised name (the Mixamo names and their kin)."""
-    return _chains(skeleton, LEGS)
+    """(hip, knee, ankle) joint indices of each leg, found by name (the Mixamo names and their kin, or a humanoid
+    part's in another convention; a rig's legs by its shape are :func:`engine.animation.legs.find_legs`', which
+    knows which joints move the skin)."""
+    return _chains(skeleton, LEGS, shape=False)
 
 
 def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
-    """(shoulder, elbow, wrist) joint indices of each arm, left then right, found by normalised name."""
-    return _chains(skeleton, ARMS)
+    """(shoulder, elbow, wrist) joint indices of each arm, left then right, found by name, or by the rig's shape
+    where its names say little."""
+    return _chains(skeleton, ARMS, shape=True)
 
 
-def _chains(skeleton: Skeleton, limbs) -> list[tuple[int, int, int]]:
+def _chains(skeleton: Skeleton, limbs, shape: bool) -> list[tuple[int, int, int]]:
     by_norm = {normalised(n): k for k, n in enumerate(_without_common_prefix(skeleton.names))}
-    by_part = humanoid_index(skeleton.names)  # (Unreal's thigh_l, calf_l, foot_l; Biped's; Rigify's)
+    by_part = _parts(skeleton.names, skeleton if shape else None)[0]  # (Unreal's thigh_l, Biped's, …; or by shape)
     chains = []
     for leg in limbs:
         found = [by_norm.get(normalised(n), by_part.get(n)) for n in leg]
