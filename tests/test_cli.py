@@ -140,7 +140,7 @@ def test_info_joints_lists_the_joint_tree_under_each_parent(capsys):
 
 
 def test_info_joints_says_each_joints_humanoid_part_in_another_convention(tmp_path, capsys):
-    from engine.animation.clip import AnimationClip
+    from engine.animation.clip import AnimationClip, Skeleton
     from engine.animation.htr_export import clip_to_htr
     from engine.animation.retarget import retarget
     from engine.cli import main
@@ -152,6 +152,11 @@ def test_info_joints_says_each_joints_humanoid_part_in_another_convention(tmp_pa
     assert main(["info", "--joints", str(tmp_path / "unreal.htr")]) == 0
     text = capsys.readouterr().out
     assert "thigh_l  (" in text and "= LeftUpLeg" in text and "head_end  (" in text
+    nameless = Skeleton([f"j{k}" for k in range(len(skeleton))], skeleton.parents, skeleton.bind_local)
+    write_htr(clip_to_htr(nameless, retarget(walk, skeleton, nameless, keep_feet=False)[0]), tmp_path / "nameless.htr")
+    assert main(["info", "--joints", str(tmp_path / "nameless.htr"), "--json"]) == 0
+    joints = {j["name"]: j for j in json.loads(capsys.readouterr().out)["joints"]}
+    assert joints["j0"]["humanoid"] == "Hips" and joints["j0"]["by_shape"] and "by_shape" not in joints["j6"]
 
 
 def test_export_grid_help_gives_the_range_its_refusal_gives(capsys):

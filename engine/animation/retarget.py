@@ -85,7 +85,7 @@ class JointMap:
 STRUCTURE_BELOW = 8  # a rig whose names give fewer humanoid parts has them found from its shape as well
 
 
-def _parts(names: list[str], rig: Skeleton | None) -> tuple[dict[str, int], set[str]]:
+def humanoid_parts(names: list[str], rig: Skeleton | None) -> tuple[dict[str, int], set[str]]:
     """A rig's humanoid parts by name, and where its names give fewer than :data:`STRUCTURE_BELOW`, from its shape
     (:func:`~engine.animation.humanoid_structure.structural_parts`); with the parts its shape gave."""
     parts = humanoid_index(names)
@@ -114,8 +114,8 @@ def match_joints(target: list[str], source: list[str], mapping: dict[str, str] |
             out[j], how[j] = index[name], "exact"
         elif normalised(stripped_target[j]) in by_norm:
             out[j], how[j] = by_norm[normalised(stripped_target[j])], "name"
-    (by_part, shaped), taken = _parts(source, source_rig), set(out[out >= 0].tolist())
-    target_parts, target_shaped = _parts(target, target_rig)
+    (by_part, shaped), taken = humanoid_parts(source, source_rig), set(out[out >= 0].tolist())
+    target_parts, target_shaped = humanoid_parts(target, target_rig)
     for part, j in target_parts.items():  # (a part only one joint of each rig has)
         s = by_part.get(part)
         if out[j] < 0 and s is not None and s not in taken:
@@ -442,7 +442,7 @@ def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int]]:
 
 def _chains(skeleton: Skeleton, limbs, shape: bool) -> list[tuple[int, int, int]]:
     by_norm = {normalised(n): k for k, n in enumerate(_without_common_prefix(skeleton.names))}
-    by_part = _parts(skeleton.names, skeleton if shape else None)[0]  # (Unreal's thigh_l, Biped's, …; or by shape)
+    by_part = humanoid_parts(skeleton.names, skeleton if shape else None)[0]  # (Unreal's thigh_l, Biped's, …; or by shape)
     chains = []
     for leg in limbs:
         found = [by_norm.get(normalised(n), by_part.get(n)) for n in leg]

@@ -143,15 +143,18 @@ def summarise_gltf(path: Path) -> dict:
 
 
 def joint_tree(path: Path) -> list[dict]:
-    """Every joint of the rig in ``path``: name, parent, depth and bind-pose world position (cm), parents first."""
+    """Every joint of the rig in ``path``: name, parent, depth, bind-pose world position (cm) and humanoid part (by
+    name, or ``by_shape`` where the names say little), parents first."""
     from engine.animation.clip import joint_depths
-    from engine.animation.humanoid_names import humanoid_index
+    from engine.animation.retarget import humanoid_parts
     from engine.convert.rig_files import load_bind_skeleton
     skeleton = load_bind_skeleton(path)
     depth = [int(d) for d in joint_depths(skeleton.parents)]
-    part = {j: name for name, j in humanoid_index(skeleton.names).items()}
+    parts, shaped = humanoid_parts(skeleton.names, skeleton)
+    part = {j: name for name, j in parts.items()}
     return [{"name": name, "parent": skeleton.names[p] if p >= 0 else None, "depth": d,
-             "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]], "humanoid": part.get(j)}
+             "position": [round(float(x), 3) for x in skeleton.bind_world[j, :3, 3]], "humanoid": part.get(j),
+             **({"by_shape": True} if part.get(j) in shaped else {})}
             for j, (name, p, d) in enumerate(zip(skeleton.names, skeleton.parents, depth, strict=True))]
 
 
@@ -167,6 +170,7 @@ def run(args) -> int:
         for joint in joints:
             x, y, z = joint["position"]
             part = f"  = {joint['humanoid']}" if joint["humanoid"] and joint["humanoid"] != joint["name"] else ""
+            part += " (by its place in the rig)" if joint.get("by_shape") else ""
             print(f"  {'  ' * joint['depth']}{joint['name']}  ({x:.1f}, {y:.1f}, {z:.1f}){part}")
         return 0
     summary = summarise(args.file)
