@@ -151,6 +151,11 @@ def test_a_rig_whose_names_say_nothing_has_its_humanoid_parts_found_from_its_sha
     assert joints.matched == 22
     assert np.abs(worlds(back, skeleton)[..., :3, 3] - worlds(walk, skeleton)[..., :3, 3]).max() <= 1e-6 * height(skeleton)
     assert structural_parts(Skeleton(["a", "b"], np.array([-1, 0]), skeleton.bind_local[:2])) == {}  # (no legs: none)
+    if len(rigs) > 1:  # the lab's jab with ground contact: the same poses on the nameless rig as on the named one
+        jab = AnimationClip.from_htr(read_htr(LAB / "jab.HTR"))
+        named = Skeleton(skeleton.names, nameless.parents, nameless.bind_local)
+        on_named, on_nameless = retarget(jab, rigs[1], named)[0], retarget(jab, rigs[1], nameless)[0]
+        assert np.abs(worlds(on_named, named)[..., :3, 3] - worlds(on_nameless, nameless)[..., :3, 3]).max() < 1e-6
 
 
 def test_bones_half_as_long_again_scale_the_root_path_and_keep_the_rotations():
