@@ -149,8 +149,8 @@ def configure(view, character, args) -> None:
         character.animator.playback.mode = "lab"
     if args.clip is not None:
         names = [c.name for c in character.clips]
-        match = [i for i, n in enumerate(names) if n == args.clip] or \
-            [i for i, n in enumerate(names) if n.endswith("_" + args.clip)]  # (a clip called so, before guy_jab)
+        from engine.animation.clip_roles import named
+        match = named(names, args.clip)  # (a clip called so, before guy_jab)
         if args.clip.isdigit():
             match = [int(args.clip)] if int(args.clip) < len(names) else []
         if not match:

@@ -36,6 +36,15 @@ def joint_depths(parents: np.ndarray) -> np.ndarray:
     return depth
 
 
+def ancestors(parents: np.ndarray, joint: int) -> list[int]:
+    """The joints above ``joint``, its parent first, up to its root."""
+    out = []
+    while parents[joint] >= 0:
+        joint = int(parents[joint])
+        out.append(joint)
+    return out
+
+
 def descendants(parents: np.ndarray, joint: int) -> np.ndarray:
     """``joint`` and every joint below it, in skeleton order; parents come before children."""
     inside = np.zeros(len(parents), bool)

@@ -35,6 +35,11 @@ def _moves(clip: AnimationClip) -> bool:
     return clip.num_frames > 1 and clip.duration > 0
 
 
+def named(names: list[str], wanted: str) -> list[int]:
+    """The clips called ``wanted``: exactly, else those whose name ends with ``_wanted`` (``guy_jab`` for ``jab``)."""
+    return [k for k, n in enumerate(names) if n == wanted] or [k for k, n in enumerate(names) if n.endswith("_" + wanted)]
+
+
 def find_roles(clips: list[AnimationClip], roles: tuple[str, ...] = tuple(ROLE_WORDS)) -> dict[str, AnimationClip]:
     """Each role in ``roles`` that a clip's name gives, to that clip; with one clip and no walk found, the clip is
     the walk and its first frame, held, the idle."""

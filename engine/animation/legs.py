@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engine.animation.clip import Skeleton
+from engine.animation.clip import Skeleton, ancestors
 
 LOW = 0.2        # a foot is in the lowest this share of the character's height ...
 LEVEL = 0.12     # ... and within this share of it of the lowest foot (a knee left as a leaf is higher)
@@ -27,14 +27,6 @@ class Legs:
 
     feet: list[int] = field(default_factory=list)
     chains: list[tuple[int, int, int]] = field(default_factory=list)
-
-
-def _ancestors(parents: np.ndarray, joint: int) -> set[int]:
-    out = set()
-    while parents[joint] >= 0:
-        joint = int(parents[joint])
-        out.add(joint)
-    return out
 
 
 def find_legs(skeleton: Skeleton, deforming: np.ndarray | None = None, floor: float | None = None,
@@ -70,7 +62,7 @@ def legs_from_pose(skeleton: Skeleton, deforming: np.ndarray | None = None, floo
         while parents[joint] >= 0 and use[parents[joint]] and y[parents[joint]] <= floor + NEAR_GROUND * height \
                 and abs(world[parents[joint], 0] - middle) >= SIDE * height:
             joint = int(parents[joint])  # a toe: the ankle above it
-        if any(joint == c or joint in _ancestors(parents, c) or c in _ancestors(parents, joint) for c in chosen):
+        if any(joint == c or joint in ancestors(parents, c) or c in ancestors(parents, joint) for c in chosen):
             continue
         if chosen and y[joint] > min(y[c] for c in chosen) + LEVEL * height:
             break

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.animation.clip import AnimationClip, Skeleton, descendants, joint_depths, world_from_local
-from engine.animation.humanoid_names import humanoid_index
+from engine.animation.humanoid_structure import humanoid_parts
 from engine.animation.ik import chain_locals, rotation_between, two_bone_rotations
 from engine.errors import EngineError, listed
 from engine.maths import compose, invert_affine, polar, quat_multiply, quat_to_matrix
@@ -80,20 +80,6 @@ class JointMap:
         out = [f"  {t} ← {self.source_names[s]} ({how})" if s >= 0 else f"  {t}: no source, bind pose"
                for t, s, how in zip(self.target_names, self.source, self.how, strict=True)]
         return out + [f"  (unused source joint {n})" for n in self.unmatched_sources]
-
-
-STRUCTURE_BELOW = 8  # a rig whose names give fewer humanoid parts has them found from its shape as well
-
-
-def humanoid_parts(names: list[str], rig: Skeleton | None) -> tuple[dict[str, int], set[str]]:
-    """A rig's humanoid parts by name, and where its names give fewer than :data:`STRUCTURE_BELOW`, from its shape
-    (:func:`~engine.animation.humanoid_structure.structural_parts`); with the parts its shape gave."""
-    parts = humanoid_index(names)
-    if rig is None or len(parts) >= STRUCTURE_BELOW:
-        return parts, set()
-    from engine.animation.humanoid_structure import structural_parts
-    found = {part: j for part, j in structural_parts(rig).items() if part not in parts and j not in parts.values()}
-    return {**parts, **found}, set(found)
 
 
 def match_joints(target: list[str], source: list[str], mapping: dict[str, str] | None = None,

@@ -146,7 +146,7 @@ def joint_tree(path: Path) -> list[dict]:
     """Every joint of the rig in ``path``: name, parent, depth, bind-pose world position (cm) and humanoid part (by
     name, or ``by_shape`` where the names say little), parents first."""
     from engine.animation.clip import joint_depths
-    from engine.animation.retarget import humanoid_parts
+    from engine.animation.humanoid_structure import humanoid_parts
     from engine.convert.rig_files import load_bind_skeleton
     skeleton = load_bind_skeleton(path)
     depth = [int(d) for d in joint_depths(skeleton.parents)]

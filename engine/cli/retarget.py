@@ -46,10 +46,11 @@ def read_map(path: Path) -> dict[str, str]:
 def pick(clips: list, name: str | None, path: Path):
     if name is None:
         return clips[0]
-    match = [c for c in clips if c.name == name] or [c for c in clips if c.name.endswith("_" + name)]
+    from engine.animation.clip_roles import named
+    match = named([c.name for c in clips], name)
     if not match:
         raise EngineError(f"{path}: no clip {name!r}; it has {', '.join(c.name for c in clips)}")
-    return match[0]
+    return clips[match[0]]
 
 
 def run(args) -> int:
