@@ -9,7 +9,9 @@
 // heaviest joint's hemisphere, normalised, applied.
 // Morph targets come first (v + sum_k m_k Δ_k, then the skin): `morph_count` active shapes, shape
 // morph_shape[k] at weight morph_weight[k]; its deltas are in the texture buffer `morph_deltas`, two texels
-// (position, normal) per GPU vertex, shape after shape of `morph_vertices` vertices each.
+// (position, normal) per GPU vertex, shape after shape of `morph_vertices` vertices each. Where
+// `morph_in_palette`, shape k is shape k and its weight follows the palette, in the same upload: component
+// k % 4 of palette[6 * joint_rows + k / 4].
 const int MAX_JOINTS = 256;
 const int MAX_MORPHS = 64;
 layout(location = 0) in vec3 position;
@@ -21,7 +23,7 @@ layout(location = 5) in float blend;
 uniform mat4 view_projection;
 uniform vec3 tint;  // the character's colour (1, 1, 1: none), handed to the fragment shader
 uniform int joint_rows;
-uniform vec4 palette[6 * MAX_JOINTS];
+uniform vec4 palette[6 * MAX_JOINTS + MAX_MORPHS / 4];
 uniform int method;  // 0 linear, 1 dual quaternion, 2 blended per vertex
 uniform vec4 dq_palette[5 * MAX_JOINTS];
 uniform samplerBuffer morph_deltas;
@@ -29,6 +31,7 @@ uniform int morph_vertices;
 uniform int morph_count;
 uniform int morph_shape[MAX_MORPHS];
 uniform float morph_weight[MAX_MORPHS];
+uniform bool morph_in_palette;
 out vec3 v_normal;
 out vec3 v_world;
 out vec2 v_uv;
@@ -44,9 +47,9 @@ void main() {
     vec3 bind = position;
     vec3 bind_normal = normal;
     for (int k = 0; k < morph_count; ++k) {
-        float w = morph_weight[k];
+        float w = morph_in_palette ? palette[6 * joint_rows + k / 4][k % 4] : morph_weight[k];
         if (w == 0.0) continue;
-        int texel = 2 * (morph_shape[k] * morph_vertices + gl_VertexID);
+        int texel = 2 * ((morph_in_palette ? k : morph_shape[k]) * morph_vertices + gl_VertexID);
         bind += w * texelFetch(morph_deltas, texel).xyz;
         bind_normal += w * texelFetch(morph_deltas, texel + 1).xyz;
     }

@@ -169,6 +169,48 @@ def test_the_gpu_path_skins_the_morphed_mesh_as_the_cpu_paths_do():
         window.close()
 
 
+def test_the_gpu_path_sends_the_weights_in_the_palettes_upload_and_apart_where_the_pose_is_held_elsewhere():
+    """The pose keeps its morph weights right after its palette, so one upload sends both (no weights call a frame);
+    a pose moved into other arrays (a crowd's row) sends them in the shader's own arrays. Both skin as the CPU does."""
+    from pyglet import gl
+
+    from engine.rendering.context import headless_context
+    window = headless_context()
+    weight_calls, send = [], gl.glUniform1fv
+    try:
+        from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
+        from engine.rendering.gpu_readback import read_back
+        character = morphed_character()
+        character.animator.set_clip("guy_walk")
+        character.animator.seek(frame=7)
+        character.morphs["shape0"], character.morphs["shape1"] = 0.8, -0.4
+        renderer = GpuMeshRenderer(character)
+        gl.glUniform1fv = lambda *args: (weight_calls.append(args[0]), send(*args))[1]  # (pyglet's module proxy)
+
+        def gpu_against_palette() -> float:
+            character.skinning_path = "gpu"
+            character.draw()
+            gpu = read_back(renderer)
+            character.skinning_path = "palette"
+            character.draw()
+            return float(np.abs(gpu[:, :3] - character.vertices[:, :3]).max() / np.ptp(gpu[:, 1]))
+
+        for _ in range(3):
+            character.animator.update(1 / 60)
+            assert gpu_against_palette() < 1e-4
+        assert weight_calls == []
+        pose = character.pose
+        pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())
+        pose.morph_weights = pose.morph_weights.copy()
+        character.morphs["shape1"] = 0.6
+        assert gpu_against_palette() < 1e-4
+        assert weight_calls  # (the shader's arrays)
+        renderer.release()
+    finally:
+        gl.glUniform1fv = send
+        window.close()
+
+
 def test_two_morphed_characters_drawn_in_turn_each_read_their_own_deltas_in_every_context():
     """The deltas' texture is bound on its unit only when another character's is there: two characters with other
     shapes, drawn in turn, then again in a new GL context (whose texture names start again), each skin as the CPU

@@ -109,6 +109,9 @@ class Skeleton:
         return np.stack([world[self.parents[child], :3, 3], world[child, :3, 3]], axis=1)
 
 
+NO_WEIGHT_TRACKS = np.zeros((1, 0))  # a clip's morph weight tracks where it samples none with its joints
+
+
 @dataclass
 class AnimationClip:
     """Local joint tracks: ``translations`` (F,J,3) cm, ``rotations`` (F,J,4) quaternions, ``scales`` (F,J).
@@ -224,6 +227,15 @@ class AnimationClip:
             return
         f0, f1, alpha = self.frame_pair(frame_position, loop)
         out[columns] = tracks[f0] + alpha * (tracks[f1] - tracks[f0])
+
+    def weight_tracks_for(self, count: int) -> np.ndarray:
+        """What :func:`~engine.animation.pose_kernels.sample_clip` samples with the joints for a mesh of ``count``
+        targets: every target's weight track (F,count) where the clip animates them all, else none (F,0): a clip
+        that animates only some (:meth:`sample_morphs` then) or none."""
+        if self.morph_weights is None or not count:
+            return NO_WEIGHT_TRACKS
+        columns, tracks = self.morph_tracks
+        return tracks if len(columns) == count else NO_WEIGHT_TRACKS
 
     @cached_property
     def morph_tracks(self) -> tuple[np.ndarray, np.ndarray]:

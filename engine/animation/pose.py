@@ -48,8 +48,22 @@ class Pose:
         self.dq_rigid = False
         self.dirty = True
         self._pointers = None
-        self.morph_weights = np.zeros(0)  # (M,) the character's morph target weights (set by the character)
+        self.morph_weights = np.zeros(0, np.float32)  # (M,) the character's morph target weights (hold_morphs)
+        self.morph_rows = 0  # vec4 rows of morph weights right after ``palette_rows`` in memory (hold_morphs)
         self.batch, self.batch_row = None, -1  # the batch (its ``world`` and ``palette`` arrays) whose row this pose is
+
+    def hold_morphs(self, weights: np.ndarray) -> None:
+        """Keep the character's (M,) morph weights, in float32, right after ``palette_rows`` in one buffer: one GL
+        upload then sends the palette and the weights (:attr:`morph_rows` vec4 rows of them, zero-padded)."""
+        rows = self.palette_rows
+        self.morph_rows = -(-len(weights) // 4)
+        buffer = np.zeros(rows.size + 4 * self.morph_rows, np.float32)
+        buffer[: rows.size] = rows.ravel()
+        self.palette_rows = buffer[: rows.size].reshape(rows.shape)
+        self.morph_weights = buffer[rows.size: rows.size + len(weights)]
+        self.morph_weights[:] = weights
+        self._palette_views()
+        self._pointers = None
 
     @classmethod
     def like(cls, other: Pose) -> Pose:
@@ -61,7 +75,7 @@ class Pose:
         pose._views()
         pose._palette_views()
         pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
-        pose.morph_weights = other.morph_weights.copy()
+        pose.morph_weights, pose.morph_rows = other.morph_weights.copy(), 0
         pose.batch, pose.batch_row = None, -1
         return pose
 
@@ -72,6 +86,7 @@ class Pose:
         arrays (a system reads many poses' joints or palettes from them in one index)."""
         self.trs, self.local, self.world, self.palette_rows = trs, local, world, palette_rows
         self.batch, self.batch_row = batch, row
+        self.morph_rows = 0  # (the weights no longer follow the palette in memory)
         self._views()
         self._palette_views()
         self._pointers = None
@@ -90,8 +105,11 @@ class Pose:
 
     def sample(self, clip: AnimationClip, frame_position: float, loop: bool = True) -> None:
         """The clip's local pose at a fractional frame (lerp translation and stretch, slerp rotation)."""
-        sample_clip(clip.packed_tracks, float(frame_position), bool(loop), self.trs)
-        clip.sample_morphs(frame_position, loop, self.morph_weights)
+        weights = self.morph_weights
+        tracks = clip.weight_tracks_for(len(weights))
+        sample_clip(clip.packed_tracks, tracks, float(frame_position), bool(loop), self.trs, weights)
+        if tracks.shape[1] != len(weights):  # (a clip that animates some targets, or none: the rest keep theirs)
+            clip.sample_morphs(frame_position, loop, weights)
         self.dirty = True
 
     def blend_from(self, other: Pose, weight: float) -> None:

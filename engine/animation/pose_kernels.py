@@ -78,11 +78,14 @@ def frame_pair(frames, position, loop):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=True)
-def sample_clip(tracks, position, loop, out):  # pragma: no cover - compiled
+def sample_clip(tracks, weight_tracks, position, loop, out, weights_out):  # pragma: no cover - compiled
     """A clip's packed TRS tracks (F,J,13) at a fractional frame ``position`` (wrapped when ``loop``, else
-    clamped), into ``out`` (J,10): the :func:`frame_pair`, then the blend."""
+    clamped), into ``out`` (J,13): the :func:`frame_pair`, then the blend; and in the same call its morph weight
+    tracks (F,M) into the first M of ``weights_out``, linear between the frames (M may be 0: none)."""
     f0, f1, alpha = frame_pair(tracks.shape[0], position, loop)
     interpolate_trs(tracks[f0], tracks[f1], alpha, out)
+    for k in range(weight_tracks.shape[1]):
+        weights_out[k] = weight_tracks[f0, k] + alpha * (weight_tracks[f1, k] - weight_tracks[f0, k])
 
 
 @njit(cache=True, fastmath=True)

@@ -48,8 +48,9 @@ def morph_character(count: int):
     return SkinnedGameObject.instance(data, f"guy with {count} morph targets")
 
 
-def frame_time(character, path: str, repeat: int, renderer=None) -> float:
-    """Seconds per frame: the update (the walk and its weights) and draw (and the gpu path's uploads)."""
+def frame_runner(character, path: str, renderer=None):
+    """One frame of ``character`` on ``path``: the update (the walk and its weights) and draw (and the gpu path's
+    uploads), run once here (compiled, laid out)."""
     character.skinning_path = path
     character.animator.set_clip("guy_walk")
 
@@ -59,33 +60,44 @@ def frame_time(character, path: str, repeat: int, renderer=None) -> float:
         if renderer is not None:
             renderer.upload_palette(character)
 
-    run_frame()  # (compiled, laid out)
-    return best_time(run_frame, repeat)
+    run_frame()
+    return run_frame
+
+
+ROUNDS = 40  # each row is timed in this many bursts, taken in turn with the other rows'
 
 
 def run_morphs(counts: list[int], repeat: int = 200) -> dict[tuple[str, int], float]:
-    """Print the table; returns seconds per frame by (path, targets)."""
+    """Print the table; returns seconds per frame (the best) by (path, targets). The rows' frames are timed in
+    turns of ``repeat`` frames (:data:`ROUNDS` turns each), so that a slow spell of the machine falls on every row
+    alike rather than on one."""
     from engine.rendering.context import headless_context
     window = headless_context()
     from engine.rendering.gpu_mesh_renderer import GpuMeshRenderer
-    results: dict[tuple[str, int], float] = {}
     print(f"morph targets: the sample ({morph_character(0).data.vertex_count:,} GPU vertices), every weight changing "
-          f"every frame, best of {repeat} frames")
+          f"every frame, best of {ROUNDS} x {repeat} frames, the rows in turn")
     print("palette: update + draw (each run of the blend morphed where it is read); gpu: the CPU side only (update, draw,")
     print("the palette and the active weights handed to GL), the shader adds the deltas\n")
-    header = f"{'path':<22} | {'targets':>7} | {'ms/frame':>9} | {'vs none':>8}"
-    print(header)
-    print("-" * len(header))
+    runners, renderers = {}, []
     for path in ("palette", "gpu"):
         for count in [0, *counts]:
             character = morph_character(count)
             renderer = GpuMeshRenderer(character) if path == "gpu" else None
-            results[(path, count)] = frame_time(character, path, repeat, renderer)
             if renderer is not None:
-                renderer.release()
-            ratio = results[(path, count)] / results[(path, 0)]
-            label = "palette" if path == "palette" else "gpu path's CPU side"
-            print(f"{label:<22} | {count:>7} | {results[(path, count)] * 1000:>9.3f} | {ratio:>7.2f}x")
+                renderers.append(renderer)
+            runners[(path, count)] = frame_runner(character, path, renderer)
+    results = dict.fromkeys(runners, float("inf"))
+    for _ in range(ROUNDS):
+        for key, run_frame in runners.items():
+            results[key] = min(results[key], best_time(run_frame, repeat, warmup=False))
+    header = f"{'path':<22} | {'targets':>7} | {'ms/frame':>9} | {'vs none':>8}"
+    print(header)
+    print("-" * len(header))
+    for (path, count), seconds in results.items():
+        label = "palette" if path == "palette" else "gpu path's CPU side"
+        print(f"{label:<22} | {count:>7} | {seconds * 1000:>9.3f} | {seconds / results[(path, 0)]:>7.2f}x")
     print()
+    for renderer in renderers:
+        renderer.release()
     window.close()
     return results

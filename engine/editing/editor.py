@@ -290,7 +290,7 @@ class Editor:
             raise EngineError(f"expected an interpolation {' or '.join(INTERPOLATIONS)}, got {interpolation!r}")
         morphs = dict(self.pending_morphs)
         if every:
-            morphs = dict(enumerate(self.character.pose.morph_weights.tolist())) | morphs
+            morphs = dict(enumerate(float(str(w)) for w in self.character.pose.morph_weights)) | morphs  # (float32's decimals)
         joints = list(range(len(self.skeleton))) if every else ([] if morphs and not self.selected else
                                                                self._selection())
         self._edit()

@@ -69,13 +69,13 @@ class MorphTargets:
         return self._one_to_one
 
     def shape_weights(self, channel_weights: np.ndarray) -> np.ndarray:
-        """(S,) how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
+        """(S,) float32: how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
         the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two of these
         passes from one to the other linearly, and one beyond them all carries on along the nearest two (a channel of
         one shape: ``w / t``). Where shape k is channel k, the channel weights themselves (to read, not to write)."""
         if self._one_to_one:
-            return np.asarray(channel_weights, np.float64)
-        out = np.zeros(len(self.shapes))
+            return np.asarray(channel_weights, np.float32)
+        out = np.zeros(len(self.shapes), np.float32)
         if len(self._single_shape):
             out[self._single_shape] = channel_weights[self._single_channel] / self._single_full
         for channel, by_level in self._inbetween:

@@ -44,9 +44,9 @@ class GpuMeshRenderer(MeshRenderer):
         self._morph_uniforms = (np.zeros(MAX_MORPHS, np.int32), np.zeros(MAX_MORPHS, np.float32))
         self._morph_pointers = (self._morph_uniforms[0].ctypes.data_as(ctypes.POINTER(gl.GLint)),
                                 self._morph_uniforms[1].ctypes.data_as(ctypes.POINTER(gl.GLfloat)))
-        # (shape k is channel k and they fit: the pose's weights go straight into the uniform's array, no copy between)
-        self._direct = None if self.morph_texture is None or not data.morphs.targets.one_to_one or \
-            data.morphs.shape_count > MAX_MORPHS else self._morph_uniforms[1][:data.morphs.shape_count]
+        # (shape k is channel k and they fit: the pose's weights, which follow its palette, go in the palette's upload)
+        self._weights_in_palette = self.morph_texture is not None and data.morphs.targets.one_to_one and \
+            data.morphs.shape_count <= MAX_MORPHS
         self.program.use()
         self.locate(self.program.id)
 
@@ -57,13 +57,14 @@ class GpuMeshRenderer(MeshRenderer):
             return gl.glGetUniformLocation(program, name)
         self.palette_location, self.method_location, self.dq_location = where(b"palette"), where(b"method"), \
             where(b"dq_palette")
-        self.morph_locations = (where(b"morph_count"), where(b"morph_shape"), where(b"morph_weight"))
+        self.morph_locations = (where(b"morph_count"), where(b"morph_shape"), where(b"morph_weight"),
+                                where(b"morph_in_palette"))
         gl.glUniform1i(where(b"joint_rows"), self.joint_rows)
         gl.glUniform1i(where(b"morph_deltas"), MORPH_UNIT)
         gl.glUniform1i(where(b"morph_vertices"), self.character.data.vertex_count)
         gl.glUniform1i(self.morph_locations[0], 0)
         self._method = -1  # the shader's ``method`` as last set (a uniform keeps its value between frames)
-        self._morph_count = 0
+        self._morph_count = 0  # shapes the uniforms hold (0: none sent yet); -1 where the weights follow the palette
 
     def release(self) -> None:
         super().release()
@@ -83,7 +84,8 @@ class GpuMeshRenderer(MeshRenderer):
         character = character or self.character
         pose = character.computed_pose()
         palette, dq = pose.pointers()
-        gl.glUniform4fv(self.palette_location, 6 * self.joint_rows, palette)
+        in_palette = self._weights_in_palette and pose.morph_rows > 0  # (then one upload sends the weights too)
+        gl.glUniform4fv(self.palette_location, 6 * self.joint_rows + (pose.morph_rows if in_palette else 0), palette)
         method = METHODS[character.skinning_method]
         if method != self._method:
             gl.glUniform1i(self.method_location, method)
@@ -91,22 +93,28 @@ class GpuMeshRenderer(MeshRenderer):
         if method:  # the dual quaternions and their scale rows (computed by the character's draw), in one call
             gl.glUniform4fv(self.dq_location, 5 * self.joint_rows, dq)
         if self.morph_texture is not None:
-            self.upload_morphs(character)
+            self.upload_morphs(character, in_palette)
         self.uploads += 1
 
-    def upload_morphs(self, character: SkinnedGameObject) -> None:
-        """The morph shapes' weights, the deltas' texture bound on its unit. Up to :data:`MAX_MORPHS` shapes the shader
-        reads every shape's weight (skipping the zero ones): one upload, and where shape k is channel k the pose's
-        weights go straight into the uniform's array. A mesh with more sends its active shapes, the heaviest
-        :data:`MAX_MORPHS` of them, with a warning if more are active."""
-        count_at, shape_at, weight_at = self.morph_locations
+    def upload_morphs(self, character: SkinnedGameObject, in_palette: bool = False) -> None:
+        """The morph shapes' weights, the deltas' texture bound on its unit. ``in_palette``: the pose's weights
+        followed its palette in the palette's upload (shape k is channel k), so only the shader's mode is set, once.
+        Otherwise, up to :data:`MAX_MORPHS` shapes the shader reads every shape's weight (skipping the zero ones);
+        a mesh with more sends its active shapes, the heaviest :data:`MAX_MORPHS` of them, with a warning if more are
+        active."""
+        count_at, shape_at, weight_at, in_palette_at = self.morph_locations
         shapes, values = self._morph_uniforms
         shape_pointer, weight_pointer = self._morph_pointers
-        if self._direct is not None and self._morph_count:  # (the usual frame: one copy, one call)
-            self._direct[:] = character.pose.morph_weights
-            gl.glUniform1fv(weight_at, self._morph_count, weight_pointer)
+        if in_palette:  # (the usual frame: nothing more to send)
+            if self._morph_count != -1:
+                gl.glUniform1i(count_at, len(character.pose.morph_weights))
+                gl.glUniform1i(in_palette_at, 1)
+                self._morph_count = -1
             self._bind_deltas()
             return
+        if self._morph_count == -1:  # (this pose's weights are elsewhere: the uniforms' arrays again)
+            gl.glUniform1i(in_palette_at, 0)
+            self._morph_count = 0
         weights = character.shape_weights()
         if len(weights) <= MAX_MORPHS:
             if not self._morph_count:  # (shape k is shape k, once)

@@ -178,7 +178,8 @@ class MorphWeights(MutableMapping):
         return targets.index(name)
 
     def __getitem__(self, name: str) -> float:
-        return float(self.character.pose.morph_weights[self._index(name)])
+        """The weight as the pose holds it (float32, for the GPU's upload), as its shortest decimal: 0.3 set, 0.3 read."""
+        return float(str(self.character.pose.morph_weights[self._index(name)]))
 
     def __setitem__(self, name: str, weight: float) -> None:
         weight = float(weight)

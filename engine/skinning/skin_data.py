@@ -22,7 +22,7 @@ from engine.formats.obj import OBJMesh
 from engine.formats.weights import SkinWeights, influence_table
 from engine.skinning.binding import SkinBinding
 from engine.skinning.dq_kernels import WORK_ROWS
-from engine.skinning.kernels import BlendRuns, blend_runs
+from engine.skinning.kernels import BlendRuns, blend_runs, runs_pay
 from engine.skinning.morphs import GpuMorphs, blend_pieces
 
 VERTEX_FLOATS = 8  # position, normal, uv
@@ -139,6 +139,16 @@ class SkinData:
     def blend_runs(self) -> BlendRuns:
         """The palette blend's runs of vertices moved by the same joints (:func:`~engine.skinning.kernels.blend_runs`)."""
         return blend_runs(self.joints, self.weights)
+
+    @cached_property
+    def runs_pay(self) -> bool:
+        """Whether the palette blend goes by runs on this mesh (:func:`~engine.skinning.kernels.runs_pay`)."""
+        return runs_pay(self.blend_runs, self.vertex_count)
+
+    @cached_property
+    def no_morph_bytes(self) -> bytes:
+        """The bytes of a pose's morph weights that are all zero (a quick test of "no shape applied")."""
+        return bytes(4 * (len(self.morphs.targets) if self.morphs is not None else 0))  # (float32 weights)
 
     @cached_property
     def morph_pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -43,7 +43,7 @@ from engine.scene.told import told_property
 from engine.skinning.bind_fit import require_fit
 from engine.skinning.dq_kernels import dual_quaternion_blend, dual_quaternion_palette
 from engine.skinning.equation import normal_matrix, skinning_matrix
-from engine.skinning.kernels import morphed_blend, palette_blend, runs_pay
+from engine.skinning.kernels import morphed_blend, palette_blend
 from engine.skinning.morphs import MorphWeights, add_morphs, morphed_rows
 from engine.skinning.skin_data import SkinData
 from engine.skinning.tree_accumulator import TreeAccumulator
@@ -244,7 +244,7 @@ class SkinnedGameObject(GameObject):
         self.data = data
         self.pose = Pose(data.skeleton)
         if data.morphs is not None:
-            self.pose.morph_weights = data.morphs.targets.defaults.astype(np.float64).copy()
+            self.pose.hold_morphs(data.morphs.targets.defaults)
         self._morphed_columns: np.ndarray | None = None  # the morphed bind mesh by component, and the weights it has
         self._morphed_for: bytes | None = None
         self._blended_for: bytes | None = None  # the morph weights the last morphed blend had
@@ -555,8 +555,8 @@ class SkinnedGameObject(GameObject):
         """The whole equation at once over the joint matrix palette (no tree walk)."""
         pose, data, method = self.computed_pose(), self.data, self.skinning_method
         if method == "linear" and data.morphs is not None:
-            weights = self.pose.morph_weights.tobytes()  # (a bytes compare: the quickest test of 50 floats)
-            if weights != self._blended_for and self.morphing and runs_pay(data.blend_runs, data.vertex_count):
+            weights = self.pose.morph_weights.tobytes()  # (bytes compares: the quickest tests of 50 floats)
+            if weights != self._blended_for and weights != data.no_morph_bytes and data.runs_pay:
                 self._blended_for = weights  # changing weights: each run morphed where the blend reads it
                 morphed_blend(pose.skin, pose.normal, data.blend_runs, data.morph_pieces, self.shape_weights(),
                               data.bind_columns, self.vertices)

@@ -57,12 +57,12 @@ def _other_kernels() -> None:
     columns = np.zeros((6, 4), np.float32)
     one = np.ones(1, np.uint32)  # one shape of one run of one vertex
     add_morphs(columns, np.array([0, 1], np.int64), 0 * one, one, 0 * one, np.zeros((6, 1), np.float32),
-               np.array([0], np.int64), np.array([1.0]), np.empty_like(columns))
+               np.array([0], np.int64), np.ones(1, np.float32), np.empty_like(columns))
     layout, palette = blend_runs(np.zeros((4, 1), np.int64), np.ones((4, 1), np.float32)), np.zeros((1, 12), np.float32)
     morphed_blend_serial(palette, palette, layout.runs, layout.joints, layout.weights, columns,
                          np.array([0, 1], np.int64), np.zeros((1, 4), np.int64), np.zeros((6, 1), np.float32),
-                         np.array([1.0]), np.zeros((4, 8), np.float32))
-    sample_tracks(np.zeros((2, 1)), 2, 0.5, True, np.zeros(1))
+                         np.ones(1, np.float32), np.zeros((4, 8), np.float32))
+    sample_tracks(np.zeros((2, 1)), 2, 0.5, True, np.zeros(1, np.float32))  # (weights: float32, as a pose holds them)
     world_to_local(np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4), np.empty((2, 7)))
     pose_from_bodies(np.eye(4)[None], np.array([0, -1], np.int64), np.ones((2, 3)), np.array([1], np.int64),
                      np.tile(np.eye(4), (2, 1, 1)), np.tile(np.eye(4), (2, 1, 1)), np.array([-1, 0], np.int64), np.eye(4),
