@@ -98,6 +98,44 @@ def test_ik_and_control_joints_named_as_engines_name_them_move_nothing(sample):
     assert np.allclose(ours[:, :len(skeleton)], compute_weights(points, faces, skeleton))  # (as if they were not there)
 
 
+def _rig(names, parents, places, turns):
+    """A skeleton of world places and world turns about Z (degrees), each joint's local matrix made from them."""
+    world = np.tile(np.eye(4), (len(names), 1, 1))
+    for j, (place, turn) in enumerate(zip(places, turns, strict=True)):
+        c, s = np.cos(np.radians(turn)), np.sin(np.radians(turn))
+        world[j, :3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+        world[j, :3, 3] = place
+    local = np.array([world[j] if p < 0 else np.linalg.inv(world[p]) @ world[j] for j, p in enumerate(parents)])
+    return Skeleton(names, np.array(parents), local)
+
+
+def test_a_leaf_bone_runs_along_its_joints_own_axis_where_the_rig_has_one(sample):
+    """A rig whose bones run along one local axis (Blender's +Y, Maya's +X) gives a leaf's bone that axis: a hand
+    hung off the body's centre runs out along the hand, not on along the line from the body's centre (greenman's
+    hands and legs, whose nubs went to the body's joint). A rig that has none (an HTR's) keeps the old rule."""
+    from engine.skinning.auto_weights import bone_axis, bones_of
+    names, parents = ["root", "spine", "chest", "arm", "head"], [-1, 0, 1, 1, 2]
+    places = [(0, 0, 0), (0, 10, 0), (0, 20, 0), (10, 20, 0), (0, 30, 0)]
+    blender = _rig(names, parents, places, [0, 0, 0, -90, 0])  # (+Y up the spine; the arm's +Y along world +X)
+    assert np.allclose(bone_axis(blender), [0, 1, 0])
+    bones = bones_of(blender)
+    arm = bones.ends[list(bones.joint).index(3)]
+    assert np.allclose(arm[1] - arm[0], [0.5 * np.hypot(10, 10), 0, 0])  # (before: on along spine→arm, up at 45°)
+    maya = _rig(names, parents, places, [90, 90, 90, 0, 90])  # (+X up the spine; the arm's +X along world +X)
+    assert np.allclose(bone_axis(maya), [1, 0, 0])
+    assert bone_axis(sample[2]) is None  # (the sample's HTR: joints turned as the world is)
+    path = SHARED / "gltf" / "greenman.glb"
+    if not path.exists():
+        pytest.skip("no shared glTF (set SKINNING_SHARED)")
+    from engine.convert.gltf import convert
+    character = convert(path)
+    points, skeleton = character.mesh.positions.astype(float), character.skeleton
+    ours = compute_weights(points, character.mesh.corners[:, 0][character.mesh.triangles], skeleton)
+    error = weights_error(points, ours, weight_table(character.weights, skeleton, len(points)), skeleton,
+                          list(character.exact.values()))
+    assert error.mean <= 1.1 and error.p95 <= 3.6, error.line()  # (before: 1.51 and 5.43)
+
+
 def test_winding_numbers_say_inside_and_outside_of_closed_and_open_meshes():
     from engine.skinning.auto_weights import winding_numbers
     v, f = box((0, 0, 0), (2, 2, 2))

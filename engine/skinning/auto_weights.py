@@ -47,10 +47,35 @@ END_SITE = re.compile(r"(end|nub|site)$|socket", re.I)  # a bone's tip (a socket
 CONTROL = re.compile(r"(target|ik|ctrl|control|pole)$|^(root|armature|scene)$"
                      r"|(^|[_\W])(ik|ctrl|control|pole|attach)([_\W]|$)", re.I)
 # (IK targets and controls: Unreal's ik_hand_r and ik_foot_root, hand_IK, attach_R; no bone runs to them)
-LEAF_TAIL = 0.5  # a leaf joint's bone runs on from it, along its parent's, for this share of the parent's length
+LEAF_TAIL = 0.5  # a leaf joint's bone runs from it for this share of its parent's bone's length
 ROOT_INSIDE = 0.5  # the share of its bones inside the mesh for the skeleton's root to deform (an exporter's root on
 # the floor, whose bone runs up between the legs to the hips, is outside: it would take the inner knees)
 HELD = 0.75  # the share of the other deforming joints inside the mesh for it to say what is outside
+
+
+BONE_AXIS_SHARE = 0.8  # the share of the joints with one child that point it along one local axis, for the rig to
+BONE_AXIS_COS = np.cos(np.radians(25.0))  # have a bone axis (within this angle)
+AXES = np.vstack([np.eye(3), -np.eye(3)])
+
+
+def bone_axis(skeleton: Skeleton) -> np.ndarray | None:
+    """The local axis the rig's bones run along (Blender's +Y; Maya's and 3ds Max's +X), where at least
+    :data:`BONE_AXIS_SHARE` of the joints with one child (two or more of them) have it pointing at that child; None
+    where they agree on none (an HTR's joints, turned as the world is)."""
+    parents = np.asarray(skeleton.parents)
+    world = skeleton.bind_world
+    counts, joints = np.zeros(len(AXES)), 0
+    for j in range(len(parents)):
+        children = np.flatnonzero(parents == j)
+        offset = world[children[0], :3, 3] - world[j, :3, 3] if len(children) == 1 else np.zeros(3)
+        length = float(np.linalg.norm(offset))
+        if length < 1e-9:
+            continue
+        rotation = world[j, :3, :3] / np.linalg.norm(world[j, :3, :3], axis=0)
+        counts += AXES @ (rotation.T @ offset) / length > BONE_AXIS_COS
+        joints += 1
+    best = int(np.argmax(counts))
+    return AXES[best] if joints >= 2 and counts[best] >= BONE_AXIS_SHARE * joints else None
 
 
 def _main_tree(skeleton: Skeleton) -> np.ndarray:
@@ -102,7 +127,8 @@ def _root_outside(skeleton: Skeleton, deforms: np.ndarray, main: np.ndarray, cor
 def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
     """The bones that may deform: in the skeleton's largest tree, one segment from each joint to each child that is
     no control (an IK target or control), and for a leaf joint that is no end site (``…_End``, ``…Nub``, a socket)
-    a segment running on along its parent's bone; a skeleton of one joint is one point. With the mesh's triangles
+    a segment along its own bone axis where the rig has one (:func:`bone_axis`), else on along its parent's bone;
+    a skeleton of one joint is one point. With the mesh's triangles
     ``corners`` (T,3,3), a root whose bones lie mostly outside the mesh deforms nothing."""
     world = skeleton.bind_world[:, :3, 3]
     parents = np.asarray(skeleton.parents)
@@ -121,9 +147,13 @@ def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
         if parent >= 0 and deforms[parent] and bone_tip[child]:
             ends.append((world[parent], world[child]))
             owner.append(int(parent))
+    axis = bone_axis(skeleton)
     for joint in np.flatnonzero(deforms & ~has_child):
         parent = parents[joint]
         step = world[joint] - world[parent] if parent >= 0 else np.zeros(3)
+        if axis is not None:  # (along the leaf's own bone axis: a hand or a leg hung off a body's centre)
+            direction = skeleton.bind_world[joint, :3, :3] @ axis
+            step = direction / np.linalg.norm(direction) * np.linalg.norm(step)
         ends.append((world[joint], world[joint] + LEAF_TAIL * step))
         owner.append(int(joint))
     if not ends:
