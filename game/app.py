@@ -33,6 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     use_course_settings()
     from engine.compile_progress import announce_compiles
     announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
+    from engine.compile_cache import tolerate_cache_write_failures
+    tolerate_cache_write_failures()  # (a full disk slows the next start; it does not fail this run)
     warnings.simplefilter("default")
     for kind in (DeprecationWarning, PendingDeprecationWarning, SyntaxWarning):  # a library's, not the user's to see
         warnings.filterwarnings("ignore", category=kind)

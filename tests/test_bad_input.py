@@ -70,8 +70,36 @@ def test_a_full_disk_while_pose_writes_leaves_no_file(tmp_path):
     pose = run("engine", "pose", *SAMPLE, "--htr", str(WALK), "--frame", "3", "--out", str(tmp_path / "p.obj"),
                preexec_fn=small_files)
     assert pose.returncode == 1
-    assert pose.stderr.strip() == f"error: {tmp_path / 'p.obj'}: cannot write the file (File too large)"
+    *before, last = pose.stderr.strip().splitlines()
+    assert last == f"error: {tmp_path / 'p.obj'}: cannot write the file (File too large)"
+    assert all("numba cannot write its compile cache" in line for line in before)  # (a cold cache's write, said)
     assert list(tmp_path.iterdir()) == []  # no OBJ, no MTL, no temporary file
+
+
+def test_a_compile_cache_that_cannot_be_written_is_one_warning_and_the_kernel_runs(tmp_path, monkeypatch):
+    """A full disk while numba writes its cache used to fail the command (``error: [Errno 27] File too large``, no
+    file named); now the kernel runs and the failed write is said once."""
+    import errno
+    import importlib.util
+
+    from numba.core import caching
+
+    from engine.compile_cache import tolerate_cache_write_failures
+    tolerate_cache_write_failures()
+
+    def full_disk(self, name, data):
+        raise OSError(errno.EFBIG, "File too large")
+
+    monkeypatch.setattr(caching.IndexDataCacheFile, "_save_data", full_disk)
+    source = tmp_path / "fresh_kernels.py"
+    source.write_text("from numba import njit\n\n@njit(cache=True)\ndef twice(x):\n    return 2 * x\n\n"
+                      "@njit(cache=True)\ndef thrice(x):\n    return 3 * x\n")
+    spec = importlib.util.spec_from_file_location("fresh_kernels", source)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    with pytest.warns(UserWarning, match="numba cannot write its compile cache \\(File too large\\)") as said:
+        assert module.twice(21) == 42 and module.thrice(2) == 6
+    assert len(said) == 1
 
 
 def test_a_full_disk_while_convert_writes_names_the_users_folder_not_its_staging_one(tmp_path):
