@@ -138,16 +138,30 @@ KENNEY = SHARED / "fbx" / "maya_kenney_character_7700_binary.fbx"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model, z", [(GREENMAN, 700.0), (KENNEY, 450.0)], ids=["gltf greenman", "fbx kenney"])
+@pytest.mark.parametrize("model, z", [(GREENMAN, 700.0), (KENNEY, 450.0), (KENNEY, 600.0)],
+                         ids=["gltf greenman", "fbx kenney", "fbx kenney, another start"])
 def test_a_gltf_and_an_fbx_rig_fall_and_rest_within_the_same_targets(tmp_path, model, z):
     """The floor and the joints' ranges hold; the skin stretches no further than the rig's own clips stretch it, and a
     half (Kenney's own weights: 2.2x in its own clip, 2.6x lying; the issue's 2x is not reached); at rest within 3 s
-    (greenman, a 2.7 m blob, 2.9 s; Kenney's 3.8 m Maya character 2.2 s; from other starts it can take longer:
-    docs/game-makers.md)."""
+    (greenman, a 2.7 m blob, 2.9 s; Kenney's 3.8 m Maya character 2.1 s, and 2.5 s from 600 cm, where an arm slides
+    on the floor for a second after the body lies still: with every body's speed under the limit, not the
+    mass-weighted one, it took 3.8 s)."""
     if not model.exists():
         pytest.skip(f"{model} is not here")
     _, npc, frames = knocked(tmp_path, str(model), seconds=5.0, z=z)  # (room to fall)
     check_fall(frames, 1.5 * clips_stretch(npc))
+
+
+def test_a_ragdoll_rests_by_its_mass_weighted_speed_not_its_fastest_body():
+    """A body lying still with a hand sliding at 1 m/s is at rest (its kinetic energy per unit mass is small, as
+    PhysX says of an articulation); the same speed in the torso is not."""
+    from engine.physics.physics_system import rest_speed
+    from engine.physics.ragdoll import REST_SPEED
+    masses = np.array([30.0, 10.0, 10.0, 0.5])  # torso, thighs, a hand
+    assert rest_speed(np.array([0.0, 0.0, 0.0, 100.0]), masses) < REST_SPEED
+    assert rest_speed(np.array([100.0, 0.0, 0.0, 0.0]), masses) > REST_SPEED
+    assert rest_speed(np.array([5.0, 5.0, 5.0, 5.0]), masses) == pytest.approx(5.0)
+    assert rest_speed(np.zeros(0), np.zeros(0)) == 0.0
 
 
 def test_the_compiled_pose_from_the_bodies_is_the_numpy_one(tmp_path):

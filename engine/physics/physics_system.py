@@ -32,6 +32,14 @@ UNSTABLE = ()  # MuJoCo's warnings of a state it cannot go on from (set below, o
 STEP = 1.0 / 240.0  # seconds a physics step
 
 
+
+def rest_speed(speeds: np.ndarray, masses: np.ndarray) -> float:
+    """A ragdoll's speed for coming to rest (cm/s): the root mean square of its bodies' speeds, each weighted by its
+    mass, i.e. its kinetic energy per unit mass, as PhysX puts an articulation to sleep. A hand still sliding on the
+    floor keeps a lying body awake no longer than its share of the body's mass says."""
+    total = float(masses.sum())
+    return float(np.sqrt((masses * speeds * speeds).sum() / total)) if total > 0 else 0.0
+
 class PhysicsSystem(System):
     kind = RigidBody
     name = "physics"
@@ -111,6 +119,7 @@ class PhysicsSystem(System):
         self._limp_rows = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:], strict=True)]
         self._limp_world = np.tile(np.eye(4), (len(self._limp_ids), 1, 1))  # (the bottom rows stay 0 0 0 1)
         self._limp_last = self.data.xpos[self._limp_ids].copy()
+        self._limp_mass = self.model.body_mass[self._limp_ids].copy()
 
     def _states(self) -> tuple:
         return tuple(r.state for r in self.ragdolls) + tuple(b.enabled for b in self.members if isinstance(b, RigidBody))
@@ -219,10 +228,10 @@ class PhysicsSystem(System):
                 rows = self._limp_rows[r]
                 if doll.state == "ragdoll":
                     doll.write_pose(world[rows])
-                doll.after_step(dt, speeds[rows])
+                doll.after_step(dt, rest_speed(speeds[rows], self._limp_mass[rows]))
         for doll in self.ragdolls:
             if doll.state == "getting_up":
-                doll.after_step(dt, np.zeros(0))
+                doll.after_step(dt, 0.0)
 
     def _write_back(self) -> None:
         """Every dynamic body's pose to its owner, its velocity and spin to it (all read at once)."""

@@ -23,8 +23,9 @@ from engine.physics.ragdoll_rig import RagdollRig
 from engine.scene.component import Component, structure_changed
 
 STATES = ("animated", "ragdoll", "getting_up")
-REST_SPEED = 15.0  # cm/s for a 1.8 m character (in proportion to its height): every body below it for REST_TIME,
-# and the ragdoll is at rest
+REST_SPEED = 15.0  # cm/s for a 1.8 m character (in proportion to its height): its bodies' mass-weighted speed
+# (physics_system.rest_speed) below it for REST_TIME, and the ragdoll is at rest (PhysX's articulation sleep: its
+# kinetic energy per unit mass below a threshold for 0.4 s)
 REST_TIME = 0.4
 LONGEST = 4.0  # seconds limp at most
 RIGS: dict[int, RagdollRig] = {}  # by id of a character's data (while it lives): its instances share one rig
@@ -167,12 +168,12 @@ class Ragdoll(Component):
         translations[:] = out[:, :3]
         rotations[:] = out[:, 3:]
 
-    def after_step(self, dt: float, speeds: np.ndarray) -> None:
-        """Limp: at rest (every body slower than :data:`REST_SPEED` for :data:`REST_TIME`), or limp too long, it gets
-        up. Getting up: animated again once the crossfade is over."""
+    def after_step(self, dt: float, speed: float) -> None:
+        """Limp: at rest (its bodies' mass-weighted ``speed`` below :data:`REST_SPEED` for :data:`REST_TIME`), or
+        limp too long, it gets up. Getting up: animated again once the crossfade is over."""
         if self.state == "ragdoll":
             self.limp_time += dt
-            self.still_time = self.still_time + dt if speeds.max(initial=0.0) < REST_SPEED * self.size else 0.0
+            self.still_time = self.still_time + dt if speed < REST_SPEED * self.size else 0.0
             if self.still_time >= REST_TIME or self.limp_time >= LONGEST:
                 self.stand_up()
         elif self.state == "getting_up":
