@@ -6,9 +6,10 @@ a motion in short sub-steps and pushes it out of what it enters, so that it stop
 Every shape stands upright on the floor (``y = 0``), so the geometry is circles against rectangles in x/z plus a
 height: a shape whose top at the point of contact is at most ``step_height`` above the feet is stood on (a step
 is climbed, a ramp walked up), a higher one is a wall, and a ramp steeper than ``max_slope`` is a wall all round.
-These few lines of numpy were chosen over a library without measuring one: the physics engines for Python
-(pybullet, pymunk) are rigid-body simulations, and a character controller on one is a kinematic body and contact
-callbacks to tame, for shapes that here are all upright boxes and wedges.
+The scene's physics engine (MuJoCo, ``engine/physics``) simulates the props and ragdolls and carries each character
+as a kinematic capsule that pushes them; these queries stay compiled numpy beside it because they are asked for a
+whole crowd at once (every ankle's ground, every capsule's sweep), and MuJoCo answers its ray and distance queries
+one point per Python call.
 """
 
 from __future__ import annotations
