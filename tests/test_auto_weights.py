@@ -51,13 +51,19 @@ def test_a_shared_maya_characters_weights_computed_pose_it_as_its_artists_do():
     if not path.exists():
         pytest.skip("no shared FBX files (set SKINNING_SHARED)")
     from engine.convert.fbx import convert_fbx
-    character = convert_fbx(path)
-    points, skeleton = character.mesh.positions.astype(float), character.skeleton
-    ours = compute_weights(points, character.mesh.corners[:, 0][character.mesh.triangles], skeleton)
-    theirs = weight_table(character.weights, skeleton, len(points))
-    error = weights_error(points, ours, theirs, skeleton, list(character.exact.values()))
+    points, skeleton, ours, error = against_the_artists(convert_fbx(path))
     assert error.mean <= 1.0 and error.p95 <= 3.0, error.line()
     assert far_weights(points, sparse.csr_matrix(ours), skeleton) == []
+
+
+def against_the_artists(character):
+    """A converted character's points and rig, the weights computed for them, and their error against the file's own
+    weights over its clips."""
+    points, skeleton = character.mesh.positions.astype(float), character.skeleton
+    ours = compute_weights(points, character.mesh.corners[:, 0][character.mesh.triangles], skeleton)
+    error = weights_error(points, ours, weight_table(character.weights, skeleton, len(points)), skeleton,
+                          list(character.exact.values()))
+    return points, skeleton, ours, error
 
 
 def test_a_root_on_the_floor_whose_bone_runs_between_the_legs_moves_nothing(tmp_path):
@@ -128,11 +134,7 @@ def test_a_leaf_bone_runs_along_its_joints_own_axis_where_the_rig_has_one(sample
     if not path.exists():
         pytest.skip("no shared glTF (set SKINNING_SHARED)")
     from engine.convert.gltf import convert
-    character = convert(path)
-    points, skeleton = character.mesh.positions.astype(float), character.skeleton
-    ours = compute_weights(points, character.mesh.corners[:, 0][character.mesh.triangles], skeleton)
-    error = weights_error(points, ours, weight_table(character.weights, skeleton, len(points)), skeleton,
-                          list(character.exact.values()))
+    error = against_the_artists(convert(path))[3]
     assert error.mean <= 1.1 and error.p95 <= 3.6, error.line()  # (before: 1.51 and 5.43)
 
 
