@@ -198,6 +198,8 @@ def test_the_gpu_path_sends_the_weights_in_the_palettes_upload_and_apart_where_t
         for _ in range(3):
             character.animator.update(1 / 60)
             assert gpu_against_palette() < 1e-4
+        character.pose.morph_weights = np.array([0.2, 0.9])  # (new weights set whole: they still follow the palette)
+        assert gpu_against_palette() < 1e-4
         assert weight_calls == []
         pose = character.pose
         pose.use_arrays(pose.trs.copy(), pose.local.copy(), pose.world.copy(), pose.palette_rows.copy())

@@ -48,8 +48,8 @@ class Pose:
         self.dq_rigid = False
         self.dirty = True
         self._pointers = None
-        self.morph_weights = np.zeros(0, np.float32)  # (M,) the character's morph target weights (hold_morphs)
         self.morph_rows = 0  # vec4 rows of morph weights right after ``palette_rows`` in memory (hold_morphs)
+        self._morph_weights = np.zeros(0, np.float32)  # (M,) the character's morph target weights (hold_morphs)
         self.batch, self.batch_row = None, -1  # the batch (its ``world`` and ``palette`` arrays) whose row this pose is
 
     def hold_morphs(self, weights: np.ndarray) -> None:
@@ -60,10 +60,25 @@ class Pose:
         buffer = np.zeros(rows.size + 4 * self.morph_rows, np.float32)
         buffer[: rows.size] = rows.ravel()
         self.palette_rows = buffer[: rows.size].reshape(rows.shape)
-        self.morph_weights = buffer[rows.size: rows.size + len(weights)]
-        self.morph_weights[:] = weights
+        self._morph_weights = buffer[rows.size: rows.size + len(weights)]
+        self._morph_weights[:] = weights
         self._palette_views()
         self._pointers = None
+
+    @property
+    def morph_weights(self) -> np.ndarray:
+        """(M,) float32: the morph target weights (by channel)."""
+        return self._morph_weights
+
+    @morph_weights.setter
+    def morph_weights(self, weights) -> None:
+        """New weights go into the held ones where they fit (so they still follow the palette, for the GPU's upload);
+        else they replace them."""
+        weights = np.asarray(weights, np.float32)
+        if self.morph_rows and weights.shape == self._morph_weights.shape:
+            self._morph_weights[:] = weights
+        else:
+            self._morph_weights, self.morph_rows = np.ascontiguousarray(weights), 0
 
     @classmethod
     def like(cls, other: Pose) -> Pose:
@@ -75,7 +90,7 @@ class Pose:
         pose._views()
         pose._palette_views()
         pose.dq_rigid, pose.dirty, pose._pointers = other.dq_rigid, True, None
-        pose.morph_weights, pose.morph_rows = other.morph_weights.copy(), 0
+        pose.morph_rows, pose._morph_weights = 0, other.morph_weights.copy()
         pose.batch, pose.batch_row = None, -1
         return pose
 
