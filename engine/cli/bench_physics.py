@@ -92,7 +92,7 @@ ring = [250, 400]
 def scene_parts(npcs: int = 8, boxes: int = 20, frames: int = 120, knocked: int | None = None) -> dict[str, float]:
     """The median milliseconds a frame, by part (the scene's profile), of the sample scene with ``npcs`` NPCs and
     ``boxes`` boxes dropped among them (the player walking), the first ``knocked`` NPCs knocked down at once (all
-    when None; the frames while they fall and lie)."""
+    when None; the frames while they all fall and lie, ``frames`` at most)."""
     from engine.gameplay.frame_budget import medians, step_frame
     from engine.gameplay.input import parse_script
     from engine.gameplay.playable import build_scene
@@ -107,7 +107,13 @@ def scene_parts(npcs: int = 8, boxes: int = 20, frames: int = 120, knocked: int 
         game = build_scene(path, script=parse_script(f"wait 0.1; {knock}hold W 10"))
     for _ in range(8):  # (the knock-down, and the model made with the ragdolls in it)
         step_frame(game)
-    return medians([step_frame(game) for _ in range(frames)])
+    count, parts = npcs if knocked is None else knocked, []
+    for _ in range(frames):
+        frame = step_frame(game)
+        if count and len(game.physics.limp) < count:  # (one is getting up: the frames with all of them limp are over)
+            break
+        parts.append(frame)
+    return medians(parts)
 
 
 def scene_physics_ms(npcs: int = 8, boxes: int = 20, frames: int = 120, ragdolls: bool = True) -> float:
@@ -135,7 +141,8 @@ def run_physics() -> dict:
         print(f"{label:<10} | {ms:>12.3f} | {drift:>15.2f}")
     walking, falling = scene_physics_ms(ragdolls=False), scene_physics_ms()
     results["scene_ms"], results["ragdolls_ms"] = walking, falling
-    print("\nthe sample scene with 8 NPCs and 20 dynamic boxes dropped among them, physics ms a frame (median of 120):")
+    print("\nthe sample scene with 8 NPCs and 20 dynamic boxes dropped among them, physics ms a frame (median of 120;")
+    print("knocked down: of those up to the first getting up):")
     print(f"  the NPCs walking (kinematic capsules): {walking:.3f}")
     print(f"  all 8 knocked down at once (8 ragdolls falling and lying): {falling:.3f}")
     walking, one = scene_parts(CROWD, frames=60, knocked=0), scene_parts(CROWD, frames=60, knocked=1)

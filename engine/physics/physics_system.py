@@ -32,13 +32,13 @@ UNSTABLE = ()  # MuJoCo's warnings of a state it cannot go on from (set below, o
 STEP = 1.0 / 240.0  # seconds a physics step
 
 
-
 def rest_speed(speeds: np.ndarray, masses: np.ndarray) -> float:
     """A ragdoll's speed for coming to rest (cm/s): the root mean square of its bodies' speeds, each weighted by its
     mass, i.e. its kinetic energy per unit mass, as PhysX puts an articulation to sleep. A hand still sliding on the
     floor keeps a lying body awake no longer than its share of the body's mass says."""
     total = float(masses.sum())
     return float(np.sqrt((masses * speeds * speeds).sum() / total)) if total > 0 else 0.0
+
 
 class PhysicsSystem(System):
     kind = RigidBody
