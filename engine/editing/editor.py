@@ -290,7 +290,8 @@ class Editor:
             raise EngineError(f"expected an interpolation {' or '.join(INTERPOLATIONS)}, got {interpolation!r}")
         morphs = dict(self.pending_morphs)
         if every:
-            morphs = dict(enumerate(float(str(w)) for w in self.character.pose.morph_weights)) | morphs  # (float32's decimals)
+            held = self.character.pose.morph_weights  # (float32: keyed as their shortest decimals)
+            morphs = dict(enumerate(float(str(w)) for w in held)) | morphs
         joints = list(range(len(self.skeleton))) if every else ([] if morphs and not self.selected else
                                                                self._selection())
         self._edit()

@@ -69,10 +69,11 @@ class MorphTargets:
         return self._one_to_one
 
     def shape_weights(self, channel_weights: np.ndarray) -> np.ndarray:
-        """(S,) float32: how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate in-betweens:
-        the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two of these
-        passes from one to the other linearly, and one beyond them all carries on along the nearest two (a channel of
-        one shape: ``w / t``). Where shape k is channel k, the channel weights themselves (to read, not to write)."""
+        """(S,) float32: how much of each shape a set of (C,) channel weights applies, as Maya and ufbx evaluate
+        in-betweens: the base mesh is reached at weight 0 and each shape at its own full weight; a weight between two
+        of these passes from one to the other linearly, and one beyond them all carries on along the nearest two (a
+        channel of one shape: ``w / t``). Where shape k is channel k, the channel weights themselves (to read, not to
+        write)."""
         if self._one_to_one:
             return np.asarray(channel_weights, np.float32)
         out = np.zeros(len(self.shapes), np.float32)

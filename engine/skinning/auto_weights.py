@@ -68,10 +68,10 @@ def bone_axis(skeleton: Skeleton) -> np.ndarray | None:
     for j in range(len(parents)):
         children = np.flatnonzero(parents == j)
         offset = world[children[0], :3, 3] - world[j, :3, 3] if len(children) == 1 else np.zeros(3)
-        length = float(np.linalg.norm(offset))
-        if length < 1e-9:
+        length, scales = float(np.linalg.norm(offset)), np.linalg.norm(world[j, :3, :3], axis=0)
+        if length < 1e-9 or scales.min() < 1e-12:  # (no bone, or a joint scaled to nothing)
             continue
-        rotation = world[j, :3, :3] / np.linalg.norm(world[j, :3, :3], axis=0)
+        rotation = world[j, :3, :3] / scales
         counts += AXES @ (rotation.T @ offset) / length > BONE_AXIS_COS
         joints += 1
     best = int(np.argmax(counts))
@@ -151,8 +151,8 @@ def bones_of(skeleton: Skeleton, corners: np.ndarray | None = None) -> Bones:
     for joint in np.flatnonzero(deforms & ~has_child):
         parent = parents[joint]
         step = world[joint] - world[parent] if parent >= 0 else np.zeros(3)
-        if axis is not None:  # (along the leaf's own bone axis: a hand or a leg hung off a body's centre)
-            direction = skeleton.bind_world[joint, :3, :3] @ axis
+        direction = skeleton.bind_world[joint, :3, :3] @ axis if axis is not None else np.zeros(3)
+        if np.linalg.norm(direction) > 1e-12:  # (along the leaf's own bone axis: a hand or a leg off a body's centre)
             step = direction / np.linalg.norm(direction) * np.linalg.norm(step)
         ends.append((world[joint], world[joint] + LEAF_TAIL * step))
         owner.append(int(joint))
