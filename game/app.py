@@ -3,9 +3,7 @@
 
 from __future__ import annotations
 
-import warnings
-
-from engine.cli import use_course_settings
+from engine.cli import prepare_run
 from engine.cli.report import run_reporting
 from engine.errors import EngineError
 from game.options import SCENE_ONLY, VIEWER_ONLY, parser
@@ -30,15 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     view, edit = argv[:1] == ["view"], argv[:1] == ["edit"]
     args = parser(viewer=view, editor=edit).parse_args(argv[1:] if view or edit else argv)
-    use_course_settings()
-    from engine.compile_progress import announce_compiles
-    announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
-    from engine.compile_cache import tolerate_cache_write_failures
-    tolerate_cache_write_failures()  # (a full disk slows the next start; it does not fail this run)
-    warnings.simplefilter("default")
-    for kind in (DeprecationWarning, PendingDeprecationWarning, SyntaxWarning):  # a library's, not the user's to see
-        warnings.filterwarnings("ignore", category=kind)
-    warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
+    prepare_run()
 
     def run() -> int:
         import pyglet

@@ -25,9 +25,10 @@ def use_course_settings() -> None:
     SkinnedGameObject.lab_functions_default = HANDOUT
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def prepare_run() -> None:
+    """What a command's or the game's run sets up first: the course setting, a word while numba compiles, a compile
+    cache that cannot be written as a warning, and warnings as one ``warning:`` line each (the user's, not a
+    library's)."""
     use_course_settings()
     from engine.compile_progress import announce_compiles
     announce_compiles()  # on a terminal: a word while a kernel compiles, the first run after an install
@@ -37,4 +38,10 @@ def main(argv: list[str] | None = None) -> int:
     for kind in (DeprecationWarning, PendingDeprecationWarning, SyntaxWarning):  # a library's, not the user's to see
         warnings.filterwarnings("ignore", category=kind)
     warnings.formatwarning = lambda message, category, *rest: f"warning: {message}\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    prepare_run()
     return run_reporting(lambda: args.run(args), args.debug)
