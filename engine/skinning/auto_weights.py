@@ -64,18 +64,17 @@ def bone_axis(skeleton: Skeleton) -> np.ndarray | None:
     where they agree on none (an HTR's joints, turned as the world is)."""
     parents = np.asarray(skeleton.parents)
     world = skeleton.bind_world
-    counts, joints = np.zeros(len(AXES)), 0
-    for j in range(len(parents)):
-        children = np.flatnonzero(parents == j)
-        offset = world[children[0], :3, 3] - world[j, :3, 3] if len(children) == 1 else np.zeros(3)
-        length, scales = float(np.linalg.norm(offset)), np.linalg.norm(world[j, :3, :3], axis=0)
-        if length < 1e-9 or scales.min() < 1e-12:  # (no bone, or a joint scaled to nothing)
-            continue
-        rotation = world[j, :3, :3] / scales
-        counts += AXES @ (rotation.T @ offset) / length > BONE_AXIS_COS
-        joints += 1
+    kids = np.bincount(parents[parents >= 0], minlength=len(parents))
+    only = np.flatnonzero((parents >= 0) & (kids[np.maximum(parents, 0)] == 1))  # (each its parent's one child)
+    joint = parents[only]
+    offset = world[only, :3, 3] - world[joint, :3, 3]
+    length, scales = np.linalg.norm(offset, axis=1), np.linalg.norm(world[joint, :3, :3], axis=1)
+    keep = (length >= 1e-9) & (scales.min(axis=1) >= 1e-12)  # (a bone, from a joint not scaled to nothing)
+    rotation = world[joint[keep], :3, :3] / scales[keep][:, None, :]
+    local = np.einsum("jik,ji->jk", rotation, offset[keep]) / length[keep][:, None]  # (rotation.T @ offset)
+    counts = (local @ AXES.T > BONE_AXIS_COS).sum(axis=0)
     best = int(np.argmax(counts))
-    return AXES[best] if joints >= 2 and counts[best] >= BONE_AXIS_SHARE * joints else None
+    return AXES[best] if keep.sum() >= 2 and counts[best] >= BONE_AXIS_SHARE * keep.sum() else None
 
 
 def _main_tree(skeleton: Skeleton) -> np.ndarray:
